@@ -1,0 +1,35 @@
+"""eace-opt: orienteering solvers and energy-aware UAV-UGV collaborative exploration.
+
+The public API is a handful of names::
+
+    from eace_opt import read_instance, solve, validate
+    inst = read_instance("instances/op/uniform-n20-s0.json")
+    res = solve(inst, "milp-gsec", time_limit=10)
+    print(res.summary(), validate(inst, res))
+"""
+
+from eace_opt.errors import EaceError as EaceError
+from eace_opt.errors import InstanceFormatError as InstanceFormatError
+from eace_opt.errors import InvalidInstanceError as InvalidInstanceError
+from eace_opt.instance import OPInstance as OPInstance
+from eace_opt.result import Result as Result
+from eace_opt.result import Status as Status
+from eace_opt.solvers.registry import available_solvers as available_solvers
+from eace_opt.solvers.registry import solve as solve
+from eace_opt.validation import ValidationReport as ValidationReport
+from eace_opt.validation import validate as validate
+
+__all__ = [
+    "EaceError",
+    "InstanceFormatError",
+    "InvalidInstanceError",
+    "OPInstance",
+    "Result",
+    "Status",
+    "ValidationReport",
+    "available_solvers",
+    "solve",
+    "validate",
+]
+
+__version__ = "0.1.0"

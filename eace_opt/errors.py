@@ -1,0 +1,38 @@
+"""Exception types shared by the whole toolkit.
+
+Bad input (a malformed file, an out-of-range field) is an error the user can fix and carries
+where it happened; an infeasible problem is *not* an exception for solvers, which return a
+result with status ``infeasible`` instead.
+"""
+
+from __future__ import annotations
+
+__all__ = ["EaceError", "InfeasibleInstanceError", "InstanceFormatError", "InvalidInstanceError"]
+
+
+class EaceError(Exception):
+    """Base class of every error raised on purpose by eace-opt."""
+
+
+class InvalidInstanceError(EaceError, ValueError):
+    """An instance's data breaks a rule (shape, sign, index range); ``field`` names the culprit."""
+
+    def __init__(self, message: str, *, field: str | None = None) -> None:
+        self.field = field
+        super().__init__(f"{field}: {message}" if field else message)
+
+
+class InstanceFormatError(EaceError, ValueError):
+    """A file could not be read; the message names the file and, when known, the line."""
+
+    def __init__(self, message: str, *, path: str | None = None, line: int | None = None) -> None:
+        self.path = path
+        self.line = line
+        where = path or "<input>"
+        if line is not None:
+            where = f"{where}:{line}"
+        super().__init__(f"{where}: {message}")
+
+
+class InfeasibleInstanceError(EaceError):
+    """Raised only where no result object can carry the answer (e.g. a required path is absent)."""

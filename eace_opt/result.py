@@ -1,0 +1,181 @@
+"""What every solver returns: one :class:`Result` type with a :class:`Status`."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Hashable, Mapping, Sequence
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from eace_opt.instance import OPInstance
+
+__all__ = ["Result", "Status", "relative_gap"]
+
+
+class Status(StrEnum):
+    """How a solve ended."""
+
+    OPTIMAL = "optimal"
+    """The route is proven optimal (bound equals objective within the solver's gap)."""
+    FEASIBLE = "feasible"
+    """A feasible route without an optimality proof (heuristics, early stops)."""
+    TIME_LIMIT = "time_limit"
+    """The time limit ended an exact search; the best route and the best bound are kept."""
+    INFEASIBLE = "infeasible"
+    """No route fits the budget (e.g. ``d(start, end) > budget``); the route is empty."""
+    ERROR = "error"
+    """The solver failed; ``stats['message']`` says why."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+def relative_gap(objective: float | None, bound: float | None) -> float | None:
+    """``(bound - objective) / |bound|`` for a maximisation, 0 when both are 0, else None."""
+    if objective is None or bound is None or not math.isfinite(bound):
+        return None
+    if abs(bound) < 1e-12:
+        return 0.0 if abs(objective) < 1e-12 else None
+    return max(0.0, (bound - objective) / abs(bound))
+
+
+@dataclass(frozen=True)
+class Result:
+    """A solver's answer for one :class:`~eace_opt.instance.OPInstance`.
+
+    ``route`` lists instance node indices from start to end (the closure route on roadmap
+    instances); ``walk`` is the expanded roadmap walk (node ids) on roadmap instances, else
+    None. ``objective`` is the recounted reward of the route (of the walk on roadmap
+    instances); ``bound`` an upper bound on the optimum or None; ``gap`` is derived from them.
+    """
+
+    route: tuple[int, ...]
+    objective: float
+    status: Status
+    solver: str
+    runtime_s: float
+    bound: float | None = None
+    length: float = 0.0
+    walk: tuple[Hashable, ...] | None = None
+    stats: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "route", tuple(int(i) for i in self.route))
+        object.__setattr__(self, "status", Status(self.status))
+        object.__setattr__(self, "objective", float(self.objective))
+        if self.bound is not None:
+            object.__setattr__(self, "bound", float(self.bound))
+        object.__setattr__(self, "stats", dict(self.stats))
+
+    @property
+    def gap(self) -> float | None:
+        """Relative gap between bound and objective, None without a bound."""
+        if self.status is Status.INFEASIBLE:
+            return None
+        return relative_gap(self.objective, self.bound)
+
+    @property
+    def is_feasible(self) -> bool:
+        """True when the result carries a route (any status but infeasible and error)."""
+        return self.status not in (Status.INFEASIBLE, Status.ERROR) and len(self.route) > 0
+
+    @classmethod
+    def from_route(
+        cls,
+        instance: OPInstance,
+        route: Sequence[int],
+        *,
+        status: Status,
+        solver: str,
+        runtime_s: float,
+        bound: float | None = None,
+        stats: Mapping[str, Any] | None = None,
+    ) -> Result:
+        """Build a result from a closure route: expands it and recounts objective and length."""
+        route = tuple(int(i) for i in route)
+        if instance.roadmap is not None and route:
+            walk = instance.expand(route)
+            objective = instance.walk_objective(walk)
+            length = instance.walk_length(walk)
+        else:
+            walk = None
+            objective = instance.route_objective(route)
+            length = instance.route_length(route)
+        if bound is not None and bound < objective:
+            bound = objective
+        return cls(
+            route=route,
+            objective=objective,
+            status=status,
+            solver=solver,
+            runtime_s=runtime_s,
+            bound=bound,
+            length=length,
+            walk=walk,
+            stats=dict(stats or {}),
+        )
+
+    @classmethod
+    def infeasible(
+        cls, instance: OPInstance, *, solver: str, runtime_s: float = 0.0, reason: str = ""
+    ) -> Result:
+        """The answer for an instance on which no route fits the budget."""
+        d = float(instance.dist[instance.start, instance.end])
+        msg = reason or f"d(start, end) = {d:g} exceeds the budget {instance.budget:g}"
+        return cls(
+            route=(),
+            objective=0.0,
+            status=Status.INFEASIBLE,
+            solver=solver,
+            runtime_s=runtime_s,
+            stats={"message": msg},
+        )
+
+    def summary(self) -> str:
+        """A few human-readable lines describing the result."""
+        gap = self.gap
+        lines = [
+            f"solver    {self.solver}",
+            f"status    {self.status}",
+            f"objective {self.objective:g}",
+            f"bound     {'-' if self.bound is None else f'{self.bound:g}'}",
+            f"gap       {'-' if gap is None else f'{100 * gap:.2f} %'}",
+            f"length    {self.length:.6g}",
+            f"runtime   {self.runtime_s:.3f} s",
+            f"route     {' '.join(map(str, self.route)) or '(none)'}",
+        ]
+        if "message" in self.stats:
+            lines.append(f"message   {self.stats['message']}")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict (the solution file format's body)."""
+        return {
+            "solver": self.solver,
+            "status": self.status.value,
+            "objective": self.objective,
+            "bound": self.bound,
+            "gap": self.gap,
+            "runtime_s": self.runtime_s,
+            "length": self.length,
+            "route": list(self.route),
+            "walk": None if self.walk is None else [_jsonable(u) for u in self.walk],
+            "stats": {k: _jsonable(v) for k, v in self.stats.items()},
+        }
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, str | int | float | bool) or v is None:
+        return v
+    if isinstance(v, list | tuple):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if hasattr(v, "item"):
+        return v.item()
+    return str(v)

@@ -1,0 +1,92 @@
+"""A greedy insertion heuristic: repeatedly insert the node with the best reward per detour.
+
+Fast and deterministic; a baseline and a warm start, not a strong solver (use ``grasp``).
+Each step evaluates every unvisited node at its cheapest insertion position in one numpy pass,
+then 2-opt shortens the path to free budget for further insertions.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from eace_opt.instance import OPInstance
+from eace_opt.result import Result, Status
+from eace_opt.solvers.registry import register
+
+__all__ = ["greedy_route", "solve_greedy", "two_opt"]
+
+
+def two_opt(dist: np.ndarray, route: list[int]) -> list[int]:
+    """First-improvement 2-opt with both endpoints fixed; returns a route no longer than before."""
+    r = list(route)
+    improved = True
+    while improved and len(r) > 3:
+        improved = False
+        for i in range(1, len(r) - 2):
+            a, b = r[i - 1], r[i]
+            js = np.arange(i + 1, len(r) - 1)
+            c = np.asarray(r)[js]
+            d = np.asarray(r)[js + 1]
+            delta = dist[a, c] + dist[b, d] - dist[a, b] - dist[c, d]
+            k = int(np.argmin(delta))
+            if delta[k] < -1e-10:
+                j = int(js[k])
+                r[i : j + 1] = r[i : j + 1][::-1]
+                improved = True
+    return r
+
+
+def greedy_route(instance: OPInstance) -> list[int]:
+    """The greedy ratio-insertion route of ``instance`` (start and end included)."""
+    dist, rewards, budget = instance.dist, instance.rewards, instance.budget
+    route = [instance.start] if instance.is_tour else [instance.start, instance.end]
+    if instance.is_tour:
+        route.append(instance.start)
+    length = instance.route_length(route)
+    free = np.ones(instance.num_nodes, dtype=bool)
+    free[[instance.start, instance.end]] = False
+    free &= rewards > 0
+    while free.any():
+        cand = np.flatnonzero(free)
+        r = np.asarray(route)
+        a, b = r[:-1], r[1:]
+        detour = dist[a][:, cand] + dist[cand][:, b].T - dist[a, b][:, None]
+        pos = np.argmin(detour, axis=0)
+        best = detour[pos, np.arange(cand.size)]
+        ok = length + best <= budget + max(1e-7, 1e-9 * budget)
+        if not ok.any():
+            shorter = two_opt(dist, route)
+            new_len = instance.route_length(shorter)
+            if new_len < length - 1e-9:
+                route, length = shorter, new_len
+                continue
+            break
+        ratio = np.where(ok, rewards[cand] / (best + 1e-9), -np.inf)
+        k = int(np.argmax(ratio))
+        route.insert(int(pos[k]) + 1, int(cand[k]))
+        length += float(best[k])
+        free[cand[k]] = False
+    return route
+
+
+@register("greedy", exact=False, description="greedy ratio insertion with 2-opt (baseline)")
+def solve_greedy(
+    instance: OPInstance,
+    *,
+    time_limit: float | None = None,
+    seed: int | None = None,
+    **options: Any,
+) -> Result:
+    """Solve ``instance`` with greedy insertion; deterministic, ignores ``seed``."""
+    t0 = time.perf_counter()
+    route = greedy_route(instance)
+    return Result.from_route(
+        instance,
+        route,
+        status=Status.FEASIBLE,
+        solver="greedy",
+        runtime_s=time.perf_counter() - t0,
+    )

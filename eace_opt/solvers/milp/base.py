@@ -1,0 +1,55 @@
+"""The backend interface and its result type."""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from eace_opt.formulations.model import MILPModel
+from eace_opt.result import Status
+
+__all__ = ["BACKENDS", "Backend", "MILPSolution", "get_backend"]
+
+
+@dataclass
+class MILPSolution:
+    """What a backend returns: status, a primal point (or None), objective and bound."""
+
+    status: Status
+    x: np.ndarray | None
+    objective: float | None
+    bound: float | None
+    runtime_s: float
+    stats: dict[str, Any] = field(default_factory=dict)
+
+
+class Backend(Protocol):
+    """Solve a model within ``time_limit`` seconds; ``initial`` is an optional start point."""
+
+    def __call__(
+        self,
+        model: MILPModel,
+        *,
+        time_limit: float | None = None,
+        mip_rel_gap: float = 1e-6,
+        initial: np.ndarray | None = None,
+        **options: Any,
+    ) -> MILPSolution: ...
+
+
+BACKENDS: dict[str, str] = {
+    "scipy": "eace_opt.solvers.milp.scipy_backend:solve",
+}
+"""Backend name -> ``module:function``; imported on first use so optional deps stay optional."""
+
+
+def get_backend(name: str) -> Callable[..., MILPSolution]:
+    """The backend function registered as ``name``."""
+    if name not in BACKENDS:
+        raise KeyError(f"unknown MILP backend {name!r}; known: {', '.join(sorted(BACKENDS))}")
+    module, func = BACKENDS[name].split(":")
+    return getattr(importlib.import_module(module), func)

@@ -1,0 +1,152 @@
+"""One validation harness for every OP solver: it knows the instance, never the solver.
+
+:func:`validate` re-derives everything a result claims from the instance alone: the route
+starts and ends where it must, uses valid ids, visits no node twice (coordinate instances),
+walks along roadmap edges (roadmap instances), fits the budget, and its reported objective
+and length equal the recomputed ones. An ``infeasible`` claim is checked too.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from eace_opt.instance import OPInstance
+from eace_opt.result import Result, Status
+
+__all__ = ["OBJECTIVE_TOL", "ValidationReport", "validate"]
+
+OBJECTIVE_TOL = 1e-6
+"""Relative tolerance when comparing a reported objective with the recomputed one."""
+
+
+@dataclass(frozen=True)
+class ValidationReport:
+    """Outcome of :func:`validate`: ``ok`` when ``violations`` is empty."""
+
+    violations: tuple[str, ...] = ()
+    objective: float = 0.0
+    length: float = 0.0
+    budget: float = 0.0
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def ok(self) -> bool:
+        """True when no rule is broken."""
+        return not self.violations
+
+    def __bool__(self) -> bool:
+        return self.ok
+
+    def __str__(self) -> str:
+        if self.ok:
+            return (
+                f"feasible: objective {self.objective:g}, "
+                f"length {self.length:.6g} <= {self.budget:g}"
+            )
+        return "infeasible:\n" + "\n".join(f"  - {v}" for v in self.violations)
+
+
+def validate(instance: OPInstance, solution: Result | Sequence[int]) -> ValidationReport:
+    """Check a result (or a bare route of node indices) against ``instance``.
+
+    A :class:`Result` with status ``infeasible`` is valid when its route is empty and the
+    instance really has ``d(start, end) > budget``. For any other result the route must be
+    a feasible route and ``objective`` and ``length`` must match the recomputed values.
+    """
+    result = solution if isinstance(solution, Result) else None
+    route = list(result.route) if result is not None else [int(i) for i in solution]
+    v: list[str] = []
+    if result is not None and result.status is Status.INFEASIBLE:
+        if route:
+            v.append("status is infeasible but a route is given")
+        if not instance.is_trivially_infeasible:
+            d = float(instance.dist[instance.start, instance.end])
+            v.append(
+                f"status is infeasible but the direct move start->end ({d:g}) fits "
+                f"the budget {instance.budget:g}"
+            )
+        return ValidationReport(tuple(v), 0.0, 0.0, instance.budget)
+    if result is not None and result.status is Status.ERROR:
+        return ValidationReport(("solver reported an error",), 0.0, 0.0, instance.budget)
+
+    n = instance.num_nodes
+    if not route:
+        return ValidationReport(("route is empty",), 0.0, 0.0, instance.budget)
+    out_of_range = [i for i in route if not 0 <= i < n]
+    if out_of_range:
+        v.append(f"node ids out of range 0..{n - 1}: {sorted(set(out_of_range))}")
+        return ValidationReport(tuple(v), 0.0, 0.0, instance.budget)
+    if route[0] != instance.start:
+        v.append(f"route starts at {route[0]}, not at start {instance.start}")
+    if route[-1] != instance.end:
+        v.append(f"route ends at {route[-1]}, not at end {instance.end}")
+    inner = route[1:-1] if len(route) > 1 else []
+    repeated = _repeated([*inner, route[0]]) if instance.is_tour else _repeated(route)
+    if repeated:
+        v.append(f"nodes visited more than once: {repeated}")
+
+    if instance.roadmap is None:
+        objective = instance.route_objective(route)
+        length = instance.route_length(route)
+    else:
+        walk = (
+            list(result.walk)
+            if result is not None and result.walk is not None
+            else list(instance.expand(route))
+        )
+        objective, length = _check_walk(instance, route, walk, v)
+
+    if not instance.fits(length):
+        v.append(f"length {length:.9g} exceeds the budget {instance.budget:.9g}")
+    if result is not None:
+        tol = OBJECTIVE_TOL * max(1.0, abs(objective))
+        if abs(result.objective - objective) > tol:
+            v.append(f"reported objective {result.objective:g} != recomputed {objective:g}")
+        if abs(result.length - length) > max(1e-7, 1e-9 * length):
+            v.append(f"reported length {result.length:.9g} != recomputed {length:.9g}")
+        if result.bound is not None and result.bound < objective - tol:
+            v.append(f"bound {result.bound:g} is below the objective {objective:g}")
+    return ValidationReport(tuple(v), objective, length, instance.budget)
+
+
+def _repeated(nodes: Sequence[int]) -> list[int]:
+    vals, counts = np.unique(np.asarray(nodes, dtype=int), return_counts=True)
+    return [int(x) for x in vals[counts > 1]]
+
+
+def _check_walk(
+    instance: OPInstance, route: Sequence[int], walk: Sequence[Hashable], v: list[str]
+) -> tuple[float, float]:
+    """Check a roadmap walk edge by edge; return its objective and length."""
+    roadmap = instance.roadmap
+    assert roadmap is not None
+    graph = roadmap.graph
+    closure = roadmap.closure_nodes
+    if not walk:
+        v.append("walk is empty")
+        return 0.0, 0.0
+    if walk[0] != closure[instance.start]:
+        v.append(f"walk starts at {walk[0]!r}, not at {closure[instance.start]!r}")
+    if walk[-1] != closure[instance.end]:
+        v.append(f"walk ends at {walk[-1]!r}, not at {closure[instance.end]!r}")
+    missing = [u for u in walk if u not in graph]
+    if missing:
+        v.append(f"walk passes nodes not in the roadmap: {missing[:5]}")
+        return 0.0, 0.0
+    length = 0.0
+    for a, b in itertools.pairwise(walk):
+        if a == b:
+            continue
+        if not graph.has_edge(a, b):
+            v.append(f"walk step {a!r} -> {b!r} is not a roadmap edge")
+            continue
+        length += roadmap.edge_length(a, b)
+    visited = set(walk)
+    skipped = [closure[i] for i in route if closure[i] not in visited]
+    if skipped:
+        v.append(f"walk does not pass route nodes {skipped[:5]}")
+    return instance.walk_objective(walk), length
