@@ -1,0 +1,284 @@
+"""Separation of generalized subtour elimination constraints (GSECs) on an undirected graph.
+
+The functions here are pure: they take a support graph (edge endpoint arrays ``tails`` /
+``heads`` over nodes ``0..n-1``, edge values ``x``, node values ``y``) and a ``root`` that every
+route contains, and return violated GSECs
+
+    x(δ(S)) >= 2 y_k        for S ⊆ V \\ {root}, k ∈ S
+
+(Fischetti, Salazar-González & Toth 1998). They know nothing about a particular model, so any
+formulation with undirected edge variables and node-visit variables can reuse them; a
+directed model passes ``x_ij + x_ji`` as the undirected value. Two separators are offered:
+
+* :func:`component_gsecs` — connected components of the support graph that miss the root. This
+  is exact for integer points (a subtour is such a component) and a cheap pre-pass on
+  fractional ones.
+* :func:`mincut_gsecs` — exact separation for fractional points: a minimum root–k cut for every
+  node k with ``y_k > 0`` (max-flow with capacities ``x`` scaled to integers for
+  :func:`scipy.sparse.csgraph.maximum_flow`). Scaling only affects which set is found; every
+  returned cut is re-checked with the real values, so each one is truly violated.
+
+:func:`gsec_row` turns a cut into a sparse row in the "cut" form above or the equivalent
+"inside" form ``x(E(S)) - y(S) + y_k <= 0`` (valid when the degree equations
+``x(δ(v)) = 2 y_v`` hold), choosing the side of the cut with fewer nonzeros.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components, maximum_flow
+
+__all__ = [
+    "GSEC",
+    "GSECRow",
+    "component_gsecs",
+    "cut_value",
+    "gsec_row",
+    "mincut_gsecs",
+    "separate_gsecs",
+    "support_components",
+]
+
+
+@dataclass(frozen=True)
+class GSEC:
+    """A GSEC ``x(δ(S)) >= 2 y_k``: ``nodes`` is ``S`` (root excluded), ``k`` a node of ``S``.
+
+    ``violation`` is ``2 y_k - x(δ(S))`` at the point it was separated from (> 0).
+    """
+
+    nodes: tuple[int, ...]
+    k: int
+    violation: float
+
+
+@dataclass(frozen=True)
+class GSECRow:
+    """A GSEC as a sparse row ``lb <= x_coef·x[edges] + y_coef·y[nodes] <= ub``."""
+
+    edges: np.ndarray
+    edge_coef: np.ndarray
+    nodes: np.ndarray
+    node_coef: np.ndarray
+    lb: float
+    ub: float
+
+
+def _check(num_nodes: int, tails: np.ndarray, heads: np.ndarray, x: np.ndarray) -> None:
+    if tails.shape != heads.shape or tails.shape != x.shape:
+        raise ValueError(
+            f"tails {tails.shape}, heads {heads.shape} and x {x.shape} must have one shape"
+        )
+    if tails.size and (
+        min(tails.min(), heads.min()) < 0 or max(tails.max(), heads.max()) >= num_nodes
+    ):
+        raise ValueError(f"edge endpoints must lie in 0..{num_nodes - 1}")
+
+
+def support_components(
+    num_nodes: int,
+    tails: Sequence[int] | np.ndarray,
+    heads: Sequence[int] | np.ndarray,
+    x: Sequence[float] | np.ndarray,
+    *,
+    tol: float = 1e-6,
+) -> np.ndarray:
+    """Component label of every node in the support graph (edges with ``x > tol``)."""
+    tails, heads, x = np.asarray(tails, int), np.asarray(heads, int), np.asarray(x, float)
+    _check(num_nodes, tails, heads, x)
+    on = x > tol
+    g = sp.coo_array(
+        (np.ones(int(on.sum())), (tails[on], heads[on])), shape=(num_nodes, num_nodes)
+    ).tocsr()
+    _, labels = connected_components(g, directed=False)
+    return labels
+
+
+def cut_value(
+    nodes: Sequence[int] | np.ndarray,
+    num_nodes: int,
+    tails: Sequence[int] | np.ndarray,
+    heads: Sequence[int] | np.ndarray,
+    x: Sequence[float] | np.ndarray,
+) -> float:
+    """``x(δ(S))``: the total value of edges with exactly one end in ``S = nodes``."""
+    inside = np.zeros(num_nodes, dtype=bool)
+    inside[np.asarray(nodes, int)] = True
+    tails, heads, x = np.asarray(tails, int), np.asarray(heads, int), np.asarray(x, float)
+    return float(x[inside[tails] != inside[heads]].sum())
+
+
+def component_gsecs(
+    num_nodes: int,
+    tails: Sequence[int] | np.ndarray,
+    heads: Sequence[int] | np.ndarray,
+    x: Sequence[float] | np.ndarray,
+    y: Sequence[float] | np.ndarray,
+    root: int,
+    *,
+    tol: float = 1e-6,
+) -> list[GSEC]:
+    """One violated GSEC per support component that misses ``root`` and has some ``y_k > tol``.
+
+    ``k`` is the node of the component with the largest ``y``. On an integer point the cuts
+    returned are exactly the subtours; an empty list means the point is connected.
+    """
+    tails, heads = np.asarray(tails, int), np.asarray(heads, int)
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    labels = support_components(num_nodes, tails, heads, x, tol=tol)
+    cuts: list[GSEC] = []
+    for lab in np.unique(labels):
+        if lab == labels[root]:
+            continue
+        members = np.flatnonzero(labels == lab)
+        k = int(members[np.argmax(y[members])])
+        viol = 2.0 * y[k] - cut_value(members, num_nodes, tails, heads, x)
+        if viol > tol:
+            cuts.append(GSEC(tuple(int(v) for v in members), k, float(viol)))
+    return cuts
+
+
+def _residual_reachable(
+    cap: sp.csr_array, flow: sp.csr_array, source: int, num_nodes: int
+) -> np.ndarray:
+    """Nodes reachable from ``source`` in the residual graph of a maximum flow."""
+    res = (cap - flow).tocsr()
+    res.data[res.data <= 0] = 0
+    res.eliminate_zeros()
+    seen = np.zeros(num_nodes, dtype=bool)
+    seen[source] = True
+    stack = [source]
+    indptr, indices = res.indptr, res.indices
+    while stack:
+        u = stack.pop()
+        for v in indices[indptr[u] : indptr[u + 1]]:
+            if not seen[v]:
+                seen[v] = True
+                stack.append(int(v))
+    return seen
+
+
+def mincut_gsecs(
+    num_nodes: int,
+    tails: Sequence[int] | np.ndarray,
+    heads: Sequence[int] | np.ndarray,
+    x: Sequence[float] | np.ndarray,
+    y: Sequence[float] | np.ndarray,
+    root: int,
+    *,
+    tol: float = 1e-6,
+    max_cuts: int | None = None,
+    scale: float = 1e6,
+) -> list[GSEC]:
+    """Exact GSEC separation by minimum root–k cuts (max-flow), for fractional points.
+
+    Nodes k are taken by decreasing ``y_k``; a node already inside a cut found in this call is
+    skipped (its cut would mostly repeat). Returns the violated cuts, most violated first,
+    at most ``max_cuts`` of them. Capacities are ``round(x * scale)``; every cut is re-checked
+    with the real ``x`` before it is returned.
+    """
+    tails, heads = np.asarray(tails, int), np.asarray(heads, int)
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    _check(num_nodes, tails, heads, x)
+    if y.shape != (num_nodes,):
+        raise ValueError(f"y has shape {y.shape}, expected ({num_nodes},)")
+    on = x > tol
+    t, h = tails[on], heads[on]
+    w = np.maximum(np.rint(x[on] * scale), 1).astype(np.int32)
+    cap = sp.coo_array(
+        (np.concatenate([w, w]), (np.concatenate([t, h]), np.concatenate([h, t]))),
+        shape=(num_nodes, num_nodes),
+    ).tocsr()
+    cap.sum_duplicates()
+    cap = sp.csr_array(cap, dtype=np.int32)
+    covered = np.zeros(num_nodes, dtype=bool)
+    covered[root] = True
+    cuts: list[GSEC] = []
+    seen_sets: set[tuple[int, ...]] = set()
+    for k in np.argsort(-y, kind="stable"):
+        k = int(k)
+        if covered[k] or y[k] <= tol:
+            continue
+        res = maximum_flow(cap, root, k)
+        if res.flow_value / scale >= 2.0 * y[k] - tol:
+            continue
+        reach = _residual_reachable(cap, sp.csr_array(res.flow), root, num_nodes)
+        members = np.flatnonzero(~reach)
+        key = tuple(int(v) for v in members)
+        viol = 2.0 * y[k] - cut_value(members, num_nodes, tails, heads, x)
+        if viol <= tol or key in seen_sets:
+            continue
+        seen_sets.add(key)
+        covered[members] = True
+        cuts.append(GSEC(key, k, float(viol)))
+        if max_cuts is not None and len(cuts) >= max_cuts:
+            break
+    cuts.sort(key=lambda c: -c.violation)
+    return cuts
+
+
+def separate_gsecs(
+    num_nodes: int,
+    tails: Sequence[int] | np.ndarray,
+    heads: Sequence[int] | np.ndarray,
+    x: Sequence[float] | np.ndarray,
+    y: Sequence[float] | np.ndarray,
+    root: int,
+    *,
+    tol: float = 1e-6,
+    max_cuts: int | None = None,
+    exact: bool = True,
+) -> list[GSEC]:
+    """Components first; if none is violated and ``exact``, the max-flow separator."""
+    cuts = component_gsecs(num_nodes, tails, heads, x, y, root, tol=tol)
+    if not cuts and exact:
+        cuts = mincut_gsecs(num_nodes, tails, heads, x, y, root, tol=tol, max_cuts=max_cuts)
+    return cuts if max_cuts is None else cuts[:max_cuts]
+
+
+def gsec_row(
+    cut: GSEC,
+    num_nodes: int,
+    tails: Sequence[int] | np.ndarray,
+    heads: Sequence[int] | np.ndarray,
+    root: int,
+    *,
+    form: str = "auto",
+) -> GSECRow:
+    """A sparse row for ``cut``.
+
+    ``form="cut"`` gives ``x(δ(S)) - 2 y_k >= 0``. ``form="inside"`` gives the equivalent
+    (under ``x(δ(v)) = 2 y_v``) ``x(E(T)) - y(T) + y_j <= 0`` written on whichever of
+    ``T = S`` (``j = k``) or ``T = V \\ S`` (``j = k``; ``y_root`` appears with coefficient -1
+    inside ``y(T)``) has fewer edges; ``form="auto"`` picks the sparsest of these.
+    """
+    tails, heads = np.asarray(tails, int), np.asarray(heads, int)
+    inside = np.zeros(num_nodes, dtype=bool)
+    inside[list(cut.nodes)] = True
+    if root < num_nodes and inside[root]:
+        raise ValueError("a GSEC set must not contain the root")
+    crossing = np.flatnonzero(inside[tails] != inside[heads])
+    in_s = np.flatnonzero(inside[tails] & inside[heads])
+    in_c = np.flatnonzero(~inside[tails] & ~inside[heads])
+    options = {"cut": crossing.size, "inside": min(in_s.size, in_c.size)}
+    if form == "auto":
+        form = min(options, key=options.get)
+    if form == "cut":
+        return GSECRow(
+            crossing, np.ones(crossing.size), np.array([cut.k]), np.array([-2.0]), 0.0, np.inf
+        )
+    if form != "inside":
+        raise ValueError(f"unknown GSEC form {form!r}; use 'cut', 'inside' or 'auto'")
+    if in_s.size <= in_c.size:
+        side, edges = np.flatnonzero(inside), in_s
+    else:
+        side, edges = np.flatnonzero(~inside), in_c
+    coef = {int(v): -1.0 for v in side}
+    coef[cut.k] = coef.get(cut.k, 0.0) + 1.0
+    nodes = np.array([v for v, c in coef.items() if c != 0.0], dtype=int)
+    node_coef = np.array([coef[int(v)] for v in nodes])
+    return GSECRow(edges, np.ones(edges.size), nodes, node_coef, -np.inf, 0.0)
