@@ -1,1 +1,134 @@
-"""io."""
+"""Instance and solution readers and writers.
+
+:func:`read_instance` detects the format of a file: the classic OP text format (Tsiligirides,
+Chao), OPLib (TSPLIB-like), eace JSON (``"format": "eace-op"``) or a coupled UAV/UGV instance
+(``"format": "eace-coupled"``). Writers never overwrite a file unless ``force=True``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from eace_opt.errors import InstanceFormatError
+from eace_opt.instance import OPInstance
+from eace_opt.io.classic import read_classic, write_classic
+from eace_opt.io.common import OutputExistsError, PathLike, read_lines
+from eace_opt.io.json_format import (
+    instance_from_dict,
+    instance_to_dict,
+    load_json,
+    read_json_instance,
+    write_json_instance,
+)
+from eace_opt.io.oplib import read_oplib, read_oplib_solution, write_oplib
+from eace_opt.io.solution import (
+    read_solution,
+    result_from_dict,
+    route_from_ids,
+    solution_to_dict,
+    write_solution,
+)
+
+if TYPE_CHECKING:
+    from eace_opt.coupled_instance import CoupledInstance
+
+__all__ = [
+    "FORMATS",
+    "OutputExistsError",
+    "detect_format",
+    "instance_from_dict",
+    "instance_to_dict",
+    "read_classic",
+    "read_instance",
+    "read_json_instance",
+    "read_oplib",
+    "read_oplib_solution",
+    "read_solution",
+    "result_from_dict",
+    "route_from_ids",
+    "solution_to_dict",
+    "write_classic",
+    "write_instance",
+    "write_json_instance",
+    "write_oplib",
+    "write_solution",
+]
+
+FORMATS = ("classic", "oplib", "json", "coupled")
+"""Format names accepted by :func:`read_instance` / :func:`write_instance`."""
+
+_SUFFIXES = {".txt": "classic", ".op": "classic", ".oplib": "oplib", ".json": "json"}
+
+
+def detect_format(path: PathLike) -> str:
+    """The format of an instance file: ``classic``, ``oplib``, ``json`` or ``coupled``.
+
+    The content decides (the suffix is not trusted): JSON starts with ``{``; a TSPLIB-like
+    header starts with ``KEY :`` or a section name; a first line of two numbers is the
+    classic format. JSON objects with ``"format": "eace-coupled"`` are coupled instances.
+    """
+    lines = read_lines(path)
+    first_line, first = next((i + 1, s.strip()) for i, s in enumerate(lines) if s.strip())
+    if first.startswith(("{", "[")):
+        data = load_json(path)
+        if isinstance(data, dict) and data.get("format") == "eace-coupled":
+            return "coupled"
+        return "json"
+    head = first.split()[0].rstrip(":")
+    if ":" in first or (head.isupper() and head.isidentifier()):
+        return "oplib"
+    fields = first.split()
+    if all(_is_number(t) for t in fields):
+        return "classic"
+    raise InstanceFormatError(
+        f"unknown instance format (first line {first[:40]!r} is neither JSON, an OPLib "
+        "header nor 'budget paths')",
+        path=str(path),
+        line=first_line,
+    )
+
+
+def _is_number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def read_instance(path: PathLike) -> OPInstance | CoupledInstance:
+    """Read an instance file of any supported format (detected from its content)."""
+    fmt = detect_format(path)
+    if fmt == "classic":
+        return read_classic(path)
+    if fmt == "oplib":
+        return read_oplib(path)
+    if fmt == "coupled":
+        from eace_opt.io.coupled_json import read_coupled_json
+
+        return read_coupled_json(path)
+    return read_json_instance(path)
+
+
+def write_instance(
+    instance: Any, path: PathLike, *, format: str | None = None, force: bool = False
+) -> Path:
+    """Write ``instance`` to ``path`` in ``format`` (default: from the suffix, else JSON).
+
+    ``.txt`` / ``.op`` -> classic, ``.oplib`` -> OPLib, anything else -> JSON. A
+    :class:`~eace_opt.coupled_instance.CoupledInstance` is always written as coupled JSON.
+    Never overwrites an existing file unless ``force``.
+    """
+    if not isinstance(instance, OPInstance):
+        from eace_opt.io.coupled_json import write_coupled_json
+
+        return write_coupled_json(instance, path, force=force)
+    fmt = format or _SUFFIXES.get(Path(path).suffix.lower(), "json")
+    if fmt == "classic":
+        return write_classic(instance, path, force=force)
+    if fmt == "oplib":
+        return write_oplib(instance, path, force=force)
+    if fmt == "json":
+        return write_json_instance(instance, path, force=force)
+    raise ValueError(f"unknown format {fmt!r}; known: classic, oplib, json")

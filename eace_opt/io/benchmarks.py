@@ -1,0 +1,146 @@
+"""The public OP benchmark folder: where it is, its files, best-known values, verified routes.
+
+The folder is ``$EACE_BENCHMARKS`` when set, else ``../shared/benchmarks/op`` next to the
+repository root. It holds the Tsiligirides and Chao sets, the OPLib gen1-3 instances,
+``best_known.csv`` and ``verified_routes.csv`` (see the folder's README).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from eace_opt.errors import InstanceFormatError
+from eace_opt.instance import OPInstance
+
+__all__ = [
+    "BENCHMARK_SETS",
+    "BestKnown",
+    "VerifiedRoute",
+    "benchmark_dir",
+    "benchmark_set",
+    "iter_benchmark_files",
+    "load_best_known",
+    "load_verified_routes",
+]
+
+BENCHMARK_SETS = {
+    "tsiligirides_1": "tsiligirides/set_1/*.txt",
+    "tsiligirides_2": "tsiligirides/set_2/*.txt",
+    "tsiligirides_3": "tsiligirides/set_3/*.txt",
+    "chao_64": "chao/set_64/*.txt",
+    "chao_66": "chao/set_66/*.txt",
+    "oplib_gen1": "oplib/instances/gen1/*.oplib",
+    "oplib_gen2": "oplib/instances/gen2/*.oplib",
+    "oplib_gen3": "oplib/instances/gen3/*.oplib",
+}
+"""Set name (as in ``best_known.csv``) -> glob of its instance files in the folder."""
+
+
+@dataclass(frozen=True)
+class BestKnown:
+    """One row of ``best_known.csv``."""
+
+    set: str
+    instance_file: str
+    n_nodes: int
+    budget: float
+    best_known: float
+    proven_optimal: bool
+    source: str
+
+
+@dataclass(frozen=True)
+class VerifiedRoute:
+    """One row of ``verified_routes.csv``: a route attaining ``best_known``.
+
+    ``route`` holds the file's node numbers: 1-based file order for the classic sets, the
+    node ids for OPLib (depot repeated at the end).
+    """
+
+    instance_file: str
+    score: float
+    length: float
+    route: tuple[int, ...]
+
+    def indices(self, instance: OPInstance) -> list[int]:
+        """The route as instance indices."""
+        if instance.node_ids is not None:
+            index = {i: k for k, i in enumerate(instance.node_ids)}
+            return [index[i] for i in self.route]
+        return [i - 1 for i in self.route]
+
+
+def benchmark_dir() -> Path | None:
+    """The benchmark folder, or None when it is absent."""
+    env = os.environ.get("EACE_BENCHMARKS")
+    if env:
+        p = Path(env)
+    else:
+        p = Path(__file__).resolve().parents[2].parent / "shared" / "benchmarks" / "op"
+    return p if p.is_dir() else None
+
+
+def benchmark_set(root: Path, path: Path) -> str | None:
+    """The set name of an instance file under ``root``, or None."""
+    rel = Path(path).resolve().relative_to(Path(root).resolve())
+    for name, pattern in BENCHMARK_SETS.items():
+        if rel.match(pattern):
+            return name
+    return None
+
+
+def iter_benchmark_files(root: Path, sets: Iterable[str] | None = None) -> Iterator[Path]:
+    """Instance files of the given sets (all sets by default), sorted within each set."""
+    names = list(BENCHMARK_SETS) if sets is None else list(sets)
+    for name in names:
+        if name not in BENCHMARK_SETS:
+            raise KeyError(f"unknown benchmark set {name!r}; known: {', '.join(BENCHMARK_SETS)}")
+        yield from sorted(Path(root).glob(BENCHMARK_SETS[name]))
+
+
+def _rows(path: Path) -> list[tuple[int, dict[str, str]]]:
+    if not path.is_file():
+        raise InstanceFormatError("no such file", path=str(path))
+    with path.open(newline="", encoding="utf-8") as fh:
+        return [(i + 2, row) for i, row in enumerate(csv.DictReader(fh))]
+
+
+def load_best_known(root: Path) -> dict[str, BestKnown]:
+    """``best_known.csv`` keyed by ``instance_file`` (path relative to ``root``)."""
+    path = Path(root) / "best_known.csv"
+    out: dict[str, BestKnown] = {}
+    for line, row in _rows(path):
+        try:
+            out[row["instance_file"]] = BestKnown(
+                set=row["set"],
+                instance_file=row["instance_file"],
+                n_nodes=int(row["n_nodes"]),
+                budget=float(row["budget"]),
+                best_known=float(row["best_known"]),
+                proven_optimal=row["proven_optimal"].strip().lower() == "true",
+                source=row["source"],
+            )
+        except (KeyError, ValueError, AttributeError) as exc:
+            raise InstanceFormatError(f"bad row: {exc}", path=str(path), line=line) from None
+    return out
+
+
+def load_verified_routes(root: Path) -> dict[str, VerifiedRoute]:
+    """``verified_routes.csv`` keyed by ``instance_file``."""
+    path = Path(root) / "verified_routes.csv"
+    out: dict[str, VerifiedRoute] = {}
+    for line, row in _rows(path):
+        try:
+            out[row["instance_file"]] = VerifiedRoute(
+                instance_file=row["instance_file"],
+                score=float(row["score"]),
+                length=float(row["length"]),
+                route=tuple(int(x) for x in row["route"].split("-")),
+            )
+        except (KeyError, ValueError, AttributeError) as exc:
+            raise InstanceFormatError(f"bad row: {exc}", path=str(path), line=line) from None
+    return out

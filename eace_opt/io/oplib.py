@@ -1,0 +1,419 @@
+"""OPLib instances (TSPLIB-like ``.oplib`` files, Kobeaga et al.) and EA4OP ``.sol`` files.
+
+An OPLib instance is a closed tour from the depot whose score counts. Header lines are
+``KEY : value`` (split on the first ``:``; unknown keys are kept in ``metadata['header']``
+and otherwise ignored). Sections: ``NODE_COORD_SECTION``, ``EDGE_WEIGHT_SECTION``,
+``DISPLAY_DATA_SECTION`` (drawing coordinates only), ``NODE_SCORE_SECTION``,
+``DEPOT_SECTION``, ``EOF``. Distances are TSPLIB integers (see :mod:`eace_opt.io.tsplib`).
+Instance nodes keep the file order (coordinate order; ids ``1..n`` for explicit matrices)
+and the file ids are kept in ``node_ids``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from eace_opt.errors import InstanceFormatError, InvalidInstanceError
+from eace_opt.instance import OPInstance
+from eace_opt.io.common import (
+    PathLike,
+    format_number,
+    parse_float,
+    parse_int,
+    read_lines,
+    write_text,
+)
+from eace_opt.io.tsplib import (
+    COORD_TYPES,
+    EXPLICIT_FORMATS,
+    coord_distances,
+    expected_weight_count,
+    matrix_from_weights,
+)
+
+__all__ = ["read_oplib", "read_oplib_solution", "write_oplib"]
+
+SECTIONS = (
+    "NODE_COORD_SECTION",
+    "EDGE_WEIGHT_SECTION",
+    "DISPLAY_DATA_SECTION",
+    "NODE_SCORE_SECTION",
+    "DEPOT_SECTION",
+    "NODE_SEQUENCE_SECTION",
+)
+
+
+@dataclass
+class _Parsed:
+    """Raw content of a TSPLIB-like file: header values (with lines) and section rows."""
+
+    header: dict[str, tuple[str, int]] = field(default_factory=dict)
+    sections: dict[str, tuple[int, list[tuple[int, list[str]]]]] = field(default_factory=dict)
+    last_line: int = 0
+
+
+def _parse(path: PathLike) -> _Parsed:
+    lines = read_lines(path)
+    out = _Parsed(last_line=len(lines))
+    current: list[tuple[int, list[str]]] | None = None
+    for i, raw in enumerate(lines, start=1):
+        s = raw.strip()
+        if not s:
+            continue
+        token = s.split()[0].rstrip(":").upper()
+        if token == "EOF":
+            break
+        if token in SECTIONS and (s.upper() == token or s.split(":", 1)[-1].strip() == ""):
+            if token in out.sections:
+                raise InstanceFormatError(f"{token} appears twice", path=str(path), line=i)
+            current = []
+            out.sections[token] = (i, current)
+            continue
+        if current is not None and _is_number(token):
+            current.append((i, s.split()))
+            continue
+        if ":" not in s:
+            raise InstanceFormatError(
+                f"expected 'KEY : value' or a section name, got {s[:40]!r}",
+                path=str(path),
+                line=i,
+            )
+        key, value = s.split(":", 1)
+        key = key.strip().upper()
+        if key in out.header:
+            raise InstanceFormatError(f"{key} appears twice", path=str(path), line=i)
+        out.header[key] = (value.strip(), i)
+        current = None
+    return out
+
+
+def _is_number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def _require(p: _Parsed, key: str, path: PathLike) -> tuple[str, int]:
+    if key not in p.header:
+        raise InstanceFormatError(f"missing {key}", path=str(path))
+    return p.header[key]
+
+
+def _section(p: _Parsed, name: str, path: PathLike) -> tuple[int, list[tuple[int, list[str]]]]:
+    if name not in p.sections:
+        raise InstanceFormatError(f"missing {name}", path=str(path))
+    return p.sections[name]
+
+
+def _node_rows(
+    p: _Parsed, name: str, path: PathLike, n: int, width: int, what: tuple[str, ...]
+) -> tuple[list[int], np.ndarray, list[int]]:
+    """Rows ``id v1 .. v{width}`` of a section: ids, values (n, width) and line numbers."""
+    start_line, rows = _section(p, name, path)
+    dim_line = p.header["DIMENSION"][1]
+    if len(rows) != n:
+        at = rows[n][0] if len(rows) > n else (rows[-1][0] if rows else start_line)
+        raise InstanceFormatError(
+            f"DIMENSION is {n} (line {dim_line}) but {name} has {len(rows)} rows",
+            path=str(path),
+            line=at,
+        )
+    ids: list[int] = []
+    values = np.empty((n, width))
+    lines: list[int] = []
+    seen: dict[int, int] = {}
+    for k, (line, fields) in enumerate(rows):
+        if len(fields) != width + 1:
+            raise InstanceFormatError(
+                f"{name} row must be 'id {' '.join(what)}' ({width + 1} fields), got {len(fields)}",
+                path=str(path),
+                line=line,
+            )
+        node = parse_int(fields[0], path=path, line=line, what="node id")
+        if node in seen:
+            raise InstanceFormatError(
+                f"duplicate node id {node} in {name} (first on line {seen[node]})",
+                path=str(path),
+                line=line,
+            )
+        seen[node] = line
+        ids.append(node)
+        lines.append(line)
+        for c in range(width):
+            values[k, c] = parse_float(fields[c + 1], path=path, line=line, what=what[c])
+    return ids, values, lines
+
+
+def read_oplib(path: PathLike, *, name: str | None = None) -> OPInstance:
+    """Read an OPLib instance (closed tour from the depot); errors name file and line."""
+    p = _parse(path)
+    dim_text, dim_line = _require(p, "DIMENSION", path)
+    n = parse_int(dim_text, path=path, line=dim_line, what="DIMENSION")
+    if n < 1:
+        raise InstanceFormatError(f"DIMENSION: {n} must be >= 1", path=str(path), line=dim_line)
+    cost_text, cost_line = _require(p, "COST_LIMIT", path)
+    budget = parse_float(cost_text, path=path, line=cost_line, what="COST_LIMIT")
+    if budget < 0:
+        raise InstanceFormatError(
+            f"COST_LIMIT: {cost_text} is negative", path=str(path), line=cost_line
+        )
+    ewt_text, ewt_line = _require(p, "EDGE_WEIGHT_TYPE", path)
+    ewt = ewt_text.upper()
+    coords: np.ndarray | None = None
+    if ewt in COORD_TYPES:
+        ids, coords, _ = _node_rows(p, "NODE_COORD_SECTION", path, n, 2, ("x", "y"))
+        dist = coord_distances(coords, ewt)
+        ewf = None
+    elif ewt == "EXPLICIT":
+        ewf, dist = _explicit(p, path, n)
+        ids = list(range(1, n + 1))
+        if "NODE_COORD_SECTION" in p.sections:
+            node_ids, coords, _ = _node_rows(p, "NODE_COORD_SECTION", path, n, 2, ("x", "y"))
+            ids = _check_explicit_ids(node_ids, n, "NODE_COORD_SECTION", p, path)
+    else:
+        raise InstanceFormatError(
+            f"EDGE_WEIGHT_TYPE: unsupported value {ewt_text!r} "
+            f"(supported: {', '.join((*COORD_TYPES, 'EXPLICIT'))})",
+            path=str(path),
+            line=ewt_line,
+        )
+    if coords is None and "DISPLAY_DATA_SECTION" in p.sections:
+        disp_ids, disp, _ = _node_rows(p, "DISPLAY_DATA_SECTION", path, n, 2, ("x", "y"))
+        order = np.argsort(np.asarray(disp_ids))
+        _check_explicit_ids(disp_ids, n, "DISPLAY_DATA_SECTION", p, path)
+        coords = disp[order]
+    index = {node: k for k, node in enumerate(ids)}
+    rewards = _scores(p, path, n, index)
+    depot = _depot(p, path, index)
+    if np.any(np.diag(dist) != 0):
+        dist = dist.copy()
+        np.fill_diagonal(dist, 0.0)
+    header = {k: v for k, (v, _) in p.header.items()}
+    metadata: dict[str, Any] = {
+        "format": "oplib",
+        "distance": ewt,
+        "edge_weight_type": ewt,
+        "tsplib_name": header.get("NAME", ""),
+        "header": header,
+    }
+    if ewf is not None:
+        metadata["edge_weight_format"] = ewf
+    try:
+        return OPInstance(
+            rewards=rewards,
+            dist=dist,
+            start=depot,
+            end=depot,
+            budget=budget,
+            name=name or Path(path).stem,
+            coords=coords,
+            node_ids=tuple(ids),
+            metadata=metadata,
+        )
+    except InvalidInstanceError as exc:
+        raise InstanceFormatError(str(exc), path=str(path)) from exc
+
+
+def _check_explicit_ids(
+    ids: list[int], n: int, section: str, p: _Parsed, path: PathLike
+) -> list[int]:
+    if sorted(ids) != list(range(1, n + 1)):
+        bad = sorted(set(ids) - set(range(1, n + 1)))
+        line = p.sections[section][0]
+        raise InstanceFormatError(
+            f"{section}: node ids must be 1..{n} for an explicit matrix, found {bad[:3]}",
+            path=str(path),
+            line=line,
+        )
+    return ids
+
+
+def _explicit(p: _Parsed, path: PathLike, n: int) -> tuple[str, np.ndarray]:
+    fmt_text, fmt_line = _require(p, "EDGE_WEIGHT_FORMAT", path)
+    fmt = fmt_text.upper()
+    if fmt not in EXPLICIT_FORMATS:
+        raise InstanceFormatError(
+            f"EDGE_WEIGHT_FORMAT: unsupported value {fmt_text!r} "
+            f"(supported: {', '.join(EXPLICIT_FORMATS)})",
+            path=str(path),
+            line=fmt_line,
+        )
+    start_line, rows = _section(p, "EDGE_WEIGHT_SECTION", path)
+    values: list[float] = []
+    for line, fields in rows:
+        for tok in fields:
+            w = parse_float(tok, path=path, line=line, what="edge weight")
+            if w < 0:
+                raise InstanceFormatError(
+                    f"edge weight: {tok} is negative", path=str(path), line=line
+                )
+            values.append(w)
+    need = expected_weight_count(n, fmt)
+    if len(values) != need:
+        raise InstanceFormatError(
+            f"EDGE_WEIGHT_SECTION has {len(values)} numbers; {fmt} with DIMENSION {n} needs {need}",
+            path=str(path),
+            line=rows[-1][0] if rows else start_line,
+        )
+    return fmt, matrix_from_weights(np.asarray(values), n, fmt)
+
+
+def _scores(p: _Parsed, path: PathLike, n: int, index: dict[int, int]) -> np.ndarray:
+    start_line, rows = _section(p, "NODE_SCORE_SECTION", path)
+    rewards = np.full(n, np.nan)
+    first: dict[int, int] = {}
+    for line, fields in rows:
+        if len(fields) != 2:
+            raise InstanceFormatError(
+                f"NODE_SCORE_SECTION row must be 'id score' (2 fields), got {len(fields)}",
+                path=str(path),
+                line=line,
+            )
+        node = parse_int(fields[0], path=path, line=line, what="node id")
+        if node not in index:
+            raise InstanceFormatError(
+                f"NODE_SCORE_SECTION: unknown node id {node}", path=str(path), line=line
+            )
+        if node in first:
+            raise InstanceFormatError(
+                f"duplicate node id {node} in NODE_SCORE_SECTION (first on line {first[node]})",
+                path=str(path),
+                line=line,
+            )
+        first[node] = line
+        try:
+            score = float(fields[1])
+        except ValueError:
+            raise InstanceFormatError(
+                f"score: {fields[1]!r} is not a number", path=str(path), line=line
+            ) from None
+        if not np.isfinite(score) or score < 0:
+            raise InstanceFormatError(
+                f"score: {fields[1]} of node {node} must be a finite number >= 0",
+                path=str(path),
+                line=line,
+            )
+        rewards[index[node]] = score
+    missing = [node for node, k in index.items() if np.isnan(rewards[k])]
+    if missing:
+        raise InstanceFormatError(
+            f"DIMENSION is {n} but NODE_SCORE_SECTION has no score for node(s) {missing[:5]}",
+            path=str(path),
+            line=rows[-1][0] if rows else start_line,
+        )
+    return rewards
+
+
+def _depot(p: _Parsed, path: PathLike, index: dict[int, int]) -> int:
+    start_line, rows = _section(p, "DEPOT_SECTION", path)
+    depots: list[int] = []
+    for line, fields in rows:
+        for tok in fields:
+            node = parse_int(tok, path=path, line=line, what="depot")
+            if node == -1:
+                break
+            if node not in index:
+                raise InstanceFormatError(
+                    f"DEPOT_SECTION: unknown node id {node}", path=str(path), line=line
+                )
+            depots.append(node)
+    if len(depots) != 1:
+        raise InstanceFormatError(
+            f"DEPOT_SECTION must list exactly one depot, found {len(depots)}",
+            path=str(path),
+            line=start_line,
+        )
+    return index[depots[0]]
+
+
+def read_oplib_solution(path: PathLike) -> dict[str, Any]:
+    """Read an EA4OP ``.sol`` file as a solution dict with ``route_ids`` (depot repeated).
+
+    The file lists the cycle from the depot without repeating it; the returned route closes
+    it. Header values (``ROUTE_SCORE``, ``ROUTE_COST``, ...) are kept under ``header``.
+    """
+    p = _parse(path)
+    _, rows = _section(p, "NODE_SEQUENCE_SECTION", path)
+    ids: list[int] = []
+    for line, fields in rows:
+        for tok in fields:
+            node = parse_int(tok, path=path, line=line, what="node id")
+            if node == -1:
+                break
+            ids.append(node)
+    if not ids:
+        raise InstanceFormatError("NODE_SEQUENCE_SECTION is empty", path=str(path))
+    header = {k: v for k, (v, _) in p.header.items()}
+    return {"instance": header.get("NAME", ""), "route_ids": [*ids, ids[0]], "header": header}
+
+
+def write_oplib(
+    instance: OPInstance, path: PathLike, *, force: bool = False, comment: str = ""
+) -> Path:
+    """Write a closed-tour instance as an OPLib file.
+
+    Coordinates are written with the instance's TSPLIB ``edge_weight_type`` when its distance
+    matrix is exactly what that type computes; otherwise the integer matrix is written
+    ``EXPLICIT`` / ``FULL_MATRIX``. Node ids are the instance's integer ``node_ids`` or
+    ``1..n``. Raises :class:`InvalidInstanceError` for open paths and non-integer distances.
+    """
+    if not instance.is_tour:
+        raise InvalidInstanceError(
+            "OPLib holds closed tours (start = end); use the classic format or JSON",
+            field="end",
+        )
+    n = instance.num_nodes
+    ids = instance.node_ids
+    if ids is None or not all(isinstance(i, int | np.integer) and int(i) > 0 for i in ids):
+        ids = tuple(range(1, n + 1))
+    ids = tuple(int(i) for i in ids)
+    ewt = str(instance.metadata.get("edge_weight_type", "EUC_2D")).upper()
+    coords = instance.coords
+    use_coords = (
+        coords is not None
+        and coords.shape[1] == 2
+        and ewt in COORD_TYPES
+        and np.array_equal(coord_distances(coords, ewt), instance.dist)
+    )
+    if not use_coords and not np.array_equal(np.round(instance.dist), instance.dist):
+        raise InvalidInstanceError(
+            "OPLib needs integer distances (TSPLIB rounding); use JSON instead", field="dist"
+        )
+    explicit_ids = ids == tuple(range(1, n + 1))
+    if not use_coords and not explicit_ids:
+        ids = tuple(range(1, n + 1))
+    lines = [
+        f"NAME : {instance.name}",
+        *([f"COMMENT : {comment}"] if comment else []),
+        "TYPE : OP",
+        f"DIMENSION : {n}",
+        f"COST_LIMIT : {format_number(instance.budget)}",
+    ]
+    if use_coords:
+        assert coords is not None
+        lines.append(f"EDGE_WEIGHT_TYPE : {ewt}")
+        lines.append("NODE_COORD_SECTION")
+        lines += [
+            f"{i} {format_number(x)} {format_number(y)}"
+            for i, (x, y) in zip(ids, coords, strict=True)
+        ]
+    else:
+        lines += ["EDGE_WEIGHT_TYPE : EXPLICIT", "EDGE_WEIGHT_FORMAT : FULL_MATRIX"]
+        lines.append("EDGE_WEIGHT_SECTION")
+        lines += [" ".join(format_number(w) for w in row) for row in instance.dist]
+        if coords is not None and coords.shape[1] == 2:
+            lines.append("DISPLAY_DATA_SECTION")
+            lines += [
+                f"{i} {format_number(x)} {format_number(y)}"
+                for i, (x, y) in zip(ids, coords, strict=True)
+            ]
+    lines.append("NODE_SCORE_SECTION")
+    lines += [f"{i} {format_number(r)}" for i, r in zip(ids, instance.rewards, strict=True)]
+    lines += ["DEPOT_SECTION", str(ids[instance.start]), "-1", "EOF"]
+    return write_text(path, "\n".join(lines) + "\n", force=force)

@@ -1,0 +1,140 @@
+"""Solution files: a :class:`~eace_opt.result.Result` as JSON, plus EA4OP ``.sol`` reading.
+
+A solution file is ``Result.to_dict()`` with ``"format": "eace-solution"``, ``"version": 1``,
+the instance name and, for instances with external node ids (OPLib), ``route_ids``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from eace_opt.errors import InstanceFormatError
+from eace_opt.instance import OPInstance
+from eace_opt.io.common import PathLike, write_text
+from eace_opt.io.json_format import dumps_by_key, load_json
+from eace_opt.result import Result, Status
+
+__all__ = [
+    "SOLUTION_FORMAT",
+    "read_solution",
+    "result_from_dict",
+    "route_from_ids",
+    "solution_to_dict",
+    "write_solution",
+]
+
+SOLUTION_FORMAT = "eace-solution"
+
+
+def solution_to_dict(result: Result, instance: OPInstance | None = None) -> dict[str, Any]:
+    """The solution file object of ``result`` (with ``instance`` name and ``route_ids``)."""
+    out: dict[str, Any] = {"format": SOLUTION_FORMAT, "version": 1}
+    if instance is not None:
+        out["instance"] = instance.name
+    out.update(result.to_dict())
+    if instance is not None and instance.node_ids is not None and instance.roadmap is None:
+        out["route_ids"] = [_plain(instance.node_ids[i]) for i in result.route]
+    return out
+
+
+def _plain(v: Hashable) -> Any:
+    return v.item() if hasattr(v, "item") else v
+
+
+def write_solution(
+    result: Result,
+    path: PathLike,
+    *,
+    force: bool = False,
+    instance: OPInstance | None = None,
+) -> Path:
+    """Write ``result`` as a solution JSON file; refuses to overwrite unless ``force``."""
+    return write_text(path, dumps_by_key(solution_to_dict(result, instance)), force=force)
+
+
+def read_solution(path: PathLike) -> dict[str, Any]:
+    """Read a solution file: eace JSON, or an EA4OP ``.sol`` file (``route_ids`` only).
+
+    The dict has at least ``route`` (node indices) or ``route_ids`` (external ids).
+    """
+    if Path(path).suffix.lower() == ".sol":
+        from eace_opt.io.oplib import read_oplib_solution
+
+        return read_oplib_solution(path)
+    data = load_json(path)
+    if isinstance(data, list):
+        data = {"route": data}
+    if not isinstance(data, Mapping):
+        raise InstanceFormatError("expected a JSON object with a 'route'", path=str(path))
+    if "route" not in data and "route_ids" not in data and "uav_walk" not in data:
+        raise InstanceFormatError("field 'route': missing", path=str(path))
+    for key in ("route", "route_ids"):
+        if key in data and not isinstance(data[key], list):
+            raise InstanceFormatError(f"field '{key}': must be a list", path=str(path))
+    if "route" in data and not all(
+        isinstance(i, int) and not isinstance(i, bool) for i in data["route"]
+    ):
+        raise InstanceFormatError("field 'route': must hold integer indices", path=str(path))
+    return dict(data)
+
+
+def route_from_ids(
+    instance: OPInstance, ids: Sequence[Hashable], *, path: PathLike | None = None
+) -> list[int]:
+    """Instance indices of a route given by external node ids (``node_ids``, else 1-based)."""
+    if instance.node_ids is not None:
+        index = {i: k for k, i in enumerate(instance.node_ids)}
+        index.update({str(i): k for k, i in enumerate(instance.node_ids) if str(i) not in index})
+    else:
+        index = {k + 1: k for k in range(instance.num_nodes)}
+    try:
+        return [index[i] for i in ids]
+    except KeyError as exc:
+        raise InstanceFormatError(
+            f"field 'route_ids': unknown node id {exc.args[0]!r}",
+            path=None if path is None else str(path),
+        ) from None
+
+
+def result_from_dict(
+    data: Mapping[str, Any], instance: OPInstance, *, path: PathLike | None = None
+) -> Result | list[int]:
+    """The :class:`Result` a solution dict claims, or the bare route when it claims nothing.
+
+    A dict with only ``route`` / ``route_ids`` gives the route (to validate on its own); one
+    with ``objective`` gives a Result whose claimed objective, length and bound the
+    validator checks too.
+    """
+    where = None if path is None else str(path)
+    if "route" in data:
+        route = [int(i) for i in data["route"]]
+    else:
+        route = route_from_ids(instance, data["route_ids"], path=path)
+    if "objective" not in data:
+        return route
+    try:
+        status = Status(data.get("status", "feasible"))
+    except ValueError:
+        raise InstanceFormatError(
+            f"field 'status': unknown status {data.get('status')!r}", path=where
+        ) from None
+    for key in ("objective", "length", "bound", "runtime_s"):
+        v = data.get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)):
+            raise InstanceFormatError(f"field '{key}': {v!r} is not a number", path=where)
+    walk = data.get("walk")
+    return Result(
+        route=tuple(route),
+        objective=float(data["objective"]),
+        status=status,
+        solver=str(data.get("solver", "?")),
+        runtime_s=float(data.get("runtime_s") or 0.0),
+        bound=data.get("bound"),
+        length=float(data["length"])
+        if data.get("length") is not None
+        else instance.route_length(route),
+        walk=None if walk is None else tuple(walk),
+        stats=dict(data.get("stats") or {}),
+    )

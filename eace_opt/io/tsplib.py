@@ -1,0 +1,98 @@
+"""TSPLIB distance functions (integer distances exactly as TSPLIB 95 defines them).
+
+``EUC_2D`` rounds to the nearest integer (half up), ``CEIL_2D`` rounds up, ``ATT`` is the
+pseudo-Euclidean distance rounded up, ``GEO`` the geographic distance of coordinates written
+as ``DDD.MM`` (degrees.minutes), with the constants of the TSPLIB reference code.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "COORD_TYPES",
+    "EXPLICIT_FORMATS",
+    "coord_distances",
+    "expected_weight_count",
+    "matrix_from_weights",
+]
+
+COORD_TYPES = ("EUC_2D", "CEIL_2D", "ATT", "GEO")
+"""Coordinate-based ``EDGE_WEIGHT_TYPE`` values this toolkit computes."""
+
+EXPLICIT_FORMATS = ("FULL_MATRIX", "LOWER_DIAG_ROW", "UPPER_ROW", "LOWER_ROW", "UPPER_DIAG_ROW")
+"""``EDGE_WEIGHT_FORMAT`` values accepted for ``EDGE_WEIGHT_TYPE: EXPLICIT``."""
+
+_GEO_PI = 3.141592
+_GEO_RRR = 6378.388
+
+
+def _euclid(coords: np.ndarray) -> np.ndarray:
+    diff = coords[:, None, :2] - coords[None, :, :2]
+    return np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+
+
+def _geo_radians(x: np.ndarray) -> np.ndarray:
+    deg = np.trunc(x)
+    minutes = x - deg
+    return _GEO_PI * (deg + 5.0 * minutes / 3.0) / 180.0
+
+
+def coord_distances(coords: np.ndarray, edge_weight_type: str) -> np.ndarray:
+    """Integer TSPLIB distance matrix (as floats) of ``coords`` for ``edge_weight_type``."""
+    pts = np.asarray(coords, dtype=float)
+    kind = edge_weight_type.upper()
+    if kind == "EUC_2D":
+        d = np.floor(_euclid(pts) + 0.5)
+    elif kind == "CEIL_2D":
+        d = np.ceil(_euclid(pts))
+    elif kind == "ATT":
+        diff = pts[:, None, :2] - pts[None, :, :2]
+        r = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff) / 10.0)
+        t = np.floor(r + 0.5)
+        d = np.where(t < r, t + 1.0, t)
+    elif kind == "GEO":
+        lat = _geo_radians(pts[:, 0])
+        lon = _geo_radians(pts[:, 1])
+        q1 = np.cos(lon[:, None] - lon[None, :])
+        q2 = np.cos(lat[:, None] - lat[None, :])
+        q3 = np.cos(lat[:, None] + lat[None, :])
+        arg = np.clip(0.5 * ((1.0 + q1) * q2 - (1.0 - q1) * q3), -1.0, 1.0)
+        d = np.floor(_GEO_RRR * np.arccos(arg) + 1.0)
+    else:
+        raise ValueError(f"unsupported EDGE_WEIGHT_TYPE {edge_weight_type!r}")
+    np.fill_diagonal(d, 0.0)
+    return d
+
+
+def expected_weight_count(n: int, fmt: str) -> int:
+    """How many numbers an ``EDGE_WEIGHT_SECTION`` of format ``fmt`` holds for ``n`` nodes."""
+    return {
+        "FULL_MATRIX": n * n,
+        "LOWER_DIAG_ROW": n * (n + 1) // 2,
+        "UPPER_DIAG_ROW": n * (n + 1) // 2,
+        "LOWER_ROW": n * (n - 1) // 2,
+        "UPPER_ROW": n * (n - 1) // 2,
+    }[fmt]
+
+
+def matrix_from_weights(weights: np.ndarray, n: int, fmt: str) -> np.ndarray:
+    """The ``n × n`` matrix of an explicit weight list (its length must already be checked)."""
+    w = np.asarray(weights, dtype=float)
+    if fmt == "FULL_MATRIX":
+        return w.reshape(n, n).copy()
+    d = np.zeros((n, n))
+    if fmt == "LOWER_DIAG_ROW":
+        rows, cols = np.tril_indices(n)
+    elif fmt == "LOWER_ROW":
+        rows, cols = np.tril_indices(n, -1)
+    elif fmt == "UPPER_DIAG_ROW":
+        rows, cols = np.triu_indices(n)
+    elif fmt == "UPPER_ROW":
+        rows, cols = np.triu_indices(n, 1)
+    else:
+        raise ValueError(f"unsupported EDGE_WEIGHT_FORMAT {fmt!r}")
+    # TSPLIB rows run in row-major order for both triangles, which these index orders match.
+    d[rows, cols] = w
+    d[cols, rows] = w
+    return d
