@@ -1,0 +1,208 @@
+"""``eace solve INSTANCE...``: solve instance files with a registered solver.
+
+Every instance is read (format detected) before any is solved, so a bad file fails fast.
+``--format json`` prints one JSON object per instance per line; the default prints a rich
+table. ``--output DIR`` writes ``DIR/<instance name>.solution.json`` per instance and never
+overwrites an existing file without ``--force``. Coupled UAV/UGV instances are solved with
+:func:`eace_opt.solvers.coupled.solve_coupled` (``--coupling``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from rich.table import Table
+
+from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
+from eace_opt.cli._common import console, parse_assignments
+from eace_opt.instance import OPInstance
+from eace_opt.io import read_instance, solution_to_dict, write_solution
+from eace_opt.io.common import write_text
+from eace_opt.result import Result, Status
+from eace_opt.solvers.registry import SolverInfo, available_solvers, solve
+
+__all__ = ["add_parser", "result_line", "run"]
+
+COUPLINGS = ("utility", "joint", "exhaustive")
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``eace solve``."""
+    p = subparsers.add_parser(
+        "solve",
+        help="solve instance files",
+        description="Solve OP (classic, OPLib, JSON) or coupled UAV/UGV instance files.",
+    )
+    p.add_argument("instances", nargs="+", metavar="INSTANCE", help="instance files")
+    p.add_argument(
+        "--solver", default=None, help="registered solver (see 'eace solvers'; default grasp)"
+    )
+    p.add_argument("--time-limit", type=float, default=None, metavar="S", help="seconds")
+    p.add_argument("--seed", type=int, default=None, metavar="N", help="random seed")
+    p.add_argument("--backend", default=None, help="MILP backend of exact solvers")
+    p.add_argument(
+        "--coupling", choices=COUPLINGS, default="utility", help="coupled instances only"
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="extra solver option, repeatable (e.g. --set iterations=200)",
+    )
+    p.add_argument("--output", type=Path, default=None, metavar="DIR", help="solution folder")
+    p.add_argument("--format", choices=("table", "json"), default="table", help="stdout format")
+    p.add_argument("--force", action="store_true", help="overwrite existing solution files")
+    p.set_defaults(func=run)
+
+
+def _solver(name: str | None) -> SolverInfo:
+    solvers = available_solvers()
+    if name is None:
+        name = "grasp" if "grasp" in solvers else "greedy"
+    if name not in solvers:
+        raise CLIError(f"--solver: unknown solver {name!r}; known: {', '.join(solvers)}")
+    return solvers[name]
+
+
+def _options(args: argparse.Namespace, info: SolverInfo, coupled: bool) -> dict[str, Any]:
+    options = parse_assignments(args.set)
+    if args.backend is not None:
+        options["backend"] = args.backend
+    if not coupled:
+        unknown = [k for k in options if k not in info.options]
+        if unknown:
+            known = ", ".join(info.options) or "none"
+            raise CLIError(
+                f"solver {info.name!r} has no option {unknown[0]!r} (its options: {known})"
+            )
+    return options
+
+
+def result_line(instance: OPInstance, result: Result, path: str) -> dict[str, Any]:
+    """The JSON-lines record of one solved OP instance."""
+    line: dict[str, Any] = {
+        "instance": instance.name,
+        "file": path,
+        "solver": result.solver,
+        "status": result.status.value,
+        "objective": result.objective,
+        "bound": result.bound,
+        "gap": result.gap,
+        "runtime_s": result.runtime_s,
+        "length": result.length,
+        "budget": instance.budget,
+        "route": list(result.route),
+    }
+    sol = solution_to_dict(result, instance)
+    if "route_ids" in sol:
+        line["route_ids"] = sol["route_ids"]
+    if result.walk is not None:
+        line["walk"] = sol["walk"]
+    if "message" in result.stats and result.status in (Status.INFEASIBLE, Status.ERROR):
+        line["message"] = str(result.stats["message"])
+    return line
+
+
+def run(args: argparse.Namespace) -> int:
+    """Solve every instance; exit 1 when a solver reported an error, else 0."""
+    from eace_opt.coupled_instance import CoupledInstance
+
+    info = _solver(args.solver)
+    instances = [(str(p), read_instance(p)) for p in args.instances]
+    targets = _output_paths(args, [inst.name for _, inst in instances])
+    records: list[dict[str, Any]] = []
+    failed = False
+    for k, (path, inst) in enumerate(instances):
+        coupled = isinstance(inst, CoupledInstance)
+        options = _options(args, info, coupled)
+        if coupled:
+            from eace_opt.solvers.coupled import solve_coupled
+
+            cres = solve_coupled(
+                inst,
+                coupling=args.coupling,
+                solver=info.name,
+                time_limit=args.time_limit,
+                seed=args.seed,
+                **options,
+            )
+            record = {"instance": inst.name, "file": path, **cres.to_dict()}
+            failed |= cres.status is Status.ERROR
+            if targets:
+                write_text(targets[k], json.dumps(record, indent=1) + "\n", force=args.force)
+            _emit(args, record, cres.summary())
+        else:
+            res = solve(inst, info.name, time_limit=args.time_limit, seed=args.seed, **options)
+            record = result_line(inst, res, path)
+            failed |= res.status is Status.ERROR
+            if targets:
+                write_solution(res, targets[k], force=args.force, instance=inst)
+            records.append(record)
+            if args.format == "json":
+                print(json.dumps(record), flush=True)
+    if args.format == "table" and records:
+        _print_table(records)
+    return EXIT_FAILED if failed else EXIT_OK
+
+
+def _emit(args: argparse.Namespace, record: dict[str, Any], summary: str) -> None:
+    if args.format == "json":
+        print(json.dumps(record, default=str), flush=True)
+    else:
+        print(f"{record['instance']} ({record['file']})\n{summary}\n", flush=True)
+
+
+def _output_paths(args: argparse.Namespace, names: list[str]) -> list[Path]:
+    """One solution path per instance; checks clashes and existing files before solving."""
+    if args.output is None:
+        return []
+    paths = [args.output / f"{name}.solution.json" for name in names]
+    seen: set[Path] = set()
+    for p in paths:
+        if p in seen:
+            raise CLIError(f"--output: two instances are named {p.stem!r}; solve them separately")
+        seen.add(p)
+        if p.exists() and not args.force:
+            raise CLIError(f"{p}: file exists (use --force to overwrite)")
+    return paths
+
+
+def _fmt(x: float | None, spec: str = "g") -> str:
+    return "-" if x is None else format(x, spec)
+
+
+def _print_table(records: list[dict[str, Any]]) -> None:
+    table = Table(show_edge=False, header_style="bold")
+    for col, justify in (
+        ("instance", "left"),
+        ("solver", "left"),
+        ("status", "left"),
+        ("objective", "right"),
+        ("bound", "right"),
+        ("gap %", "right"),
+        ("length / budget", "right"),
+        ("time s", "right"),
+    ):
+        table.add_column(col, justify=justify, no_wrap=col == "instance")
+    for r in records:
+        gap = None if r["gap"] is None else 100 * r["gap"]
+        table.add_row(
+            r["instance"],
+            r["solver"],
+            r["status"],
+            _fmt(r["objective"]),
+            _fmt(r["bound"]),
+            _fmt(gap, ".2f"),
+            f"{r['length']:.6g} / {r['budget']:g}",
+            f"{r['runtime_s']:.3f}",
+        )
+    out = console()
+    out.print(table)
+    for r in records:
+        ids = r.get("route_ids", r.get("walk", r["route"]))
+        out.print(f"{r['instance']}: route {' '.join(map(str, ids)) or '(none)'}", soft_wrap=True)
+        if "message" in r:
+            out.print(f"{r['instance']}: {r['message']}", soft_wrap=True)
