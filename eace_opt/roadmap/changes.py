@@ -1,0 +1,70 @@
+"""Where the map changed since the last roadmap update, queried by axis-aligned boxes.
+
+The roadmap re-validates only nodes and edges near voxels that became occupied, and retries
+missing connections only near voxels that became free. A changed-voxel mask is reduced to
+coarse blocks and turned into a 3-D summed-area table, so "is any changed voxel within
+``reach`` of this point?" costs eight lookups per point, for all points at once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["ChangeIndex"]
+
+
+class ChangeIndex:
+    """Conservative box queries on a boolean voxel mask.
+
+    Parameters
+    ----------
+    mask
+        ``(nx, ny, nz)`` bool, True where a voxel changed.
+    corner
+        World coordinates of the minimum corner of voxel (0, 0, 0).
+    resolution
+        Voxel edge (m).
+    block
+        Voxels per coarse block edge; a block counts as changed if any voxel in it did.
+    """
+
+    def __init__(
+        self, mask: np.ndarray, corner: np.ndarray, resolution: float, block: int = 5
+    ) -> None:
+        m = np.asarray(mask, dtype=bool)
+        self.any = bool(m.any())
+        self._corner = np.asarray(corner, dtype=float)
+        self._cell = float(resolution) * block
+        pad = [(0, (-s) % block) for s in m.shape]
+        m = np.pad(m, pad)
+        shape = tuple(s // block for s in m.shape)
+        coarse = m.reshape(shape[0], block, shape[1], block, shape[2], block).any(axis=(1, 3, 5))
+        self._shape = np.array(shape)
+        sat = np.zeros(tuple(s + 1 for s in shape), dtype=np.int64)
+        sat[1:, 1:, 1:] = coarse.astype(np.int64).cumsum(0).cumsum(1).cumsum(2)
+        self._sat = sat
+
+    def near(self, points: np.ndarray, reach_m: float | np.ndarray) -> np.ndarray:
+        """``(N,)`` bool: some changed voxel may lie in the box ``points ± reach_m``."""
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        if not self.any or len(p) == 0:
+            return np.zeros(len(p), dtype=bool)
+        reach = np.broadcast_to(np.asarray(reach_m, dtype=float), (3,))
+        lo = np.floor((p - reach - self._corner) / self._cell).astype(int)
+        hi = np.floor((p + reach - self._corner) / self._cell).astype(int)
+        lo = np.clip(lo, 0, self._shape - 1)
+        hi = np.clip(hi, 0, self._shape - 1) + 1
+        s = self._sat
+        x0, y0, z0 = lo.T
+        x1, y1, z1 = hi.T
+        total = (
+            s[x1, y1, z1]
+            - s[x0, y1, z1]
+            - s[x1, y0, z1]
+            - s[x1, y1, z0]
+            + s[x0, y0, z1]
+            + s[x0, y1, z0]
+            + s[x1, y0, z0]
+            - s[x0, y0, z0]
+        )
+        return total > 0
