@@ -1,0 +1,230 @@
+"""What the coupled solvers return: both robots' walks, the collect pair and recounted figures.
+
+A :class:`CoupledResult` describes one exploration tour (paper §III-C): the UAV walk
+σ_uav on the UAV layer from v'_rel to v'_col, the UGV walk σ_ugv on the UGV layer from
+v_rel to v_col, and the collect pair ``(v_col, v'_col)``. In the fallback of Algorithm 2
+the UAV stays on the UGV (``uav_walk == ()``, ``collect is None``) and the UGV walk is a
+free repositioning move. Always build results with :meth:`CoupledResult.from_walks`, which
+recounts rewards, lengths and times from the instance.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from eace_opt.result import Status, _jsonable
+
+if TYPE_CHECKING:
+    from eace_opt.coupled_instance import CoupledInstance
+
+__all__ = ["COUPLINGS", "CoupledResult", "walk_reward"]
+
+COUPLINGS = ("utility", "joint", "exhaustive")
+"""How the collect pair is chosen: Algorithm 2's utility, the joint MILP, or every candidate."""
+
+
+def walk_reward(graph: Any, walk: Sequence[Hashable]) -> float:
+    """Reward of the distinct rewarded nodes a walk passes (each node counts once)."""
+    nodes = graph.nodes
+    return float(sum(float(nodes[u].get("reward", 0.0)) for u in set(walk)))
+
+
+@dataclass(frozen=True)
+class CoupledResult:
+    """A coupled solver's answer for one :class:`~eace_opt.coupled_instance.CoupledInstance`.
+
+    ``uav_walk`` lists air node ids (``()`` when the UAV stays on the UGV), ``ugv_walk`` ground
+    node ids (at least the release node); both follow their layer's edges. ``collect`` is
+    ``(ground, air)`` or None on fallback. Rewards count each distinct node once per layer;
+    ``objective = uav_reward + ugv_reward``. Times are lengths divided by the average speeds.
+    ``bound`` is an upper bound on the coupled optimum when the solver proves one (joint,
+    exhaustive), else None.
+    """
+
+    uav_walk: tuple[Hashable, ...]
+    ugv_walk: tuple[Hashable, ...]
+    collect: tuple[Hashable, Hashable] | None
+    fallback: bool
+    uav_reward: float
+    ugv_reward: float
+    objective: float
+    uav_length_m: float
+    ugv_length_m: float
+    uav_time_s: float
+    ugv_time_s: float
+    status: Status
+    coupling: str
+    solver: str
+    runtime_s: float
+    bound: float | None = None
+    stats: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "uav_walk", tuple(self.uav_walk))
+        object.__setattr__(self, "ugv_walk", tuple(self.ugv_walk))
+        if self.collect is not None:
+            object.__setattr__(self, "collect", (self.collect[0], self.collect[1]))
+        object.__setattr__(self, "status", Status(self.status))
+        for name in (
+            "uav_reward",
+            "ugv_reward",
+            "objective",
+            "uav_length_m",
+            "ugv_length_m",
+            "uav_time_s",
+            "ugv_time_s",
+            "runtime_s",
+        ):
+            object.__setattr__(self, name, float(getattr(self, name)))
+        if self.bound is not None:
+            object.__setattr__(self, "bound", float(self.bound))
+        object.__setattr__(self, "stats", dict(self.stats))
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_walks(
+        cls,
+        instance: CoupledInstance,
+        uav_walk: Sequence[Hashable],
+        ugv_walk: Sequence[Hashable],
+        *,
+        collect: tuple[Hashable, Hashable] | None,
+        status: Status,
+        coupling: str,
+        solver: str,
+        runtime_s: float,
+        bound: float | None = None,
+        stats: Mapping[str, Any] | None = None,
+    ) -> CoupledResult:
+        """Build a result from two walks, recounting rewards, lengths and times.
+
+        ``collect is None`` marks the fallback; the UAV walk must then be empty. Raises
+        ``KeyError`` when a walk step is not an edge of its layer (a solver bug).
+        """
+        uav_walk = tuple(uav_walk)
+        ugv_walk = tuple(ugv_walk)
+        fallback = collect is None
+        uav_len = instance.path_length("uav", uav_walk)
+        ugv_len = instance.path_length("ugv", ugv_walk)
+        uav_rew = walk_reward(instance.uav_graph, uav_walk)
+        ugv_rew = walk_reward(instance.ugv_graph, ugv_walk)
+        objective = uav_rew + ugv_rew
+        if bound is not None and bound < objective:
+            bound = objective
+        return cls(
+            uav_walk=uav_walk,
+            ugv_walk=ugv_walk,
+            collect=collect,
+            fallback=fallback,
+            uav_reward=uav_rew,
+            ugv_reward=ugv_rew,
+            objective=objective,
+            uav_length_m=uav_len,
+            ugv_length_m=ugv_len,
+            uav_time_s=_time(uav_len, instance.v_uav),
+            ugv_time_s=_time(ugv_len, instance.v_ugv),
+            status=status,
+            coupling=coupling,
+            solver=solver,
+            runtime_s=runtime_s,
+            bound=bound,
+            stats=dict(stats or {}),
+        )
+
+    # ------------------------------------------------------------------ views
+    @property
+    def gap(self) -> float | None:
+        """Relative gap between ``bound`` and ``objective``; None without a bound."""
+        from eace_opt.result import relative_gap
+
+        return relative_gap(self.objective, self.bound)
+
+    @property
+    def tour_time_s(self) -> float:
+        """Duration of the tour: the slower robot's travel time (charging excluded)."""
+        return max(self.uav_time_s, self.ugv_time_s)
+
+    def summary(self) -> str:
+        """A few human-readable lines describing the result."""
+        collect = (
+            "-" if self.collect is None else f"ground {self.collect[0]!r} / air {self.collect[1]!r}"
+        )
+        lines = [
+            f"coupling  {self.coupling} ({self.solver})",
+            f"status    {self.status}{'  [fallback]' if self.fallback else ''}",
+            f"objective {self.objective:g}  (uav {self.uav_reward:g} + ugv {self.ugv_reward:g})",
+            f"bound     {'-' if self.bound is None else f'{self.bound:g}'}",
+            f"collect   {collect}",
+            f"uav       {self.uav_length_m:.6g} m, {self.uav_time_s:.4g} s, "
+            f"walk {' '.join(map(str, self.uav_walk)) or '(stays on the UGV)'}",
+            f"ugv       {self.ugv_length_m:.6g} m, {self.ugv_time_s:.4g} s, "
+            f"walk {' '.join(map(str, self.ugv_walk))}",
+            f"runtime   {self.runtime_s:.3f} s",
+        ]
+        if "message" in self.stats:
+            lines.append(f"message   {self.stats['message']}")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict (the body of a coupled solution file)."""
+        return {
+            "kind": "coupled",
+            "coupling": self.coupling,
+            "solver": self.solver,
+            "status": self.status.value,
+            "fallback": self.fallback,
+            "objective": self.objective,
+            "bound": self.bound,
+            "uav_reward": self.uav_reward,
+            "ugv_reward": self.ugv_reward,
+            "uav_length_m": self.uav_length_m,
+            "ugv_length_m": self.ugv_length_m,
+            "uav_time_s": self.uav_time_s,
+            "ugv_time_s": self.ugv_time_s,
+            "runtime_s": self.runtime_s,
+            "collect": None
+            if self.collect is None
+            else {"ground": _jsonable(self.collect[0]), "air": _jsonable(self.collect[1])},
+            "uav_walk": [_jsonable(u) for u in self.uav_walk],
+            "ugv_walk": [_jsonable(u) for u in self.ugv_walk],
+            "stats": {k: _jsonable(v) for k, v in self.stats.items()},
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> CoupledResult:
+        """Inverse of :meth:`to_dict`; ``KeyError``/``ValueError`` name a missing or bad field."""
+        try:
+            collect_d = d["collect"]
+            collect = None if collect_d is None else (collect_d["ground"], collect_d["air"])
+            return cls(
+                uav_walk=tuple(d["uav_walk"]),
+                ugv_walk=tuple(d["ugv_walk"]),
+                collect=collect,
+                fallback=bool(d.get("fallback", collect is None)),
+                uav_reward=d["uav_reward"],
+                ugv_reward=d["ugv_reward"],
+                objective=d["objective"],
+                uav_length_m=d["uav_length_m"],
+                ugv_length_m=d["ugv_length_m"],
+                uav_time_s=d["uav_time_s"],
+                ugv_time_s=d["ugv_time_s"],
+                status=Status(d["status"]),
+                coupling=str(d.get("coupling", "utility")),
+                solver=str(d.get("solver", "")),
+                runtime_s=d.get("runtime_s", 0.0),
+                bound=d.get("bound"),
+                stats=dict(d.get("stats") or {}),
+            )
+        except KeyError as exc:
+            raise KeyError(f"coupled solution is missing field {exc.args[0]!r}") from None
+
+
+def _time(length_m: float, speed_mps: float) -> float:
+    if length_m == 0.0:
+        return 0.0
+    return length_m / speed_mps if speed_mps > 0 else float("inf")

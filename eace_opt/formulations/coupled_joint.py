@@ -1,0 +1,222 @@
+"""The joint coupled MILP: choose the collect pair and both robots' paths in one model.
+
+Two directed path models (one per layer, on the metric closure of the layer's useful nodes)
+share binaries ``z_c`` over the feasible collect candidates, ``Σ_c z_c = 1``. On layer ℓ
+with start node 0 and budget B_ℓ:
+
+- arcs ``x_ij`` (i -> j), visit variables ``y_k`` for the other model nodes;
+- ``out(0) = 1``; for every other node ``k``: ``in(k) = y_k`` and
+  ``out(k) = y_k - t_k(z)``, where ``t_k(z) = Σ_{c: end_ℓ(c) = k} z_c`` (the path ends at the
+  chosen candidate's node on that layer: the air node c on the UAV layer, π(c) on the UGV layer);
+- when a candidate ends at the start itself (a closed tour) a copy of the start is added
+  with ``in(copy) = Σ_{c: end_ℓ(c) = 0} z_c`` and no outgoing arcs;
+- ``Σ d_ij x_ij <= B_ℓ``; 2-cycle inequalities ``x_ij + x_ji <= y_i`` and ``<= y_j``;
+- subtours are excluded by GSECs ``x(δ⁻(S)) >= y_k`` (S ∌ 0, k ∈ S), added by a cut loop.
+
+Objective: ``Σ_ℓ (r_0^ℓ + Σ_k r_k^ℓ y_k)`` = S^uav + S^ugv collected. Nodes and arcs that no
+feasible path can use are dropped first: ``d(0, i) + d(i, j) + min_e d(j, e) > B`` with ``e``
+ranging over the layer's possible end nodes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from eace_opt.formulations.model import MILPModel, RowBuilder
+
+__all__ = ["JointLayer", "LayerData", "build_coupled_joint", "decode_layer_path", "gsec_rows"]
+
+
+@dataclass(frozen=True)
+class LayerData:
+    """One layer's closure for the joint model (pure data).
+
+    ``dist`` (q, q) distances between closure nodes, node 0 the start; ``rewards`` (q,);
+    ``budget``; ``ends[c]`` the closure node where the layer's path ends if candidate ``c``
+    is chosen (0 = back at the start, a closed tour).
+    """
+
+    name: str
+    dist: np.ndarray
+    rewards: np.ndarray
+    budget: float
+    ends: Sequence[int]
+
+
+@dataclass(frozen=True)
+class JointLayer:
+    """Index maps of one layer inside the joint model.
+
+    ``nodes[p]`` is the closure node of model node ``p`` (model node 0 the start; the last
+    one the start copy when ``has_copy``); arcs ``tails[a] -> heads[a]`` are variables
+    ``arc0 + a``; the visit variable of model node ``p`` (``1 <= p``, not the copy) is
+    ``y_var[p]`` (-1 elsewhere).
+    """
+
+    name: str
+    nodes: np.ndarray
+    tails: np.ndarray
+    heads: np.ndarray
+    arc0: int
+    y_var: np.ndarray
+    has_copy: bool
+    end_of: np.ndarray
+
+    @property
+    def num_nodes(self) -> int:
+        """Number of model nodes (copy included)."""
+        return int(self.nodes.size)
+
+    @property
+    def copy(self) -> int | None:
+        """Model index of the start copy, or None."""
+        return self.num_nodes - 1 if self.has_copy else None
+
+    @property
+    def arc_vars(self) -> np.ndarray:
+        """Variable indices of the arcs."""
+        return self.arc0 + np.arange(self.tails.size)
+
+
+def build_coupled_joint(
+    layers: Sequence[LayerData], num_candidates: int
+) -> tuple[MILPModel, list[JointLayer], np.ndarray]:
+    """The joint model, the per-layer index maps and the variable indices of ``z``."""
+    if num_candidates < 1:
+        raise ValueError("the joint model needs at least one feasible candidate")
+    prepared = [_prepare(layer) for layer in layers]
+    nv = 0
+    maps: list[JointLayer] = []
+    for layer, (nodes, tails, heads, has_copy, end_of) in zip(layers, prepared, strict=True):
+        arc0 = nv
+        nv += tails.size
+        y_var = np.full(nodes.size, -1, dtype=np.int64)
+        interior = np.arange(1, nodes.size - (1 if has_copy else 0))
+        y_var[interior] = nv + np.arange(interior.size)
+        nv += interior.size
+        maps.append(JointLayer(layer.name, nodes, tails, heads, arc0, y_var, has_copy, end_of))
+    z = nv + np.arange(num_candidates)
+    nv += num_candidates
+    rows = RowBuilder(nv)
+    c = np.zeros(nv)
+    offset = 0.0
+    names = [""] * nv
+    rows.add(z, 1.0, 1.0, 1.0)
+    for layer, jl in zip(layers, maps, strict=True):
+        dist = _model_dist(layer.dist, jl.nodes, jl.has_copy)
+        arcs = jl.arc_vars
+        q = jl.num_nodes
+        out_of = [arcs[jl.tails == p] for p in range(q)]
+        in_of = [arcs[jl.heads == p] for p in range(q)]
+        rows.add(out_of[0], 1.0, 1.0, 1.0)
+        for p in range(1, q):
+            ends_here = z[jl.end_of == p]
+            if jl.y_var[p] < 0:
+                rows.add(
+                    np.append(in_of[p], ends_here),
+                    [1.0] * in_of[p].size + [-1.0] * ends_here.size,
+                    0.0,
+                    0.0,
+                )
+                continue
+            y = jl.y_var[p]
+            rows.add(np.append(in_of[p], y), [1.0] * in_of[p].size + [-1.0], 0.0, 0.0)
+            cols = np.concatenate([out_of[p], [y], ends_here])
+            vals = [1.0] * out_of[p].size + [-1.0] + [1.0] * ends_here.size
+            rows.add(cols, vals, 0.0, 0.0)
+        rows.add(arcs, dist[jl.tails, jl.heads], -np.inf, layer.budget)
+        pair = {(int(i), int(j)): int(a) for i, j, a in zip(jl.tails, jl.heads, arcs, strict=True)}
+        for (i, j), a in pair.items():
+            if i < j and (j, i) in pair and jl.y_var[i] >= 0 and jl.y_var[j] >= 0:
+                b = pair[(j, i)]
+                rows.add([a, b, jl.y_var[i]], [1.0, 1.0, -1.0], -np.inf, 0.0)
+                rows.add([a, b, jl.y_var[j]], [1.0, 1.0, -1.0], -np.inf, 0.0)
+        rewards = np.asarray(layer.rewards, dtype=float)
+        offset += float(rewards[0])
+        for p in range(1, q):
+            if jl.y_var[p] >= 0:
+                c[jl.y_var[p]] = rewards[jl.nodes[p]]
+                names[jl.y_var[p]] = f"y_{jl.name}[{jl.nodes[p]}]"
+        for i, j, a in zip(jl.tails, jl.heads, arcs, strict=True):
+            names[a] = (
+                f"x_{jl.name}[{jl.nodes[i]},{'s*' if jl.has_copy and j == q - 1 else jl.nodes[j]}]"
+            )
+    for k, v in enumerate(z):
+        names[v] = f"z[{k}]"
+    model = MILPModel(
+        c,
+        rows.matrix(),
+        np.array(rows.lb),
+        np.array(rows.ub),
+        np.zeros(nv),
+        np.ones(nv),
+        np.ones(nv),
+        names,
+        offset,
+        {"formulation": "coupled-joint", "num_candidates": num_candidates},
+    )
+    return model, maps, z
+
+
+def gsec_rows(
+    jl: JointLayer, num_vars: int, cuts: Sequence[tuple[Sequence[int], int]]
+) -> tuple[sp.csr_array, np.ndarray, np.ndarray]:
+    """Rows ``x(δ⁻(S)) - y_k >= 0`` for cuts ``(S, k)`` given as model node sets of ``jl``."""
+    rows = RowBuilder(num_vars)
+    for s_nodes, k in cuts:
+        inside = np.zeros(jl.num_nodes, dtype=bool)
+        inside[np.asarray(list(s_nodes), dtype=int)] = True
+        entering = jl.arc_vars[~inside[jl.tails] & inside[jl.heads]]
+        rows.add(np.append(entering, jl.y_var[k]), [1.0] * entering.size + [-1.0], 0.0, np.inf)
+    return rows.matrix(), np.array(rows.lb), np.array(rows.ub)
+
+
+def decode_layer_path(jl: JointLayer, x: np.ndarray) -> list[int]:
+    """Closure nodes of the layer's path: follow chosen arcs from the start (cycles ignored).
+
+    A closed tour ends with closure node 0 again (the copy maps back to the start).
+    """
+    vals = np.asarray(x)[jl.arc_vars]
+    chosen = np.flatnonzero(vals > 0.5)
+    nxt = {int(jl.tails[a]): int(jl.heads[a]) for a in chosen}
+    path = [0]
+    while path[-1] in nxt and len(path) <= jl.num_nodes:
+        path.append(nxt[path[-1]])
+    return [int(jl.nodes[p]) for p in path]
+
+
+def _prepare(layer: LayerData) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool, np.ndarray]:
+    dist = np.asarray(layer.dist, dtype=float)
+    ends = np.asarray(layer.ends, dtype=int)
+    slack = layer.budget + max(1e-7, 1e-9 * abs(layer.budget))
+    g = dist[0]
+    end_set = np.unique(ends)
+    h = dist[:, end_set].min(axis=1)
+    keep = g + h <= slack
+    keep[0] = True
+    keep[end_set] = True
+    has_copy = bool(np.any(ends == 0))
+    nodes = np.flatnonzero(keep)
+    nodes = np.concatenate([[0], nodes[nodes != 0]])
+    model_of = {int(u): p for p, u in enumerate(nodes)}
+    full = nodes if not has_copy else np.append(nodes, 0)
+    m = full.size
+    md = _model_dist(dist, full, has_copy)
+    gm = md[0]
+    hm = np.array([0.0 if (has_copy and p == m - 1) else h[full[p]] for p in range(m)])
+    ii, jj = np.meshgrid(np.arange(m), np.arange(m), indexing="ij")
+    ok = (ii != jj) & (jj != 0)
+    if has_copy:
+        ok &= ii != m - 1
+    ok &= gm[ii] + md + hm[jj] <= slack
+    end_of = np.array([m - 1 if e == 0 else model_of[int(e)] for e in ends], dtype=int)
+    return full, ii[ok].ravel(), jj[ok].ravel(), has_copy, end_of
+
+
+def _model_dist(dist: np.ndarray, nodes: np.ndarray, has_copy: bool) -> np.ndarray:
+    """Distances between model nodes (the copy is the start: same row and column)."""
+    return np.asarray(dist, dtype=float)[np.ix_(nodes, nodes)]

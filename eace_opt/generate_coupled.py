@@ -1,0 +1,268 @@
+"""Seeded generator of coupled instances: a layered PRM-like roadmap with box obstacles.
+
+The scene is a square of side ``sqrt(n_air · area_per_node_m2)`` (constant node density, as a
+roadmap sampled with spacing in [d_min, d_max] grows with the explored area) with axis-aligned
+box obstacles: *walls* taller than the flight ceiling block both robots, *low blocks* below the
+flight floor block only the UGV. Construction:
+
+1. air nodes: rejection-sampled at flight heights [z_min, z_max], at least ``spacing_m`` apart
+   and outside the (inflated) obstacles; the first is the release air node above the centre;
+2. ground nodes: the projection (x, y, 0) of every air node that is not inside an obstacle
+   footprint (its rendezvous edge), then extra ground nodes until the UGV layer has
+   ``n_ground`` nodes;
+3. edges: each node to its ``k`` nearest neighbours within ``d_max_m`` when the segment misses
+   every obstacle (3-D test on the UAV layer, footprints on the UGV layer); length = Euclidean;
+4. rewards: each node except the release pair has a positive information gain with probability
+   ``reward_fraction``, an integer drawn uniformly in [1, 100].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+from scipy.spatial import cKDTree
+
+from eace_opt.coupled_instance import CoupledInstance
+from eace_opt.errors import InvalidInstanceError
+
+__all__ = ["Box", "generate_coupled", "segments_hit_boxes"]
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned obstacle ``[lo, hi]`` (metres)."""
+
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+
+
+def segments_hit_boxes(a: np.ndarray, b: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
+    """Whether each segment ``a[i] -> b[i]`` intersects any box (slab test), shape ``(m,)``."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    hit = np.zeros(a.shape[0], dtype=bool)
+    d = b - a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(d != 0, 1.0 / d, np.inf)
+    for box in boxes:
+        lo, hi = np.asarray(box.lo), np.asarray(box.hi)
+        t1 = (lo - a) * inv
+        t2 = (hi - a) * inv
+        parallel = d == 0
+        inside = (a >= lo) & (a <= hi)
+        t1 = np.where(parallel, np.where(inside, -np.inf, np.inf), t1)
+        t2 = np.where(parallel, np.where(inside, np.inf, -np.inf), t2)
+        tmin = np.minimum(t1, t2).max(axis=1)
+        tmax = np.maximum(t1, t2).min(axis=1)
+        hit |= (tmax >= np.maximum(tmin, 0.0)) & (tmin <= 1.0)
+    return hit
+
+
+def _inside(p: np.ndarray, boxes: Sequence[Box], margin: float) -> np.ndarray:
+    out = np.zeros(p.shape[0], dtype=bool)
+    for box in boxes:
+        lo = np.asarray(box.lo) - margin
+        hi = np.asarray(box.hi) + margin
+        out |= np.all((p >= lo) & (p <= hi), axis=1)
+    return out
+
+
+def _sample(
+    rng: np.random.Generator,
+    n: int,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    spacing: float,
+    boxes: Sequence[Box],
+    margin: float,
+    seed_points: np.ndarray,
+) -> np.ndarray:
+    """Rejection sampling: ``n`` new points ``spacing`` apart from each other and the seeds."""
+    pts = [p for p in seed_points]
+    new: list[np.ndarray] = []
+    tries = 0
+    while len(new) < n and tries < 200 * n + 1000:
+        batch = rng.uniform(lo, hi, size=(64, lo.size))
+        batch = batch[~_inside(batch, boxes, margin)]
+        for p in batch:
+            tries += 1
+            if pts and np.min(np.linalg.norm(np.asarray(pts) - p, axis=1)) < spacing:
+                continue
+            pts.append(p)
+            new.append(p)
+            if len(new) == n:
+                break
+    if len(new) < n:
+        raise InvalidInstanceError(
+            f"could place only {len(new)} of {n} nodes; lower spacing_m or raise area_per_node_m2",
+            field="spacing_m",
+        )
+    return np.asarray(new).reshape(-1, lo.size)
+
+
+def _knn_edges(
+    g: nx.Graph, pos: np.ndarray, ids: Sequence[int], k: int, d_max: float, boxes: Sequence[Box]
+) -> None:
+    if len(ids) < 2:
+        return
+    tree = cKDTree(pos)
+    dist, nb = tree.query(pos, k=min(k + 1, len(ids)), distance_upper_bound=d_max)
+    pairs = {
+        (min(i, int(j)), max(i, int(j)))
+        for i in range(len(ids))
+        for dj, j in zip(dist[i], nb[i], strict=True)
+        if np.isfinite(dj) and int(j) != i
+    }
+    if not pairs:
+        return
+    pa = np.array(sorted(pairs))
+    blocked = segments_hit_boxes(pos[pa[:, 0]], pos[pa[:, 1]], boxes)
+    for (i, j), bad in zip(pa, blocked, strict=True):
+        if not bad:
+            g.add_edge(ids[i], ids[j], length=float(np.linalg.norm(pos[i] - pos[j])))
+
+
+def generate_coupled(
+    n_air: int,
+    n_ground: int | None = None,
+    *,
+    seed: int = 0,
+    area_per_node_m2: float = 2.5,
+    reward_fraction: float = 0.2,
+    n_obstacles: int | None = None,
+    k: int = 8,
+    d_max_m: float = 3.0,
+    spacing_m: float = 0.9,
+    flight_z_m: tuple[float, float] = (1.0, 3.4),
+    max_flight_time_s: float = 120.0,
+    v_uav: float = 0.25,
+    v_ugv: float = 0.17,
+    lambda_: float = 0.001,
+    charge_time_s: float = 5.0,
+    name: str | None = None,
+) -> CoupledInstance:
+    """A seeded coupled instance with ``n_air`` air nodes and ``n_ground`` ground nodes.
+
+    ``n_ground`` defaults to ``n_air`` (the same size per layer). Robot parameters default to
+    the paper's Table I. Node ids: air nodes ``0..n_air-1``, ground nodes
+    ``n_air..n_air+n_ground-1``; the release pair is ``(n_air, 0)``.
+    """
+    if n_air < 1:
+        raise InvalidInstanceError(f"need at least one air node, got {n_air}", field="n_air")
+    n_ground = n_air if n_ground is None else n_ground
+    if n_ground < 1:
+        raise InvalidInstanceError(
+            f"need at least one ground node, got {n_ground}", field="n_ground"
+        )
+    if not 0 <= reward_fraction <= 1:
+        raise InvalidInstanceError(f"{reward_fraction} is not in [0, 1]", field="reward_fraction")
+    rng = np.random.default_rng(seed)
+    side = float(np.sqrt(n_air * area_per_node_m2))
+    centre = np.array([side / 2, side / 2])
+    z_lo, z_hi = flight_z_m
+    n_obs = max(1, n_air // 25) if n_obstacles is None else n_obstacles
+    boxes = _obstacles(rng, n_obs, side, centre, z_lo, z_hi)
+    margin = 0.2
+    release_air = np.array([centre[0], centre[1], (z_lo + z_hi) / 2])
+    air = np.vstack(
+        [
+            release_air,
+            _sample(
+                rng,
+                n_air - 1,
+                np.array([0.0, 0.0, z_lo]),
+                np.array([side, side, z_hi]),
+                spacing_m,
+                boxes,
+                margin,
+                release_air[None, :],
+            ),
+        ]
+    )
+    proj_ok = ~_inside(np.c_[air[:, :2], np.zeros(n_air)], boxes, margin)
+    proj_ok[0] = True
+    proj_idx = np.flatnonzero(proj_ok)[:n_ground]
+    ground_xy = air[proj_idx, :2]
+    extra = n_ground - proj_idx.size
+    if extra > 0:
+        ground_pts = np.c_[ground_xy, np.zeros(proj_idx.size)]
+        more = _sample(
+            rng,
+            extra,
+            np.array([0.0, 0.0, 0.0]),
+            np.array([side, side, 0.0]),
+            spacing_m / 2,
+            boxes,
+            margin,
+            ground_pts,
+        )
+        ground_xy = np.vstack([ground_xy, more[:, :2]])
+    ground = np.c_[ground_xy, np.zeros(len(ground_xy))]
+    uav_g, ugv_g = nx.Graph(), nx.Graph()
+    air_ids = list(range(n_air))
+    ground_ids = list(range(n_air, n_air + n_ground))
+    air_rew = _rewards(rng, n_air, reward_fraction)
+    ground_rew = _rewards(rng, n_ground, reward_fraction)
+    for i, u in enumerate(air_ids):
+        uav_g.add_node(u, pos=air[i], reward=air_rew[i])
+    for i, u in enumerate(ground_ids):
+        ugv_g.add_node(u, pos=ground[i], reward=ground_rew[i])
+    _knn_edges(uav_g, air, air_ids, k, d_max_m, boxes)
+    flat = ground.copy()
+    flat[:, 2] = 0.05
+    _knn_edges(ugv_g, flat, ground_ids, k, d_max_m, boxes)
+    projection = {air_ids[int(a)]: ground_ids[i] for i, a in enumerate(proj_idx)}
+    return CoupledInstance(
+        uav_g,
+        ugv_g,
+        projection,
+        (ground_ids[0], air_ids[0]),
+        max_flight_time_s=max_flight_time_s,
+        v_uav=v_uav,
+        v_ugv=v_ugv,
+        lambda_=lambda_,
+        charge_time_s=charge_time_s,
+        name=name or f"coupled-n{n_air}-s{seed}",
+        metadata={
+            "generator": "eace_opt.generate_coupled",
+            "seed": seed,
+            "n_air": n_air,
+            "n_ground": n_ground,
+            "side_m": side,
+            "reward_fraction": reward_fraction,
+            "k": k,
+            "d_max_m": d_max_m,
+            "spacing_m": spacing_m,
+            "obstacles": [{"lo": list(b.lo), "hi": list(b.hi)} for b in boxes],
+        },
+    )
+
+
+def _rewards(rng: np.random.Generator, n: int, fraction: float) -> np.ndarray:
+    positive = rng.random(n) < fraction
+    values = rng.integers(1, 101, size=n).astype(float)
+    out = np.where(positive, values, 0.0)
+    out[0] = 0.0
+    return out
+
+
+def _obstacles(
+    rng: np.random.Generator, n: int, side: float, centre: np.ndarray, z_lo: float, z_hi: float
+) -> list[Box]:
+    """``n`` boxes 1-3 m wide, clear of a 2 m disc around the release point."""
+    boxes: list[Box] = []
+    tries = 0
+    while len(boxes) < n and tries < 100 * n:
+        tries += 1
+        w = rng.uniform(1.0, 3.0, size=2)
+        lo_xy = rng.uniform(0.0, max(side - w.max(), 0.0), size=2)
+        hi_xy = lo_xy + w
+        nearest = np.clip(centre, lo_xy, hi_xy)
+        if np.linalg.norm(nearest - centre) < 2.0:
+            continue
+        height = z_hi + 0.6 if rng.random() < 0.5 else max(z_lo - 0.3, 0.1)
+        boxes.append(Box((*map(float, lo_xy), 0.0), (*map(float, hi_xy), float(height))))
+    return boxes

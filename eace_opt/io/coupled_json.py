@@ -1,0 +1,275 @@
+"""The coupled instance JSON format (``"format": "eace-coupled"``, version 1).
+
+One file holds one :class:`~eace_opt.coupled_instance.CoupledInstance`; the layout is
+documented in ``docs/coupled-format.md``. Node ids are JSON integers or strings. Extra node
+attributes (e.g. ``best_yaw``) are kept. Readers name the offending field in every error;
+writers never overwrite a file unless ``force=True``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Hashable, Mapping
+from pathlib import Path
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from eace_opt.coupled_instance import CoupledInstance
+from eace_opt.errors import EaceError, InstanceFormatError, InvalidInstanceError
+
+__all__ = [
+    "FORMAT",
+    "VERSION",
+    "OutputExistsError",
+    "coupled_from_dict",
+    "coupled_to_dict",
+    "dumps_coupled",
+    "is_coupled_dict",
+    "read_coupled_json",
+    "write_coupled_json",
+]
+
+FORMAT = "eace-coupled"
+VERSION = 1
+PARAMS = ("max_flight_time_s", "v_uav", "v_ugv", "lambda_", "charge_time_s")
+
+
+class OutputExistsError(EaceError, FileExistsError):
+    """The output file exists and ``force`` was not given."""
+
+
+def is_coupled_dict(d: Any) -> bool:
+    """True when ``d`` is a parsed JSON object that declares the coupled format."""
+    return isinstance(d, dict) and d.get("format") == FORMAT
+
+
+def _json_value(x: Any) -> Any:
+    if isinstance(x, np.ndarray):
+        return [_json_value(v) for v in x.tolist()]
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, list | tuple):
+        return [_json_value(v) for v in x]
+    if isinstance(x, dict):
+        return {str(k): _json_value(v) for k, v in x.items()}
+    return x
+
+
+def _node_id(u: Hashable, where: str) -> int | str:
+    if isinstance(u, np.integer):
+        u = int(u)
+    if isinstance(u, bool) or not isinstance(u, int | str):
+        raise InvalidInstanceError(f"node id {u!r} is not an integer or a string", field=where)
+    return u
+
+
+def _layer_to_dict(g: nx.Graph, label: str) -> dict[str, Any]:
+    nodes = []
+    for u, d in g.nodes(data=True):
+        entry: dict[str, Any] = {"id": _node_id(u, f"{label}.nodes")}
+        pos = d.get("pos")
+        entry["pos"] = None if pos is None else [float(v) for v in np.asarray(pos).ravel()]
+        entry["reward"] = float(d.get("reward", 0.0))
+        for k, val in d.items():
+            if k not in ("pos", "reward"):
+                entry[k] = _json_value(val)
+        nodes.append(entry)
+    edges = [
+        [_node_id(u, f"{label}.edges"), _node_id(v, f"{label}.edges"), float(w)]
+        for u, v, w in g.edges(data="length")
+    ]
+    return {"nodes": nodes, "edges": edges}
+
+
+def coupled_to_dict(instance: CoupledInstance) -> dict[str, Any]:
+    """The JSON-ready dict of ``instance`` (candidates written explicitly)."""
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "name": instance.name,
+        "params": {p: float(getattr(instance, p)) for p in PARAMS},
+        "release": {
+            "ground": _node_id(instance.release[0], "release.ground"),
+            "air": _node_id(instance.release[1], "release.air"),
+        },
+        "candidates": [_node_id(a, "candidates") for a in instance.candidates or ()],
+        "uav": _layer_to_dict(instance.uav_graph, "uav"),
+        "ugv": _layer_to_dict(instance.ugv_graph, "ugv"),
+        "projection": [
+            [_node_id(a, "projection"), _node_id(g, "projection")]
+            for a, g in instance.projection.items()
+        ],
+        "metadata": _json_value(dict(instance.metadata)),
+    }
+
+
+class _Reader:
+    """Field access that turns every problem into an error naming the field."""
+
+    def __init__(self, path: str | None) -> None:
+        self.path = path
+
+    def fail(self, field: str, msg: str) -> InstanceFormatError:
+        return InstanceFormatError(f"{field}: {msg}", path=self.path)
+
+    def get(self, d: Mapping[str, Any], key: str, field: str, kind: type | tuple[type, ...]) -> Any:
+        if not isinstance(d, Mapping) or key not in d:
+            raise self.fail(field, "missing")
+        val = d[key]
+        if not isinstance(val, kind) or (isinstance(val, bool) and kind is not bool):
+            names = kind.__name__ if isinstance(kind, type) else "/".join(k.__name__ for k in kind)
+            raise self.fail(field, f"expected {names}, got {type(val).__name__}")
+        return val
+
+    def number(self, val: Any, field: str) -> float:
+        if isinstance(val, bool) or not isinstance(val, int | float) or not math.isfinite(val):
+            raise self.fail(field, f"expected a finite number, got {val!r}")
+        return float(val)
+
+    def node_id(self, val: Any, field: str) -> int | str:
+        if isinstance(val, bool) or not isinstance(val, int | str):
+            raise self.fail(field, f"expected an integer or string node id, got {val!r}")
+        return val
+
+    def layer(self, d: Mapping[str, Any], label: str) -> nx.Graph:
+        body = self.get(d, label, label, dict)
+        g = nx.Graph()
+        for i, node in enumerate(self.get(body, "nodes", f"{label}.nodes", list)):
+            where = f"{label}.nodes[{i}]"
+            if not isinstance(node, dict):
+                raise self.fail(where, "expected an object")
+            u = self.node_id(node.get("id"), f"{where}.id")
+            if u in g:
+                raise self.fail(f"{where}.id", f"duplicate node id {u!r}")
+            attrs = {k: v for k, v in node.items() if k not in ("id", "pos", "reward")}
+            pos = node.get("pos")
+            if pos is not None:
+                if not isinstance(pos, list) or len(pos) != 3:
+                    raise self.fail(f"{where}.pos", f"expected [x, y, z], got {pos!r}")
+                attrs["pos"] = np.array([self.number(p, f"{where}.pos") for p in pos])
+            attrs["reward"] = self.number(node.get("reward", 0.0), f"{where}.reward")
+            if attrs["reward"] < 0:
+                raise self.fail(f"{where}.reward", f"must be >= 0, got {attrs['reward']!r}")
+            g.add_node(u, **attrs)
+        for i, edge in enumerate(self.get(body, "edges", f"{label}.edges", list)):
+            where = f"{label}.edges[{i}]"
+            if not isinstance(edge, list) or len(edge) != 3:
+                raise self.fail(where, f"expected [u, v, length], got {edge!r}")
+            u = self.node_id(edge[0], f"{where}[0]")
+            v = self.node_id(edge[1], f"{where}[1]")
+            for end in (u, v):
+                if end not in g:
+                    raise self.fail(where, f"node {end!r} is not a {label} node")
+            w = self.number(edge[2], f"{where}[2]")
+            if w < 0:
+                raise self.fail(f"{where}[2]", f"length must be >= 0, got {w!r}")
+            g.add_edge(u, v, length=w)
+        return g
+
+
+def coupled_from_dict(d: Mapping[str, Any], path: str | Path | None = None) -> CoupledInstance:
+    """Build an instance from a parsed coupled JSON object; errors name the field."""
+    r = _Reader(None if path is None else str(path))
+    if not isinstance(d, Mapping):
+        raise r.fail("<root>", "expected a JSON object")
+    fmt = r.get(d, "format", "format", str)
+    if fmt != FORMAT:
+        raise r.fail("format", f"expected {FORMAT!r}, got {fmt!r}")
+    version = r.get(d, "version", "version", int)
+    if version != VERSION:
+        raise r.fail("version", f"unsupported version {version} (this reader knows {VERSION})")
+    params = r.get(d, "params", "params", dict) if "params" in d else {}
+    kwargs = {p: r.number(params[p], f"params.{p}") for p in PARAMS if p in params}
+    unknown = sorted(set(params) - set(PARAMS))
+    if unknown:
+        raise r.fail(f"params.{unknown[0]}", "unknown parameter")
+    rel = r.get(d, "release", "release", dict)
+    release = (
+        r.node_id(rel.get("ground"), "release.ground"),
+        r.node_id(rel.get("air"), "release.air"),
+    )
+    uav = r.layer(d, "uav")
+    ugv = r.layer(d, "ugv")
+    projection: dict[Hashable, Hashable] = {}
+    for i, pair in enumerate(r.get(d, "projection", "projection", list)):
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise r.fail(f"projection[{i}]", f"expected [air, ground], got {pair!r}")
+        a = r.node_id(pair[0], f"projection[{i}][0]")
+        if a in projection:
+            raise r.fail(f"projection[{i}][0]", f"air node {a!r} projected twice")
+        projection[a] = r.node_id(pair[1], f"projection[{i}][1]")
+    cand_raw = d.get("candidates")
+    candidates = None
+    if cand_raw is not None:
+        if not isinstance(cand_raw, list):
+            raise r.fail("candidates", "expected a list of air node ids or null")
+        candidates = tuple(r.node_id(a, f"candidates[{i}]") for i, a in enumerate(cand_raw))
+    name = d.get("name", "coupled")
+    if not isinstance(name, str):
+        raise r.fail("name", f"expected a string, got {name!r}")
+    metadata = d.get("metadata") or {}
+    if not isinstance(metadata, dict):
+        raise r.fail("metadata", "expected an object")
+    try:
+        return CoupledInstance(
+            uav,
+            ugv,
+            projection,
+            release,
+            candidates=candidates,
+            name=name,
+            metadata=metadata,
+            **kwargs,
+        )
+    except InvalidInstanceError as exc:
+        raise InstanceFormatError(str(exc), path=r.path) from exc
+
+
+def read_coupled_json(path: str | Path) -> CoupledInstance:
+    """Read a coupled instance file; :class:`InstanceFormatError` names file and field."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InstanceFormatError(f"cannot read: {exc.strerror or exc}", path=str(p)) from exc
+    try:
+        d = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InstanceFormatError(f"invalid JSON: {exc.msg}", path=str(p), line=exc.lineno) from exc
+    return coupled_from_dict(d, path=p)
+
+
+def write_coupled_json(instance: CoupledInstance, path: str | Path, *, force: bool = False) -> Path:
+    """Write ``instance``; refuses to overwrite an existing file unless ``force``."""
+    p = Path(path)
+    if p.exists() and not force:
+        raise OutputExistsError(f"{p} exists; pass force=True to overwrite")
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(dumps_coupled(coupled_to_dict(instance)), encoding="utf-8")
+    return p
+
+
+def dumps_coupled(d: Mapping[str, Any]) -> str:
+    """JSON text with one node, edge or projection pair per line (small, diff-friendly)."""
+
+    def one(x: Any) -> str:
+        return json.dumps(x, separators=(",", ":"))
+
+    def items(xs: list[Any], indent: str) -> str:
+        if not xs:
+            return "[]"
+        return "[\n" + ",\n".join(indent + "  " + one(x) for x in xs) + "\n" + indent + "]"
+
+    parts = []
+    for key, val in d.items():
+        if key in ("uav", "ugv"):
+            body = ",\n".join(f'    "{k}": {items(val[k], "    ")}' for k in ("nodes", "edges"))
+            parts.append(f'  "{key}": {{\n{body}\n  }}')
+        elif key == "projection":
+            parts.append(f'  "{key}": {items(val, "  ")}')
+        else:
+            parts.append(f"  {json.dumps(key)}: {one(val)}")
+    return "{\n" + ",\n".join(parts) + "\n}\n"

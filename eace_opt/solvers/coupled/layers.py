@@ -1,0 +1,173 @@
+"""Shortest paths and small OP closures on one roadmap layer.
+
+Algorithm 2 needs, per tour, one single-source Dijkstra per layer from the release node and
+then one OP per layer. Building the OP with :meth:`OPInstance.from_roadmap` would put every
+rewarded node of the layer in the closure; here the closure keeps only the rewarded nodes
+``k`` with ``d(s, k) + d(k, t) <= budget`` — the only ones any feasible route can visit — so
+the OP stays small on a large roadmap and its optimum is unchanged. Shortest paths run on a
+CSR copy of the layer with ``scipy.sparse.csgraph.dijkstra``; roadmap paths are rebuilt from
+the predecessor matrix only for the closure pairs a route uses.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+
+from eace_opt.instance import OPInstance, Roadmap
+
+__all__ = ["LayerGraph", "budget_slack"]
+
+LENGTH = "length"
+REWARD = "reward"
+
+
+def budget_slack(budget: float) -> float:
+    """``budget`` plus the OP tolerance (rel 1e-9, abs 1e-7), as in ``OPInstance.fits``."""
+    return budget + max(1e-7, 1e-9 * abs(budget))
+
+
+@dataclass(frozen=True, eq=False)
+class LayerGraph:
+    """One layer as arrays: node ids, their index, rewards, positions and a symmetric CSR."""
+
+    graph: nx.Graph
+    ids: tuple[Hashable, ...]
+    index: Mapping[Hashable, int]
+    rewards: np.ndarray
+    csr: sp.csr_array
+    node_rewards: Mapping[Hashable, float]
+
+    @classmethod
+    def from_graph(cls, graph: nx.Graph) -> LayerGraph:
+        """Convert a layer graph (node attr ``reward``, edge attr ``length``)."""
+        ids = tuple(graph.nodes)
+        index = {u: i for i, u in enumerate(ids)}
+        node_rewards = {u: float(d.get(REWARD, 0.0)) for u, d in graph.nodes(data=True)}
+        rewards = np.fromiter((node_rewards[u] for u in ids), dtype=float, count=len(ids))
+        m = graph.number_of_edges()
+        rows = np.empty(m, dtype=np.int64)
+        cols = np.empty(m, dtype=np.int64)
+        vals = np.empty(m, dtype=float)
+        k = 0
+        for u, v, w in graph.edges(data=LENGTH):
+            if u == v:
+                continue
+            rows[k], cols[k], vals[k] = index[u], index[v], float(w)
+            k += 1
+        n = len(ids)
+        r, c, x = rows[:k], cols[:k], vals[:k]
+        csr = sp.csr_array(
+            (np.concatenate([x, x]), (np.concatenate([r, c]), np.concatenate([c, r]))),
+            shape=(n, n),
+        )
+        csr.sum_duplicates()
+        return cls(graph, ids, index, rewards, csr, node_rewards)
+
+    @property
+    def num_nodes(self) -> int:
+        """Number of nodes of the layer."""
+        return len(self.ids)
+
+    def dijkstra(self, sources: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+        """Distances and predecessors, shape ``(len(sources), n)``, from node indices."""
+        if self.num_nodes == 0 or not len(sources):
+            return np.zeros((0, self.num_nodes)), np.zeros((0, self.num_nodes), dtype=np.int32)
+        d, p = dijkstra(
+            self.csr,
+            directed=False,
+            indices=np.asarray(sources, dtype=np.int64),
+            return_predecessors=True,
+        )
+        return np.atleast_2d(d), np.atleast_2d(p)
+
+    def path(self, pred_row: np.ndarray, source: int, target: int) -> tuple[Hashable, ...]:
+        """Node ids of the shortest path ``source -> target`` read from a predecessor row."""
+        out = [target]
+        while out[-1] != source:
+            prev = int(pred_row[out[-1]])
+            if prev < 0:
+                raise ValueError(f"{self.ids[target]!r} is not reachable from {self.ids[source]!r}")
+            out.append(prev)
+        return tuple(self.ids[i] for i in reversed(out))
+
+    def op_instance(
+        self,
+        start: int,
+        end: int,
+        budget: float,
+        *,
+        d_start: np.ndarray | None = None,
+        name: str = "layer",
+    ) -> OPInstance:
+        """The pruned closure OP ``start -> end`` within ``budget`` (node indices of the layer).
+
+        ``d_start`` (distances from ``start``) saves one Dijkstra when the caller has it. The
+        caller guarantees ``d(start, end) <= budget`` (else the instance is trivially infeasible).
+        """
+        if d_start is None:
+            d_start = self.dijkstra([start])[0][0]
+        d_end = d_start if end == start else self.dijkstra([end])[0][0]
+        reach = (self.rewards > 0) & (d_start + d_end <= budget_slack(budget))
+        reach[[start, end]] = False
+        closure = [start] if end == start else [start, end]
+        closure += np.flatnonzero(reach).tolist()
+        dist, pred = self.dijkstra(closure)
+        sub = dist[:, closure]
+        sub = np.minimum(sub, sub.T)
+        np.fill_diagonal(sub, 0.0)
+        ids = tuple(self.ids[i] for i in closure)
+        paths = _LazyPaths(self, closure, pred)
+        coords = _coords(self.graph, ids)
+        return OPInstance(
+            rewards=self.rewards[closure],
+            dist=sub,
+            start=0,
+            end=0 if end == start else 1,
+            budget=budget,
+            name=name,
+            coords=coords,
+            node_ids=ids,
+            roadmap=Roadmap(self.graph, ids, paths, self.node_rewards, LENGTH),
+            metadata={"format": "roadmap", "closure": "pruned"},
+        )
+
+
+class _LazyPaths(Mapping[tuple[int, int], tuple[Hashable, ...]]):
+    """``(i, j) -> roadmap path`` between closure nodes, rebuilt from predecessors on demand."""
+
+    def __init__(self, layer: LayerGraph, closure: Sequence[int], pred: np.ndarray) -> None:
+        self._layer = layer
+        self._closure = list(closure)
+        self._pred = pred
+        self._cache: dict[tuple[int, int], tuple[Hashable, ...]] = {}
+
+    def __getitem__(self, key: tuple[int, int]) -> tuple[Hashable, ...]:
+        i, j = int(key[0]), int(key[1])
+        if (i, j) not in self._cache:
+            n = len(self._closure)
+            if not (0 <= i < n and 0 <= j < n):
+                raise KeyError(key)
+            a, b = self._closure[i], self._closure[j]
+            self._cache[(i, j)] = self._layer.path(self._pred[i], a, b)
+        return self._cache[(i, j)]
+
+    def __iter__(self) -> Iterator[tuple[int, int]]:
+        n = len(self._closure)
+        return ((i, j) for i in range(n) for j in range(n))
+
+    def __len__(self) -> int:
+        return len(self._closure) ** 2
+
+
+def _coords(graph: nx.Graph, ids: Sequence[Hashable]) -> np.ndarray | None:
+    pos = [graph.nodes[u].get("pos") for u in ids]
+    if any(p is None for p in pos):
+        return None
+    arr = np.asarray(pos, dtype=float)
+    return arr if arr.ndim == 2 and arr.shape[1] in (2, 3) else None
