@@ -1,0 +1,108 @@
+"""``eace experiment``: the grid of environments × methods × seeds, tables and figure.
+
+Writes into ``--out`` one folder per mission (as ``eace explore`` does) plus ``runs.csv``,
+``table2.md/.csv`` (our method, shaped like the paper's Table II), ``table3.md/.csv`` (the
+three methods, Table III) and ``coverage.png`` (mean and ±1 sd band of explored % over
+mission time, one panel per environment). Exit code 1 when any invariant was violated.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
+from eace_opt.cli._common import console
+from eace_opt.cli.explore import config_from_args
+from eace_opt.exploration.config import METHODS
+
+__all__ = ["add_parser", "run"]
+
+
+def _int_list(text: str) -> list[int]:
+    try:
+        return [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated integers, got {text!r}"
+        ) from None
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``eace experiment``."""
+    p = subparsers.add_parser("experiment", help="run the paper's exploration experiments")
+    p.add_argument("--envs", type=_int_list, default=[1, 2, 3], help="e.g. 1,2,3")
+    p.add_argument("--methods", default="ours,terra,uav-only", help="comma-separated methods")
+    p.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 per (env, method)")
+    p.add_argument("--jobs", type=int, default=1, help="missions run in parallel")
+    p.add_argument("--solver", default="grasp", help="OP solver (registry name, or 'exact')")
+    p.add_argument("--coupling", choices=("utility", "joint", "exhaustive"), default="utility")
+    p.add_argument("--time-limit", type=float, default=None, help="seconds per planning call")
+    p.add_argument("--max-minutes", type=float, default=None, help="mission-time limit")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="solver option")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the grid with a progress bar, then print the two tables."""
+    from eace_opt.exploration.experiment import run_experiment
+
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    bad = [m for m in methods if m not in METHODS]
+    if bad:
+        raise CLIError(f"unknown method(s) {', '.join(bad)}; expected {', '.join(METHODS)}")
+    if any(e not in (1, 2, 3) for e in args.envs):
+        raise CLIError(f"--envs must list 1, 2 or 3, got {args.envs}")
+    if args.seeds < 1 or args.jobs < 1:
+        raise CLIError("--seeds and --jobs must be >= 1")
+    cfg = config_from_args(args)
+    overrides = {
+        "solver": cfg.solver,
+        "coupling": cfg.coupling,
+        "solver_time_limit": cfg.solver_time_limit,
+        "solver_options": dict(cfg.solver_options),
+        "mission": cfg.mission,
+    }
+    con = console()
+    total = len(args.envs) * len(methods) * args.seeds
+    with Progress(
+        TextColumn("[bold]missions"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[last]}"),
+        TimeElapsedColumn(),
+        console=con,
+    ) as bar:
+        task = bar.add_task("grid", total=total, last="")
+
+        def done(row: dict, k: int, n: int) -> None:
+            last = (
+                f"env {row['env']} {row['method']} seed {row['seed']}: "
+                f"{row['final_explored_pct']:.1f} % in {row['mission_min']:.1f} min, "
+                f"{row['wall_s']:.0f} s wall, {row['violations']} violations"
+            )
+            bar.update(task, completed=k, last=last)
+
+        res = run_experiment(
+            args.envs,
+            methods,
+            list(range(args.seeds)),
+            args.out,
+            jobs=args.jobs,
+            overrides=overrides,
+            on_done=done,
+        )
+    for key in ("table2_md", "table3_md"):
+        con.print(res.files[key].read_text())
+    violations = sum(int(r["violations"]) for r in res.runs)
+    con.print(
+        f"{len(res.runs)} missions in {res.wall_s / 60:.1f} min wall; "
+        f"max {max(r['wall_s'] for r in res.runs):.1f} s per mission; "
+        f"{violations} invariant violations"
+    )
+    for name, path in res.files.items():
+        con.print(f"  {name:10s} {path}")
+    return EXIT_OK if violations == 0 else EXIT_FAILED

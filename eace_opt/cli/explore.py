@@ -1,0 +1,138 @@
+"""``eace explore``: run one exploration mission and write its files.
+
+Writes into ``--out``: ``coverage.csv`` (coverage trace), ``tours.json`` (per-tour log with
+both routes, times, gains and invariant checks), ``topview.png`` (final map and tours) and,
+for our method, ``instances/tour-NNN.json`` (every tour's coupled instance, readable by
+``eace solve``). Exit code 1 when any invariant was violated.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
+from eace_opt.cli._common import console, parse_assignments
+from eace_opt.exploration.config import METHODS, MissionConfig
+
+__all__ = ["add_parser", "config_from_args", "run"]
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``eace explore``."""
+    p = subparsers.add_parser(
+        "explore", help="run one exploration mission (Algorithm 3 or a baseline)"
+    )
+    p.add_argument("--env", type=int, choices=(1, 2, 3), required=True, help="test world")
+    p.add_argument("--method", choices=METHODS, default="ours", help="planner")
+    p.add_argument("--seed", type=int, default=0, help="roadmap and solver seed")
+    p.add_argument("--solver", default="grasp", help="OP solver (registry name, or 'exact')")
+    p.add_argument(
+        "--coupling",
+        choices=("utility", "joint", "exhaustive"),
+        default="utility",
+        help="how our method couples the two OPs",
+    )
+    p.add_argument("--time-limit", type=float, default=None, help="seconds per planning call")
+    p.add_argument("--max-tours", type=int, default=None, help="stop after this many tours")
+    p.add_argument(
+        "--max-minutes", type=float, default=None, help="mission-time limit (default 30)"
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="solver option passed to every OP solve (repeatable)",
+    )
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--no-instances", action="store_true", help="do not save coupled instances")
+    p.set_defaults(func=run)
+
+
+def config_from_args(args: argparse.Namespace) -> MissionConfig:
+    """The mission configuration an ``explore``/``experiment`` command line asks for."""
+    from eace_opt.robots import MissionParams
+    from eace_opt.solvers.registry import available_solvers
+
+    if args.solver != "exact" and args.solver not in available_solvers():
+        raise CLIError(
+            f"unknown solver {args.solver!r}; available: {', '.join(available_solvers())}"
+        )
+    mission = MissionParams()
+    if getattr(args, "max_minutes", None) is not None:
+        if args.max_minutes <= 0:
+            raise CLIError("--max-minutes must be > 0")
+        mission = MissionParams(max_mission_time_s=60.0 * args.max_minutes)
+    kw = {}
+    if getattr(args, "max_tours", None) is not None:
+        kw["max_tours"] = args.max_tours
+    return MissionConfig(
+        method=getattr(args, "method", "ours"),
+        seed=getattr(args, "seed", 0),
+        solver=args.solver,
+        coupling=args.coupling,
+        solver_time_limit=args.time_limit,
+        solver_options=parse_assignments(args.set),
+        mission=mission,
+        **kw,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the mission with a live progress display, then write its files."""
+    from eace_opt.exploration.mission import Mission
+    from eace_opt.exploration.outputs import write_mission_outputs
+    from eace_opt.exploration.worlds import make_world
+
+    cfg = config_from_args(args)
+    con = console()
+    world = make_world(args.env)
+    out: Path = args.out
+    inst_dir = None if args.no_instances or cfg.method != "ours" else out / "instances"
+    limit_min = cfg.mission.max_mission_time_s / 60.0
+    with Progress(
+        TextColumn("[bold]{task.fields[label]}"),
+        BarColumn(),
+        TextColumn("{task.percentage:>5.1f} % explored"),
+        TextColumn("{task.fields[clocks]}"),
+        TimeElapsedColumn(),
+        console=con,
+        transient=False,
+    ) as bar:
+        task = bar.add_task("explore", total=100.0, label="scan", clocks="")
+
+        def on_tour(m: Mission, rec) -> None:
+            c = m.clocks
+            label = "initial scan" if rec is None else f"tour {rec.index + 1} ({rec.kind})"
+            clocks = (
+                f"mission {c.mission_s / 60:5.2f}/{limit_min:g} min · active {c.active_s:6.1f} s"
+                f" · charge {c.charge_s:5.1f} s · comp {c.comp_s:5.2f} s"
+            )
+            bar.update(task, completed=100.0 * m.explored, label=label, clocks=clocks)
+
+        mission = Mission(world, cfg, instance_dir=inst_dir, progress=on_tour)
+        result = mission.run()
+    files = write_mission_outputs(result, out, occ=mission.map, world=world)
+    m = result.metrics()
+
+    def fmt(x: float | None, unit: str) -> str:
+        return "—" if x is None else f"{x:.2f} {unit}"
+
+    con.print(
+        f"[bold]{world.name}[/] {cfg.method} seed {cfg.seed}: stop = {result.stop_reason}, "
+        f"{m.final_explored_pct:.1f} % explored, {result.n_tours} tours "
+        f"({result.n_flights} flights), mission {m.mission_min:.2f} min, wall {result.wall_s:.1f} s"
+    )
+    con.print(
+        f"t_exp^80 {fmt(m.t_exp80_min, 'min')} · t_exp^95 {fmt(m.t_exp95_min, 'min')} · "
+        f"t_comp^95 {fmt(m.t_comp95_s, 's')} · Exp@30 {m.exp_at_30_pct:.1f} %"
+    )
+    colour = "green" if result.violations == 0 else "red"
+    con.print(f"[{colour}]invariants: {result.checks} checks, {result.violations} violations[/]")
+    for name, path in files.items():
+        con.print(f"  {name:9s} {path}")
+    if inst_dir is not None:
+        con.print(f"  instances {inst_dir} ({sum(1 for t in result.tours if t.instance_file)})")
+    return EXIT_OK if result.violations == 0 else EXIT_FAILED

@@ -1,0 +1,91 @@
+"""Settings of one exploration mission: method, solver, robots, stop criteria, execution."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+from eace_opt.robots import MissionParams, UAVParams, UGVParams
+
+__all__ = ["METHODS", "MissionConfig"]
+
+METHODS = ("ours", "terra", "uav-only")
+"""Our coupled method (Algorithm 3), the TERRA adaptation and the UAV-only ablation."""
+
+
+@dataclass(frozen=True)
+class MissionConfig:
+    """Everything that decides a mission besides the world.
+
+    Parameters
+    ----------
+    method
+        ``"ours"``, ``"terra"`` or ``"uav-only"``.
+    seed
+        Seeds the roadmap sampling and every solver call (through one generator).
+    solver, coupling, solver_time_limit, solver_options
+        OP solver (registry name), coupling of Algorithm 2 (``utility``/``joint``/
+        ``exhaustive``), seconds per planning call (None: solver default) and extra options.
+    uav, ugv, mission
+        Table I parameters and the stop criterion (95 % or 30 min of mission time).
+    num_candidates
+        GetCandidates keeps the top-k air nodes by gain (with a projection, gain > 0).
+    sense_spacing_m
+        Distance between sensor readings along an edge.
+    initial_scan_yaws
+        Yaws of the initial 360° UAV scan at take-off (V⁰_mapped).
+    max_tours, max_idle_tours
+        Safety stops: a hard tour limit, and consecutive tours in which neither robot moved.
+    """
+
+    method: str = "ours"
+    seed: int = 0
+    solver: str = "grasp"
+    coupling: str = "utility"
+    solver_time_limit: float | None = None
+    solver_options: Mapping[str, Any] = field(default_factory=dict)
+    uav: UAVParams = field(default_factory=UAVParams)
+    ugv: UGVParams = field(default_factory=UGVParams)
+    mission: MissionParams = field(default_factory=MissionParams)
+    num_candidates: int = 30
+    sense_spacing_m: float = 0.5
+    initial_scan_yaws: int = 8
+    max_tours: int = 400
+    max_idle_tours: int = 3
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
+        if self.num_candidates < 1:
+            raise ValueError(f"num_candidates must be >= 1, got {self.num_candidates}")
+        if self.sense_spacing_m <= 0:
+            raise ValueError(f"sense_spacing_m must be > 0, got {self.sense_spacing_m}")
+        if self.initial_scan_yaws < 1:
+            raise ValueError(f"initial_scan_yaws must be >= 1, got {self.initial_scan_yaws}")
+        if self.max_tours < 1 or self.max_idle_tours < 1:
+            raise ValueError("max_tours and max_idle_tours must be >= 1")
+        object.__setattr__(self, "solver_options", dict(self.solver_options))
+
+    def replace(self, **changes: Any) -> MissionConfig:
+        """A copy with some fields changed."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (robot parameters flattened per robot)."""
+        return {
+            "method": self.method,
+            "seed": self.seed,
+            "solver": self.solver,
+            "coupling": self.coupling,
+            "solver_time_limit": self.solver_time_limit,
+            "solver_options": dict(self.solver_options),
+            "uav": asdict(self.uav),
+            "ugv": asdict(self.ugv),
+            "mission": asdict(self.mission),
+            "num_candidates": self.num_candidates,
+            "sense_spacing_m": self.sense_spacing_m,
+            "initial_scan_yaws": self.initial_scan_yaws,
+            "max_tours": self.max_tours,
+            "max_idle_tours": self.max_idle_tours,
+        }

@@ -1,0 +1,292 @@
+"""The paper's experiments: environments × methods × seeds, tables and the coverage figure.
+
+:func:`run_one` runs one mission and writes its folder (see
+:mod:`eace_opt.exploration.outputs`); :func:`run_experiment` runs a grid on a process pool and
+writes ``runs.csv`` (one row per mission), ``table2.{md,csv}`` (our method per environment,
+shaped like the paper's Table II), ``table3.{md,csv}`` (the three methods, Table III) and
+``coverage.png`` (explored % over mission time, mean and ±1 sd band, one panel per
+environment).
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from eace_opt.exploration.config import METHODS, MissionConfig
+from eace_opt.exploration.metrics import mean_sd, read_trace_csv, trace_on_grid
+
+__all__ = [
+    "ExperimentResult",
+    "coverage_curves",
+    "format_cell",
+    "run_experiment",
+    "run_one",
+    "table2_rows",
+    "table3_rows",
+]
+
+RUN_FIELDS = [
+    "env",
+    "method",
+    "seed",
+    "t_exp80_min",
+    "t_exp95_min",
+    "t_comp95_s",
+    "n_tours",
+    "n_flights",
+    "exp_at_30_pct",
+    "final_explored_pct",
+    "mission_min",
+    "checks",
+    "violations",
+    "stop_reason",
+    "wall_s",
+    "dir",
+]
+
+
+def run_dir(out: str | Path, env: int, method: str, seed: int) -> Path:
+    """Folder of one mission inside an experiment folder."""
+    return Path(out) / f"env{env}" / method / f"seed{seed}"
+
+
+def run_one(
+    env: int,
+    method: str,
+    seed: int,
+    out: str | Path,
+    overrides: Mapping[str, Any] | None = None,
+    *,
+    save_instances: bool = True,
+) -> dict[str, Any]:
+    """Run one mission and write its folder; returns the row of ``runs.csv``."""
+    from eace_opt.exploration.mission import Mission
+    from eace_opt.exploration.outputs import write_mission_outputs
+    from eace_opt.exploration.worlds import make_world
+
+    world = make_world(int(env))
+    cfg = MissionConfig(method=method, seed=int(seed), **dict(overrides or {}))
+    folder = run_dir(out, env, method, seed)
+    inst_dir = folder / "instances" if save_instances and method == "ours" else None
+    mission = Mission(world, cfg, instance_dir=inst_dir)
+    result = mission.run()
+    write_mission_outputs(result, folder, occ=mission.map, world=world)
+    m = result.metrics()
+    return {
+        "env": int(env),
+        "method": method,
+        "seed": int(seed),
+        "t_exp80_min": m.t_exp80_min,
+        "t_exp95_min": m.t_exp95_min,
+        "t_comp95_s": m.t_comp95_s,
+        "n_tours": m.n_tours,
+        "n_flights": result.n_flights,
+        "exp_at_30_pct": m.exp_at_30_pct,
+        "final_explored_pct": m.final_explored_pct,
+        "mission_min": m.mission_min,
+        "checks": result.checks,
+        "violations": result.violations,
+        "stop_reason": result.stop_reason,
+        "wall_s": result.wall_s,
+        "dir": str(folder.relative_to(Path(out))),
+    }
+
+
+def _run_task(args: tuple) -> dict[str, Any]:
+    return run_one(*args)
+
+
+@dataclass
+class ExperimentResult:
+    """Rows of every mission and the files written."""
+
+    runs: list[dict[str, Any]]
+    files: dict[str, Path] = field(default_factory=dict)
+    wall_s: float = 0.0
+
+
+def format_cell(values: Iterable[float | None], digits: int = 2, n_total: int | None = None) -> str:
+    """``mean ± sd`` of the values that exist; ``—`` when none; ``(k/n)`` when only some."""
+    vals = list(values)
+    mean, sd, k = mean_sd(vals)
+    if mean is None:
+        return "—"
+    cell = f"{mean:.{digits}f} ± {sd:.{digits}f}"
+    n = len(vals) if n_total is None else n_total
+    if k < n:
+        cell += f" ({k}/{n})"
+    return cell
+
+
+def _select(runs: Sequence[Mapping[str, Any]], env: int, method: str) -> list[Mapping[str, Any]]:
+    return [r for r in runs if int(r["env"]) == env and r["method"] == method]
+
+
+def table2_rows(runs: Sequence[Mapping[str, Any]], envs: Sequence[int]) -> list[list[str]]:
+    """Table II: our method per environment (t_exp^80, t_exp^95, t_comp^95, N_tours)."""
+    rows = [["Env", "t_exp^80% (min)", "t_exp^95% (min)", "t_comp^95% (s)", "N_tours"]]
+    for env in envs:
+        rs = _select(runs, env, "ours")
+        if not rs:
+            continue
+        rows.append(
+            [
+                str(env),
+                format_cell([r["t_exp80_min"] for r in rs]),
+                format_cell([r["t_exp95_min"] for r in rs]),
+                format_cell([r["t_comp95_s"] for r in rs]),
+                format_cell([r["n_tours"] for r in rs], digits=1),
+            ]
+        )
+    return rows
+
+
+def table3_rows(
+    runs: Sequence[Mapping[str, Any]], envs: Sequence[int], methods: Sequence[str]
+) -> list[list[str]]:
+    """Table III: per method t_exp^80, t_exp^95, Exp@30 (when 95 % is missed) and N_tours."""
+    head = ["Env"]
+    for m in methods:
+        head += [f"{m} t_exp^80% (min)", f"{m} t_exp^95% (min)", f"{m} Exp@30 (%)", f"{m} N_tours"]
+    rows = [head]
+    for env in envs:
+        row = [str(env)]
+        for m in methods:
+            rs = _select(runs, env, m)
+            missed = [r["exp_at_30_pct"] for r in rs if r["t_exp95_min"] in (None, "")]
+            row += [
+                format_cell([r["t_exp80_min"] for r in rs]),
+                format_cell([r["t_exp95_min"] for r in rs]),
+                format_cell(missed, digits=1, n_total=len(rs)) if missed else "—",
+                format_cell([r["n_tours"] for r in rs], digits=1),
+            ]
+        rows.append(row)
+    return rows
+
+
+def markdown_table(rows: Sequence[Sequence[str]]) -> str:
+    """GitHub-flavoured Markdown of a header row plus body rows."""
+    head, *body = rows
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in body]
+    return "\n".join(lines) + "\n"
+
+
+def _write_csv(rows: Sequence[Sequence[str]], path: Path) -> None:
+    with open(path, "w", newline="") as fh:
+        csv.writer(fh).writerows(rows)
+
+
+def coverage_curves(
+    out: str | Path,
+    runs: Sequence[Mapping[str, Any]],
+    env: int,
+    methods: Sequence[str],
+    *,
+    horizon_s: float = 1800.0,
+    step_s: float = 5.0,
+) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Mean and sd of explored % over mission time for each method of one environment."""
+    grid = np.arange(0.0, horizon_s + step_s / 2, step_s)
+    curves = {}
+    for m in methods:
+        rs = _select(runs, env, m)
+        if not rs:
+            continue
+        ys = np.array(
+            [
+                100.0 * trace_on_grid(read_trace_csv(Path(out) / r["dir"] / "coverage.csv"), grid)
+                for r in rs
+            ]
+        )
+        sd = ys.std(axis=0, ddof=1) if len(ys) > 1 else np.zeros(len(grid))
+        curves[m] = (grid / 60.0, ys.mean(axis=0), sd)
+    return curves
+
+
+def write_tables_and_figure(
+    out: str | Path,
+    runs: Sequence[Mapping[str, Any]],
+    envs: Sequence[int],
+    methods: Sequence[str],
+    horizon_s: float = 1800.0,
+) -> dict[str, Path]:
+    """Write ``runs.csv``, Table II/III (Markdown + CSV) and ``coverage.png``."""
+    import matplotlib.pyplot as plt
+
+    from eace_opt.plotting.exploration import plot_coverage_panels
+
+    out = Path(out)
+    files: dict[str, Path] = {}
+    runs = sorted(runs, key=lambda r: (int(r["env"]), str(r["method"]), int(r["seed"])))
+    files["runs"] = out / "runs.csv"
+    with open(files["runs"], "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=RUN_FIELDS)
+        w.writeheader()
+        for r in runs:
+            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in RUN_FIELDS})
+    for name, rows in (
+        ("table2", table2_rows(runs, envs)),
+        ("table3", table3_rows(runs, envs, methods)),
+    ):
+        files[f"{name}_md"] = out / f"{name}.md"
+        files[f"{name}_md"].write_text(markdown_table(rows))
+        files[f"{name}_csv"] = out / f"{name}.csv"
+        _write_csv(rows, files[f"{name}_csv"])
+    panels = {f"Env {e}": coverage_curves(out, runs, e, methods, horizon_s=horizon_s) for e in envs}
+    fig = plot_coverage_panels(panels)
+    files["coverage"] = out / "coverage.png"
+    fig.savefig(files["coverage"], dpi=130)
+    plt.close(fig)
+    return files
+
+
+def run_experiment(
+    envs: Sequence[int],
+    methods: Sequence[str],
+    seeds: Sequence[int],
+    out: str | Path,
+    *,
+    jobs: int = 1,
+    overrides: Mapping[str, Any] | None = None,
+    on_done: Callable[[dict[str, Any], int, int], None] | None = None,
+) -> ExperimentResult:
+    """Run every (env, method, seed) mission, ``jobs`` at a time, and write the summaries."""
+    for m in methods:
+        if m not in METHODS:
+            raise ValueError(f"unknown method {m!r}; expected one of {', '.join(METHODS)}")
+    from eace_opt.exploration.worlds import make_world
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    for e in envs:  # build and cache each world once before the workers need it
+        make_world(int(e))
+    tasks = [
+        (int(e), m, int(s), str(out), dict(overrides or {}))
+        for e, m, s in itertools.product(envs, methods, seeds)
+    ]
+    t0 = time.perf_counter()
+    runs: list[dict[str, Any]] = []
+    if jobs <= 1:
+        for t in tasks:
+            runs.append(_run_task(t))
+            if on_done:
+                on_done(runs[-1], len(runs), len(tasks))
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = [pool.submit(_run_task, t) for t in tasks]
+            for f in as_completed(futures):
+                runs.append(f.result())
+                if on_done:
+                    on_done(runs[-1], len(runs), len(tasks))
+    files = write_tables_and_figure(out, runs, list(envs), list(methods))
+    return ExperimentResult(runs=runs, files=files, wall_s=time.perf_counter() - t0)

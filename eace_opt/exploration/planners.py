@@ -1,0 +1,92 @@
+"""Per-tour planner of our method (Algorithm 2 via ``solve_coupled``) and shared helpers.
+
+A planner reads the mission state (roadmap with fresh gains, release pair, generator) and
+returns a :class:`~eace_opt.exploration.records.TourPlan`; it never moves the robots. The
+baselines live in :mod:`eace_opt.exploration.baselines` and share these helpers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable
+from typing import TYPE_CHECKING
+
+import networkx as nx
+
+from eace_opt.exploration.records import TourPlan
+
+if TYPE_CHECKING:
+    from eace_opt.exploration.mission import Mission
+
+__all__ = ["coupled_instance", "plan_ours", "reposition_plan", "resolve_solver"]
+
+
+def resolve_solver(name: str) -> str:
+    """Registry name of an OP solver; ``"exact"`` means the strongest registered MILP."""
+    if name != "exact":
+        return name
+    from eace_opt.solvers.registry import available_solvers
+
+    names = available_solvers()
+    for cand in ("milp-gsec", "milp-flow", "milp-mtz"):
+        if cand in names:
+            return cand
+    raise ValueError("no exact OP solver is registered")
+
+
+def coupled_instance(m: Mission, release: tuple[Hashable, Hashable], index: int):
+    """The roadmap's coupled instance of this tour, with GetCandidates' candidate set."""
+    name = f"{getattr(m.world, 'name', 'world')}-{m.cfg.method}-s{m.cfg.seed}-t{index:03d}"
+    return m.prm.to_coupled_instance(release, candidates=m.candidates(), name=name)
+
+
+def reposition_plan(m: Mission) -> TourPlan:
+    """The UGV has no aerial projection above it: drive to the nearest ground node with one.
+
+    Returns an idle plan when no such node is reachable.
+    """
+    g = m.prm.ugv_graph
+    targets = set(m.prm.projection.values())
+    if m.ugv_node is None or m.ugv_node not in g:
+        return TourPlan("idle", ugv_walk=(), info={"reason": "UGV is not on the roadmap"})
+    dist, paths = nx.single_source_dijkstra(g, m.ugv_node, weight="length")
+    reach = [(d, u) for u, d in dist.items() if u in targets and u != m.ugv_node]
+    if not reach:
+        return TourPlan("idle", ugv_walk=(m.ugv_node,), info={"reason": "no rendezvous node"})
+    _, best = min(reach, key=lambda t: (t[0], str(t[1])))
+    return TourPlan("reposition", ugv_walk=tuple(paths[best]), info={"target": best})
+
+
+def plan_ours(m: Mission) -> TourPlan:
+    """Our method: Algorithm 2 on the current roadmap (``solve_coupled``)."""
+    from eace_opt.solvers.coupled import solve_coupled
+
+    if m.ugv_node is None or m.uav_node is None:
+        return reposition_plan(m)
+    release = (m.ugv_node, m.uav_node)
+    inst = coupled_instance(m, release, len(m.tours))
+    res = solve_coupled(
+        inst,
+        coupling=m.cfg.coupling,
+        solver=resolve_solver(m.cfg.solver),
+        time_limit=m.cfg.solver_time_limit,
+        seed=m.next_seed(),
+        solver_options=dict(m.cfg.solver_options),
+    )
+    return TourPlan(
+        kind="fallback" if res.fallback else "coupled",
+        uav_walk=tuple(res.uav_walk),
+        ugv_walk=tuple(res.ugv_walk),
+        release=release,
+        collect=res.collect,
+        instance=inst,
+        result=res,
+        planned_uav_gain=res.uav_reward,
+        planned_ugv_gain=res.ugv_reward,
+        info={
+            "status": str(res.status),
+            "solver_runtime_s": res.runtime_s,
+            "candidates": len(inst.candidates),
+            "uav_nodes": inst.uav_graph.number_of_nodes(),
+            "ugv_nodes": inst.ugv_graph.number_of_nodes(),
+        },
+    )

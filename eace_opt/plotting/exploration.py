@@ -1,0 +1,136 @@
+"""Exploration figures: top view of a final map with the tours, and coverage over time.
+
+Functions take data (a state grid with its origin and resolution, tour paths, curves) and an
+optional matplotlib Axes; they never run a mission.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+__all__ = ["METHOD_STYLE", "plot_coverage", "plot_coverage_panels", "plot_topview", "topview_image"]
+
+METHOD_STYLE: dict[str, dict[str, Any]] = {
+    "ours": {"color": "#1b6ac9", "label": "Ours"},
+    "terra": {"color": "#d9822b", "label": "TERRA"},
+    "uav-only": {"color": "#6b6b6b", "label": "UAV-only"},
+}
+UAV_COLOR = "#8e44ad"
+UGV_COLOR = "#1e8449"
+
+
+def topview_image(grid: np.ndarray, *, skip_floor_layers: int = 1) -> np.ndarray:
+    """Per (x, y) column: 0 unknown, 1 known free, 2 occupied (any occupied voxel above floor).
+
+    The bottom ``skip_floor_layers`` voxel layers hold the floor and are ignored. A column
+    with any known voxel and no occupied one counts as free.
+    """
+    g = np.asarray(grid)[:, :, skip_floor_layers:]
+    occ = (g == 2).any(axis=2)
+    known = (g != 0).any(axis=2)
+    img = np.zeros(g.shape[:2], dtype=np.int8)
+    img[known] = 1
+    img[occ] = 2
+    return img
+
+
+def plot_topview(
+    grid: np.ndarray,
+    origin: Sequence[float],
+    resolution: float,
+    tours: Sequence[Mapping[str, Any]] = (),
+    *,
+    ax: Axes | None = None,
+    title: str | None = None,
+    start_xy: Sequence[float] | None = None,
+) -> Axes:
+    """Top view of a map (unknown white, free light grey, occupied dark) with tour paths.
+
+    ``tours`` are per-tour dicts with ``uav_path`` and ``ugv_path`` (lists of (x, y, z)).
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 6))
+    img = topview_image(grid)
+    nx_, ny_ = img.shape
+    x0, y0 = float(origin[0]), float(origin[1])
+    extent = (x0, x0 + nx_ * resolution, y0, y0 + ny_ * resolution)
+    cmap = ListedColormap(["#ffffff", "#dcdcdc", "#2b2b2b"])
+    ax.imshow(
+        img.T, origin="lower", extent=extent, cmap=cmap, vmin=0, vmax=2, interpolation="nearest"
+    )
+    for t in tours:
+        for key, color, lw in (("ugv_path", UGV_COLOR, 2.0), ("uav_path", UAV_COLOR, 1.2)):
+            p = np.asarray(t.get(key) or [], dtype=float)
+            if len(p) >= 2:
+                ax.plot(p[:, 0], p[:, 1], color=color, lw=lw, alpha=0.85)
+        up = np.asarray(t.get("uav_path") or [], dtype=float)
+        if len(up):
+            ax.plot(up[-1, 0], up[-1, 1], "v", color=UAV_COLOR, ms=4)
+    handles = [
+        Line2D([], [], color=UAV_COLOR, lw=1.2, label="UAV tours"),
+        Line2D([], [], color=UGV_COLOR, lw=2.0, label="UGV tours"),
+    ]
+    if start_xy is not None:
+        ax.plot(start_xy[0], start_xy[1], "*", color="#c0392b", ms=12)
+        handles.append(Line2D([], [], marker="*", ls="", color="#c0392b", ms=10, label="start"))
+    ax.legend(handles=handles, loc="upper right", fontsize=8)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_coverage(
+    curves: Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarray]],
+    *,
+    ax: Axes | None = None,
+    title: str | None = None,
+    target: float | None = 95.0,
+) -> Axes:
+    """Explored % over mission time: mean line and ±1 sd band per method.
+
+    ``curves[method] = (t_min, mean_pct, sd_pct)``.
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 3.5))
+    for method, (t, mean, sd) in curves.items():
+        style = METHOD_STYLE.get(method, {"color": None, "label": method})
+        line = ax.plot(t, mean, lw=2, color=style["color"], label=style["label"])[0]
+        ax.fill_between(
+            t, mean - sd, np.minimum(mean + sd, 100.0), color=line.get_color(), alpha=0.2, lw=0
+        )
+    if target is not None:
+        ax.axhline(target, color="#999999", lw=0.8, ls="--")
+    ax.set_xlabel("mission time (min)")
+    ax.set_ylabel("explored (%)")
+    ax.set_ylim(0, 100)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_coverage_panels(
+    panels: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarray]]],
+) -> Figure:
+    """One coverage panel per environment (``panels[env_label][method] = curve``)."""
+    n = max(1, len(panels))
+    fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 3.6), squeeze=False)
+    for ax, (label, curves) in zip(axes[0], panels.items(), strict=False):
+        plot_coverage(curves, ax=ax, title=label)
+    fig.tight_layout()
+    return fig
