@@ -1,0 +1,183 @@
+"""Exploration benchmark: the paper's Tables II and III and coverage figure on our worlds.
+
+Runs the grid Env 1-3 × {ours, TERRA, UAV-only} × 5 seeds with ``--jobs 2`` (the same code
+as ``eace experiment``), then writes ``benchmarks/results/exploration.md`` with both tables,
+the targets checked against the measured figures, and the figures
+(``exploration-coverage.png``, one top view per environment for our method).
+
+    .venv/bin/python benchmarks/exploration.py            # full grid
+    .venv/bin/python benchmarks/exploration.py --quick    # Env 3, 2 seeds, 10 minutes
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import shutil
+import sys
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from eace_opt.exploration.experiment import markdown_table, run_experiment, table2_rows, table3_rows
+from eace_opt.exploration.metrics import mean_sd
+from eace_opt.robots import MissionParams
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def _targets(runs: list[dict], envs: list[int]) -> list[str]:
+    lines = ["| check | target | measured | met |", "|---|---|---|---|"]
+    for env in envs:
+        ours = [r["t_exp95_min"] for r in runs if r["env"] == env and r["method"] == "ours"]
+        terra = [r["t_exp95_min"] for r in runs if r["env"] == env and r["method"] == "terra"]
+        mo, _, ko = mean_sd(ours)
+        mt, _, kt = mean_sd(terra)
+        if mo is None or mt is None or not terra:
+            lines.append(
+                f"| Env {env}: ours t_exp^95 / TERRA t_exp^95 | ≤ 0.75 | "
+                f"not measurable (ours reached 95 % in {ko}/{len(ours)}, "
+                f"TERRA in {kt}/{len(terra)}) | no |"
+            )
+            continue
+        ratio = mo / mt
+        note = "" if ko == len(ours) and kt == len(terra) else f" (ours {ko}, TERRA {kt} runs)"
+        lines.append(
+            f"| Env {env}: ours t_exp^95 / TERRA t_exp^95 | ≤ 0.75 | "
+            f"{mo:.2f} / {mt:.2f} = {ratio:.2f}{note} | {'yes' if ratio <= 0.75 else 'no'} |"
+        )
+    for env in (1, 2):
+        if env not in envs:
+            continue
+        rs = [r for r in runs if r["env"] == env and r["method"] == "uav-only"]
+        if not rs:
+            continue
+        reached = sum(1 for r in rs if r["t_exp95_min"] is not None)
+        exp, sd, _ = mean_sd([r["exp_at_30_pct"] for r in rs])
+        lines.append(
+            f"| Env {env}: UAV-only below 95 % at 30 min | every seed | "
+            f"{len(rs) - reached}/{len(rs)} seeds below; Exp@30 {exp:.1f} ± {sd:.1f} % | "
+            f"{'yes' if reached == 0 else 'no'} |"
+        )
+    viol = sum(int(r["violations"]) for r in runs)
+    checks = sum(int(r["checks"]) for r in runs)
+    lines.append(
+        f"| invariant violations | 0 | {viol} in {checks} checks | {'yes' if viol == 0 else 'no'} |"
+    )
+    worst = max(r["wall_s"] for r in runs)
+    met = "yes" if worst <= 60 else "no"
+    lines.append(f"| wall time of one mission | ≤ 60 s | max {worst:.1f} s | {met} |")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="Env 3 only, 2 seeds, 10 min missions")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--out", type=Path, default=None, help="experiment folder (default: temp)")
+    args = ap.parse_args(argv)
+    envs = [3] if args.quick else [1, 2, 3]
+    seeds = list(range(2 if args.quick else args.seeds))
+    methods = ["ours", "terra", "uav-only"]
+    overrides = {}
+    if args.quick:
+        overrides["mission"] = MissionParams(max_mission_time_s=600.0)
+    out = args.out or Path("benchmarks") / ".exploration-run"
+    if out.exists():
+        shutil.rmtree(out)
+    con = Console()
+    total = len(envs) * len(methods) * len(seeds)
+    t0 = time.perf_counter()
+    with Progress(
+        TextColumn("[bold]missions"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[last]}"),
+        TimeElapsedColumn(),
+        console=con,
+    ) as bar:
+        task = bar.add_task("grid", total=total, last="")
+
+        def done(row: dict, k: int, n: int) -> None:
+            bar.update(
+                task,
+                completed=k,
+                last=f"env {row['env']} {row['method']} s{row['seed']}: "
+                f"{row['final_explored_pct']:.1f} %, {row['wall_s']:.0f} s",
+            )
+
+        res = run_experiment(
+            envs, methods, seeds, out, jobs=args.jobs, overrides=overrides, on_done=done
+        )
+    wall = time.perf_counter() - t0
+    runs = sorted(res.runs, key=lambda r: (r["env"], r["method"], r["seed"]))
+    t2 = markdown_table(table2_rows(runs, envs))
+    t3 = markdown_table(table3_rows(runs, envs, methods))
+    con.print(t2)
+    con.print(t3)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    suffix = "-quick" if args.quick else ""
+    fig = RESULTS / f"exploration{suffix}-coverage.png"
+    shutil.copy(res.files["coverage"], fig)
+    for name in ("runs", "table2_csv", "table3_csv"):
+        src = res.files[name]
+        shutil.copy(src, RESULTS / f"exploration{suffix}-{src.name}")
+    tops = []
+    for env in envs:
+        src = out / f"env{env}" / "ours" / "seed0" / "topview.png"
+        if src.exists():
+            dst = RESULTS / f"exploration{suffix}-env{env}-ours-topview.png"
+            shutil.copy(src, dst)
+            tops.append(dst.name)
+    machine = (
+        f"{platform.machine()}, 2 cores shared with other developers' jobs (shared load), "
+        f"Python {platform.python_version()}"
+    )
+    lines = [
+        "# Exploration: our method vs TERRA vs UAV-only",
+        "",
+        f"Grid: Env {', '.join(map(str, envs))} × {', '.join(methods)} × {len(seeds)} seeds "
+        f"(seeds {seeds[0]}–{seeds[-1]}), `--jobs {args.jobs}`, GRASP + utility coupling, "
+        f"Table I parameters; stop at 95 % explored or "
+        f"{(overrides.get('mission') or MissionParams()).max_mission_time_s / 60:g} min of mission "
+        f"time. Produced by `benchmarks/exploration.py{' --quick' if args.quick else ''}` "
+        f"(the code behind `eace experiment`) in {wall / 60:.1f} min wall.",
+        "",
+        f"Machine: {machine}.",
+        "",
+        "Times in the tables are **active exploration time** (robots moving and sensing); "
+        "t_comp^95 is the measured planning wall time until 95 %; the figure's x-axis is "
+        "mission time (active + charging + computation). A cell `(k/n)` averages only the k "
+        "seeds that reached the level; `—` means no seed did.",
+        "",
+        "## Table II — our method per environment",
+        "",
+        t2,
+        "## Table III — our method vs TERRA vs UAV-only",
+        "",
+        t3,
+        "## Targets",
+        "",
+        *_targets(runs, envs),
+        "",
+        "## Figures",
+        "",
+        f"![coverage]({fig.name})",
+        "",
+        *[f"![{t}]({t})" for t in tops],
+        "",
+        "Per-run rows (every metric, stop reason, invariant checks, wall time): "
+        f"`exploration{suffix}-runs.csv`.",
+        "",
+    ]
+    md = RESULTS / f"exploration{suffix}.md"
+    md.write_text("\n".join(lines))
+    con.print(f"wrote {md}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
