@@ -1,0 +1,255 @@
+"""Roadmap figures: a top view over a map slice and a 3-D view of both layers.
+
+Both take the roadmap's data (``uav_graph``, ``ugv_graph``, ``projection``, e.g. a
+:class:`~eace_opt.roadmap.prm.DualLayerPRM`), an occupancy map and an optional matplotlib
+Axes; they never sample or solve. Air nodes are purple, ground nodes green, rendezvous edges
+dashed (the paper's Fig. 2 convention). ``regions`` (name -> (lo, hi) boxes, e.g. a world's
+tunnel and scaffolding) are outlined and labelled.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any, Protocol
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import networkx as nx
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.colors import ListedColormap
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Patch, Rectangle
+
+__all__ = ["plot_roadmap_3d", "plot_roadmap_top", "slice_image"]
+
+UAV_COLOR = "#8e44ad"
+UGV_COLOR = "#1e8449"
+RND_COLOR = "#222222"
+FRONTIER_COLOR = "#e67e22"
+REGION_COLOR = "#c0392b"
+_SLICE_COLORS = ["#ffffff", "#e8f0e8", "#2b2b2b", "#a9b7c6"]
+_SLICE_LABELS = ["unknown", "free", "occupied", "free, structure overhead"]
+
+Box = tuple[Sequence[float], Sequence[float]]
+
+
+class RoadmapLike(Protocol):
+    """The roadmap data the figures read."""
+
+    uav_graph: nx.Graph
+    ugv_graph: nx.Graph
+    projection: Mapping[int, int]
+
+
+def _grid(occ: Any) -> np.ndarray:
+    view = getattr(occ, "grid_view", None)
+    return np.asarray(view if view is not None else occ.grid)
+
+
+def slice_image(occ: Any, z: float) -> np.ndarray:
+    """``(nx, ny)`` classes of the map slice at height ``z``.
+
+    0 unknown, 1 free, 2 occupied, 3 free with an occupied voxel above in the same column
+    (tunnel roofs, platforms): the classes the top view colours.
+    """
+    g = _grid(occ)
+    k = int(np.clip(np.floor((z - occ.origin[2]) / occ.resolution), 0, g.shape[2] - 1))
+    layer = g[:, :, k]
+    img = np.zeros(layer.shape, dtype=np.int8)
+    img[layer == 1] = 1
+    img[layer == 2] = 2
+    over = (g[:, :, k + 1 :] == 2).any(axis=2) if k + 1 < g.shape[2] else np.zeros_like(layer)
+    img[(layer == 1) & over] = 3
+    return img
+
+
+def _pos(g: nx.Graph) -> tuple[list[Any], np.ndarray]:
+    nodes = list(g.nodes)
+    if not nodes:
+        return nodes, np.zeros((0, 3))
+    return nodes, np.array([g.nodes[u]["pos"] for u in nodes], dtype=float)
+
+
+def _segments(g: nx.Graph) -> np.ndarray:
+    if g.number_of_edges() == 0:
+        return np.zeros((0, 2, 3))
+    return np.array([[g.nodes[u]["pos"], g.nodes[v]["pos"]] for u, v in g.edges], dtype=float)
+
+
+def plot_roadmap_top(
+    roadmap: RoadmapLike,
+    occ: Any,
+    *,
+    z: float = 0.3,
+    frontiers: Sequence[Any] = (),
+    regions: Mapping[str, Box] | None = None,
+    ax: Axes | None = None,
+    title: str | None = None,
+    show_edges: bool = True,
+) -> Axes:
+    """Top view: the map slice at ``z`` with both layers, rendezvous edges and frontiers.
+
+    Air nodes with a rendezvous edge are filled, those without are hollow; a rendezvous
+    edge whose ground node is offset from below the air node is drawn dashed.
+    """
+    from matplotlib.collections import LineCollection
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 7))
+    img = slice_image(occ, z)
+    x0, y0 = float(occ.origin[0]), float(occ.origin[1])
+    r = float(occ.resolution)
+    extent = (x0, x0 + img.shape[0] * r, y0, y0 + img.shape[1] * r)
+    ax.imshow(
+        img.T,
+        origin="lower",
+        extent=extent,
+        cmap=ListedColormap(_SLICE_COLORS),
+        vmin=0,
+        vmax=3,
+        interpolation="nearest",
+    )
+    if show_edges:
+        for g, color, lw, alpha in (
+            (roadmap.uav_graph, UAV_COLOR, 0.4, 0.25),
+            (roadmap.ugv_graph, UGV_COLOR, 0.9, 0.6),
+        ):
+            seg = _segments(g)
+            if len(seg):
+                ax.add_collection(LineCollection(seg[:, :, :2], colors=color, lw=lw, alpha=alpha))
+    _, gp = _pos(roadmap.ugv_graph)
+    an, ap = _pos(roadmap.uav_graph)
+    if len(gp):
+        ax.scatter(gp[:, 0], gp[:, 1], s=40, marker="s", color=UGV_COLOR, zorder=3)
+    if len(ap):
+        has = np.array([a in roadmap.projection for a in an])
+        ax.scatter(ap[has, 0], ap[has, 1], s=10, color=UAV_COLOR, zorder=4)
+        ax.scatter(
+            ap[~has, 0], ap[~has, 1], s=18, facecolors="none", edgecolors=UAV_COLOR, zorder=4
+        )
+    rnd = [
+        (roadmap.uav_graph.nodes[a]["pos"], roadmap.ugv_graph.nodes[g]["pos"])
+        for a, g in roadmap.projection.items()
+    ]
+    if rnd:
+        seg = np.array([[p[:2], q[:2]] for p, q in rnd])
+        ax.add_collection(LineCollection(seg, colors=RND_COLOR, lw=0.8, linestyles="--", zorder=5))
+    for f in frontiers:
+        c = np.asarray(f.center, dtype=float)
+        ax.add_patch(Circle((c[0], c[1]), float(f.radius_m), fill=False, ec=FRONTIER_COLOR, lw=1))
+    for name, (lo, hi) in (regions or {}).items():
+        ax.add_patch(
+            Rectangle(
+                (lo[0], lo[1]), hi[0] - lo[0], hi[1] - lo[1], fill=False, ec=REGION_COLOR, lw=1.4
+            )
+        )
+        ax.annotate(name, (lo[0], hi[1]), color=REGION_COLOR, fontsize=8, va="bottom")
+    handles = [
+        Line2D([], [], marker="o", ls="", color=UAV_COLOR, label="air node (with rendezvous)"),
+        Line2D(
+            [], [], marker="o", ls="", mfc="none", color=UAV_COLOR, label="air node (no landing)"
+        ),
+        Line2D([], [], marker="s", ls="", color=UGV_COLOR, label="ground node"),
+        Line2D([], [], ls="--", color=RND_COLOR, label="rendezvous edge"),
+    ]
+    if frontiers:
+        handles.append(
+            Line2D([], [], marker="o", ls="", mfc="none", color=FRONTIER_COLOR, label="frontier")
+        )
+    handles += [
+        Patch(fc=c, ec="#888888", label=f"slice z={z:g} m: {t}")
+        for c, t in zip(_SLICE_COLORS, _SLICE_LABELS, strict=True)
+    ]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+    ax.set_xlim(extent[0], extent[1])
+    ax.set_ylim(extent[2], extent[3])
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_roadmap_3d(
+    roadmap: RoadmapLike,
+    occ: Any | None = None,
+    *,
+    regions: Mapping[str, Box] | None = None,
+    ax: Axes | None = None,
+    title: str | None = None,
+    max_voxels: int = 30000,
+    elev: float = 28.0,
+    azim: float = -60.0,
+    seed: int = 0,
+) -> Axes:
+    """3-D view: occupied voxels (subsampled, grey), both layers and rendezvous edges."""
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+    if ax is None:
+        fig = plt.figure(figsize=(8, 6.5))
+        ax = fig.add_subplot(projection="3d")
+    if occ is not None:
+        g = _grid(occ)
+        idx = np.argwhere(g[:, :, 1:] == 2) + np.array([0, 0, 1])
+        if len(idx) > max_voxels:
+            idx = idx[np.random.default_rng(seed).choice(len(idx), max_voxels, replace=False)]
+        pts = occ.origin + (idx + 0.5) * occ.resolution
+        ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=1, c="#7f8c8d", alpha=0.18, depthshade=False)
+    for graph, color, lw in (
+        (roadmap.ugv_graph, UGV_COLOR, 0.8),
+        (roadmap.uav_graph, UAV_COLOR, 0.5),
+    ):
+        seg = _segments(graph)
+        if len(seg):
+            ax.add_collection3d(Line3DCollection(seg, colors=color, lw=lw, alpha=0.5))
+    _, gp = _pos(roadmap.ugv_graph)
+    _, ap = _pos(roadmap.uav_graph)
+    if len(gp):
+        ax.scatter(gp[:, 0], gp[:, 1], gp[:, 2], s=10, marker="s", c=UGV_COLOR, depthshade=False)
+    if len(ap):
+        ax.scatter(ap[:, 0], ap[:, 1], ap[:, 2], s=10, c=UAV_COLOR, depthshade=False)
+    rnd = [
+        (roadmap.uav_graph.nodes[a]["pos"], roadmap.ugv_graph.nodes[g]["pos"])
+        for a, g in roadmap.projection.items()
+    ]
+    if rnd:
+        ax.add_collection3d(
+            Line3DCollection(np.array(rnd), colors=RND_COLOR, lw=0.6, linestyles="--", alpha=0.7)
+        )
+    for name, (lo, hi) in (regions or {}).items():
+        _box_wire(ax, np.asarray(lo, float), np.asarray(hi, float))
+        ax.text(lo[0], lo[1], hi[2], name, color=REGION_COLOR, fontsize=8)
+    if occ is not None:
+        lo, hi = np.asarray(occ.bounds_min), np.asarray(occ.bounds_max)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_zlim(0.0, hi[2])
+        ax.set_box_aspect((hi[0] - lo[0], hi[1] - lo[1], 2.0 * hi[2]))
+    ax.view_init(elev=elev, azim=azim)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    handles = [
+        Line2D([], [], marker="o", ls="", color=UAV_COLOR, label="air nodes / edges"),
+        Line2D([], [], marker="s", ls="", color=UGV_COLOR, label="ground nodes / edges"),
+        Line2D([], [], ls="--", color=RND_COLOR, label="rendezvous edges"),
+    ]
+    ax.legend(handles=handles, loc="upper left", fontsize=7)
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def _box_wire(ax: Axes, lo: np.ndarray, hi: np.ndarray) -> None:
+    """Draw the twelve edges of an axis-aligned box."""
+    c = np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    )
+    for i in range(8):
+        for j in range(i + 1, 8):
+            if np.count_nonzero(c[i] != c[j]) == 1:
+                ax.plot(*zip(c[i], c[j], strict=True), color=REGION_COLOR, lw=1.0)
