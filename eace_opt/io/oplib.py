@@ -320,7 +320,9 @@ def _depot(p: _Parsed, path: PathLike, index: dict[int, int]) -> int:
                 break
             if node not in index:
                 raise InstanceFormatError(
-                    f"DEPOT_SECTION: unknown node id {node}", path=str(path), line=line
+                    f"DEPOT_SECTION: depot {node} is not a node id of this file",
+                    path=str(path),
+                    line=line,
                 )
             depots.append(node)
     if len(depots) != 1:
