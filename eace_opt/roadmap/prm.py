@@ -152,6 +152,23 @@ class DualLayerPRM:
         """Air nodes whose projection is ``ground``."""
         return [a for a, g in self.projection.items() if g == ground]
 
+    def nodes_near(
+        self, layer: str, occ: OccupancyMap, changed: np.ndarray, reach_m: float
+    ) -> np.ndarray:
+        """Ids of ``layer`` nodes within ``reach_m`` (box) of voxels ``changed`` (flat indices).
+
+        The nodes whose information gain a map update can have changed when ``reach_m`` is
+        the sensor range (UpdateInfoGain); conservative, it may return a few more.
+        """
+        ids, pos = self.positions(layer)
+        flat = np.asarray(changed, dtype=np.int64).reshape(-1)
+        if len(ids) == 0 or len(flat) == 0:
+            return ids[:0]
+        mask = np.zeros(tuple(occ.shape), dtype=bool)
+        mask.reshape(-1)[flat] = True
+        index = ChangeIndex(mask, np.asarray(occ.origin, dtype=float), float(occ.resolution))
+        return ids[index.near(pos, reach_m)]
+
     # ------------------------------------------------------------------ Algorithm 1
     def update(
         self,

@@ -202,3 +202,14 @@ def test_same_seed_same_roadmap_other_seed_differs(truth, frontiers):
 def test_bad_positions_raise(truth):
     with pytest.raises(ValueError, match="uav_position"):
         DualLayerPRM().update(truth, (0.0, 1.0), START_GROUND, [])
+
+
+def test_nodes_near_changed_voxels(built, truth):
+    ids, pos = built.positions("uav")
+    target = pos[0]
+    flat = truth.index_to_flat(truth.world_to_index(target[None]))
+    near = built.nodes_near("uav", truth, flat, 1.0)
+    exact = ids[np.abs(pos - target).max(axis=1) <= 1.0]
+    assert set(exact.tolist()) <= set(near.tolist())
+    assert len(near) < len(ids)
+    assert len(built.nodes_near("uav", truth, np.zeros(0, np.int64), 1.0)) == 0
