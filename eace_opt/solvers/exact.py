@@ -1,27 +1,92 @@
-"""Exact OP solvers: a formulation solved by a MILP backend, registered as ``milp-*``."""
+"""Exact OP solvers: a formulation solved by a MILP backend, registered as ``milp-*``.
+
+* ``milp-mtz`` — the MTZ model (weak LP bound; small instances only);
+* ``milp-flow`` — the single-commodity flow model (polynomial, stronger than MTZ);
+* ``milp-gsec`` — the undirected GSEC model with separated subtour cuts: branch-and-cut on
+  ``scip`` (the default when PySCIPOpt is installed), a cutting-plane loop on the others.
+
+Every solver takes ``backend=`` (``scipy``, ``highs``, ``cvxpy``, ``scip``; ``cvxpy_solver=``
+picks cvxpy's solver) and honours ``time_limit``. On the limit the result has status
+``time_limit``, the best route found (never worse than the start heuristic's) and the best
+bound.
+"""
 
 from __future__ import annotations
 
+import importlib.util
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from eace_opt.formulations.arcs import decode_arc_path
+from eace_opt.formulations.arcs import ArcSet, decode_arc_path
+from eace_opt.formulations.flow import build_flow
+from eace_opt.formulations.model import MILPModel
 from eace_opt.formulations.mtz import build_mtz
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
+from eace_opt.solvers.cutloop import safe_bound, solve_gsec, start_route
 from eace_opt.solvers.milp.base import get_backend
 from eace_opt.solvers.registry import register
 
-__all__ = ["solve_mtz"]
+__all__ = ["default_gsec_backend", "solve_flow", "solve_gsec_milp", "solve_mtz"]
+
+
+def default_gsec_backend() -> str:
+    """``scip`` when PySCIPOpt is installed (fastest in ``benchmarks/exact.py``), else ``highs``."""
+    return "scip" if importlib.util.find_spec("pyscipopt") is not None else "highs"
+
+
+def _solve_arc_model(
+    instance: OPInstance,
+    build: Callable[[OPInstance], tuple[MILPModel, ArcSet]],
+    name: str,
+    *,
+    time_limit: float | None,
+    backend: str,
+    mip_rel_gap: float,
+    options: dict[str, Any],
+) -> Result:
+    t0 = time.perf_counter()
+    if instance.is_trivially_infeasible:
+        return Result.infeasible(instance, solver=name)
+    model, arcs = build(instance)
+    warm = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
+    fallback = start_route(instance, time_limit=warm, seed=0)
+    left = None if time_limit is None else max(float(time_limit) - (time.perf_counter() - t0), 1e-3)
+    sol = get_backend(backend)(model, time_limit=left, mip_rel_gap=mip_rel_gap, **options)
+    runtime = time.perf_counter() - t0
+    stats = dict(sol.stats, rows=model.num_rows, vars=model.num_vars)
+    stats.pop("feasible_x", None)
+    if sol.status is Status.INFEASIBLE:
+        return Result(
+            (), 0.0, Status.ERROR, name, runtime,
+            stats=dict(stats, message="the model is infeasible although d(start, end) fits"),
+        )  # fmt: skip
+    if sol.status is Status.ERROR and sol.x is None:
+        return Result((), 0.0, Status.ERROR, name, runtime, stats=stats)
+    route = fallback
+    if sol.x is not None:
+        decoded = decode_arc_path(arcs, np.asarray(sol.x[: arcs.num_arcs]))
+        if instance.route_objective(decoded) >= instance.route_objective(fallback):
+            route = decoded
+    bound = None if sol.bound is None else safe_bound(sol.bound, instance, rel=1e-6)
+    status = sol.status
+    if status is Status.OPTIMAL:
+        bound = instance.route_objective(route)
+    elif status is Status.FEASIBLE:
+        status = Status.TIME_LIMIT
+    return Result.from_route(
+        instance, route, status=status, solver=name, runtime_s=runtime, bound=bound, stats=stats
+    )
 
 
 @register(
     "milp-mtz",
     exact=True,
     description="MTZ model (Vansteenwegen et al. 2011) on a MILP backend; small instances only",
-    options=("backend", "mip_rel_gap"),
+    options=("backend", "mip_rel_gap", "cvxpy_solver"),
 )
 def solve_mtz(
     instance: OPInstance,
@@ -33,30 +98,60 @@ def solve_mtz(
     **options: Any,
 ) -> Result:
     """Solve ``instance`` exactly with the MTZ formulation."""
-    t0 = time.perf_counter()
-    model, arcs = build_mtz(instance)
-    sol = get_backend(backend)(model, time_limit=time_limit, mip_rel_gap=mip_rel_gap, **options)
-    name = f"milp-mtz/{backend}"
-    runtime = time.perf_counter() - t0
-    if sol.status is Status.INFEASIBLE:
-        return Result.infeasible(instance, solver=name, runtime_s=runtime)
-    if sol.x is None:
-        return Result(
-            (),
-            0.0,
-            Status.ERROR if sol.status is Status.ERROR else sol.status,
-            name,
-            runtime,
-            bound=sol.bound,
-            stats=dict(sol.stats),
-        )
-    route = decode_arc_path(arcs, np.asarray(sol.x[: arcs.num_arcs]))
-    return Result.from_route(
-        instance,
-        route,
-        status=sol.status,
-        solver=name,
-        runtime_s=runtime,
-        bound=sol.bound,
-        stats=dict(sol.stats, rows=model.num_rows, vars=model.num_vars),
-    )
+    return _solve_arc_model(
+        instance, build_mtz, f"milp-mtz/{backend}",
+        time_limit=time_limit, backend=backend, mip_rel_gap=mip_rel_gap, options=options,
+    )  # fmt: skip
+
+
+@register(
+    "milp-flow",
+    exact=True,
+    description="single-commodity flow model on a MILP backend",
+    options=("backend", "mip_rel_gap", "cvxpy_solver"),
+)
+def solve_flow(
+    instance: OPInstance,
+    *,
+    time_limit: float | None = None,
+    seed: int | None = None,
+    backend: str = "highs",
+    mip_rel_gap: float = 1e-6,
+    **options: Any,
+) -> Result:
+    """Solve ``instance`` exactly with the single-commodity flow formulation."""
+    return _solve_arc_model(
+        instance, build_flow, f"milp-flow/{backend}",
+        time_limit=time_limit, backend=backend, mip_rel_gap=mip_rel_gap, options=options,
+    )  # fmt: skip
+
+
+@register(
+    "milp-gsec",
+    exact=True,
+    description="undirected GSEC model (Fischetti et al. 1998): branch-and-cut on scip, "
+    "cutting-plane loop on the other backends",
+    options=(
+        "backend",
+        "mip_rel_gap",
+        "warm_start",
+        "root_rounds",
+        "early_stop",
+        "frac_tol",
+        "max_cuts",
+        "cvxpy_solver",
+    ),
+)
+def solve_gsec_milp(
+    instance: OPInstance,
+    *,
+    time_limit: float | None = None,
+    seed: int | None = None,
+    backend: str | None = None,
+    **options: Any,
+) -> Result:
+    """Solve ``instance`` exactly with the GSEC model (see :mod:`eace_opt.solvers.cutloop`)."""
+    backend = backend or default_gsec_backend()
+    if instance.is_trivially_infeasible:
+        return Result.infeasible(instance, solver=f"milp-gsec/{backend}")
+    return solve_gsec(instance, backend=backend, time_limit=time_limit, seed=seed, **options)

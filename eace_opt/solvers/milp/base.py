@@ -9,10 +9,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from eace_opt.formulations.model import MILPModel
+from eace_opt.formulations.model import MILPModel, RowBuilder
 from eace_opt.result import Status
 
-__all__ = ["BACKENDS", "Backend", "MILPSolution", "get_backend"]
+__all__ = ["BACKENDS", "Backend", "LazyRows", "MILPSolution", "get_backend"]
 
 
 @dataclass
@@ -25,6 +25,18 @@ class MILPSolution:
     bound: float | None
     runtime_s: float
     stats: dict[str, Any] = field(default_factory=dict)
+
+
+class LazyRows(Protocol):
+    """Lazy constraints: the rows violated by point ``x`` (an empty builder when none).
+
+    ``integral`` says whether ``x`` is an integer point (a candidate incumbent, which must be
+    rejected if a row is returned) or a fractional LP point (rows are optional cuts).
+    Backends that can separate inside branch-and-bound (``scip``) call it there; ``highs``
+    uses it to stop a solve early on an infeasible incumbent; the others ignore it.
+    """
+
+    def __call__(self, x: np.ndarray, *, integral: bool) -> RowBuilder: ...
 
 
 class Backend(Protocol):
@@ -43,6 +55,9 @@ class Backend(Protocol):
 
 BACKENDS: dict[str, str] = {
     "scipy": "eace_opt.solvers.milp.scipy_backend:solve",
+    "highs": "eace_opt.solvers.milp.highs_backend:solve",
+    "cvxpy": "eace_opt.solvers.milp.cvxpy_backend:solve",
+    "scip": "eace_opt.solvers.milp.scip_backend:solve",
 }
 """Backend name -> ``module:function``; imported on first use so optional deps stay optional."""
 

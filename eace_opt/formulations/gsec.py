@@ -1,0 +1,247 @@
+"""The undirected GSEC formulation of the OP (Fischetti, Salazar-González & Toth 1998).
+
+Variables: ``x_e`` for every undirected edge of the reduced graph and ``y_v`` for every kept
+node (is ``v`` on the route?). Constraints:
+
+* degree ``x(δ(v)) = 2 y_v`` for every node;
+* budget ``Σ d_e x_e <= B``;
+* logical ``x_e <= y_v`` for both ends of every edge (``x_e <= 2 y_v`` on depot edges of a
+  tour, see below);
+* GSECs ``x(δ(S)) >= 2 y_k`` (``S`` without the root, ``k ∈ S``), exponentially many, so none
+  is in the initial model; they are separated by :mod:`eace_opt.formulations.separation`.
+
+**Open paths** (start ``s`` ≠ end ``t``) are turned into cycles by a *dummy edge* ``t–s``
+with length 0 fixed to 1 and ``y_s = y_t = 1``: every Hamiltonian cycle of the support through
+the dummy edge is a path ``s → t`` plus that edge, so the degree equations stay uniform and the
+separation code needs no special case. The real edge ``s–t`` stays in the model, so the direct
+path ``(s, t)`` is the 2-cycle of the real and the dummy edge.
+
+**Closed tours** (``s = t``): depot edges are integer in ``{0, 1, 2}`` (``x_{si} = 2`` is the
+tour ``(s, i, s)``), and ``y_s`` is a binary variable, so ``y_s = 0`` (nothing but the depot)
+is the trivial tour ``(s,)``; the GSEC for ``S = V \\ {s}`` then forces every other ``y`` to 0.
+
+**Reductions** (always valid): nodes with ``d(s, i) + d(i, t) > B`` and edges with
+``min(d(s, i) + d(j, t), d(s, j) + d(i, t)) + d(i, j) > B`` are dropped.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from eace_opt.errors import InvalidInstanceError
+from eace_opt.formulations.model import MILPModel, RowBuilder
+from eace_opt.formulations.separation import GSEC, gsec_row, separate_gsecs
+from eace_opt.instance import OPInstance
+
+__all__ = ["GSECModel", "build_gsec"]
+
+
+@dataclass(frozen=True)
+class GSECModel:
+    """Index maps of a GSEC model and the operations the cut loop needs.
+
+    Model node ``p`` is instance node ``nodes[p]``; model node 0 is the start (the root of
+    every cut) and, for paths, model node 1 the end. Edge ``e`` joins model nodes
+    ``tails[e] < heads[e]``; edge ``dummy`` (paths only, else -1) is the fixed ``t–s`` edge.
+    Variable ``e`` is ``x_e``; variable ``num_edges + p`` is ``y_p``.
+    """
+
+    instance: OPInstance
+    nodes: np.ndarray
+    tails: np.ndarray
+    heads: np.ndarray
+    dummy: int
+
+    @property
+    def num_nodes(self) -> int:
+        """Kept nodes (start and end included)."""
+        return int(self.nodes.size)
+
+    @property
+    def num_edges(self) -> int:
+        """Edges, the dummy edge included."""
+        return int(self.tails.size)
+
+    @property
+    def root(self) -> int:
+        """The model node every route contains (the start)."""
+        return 0
+
+    @property
+    def num_vars(self) -> int:
+        """``num_edges + num_nodes``."""
+        return self.num_edges + self.num_nodes
+
+    def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Edge values and node values of a full variable vector."""
+        x = np.asarray(x, dtype=float)
+        return x[: self.num_edges], x[self.num_edges : self.num_vars]
+
+    def separate(
+        self, x: np.ndarray, *, exact: bool = True, tol: float = 1e-6, max_cuts: int | None = None
+    ) -> list[GSEC]:
+        """Violated GSECs at point ``x`` (components, then max-flow when ``exact``)."""
+        xe, yv = self.split(x)
+        return separate_gsecs(
+            self.num_nodes,
+            self.tails,
+            self.heads,
+            np.clip(xe, 0.0, None),
+            np.clip(yv, 0.0, None),
+            self.root,
+            tol=tol,
+            max_cuts=max_cuts,
+            exact=exact,
+        )
+
+    def cut_rows(self, cuts: Sequence[GSEC], *, form: str = "auto") -> RowBuilder:
+        """The rows of ``cuts`` over this model's variables."""
+        rows = RowBuilder(self.num_vars)
+        for cut in cuts:
+            r = gsec_row(cut, self.num_nodes, self.tails, self.heads, self.root, form=form)
+            cols = np.concatenate([r.edges, self.num_edges + r.nodes])
+            vals = np.concatenate([r.edge_coef, r.node_coef])
+            rows.add(cols, vals, r.lb, r.ub)
+        return rows
+
+    def decode(self, x: np.ndarray) -> list[int]:
+        """Instance route of the root's cycle in an integer point (subtours elsewhere ignored).
+
+        For paths the dummy edge is removed, giving ``s → t``; for tours the cycle is written
+        ``(s, ..., s)`` and ``(s,)`` when nothing is chosen.
+        """
+        xe, _ = self.split(x)
+        rem = np.rint(np.clip(xe, 0.0, None)).astype(int)
+        if self.dummy >= 0:
+            rem[self.dummy] = 0
+        adj: dict[int, list[tuple[int, int]]] = {}
+        for e in np.flatnonzero(rem > 0):
+            a, b = int(self.tails[e]), int(self.heads[e])
+            adj.setdefault(a, []).append((b, int(e)))
+            adj.setdefault(b, []).append((a, int(e)))
+        s = self.root
+        t = s if self.dummy < 0 else 1
+        if s not in adj:
+            if t != s:
+                raise ValueError("no edge leaves the start")
+            return [int(self.nodes[s])]
+        path, prev_edge, cur = [s], -1, s
+        while True:
+            options = [(v, e) for v, e in adj.get(cur, []) if rem[e] > 0]
+            fresh = [(v, e) for v, e in options if e != prev_edge]
+            if not options:
+                raise ValueError("the root's component is not a cycle")
+            v, e = (fresh or options)[0]
+            rem[e] -= 1
+            path.append(v)
+            prev_edge, cur = e, v
+            if cur == t or len(path) > self.num_nodes + 1:
+                break
+        if path[-1] != t:
+            raise ValueError("the root's component does not end at the end node")
+        return [int(self.nodes[p]) for p in path]
+
+    def encode(self, route: Sequence[int]) -> np.ndarray:
+        """The integer point of an instance route (for warm starts); raises if not representable."""
+        pos = {int(v): p for p, v in enumerate(self.nodes)}
+        x = np.zeros(self.num_vars)
+        edge_of = {
+            (int(a), int(b)): e for e, (a, b) in enumerate(zip(self.tails, self.heads, strict=True))
+        }
+        if self.dummy >= 0:
+            x[self.dummy] = 1.0
+        r = [pos[int(v)] for v in route]
+        if len(r) <= 1 or (len(r) == 2 and r[0] == r[1]):
+            if self.dummy >= 0:
+                raise ValueError("a path needs at least its two end nodes")
+            return x
+        for a, b in itertools.pairwise(r):
+            e = edge_of[(min(a, b), max(a, b))]
+            x[e] += 1.0
+        for p in set(r):
+            x[self.num_edges + p] = 1.0
+        return x
+
+
+def build_gsec(instance: OPInstance, *, logical: bool = True) -> tuple[MILPModel, GSECModel]:
+    """The GSEC model of ``instance`` without GSECs, and its index maps.
+
+    ``logical`` adds the rows ``x_e <= y_v`` (they tighten the LP bound a lot on OP instances
+    and cost ``2|E|`` rows).
+    """
+    s, t = instance.start, instance.end
+    closed = s == t
+    d = instance.dist
+    if not np.allclose(d, d.T, rtol=1e-9, atol=1e-9):
+        raise InvalidInstanceError(
+            "the GSEC model needs symmetric distances; use milp-flow or milp-mtz", field="dist"
+        )
+    slack = instance.budget + max(1e-7, 1e-9 * instance.budget)
+    others = [
+        k for k in range(instance.num_nodes) if k not in (s, t) and d[s, k] + d[k, t] <= slack
+    ]
+    nodes = np.array([s, *others] if closed else [s, t, *others], dtype=int)
+    q = nodes.size
+    dd = d[np.ix_(nodes, nodes)]
+    ds, dt = dd[0, :], dd[:, 0 if closed else 1]
+    ii, jj = np.triu_indices(q, 1)
+    through = np.minimum(ds[ii] + dt[jj], ds[jj] + dt[ii]) + 0.5 * (dd[ii, jj] + dd[jj, ii])
+    keep = through <= slack
+    tails, heads = ii[keep], jj[keep]
+    lengths = 0.5 * (dd[tails, heads] + dd[heads, tails])
+    dummy = -1
+    if not closed:
+        dummy = tails.size
+        tails, heads = np.append(tails, 0), np.append(heads, 1)
+        lengths = np.append(lengths, 0.0)
+    m = tails.size
+    nv = m + q
+    lb, ub, integ = np.zeros(nv), np.ones(nv), np.ones(nv)
+    if closed:
+        ub[:m][tails == 0] = 2.0
+    else:
+        lb[dummy] = 1.0
+        lb[m + 0] = lb[m + 1] = 1.0
+    rows = RowBuilder(nv)
+    incident: list[list[int]] = [[] for _ in range(q)]
+    for e in range(m):
+        incident[int(tails[e])].append(e)
+        incident[int(heads[e])].append(e)
+    for p in range(q):
+        cols = np.array([*incident[p], m + p])
+        vals = np.append(np.ones(len(incident[p])), -2.0)
+        rows.add(cols, vals, 0.0, 0.0)
+    real = np.arange(m) if dummy < 0 else np.delete(np.arange(m), dummy)
+    rows.add(real, lengths[real], -np.inf, instance.budget)
+    if logical:
+        for e in real:
+            for p in (int(tails[e]), int(heads[e])):
+                if not closed and p in (0, 1):
+                    continue
+                coef = 2.0 if closed and 0 in (int(tails[e]), int(heads[e])) else 1.0
+                rows.add([int(e), m + p], [1.0, -coef], -np.inf, 0.0)
+    c = np.zeros(nv)
+    first = 1 if closed else 2
+    c[m + first : m + q] = instance.rewards[nodes[first:]]
+    offset = float(instance.rewards[s]) + (0.0 if closed else float(instance.rewards[t]))
+    names = [f"x[{nodes[a]},{nodes[b]}]" for a, b in zip(tails, heads, strict=True)]
+    if dummy >= 0:
+        names[dummy] = f"dummy[{nodes[1]},{nodes[0]}]"
+    names += [f"y[{v}]" for v in nodes]
+    model = MILPModel(
+        c,
+        rows.matrix(),
+        np.array(rows.lb),
+        np.array(rows.ub),
+        lb,
+        ub,
+        integ,
+        names,
+        offset,
+        {"formulation": "gsec", "num_edges": m, "num_nodes": q},
+    )
+    return model, GSECModel(instance, nodes, tails.astype(int), heads.astype(int), dummy)

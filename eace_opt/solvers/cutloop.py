@@ -1,0 +1,328 @@
+"""The GSEC cutting-plane loop and its primal side (start route, subtour repair).
+
+:func:`solve_gsec` solves the GSEC model of :mod:`eace_opt.formulations.gsec`:
+
+* ``scip``: one branch-and-cut solve; GSECs are separated inside SCIP's tree (max-flow on
+  fractional points, components on integer ones), the heuristic route is the start solution.
+* any other backend: a cutting-plane loop. Root rounds solve the LP relaxation with HiGHS and
+  add max-flow GSECs until the bound stalls; then MILP rounds solve the model, separate the
+  subtours of the integer solution by connected components, add them and solve again, until
+  a solution has no subtour. Cuts are kept across rounds, the best route so far is passed as
+  the start solution, and on ``highs`` a round stops as soon as an incumbent with a subtour
+  appears (the live model keeps its rows, see
+  :class:`~eace_opt.solvers.milp.highs_backend.HighsSession`).
+
+Every round's dual bound is an upper bound on the OP optimum (each round solves a relaxation),
+so the loop keeps the smallest one. Subtour solutions are repaired into routes (the root's
+cycle, then greedy insertion), so a time-limited run always returns a feasible route; the
+time limit covers all rounds.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from eace_opt.formulations.gsec import GSECModel, build_gsec
+from eace_opt.formulations.model import MILPModel, RowBuilder
+from eace_opt.instance import OPInstance
+from eace_opt.result import Result, Status
+from eace_opt.solvers.greedy import greedy_route, two_opt
+from eace_opt.solvers.milp.base import get_backend
+
+__all__ = ["GSECLazy", "improve_route", "safe_bound", "solve_gsec", "start_route"]
+
+
+def safe_bound(value: float, instance: OPInstance, *, rel: float = 1e-7) -> float:
+    """A floating-point upper bound made safe: raised by a small tolerance, then floored to an
+    integer when every reward is an integer (any route's objective is then an integer)."""
+    raised = value + rel * max(1.0, abs(value)) + 1e-9
+    if np.all(np.abs(instance.rewards - np.rint(instance.rewards)) < 1e-12):
+        return float(math.floor(raised))
+    return float(raised)
+
+
+def improve_route(instance: OPInstance, route: Sequence[int]) -> list[int]:
+    """Greedy ratio insertion of unvisited nodes into a feasible ``route``, with 2-opt."""
+    dist, rewards, budget = instance.dist, instance.rewards, instance.budget
+    r = [int(v) for v in route]
+    if instance.is_tour and len(r) == 1:
+        r = [r[0], r[0]]
+    length = instance.route_length(r)
+    free = np.ones(instance.num_nodes, dtype=bool)
+    free[r] = False
+    free[[instance.start, instance.end]] = False
+    free &= rewards > 0
+    while free.any():
+        cand = np.flatnonzero(free)
+        arr = np.asarray(r)
+        a, b = arr[:-1], arr[1:]
+        detour = dist[a][:, cand] + dist[cand][:, b].T - dist[a, b][:, None]
+        pos = np.argmin(detour, axis=0)
+        best = detour[pos, np.arange(cand.size)]
+        ok = length + best <= budget + max(1e-7, 1e-9 * budget)
+        if not ok.any():
+            shorter = two_opt(dist, r)
+            new_len = instance.route_length(shorter)
+            if new_len < length - 1e-9:
+                r, length = shorter, new_len
+                continue
+            break
+        ratio = np.where(ok, rewards[cand] / (best + 1e-9), -np.inf)
+        k = int(np.argmax(ratio))
+        r.insert(int(pos[k]) + 1, int(cand[k]))
+        length += float(best[k])
+        free[cand[k]] = False
+    return r
+
+
+def start_route(
+    instance: OPInstance, *, warm_start: str = "auto", time_limit: float = 1.0, seed: int | None = 0
+) -> list[int]:
+    """A feasible start route: ``greedy``, or the registered ``grasp`` (``"auto"`` uses grasp
+    when it is registered, within ``time_limit`` seconds, and keeps the better route)."""
+    route = greedy_route(instance)
+    if warm_start in ("auto", "grasp"):
+        from eace_opt.solvers.registry import available_solvers
+
+        info = available_solvers().get("grasp")
+        if info is not None:
+            res = info.function(instance, time_limit=time_limit, seed=seed)
+            if res.is_feasible and res.objective > instance.route_objective(route):
+                route = list(res.route)
+        elif warm_start == "grasp":
+            raise KeyError("warm_start='grasp' but no solver 'grasp' is registered")
+    elif warm_start != "greedy":
+        raise ValueError(f"unknown warm_start {warm_start!r}; use 'auto', 'greedy' or 'grasp'")
+    return route
+
+
+class GSECLazy:
+    """GSECs as lazy rows of a GSEC model (the :class:`~eace_opt.solvers.milp.base.LazyRows`
+    protocol): components on rounded integer points, max-flow on fractional ones."""
+
+    def __init__(self, gm: GSECModel, *, frac_tol: float = 1e-3, max_cuts: int = 100) -> None:
+        self.gm = gm
+        self.frac_tol = frac_tol
+        self.max_cuts = max_cuts
+        self.calls = 0
+
+    def __call__(self, x: np.ndarray, *, integral: bool) -> RowBuilder:
+        """The violated GSEC rows at ``x``."""
+        self.calls += 1
+        if integral:
+            cuts = self.gm.separate(np.rint(x), exact=False, tol=1e-6)
+        else:
+            cuts = self.gm.separate(x, exact=True, tol=self.frac_tol, max_cuts=self.max_cuts)
+        return self.gm.cut_rows(cuts)
+
+
+class _Incumbent:
+    def __init__(self, instance: OPInstance, gm: GSECModel) -> None:
+        self.instance, self.gm = instance, gm
+        self.route: list[int] = []
+        self.objective = -np.inf
+
+    def offer(self, route: Sequence[int]) -> bool:
+        route = list(route)
+        inst = self.instance
+        if not inst.fits(inst.route_length(route)):
+            return False
+        obj = inst.route_objective(route)
+        if obj > self.objective + 1e-9:
+            self.route, self.objective = route, obj
+            return True
+        return False
+
+    def offer_point(self, x: np.ndarray) -> None:
+        """The root cycle of an integer point, improved by insertion."""
+        try:
+            route = self.gm.decode(np.rint(x))
+        except ValueError:
+            return
+        if self.instance.fits(self.instance.route_length(route)):
+            self.offer(improve_route(self.instance, route))
+
+    @property
+    def x(self) -> np.ndarray | None:
+        try:
+            return self.gm.encode(self.route)
+        except (KeyError, ValueError):
+            return None
+
+
+def _add_cuts(model: MILPModel, rows: RowBuilder, session: Any = None) -> None:
+    A, lb, ub = rows.matrix(), np.asarray(rows.lb), np.asarray(rows.ub)
+    model.add_rows(A, lb, ub)
+    if session is not None:
+        session.add_rows(A, lb, ub)
+
+
+def solve_gsec(
+    instance: OPInstance,
+    *,
+    backend: str = "scip",
+    time_limit: float | None = None,
+    seed: int | None = None,
+    mip_rel_gap: float = 1e-6,
+    warm_start: str = "auto",
+    root_rounds: int = 200,
+    root_time_share: float = 0.3,
+    early_stop: bool = True,
+    frac_tol: float = 1e-3,
+    max_cuts: int = 100,
+    logical: bool = True,
+    **options: Any,
+) -> Result:
+    """Solve ``instance`` with the GSEC model; see the module docstring.
+
+    ``root_rounds`` caps the LP cut rounds (0 skips them), ``root_time_share`` the share of the
+    time limit they may use; ``early_stop`` stops a HiGHS round at the first incumbent with a
+    subtour; other ``options`` go to the backend (e.g. ``cvxpy_solver``).
+    """
+    t0 = time.perf_counter()
+    deadline = math.inf if time_limit is None else t0 + float(time_limit)
+    name = f"milp-gsec/{backend}"
+    model, gm = build_gsec(instance, logical=logical)
+    lazy = GSECLazy(gm, frac_tol=frac_tol, max_cuts=max_cuts)
+    inc = _Incumbent(instance, gm)
+    warm_limit = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
+    inc.offer(start_route(instance, warm_start=warm_start, time_limit=warm_limit, seed=seed))
+    stats: dict[str, Any] = {"start_objective": inc.objective}
+    bound = math.inf
+    proven = False
+
+    def left() -> float:
+        return deadline - time.perf_counter()
+
+    if backend == "scip":
+        sol = get_backend("scip")(
+            model,
+            time_limit=None if time_limit is None else max(left(), 0.01),
+            mip_rel_gap=mip_rel_gap,
+            initial=inc.x,
+            lazy=lazy,
+            **options,
+        )
+        if sol.x is not None and not len(lazy(sol.x, integral=True)):
+            inc.offer(gm.decode(np.rint(sol.x)))
+        if sol.bound is not None:
+            bound = min(bound, safe_bound(sol.bound, instance, rel=1e-6))
+        proven = sol.status is Status.OPTIMAL
+        stats.update(sol.stats, rounds=1)
+    else:
+        proven, bound = _cut_loop(
+            instance, model, gm, lazy, inc, backend, left, stats,
+            mip_rel_gap=mip_rel_gap,
+            root_rounds=root_rounds,
+            root_budget=root_time_share * (left() if time_limit is not None else 60.0),
+            early_stop=early_stop,
+            options=options,
+        )  # fmt: skip
+    if inc.objective >= bound - 1e-9:
+        proven = True
+    status = Status.OPTIMAL if proven else Status.TIME_LIMIT
+    stats.update(rows=model.num_rows, vars=model.num_vars, lazy_calls=lazy.calls)
+    return Result.from_route(
+        instance,
+        inc.route,
+        status=status,
+        solver=name,
+        runtime_s=time.perf_counter() - t0,
+        bound=inc.objective if proven else bound,
+        stats=stats,
+    )
+
+
+def _cut_loop(
+    instance: OPInstance,
+    model: MILPModel,
+    gm: GSECModel,
+    lazy: GSECLazy,
+    inc: _Incumbent,
+    backend: str,
+    left: Any,
+    stats: dict[str, Any],
+    *,
+    mip_rel_gap: float,
+    root_rounds: int,
+    root_budget: float,
+    early_stop: bool,
+    options: dict[str, Any],
+) -> tuple[bool, float]:
+    """Root LP rounds, then MILP rounds; returns (proven optimal, best bound)."""
+    from eace_opt.solvers.milp.highs_backend import HighsSession
+
+    bound = math.inf
+    root_end = time.perf_counter() + root_budget
+    n_root = 0
+    if root_rounds > 0:
+        lp = HighsSession(model, relax=True)
+        prev, stall = math.inf, 0
+        while n_root < root_rounds and time.perf_counter() < root_end and left() > 0:
+            sol = lp.run(time_limit=max(left(), 1e-3))
+            if sol.status is not Status.OPTIMAL or sol.x is None:
+                break
+            n_root += 1
+            bound = min(bound, safe_bound(sol.objective, instance))
+            if inc.objective >= bound - 1e-9:
+                break
+            cuts = gm.separate(sol.x, exact=True, tol=1e-3, max_cuts=200)
+            if not cuts:
+                break
+            _add_cuts(model, gm.cut_rows(cuts), lp)
+            stall = stall + 1 if prev - sol.objective < 1e-4 * max(1.0, abs(sol.objective)) else 0
+            if stall >= 5:
+                break
+            prev = sol.objective
+    stats.update(root_rounds=n_root, root_cuts=model.num_cuts, root_bound=bound)
+    if inc.objective >= bound - 1e-9:
+        return True, bound
+    session = HighsSession(model) if backend == "highs" else None
+    solve_fn = None if session is not None else get_backend(backend)
+    rounds = 0
+    proven = False
+    while left() > 0.05:
+        rounds += 1
+        start = inc.x
+        if session is not None:
+            sol = session.run(
+                time_limit=max(left(), 1e-3),
+                mip_rel_gap=mip_rel_gap,
+                initial=start,
+                lazy=lazy if early_stop else None,
+                options=options,
+            )
+        else:
+            sol = solve_fn(
+                model, time_limit=max(left(), 1e-3), mip_rel_gap=mip_rel_gap, initial=start,
+                **options,
+            )  # fmt: skip
+        if sol.bound is not None and sol.status is not Status.ERROR:
+            bound = min(bound, safe_bound(sol.bound, instance, rel=1e-6))
+        feasible_x = sol.stats.get("feasible_x")
+        if feasible_x is not None:
+            inc.offer_point(feasible_x)
+        if sol.status is Status.INFEASIBLE or sol.x is None:
+            break
+        rows = lazy(sol.x, integral=True)
+        if not len(rows):
+            inc.offer_point(sol.x)
+            if sol.status is Status.OPTIMAL and not sol.stats.get("stopped"):
+                proven = True
+                bound = min(bound, safe_bound(sol.objective, instance, rel=1e-6))
+                break
+            if not sol.stats.get("stopped"):
+                break
+            continue
+        _add_cuts(model, rows, session)
+        inc.offer_point(sol.x)
+        if inc.objective >= bound - 1e-9:
+            proven = True
+            break
+    stats.update(rounds=rounds, cuts=model.num_cuts)
+    return proven, bound
