@@ -30,6 +30,7 @@ import numpy as np
 from eace_opt.exploration.baselines import plan_terra, plan_uav_only
 from eace_opt.exploration.config import MissionConfig
 from eace_opt.exploration.execution import merge_events, walk_events, walk_length
+from eace_opt.exploration.gains import GainState, refresh_gains
 from eace_opt.exploration.invariants import (
     Check,
     check_closed_tour,
@@ -129,8 +130,7 @@ class Mission:
         self.instance_dir = Path(instance_dir) if instance_dir is not None else None
         self.progress = progress
         self._changed: list[np.ndarray] = []
-        self._uav_gain: dict[Hashable, tuple[float, float]] = {}
-        self._ugv_gain: dict[Hashable, float] = {}
+        self.gains = GainState()
         sx, sy = (float(v) for v in world.start_xy)
         self.start_ground = np.array([sx, sy, self.geometry.ground_z])
         self.start_air = np.array([sx, sy, self._scan_height()])
@@ -184,8 +184,6 @@ class Mission:
         Gains go to the roadmap node attributes ``reward`` (and ``best_yaw`` for air nodes),
         where the coupled instance and the OP instances read them.
         """
-        from eace_opt.exploration.gains import refresh_gains
-
         changed = np.concatenate(self._changed) if self._changed else np.zeros(0, np.int64)
         self._changed.clear()
         refresh_gains(self, changed, ugv=ugv)
@@ -367,7 +365,12 @@ class Mission:
             mission_end_s=self.clocks.mission_s,
             checks=checks,
             instance_file=instance_file,
-            info=dict(plan.info, sensing_events=len(ugv_events) + len(uav_events)),
+            info=dict(
+                plan.info,
+                sensing_events=len(ugv_events) + len(uav_events),
+                ugv_window_s=_window(ugv_events),
+                uav_window_s=_window(uav_events),
+            ),
         )
         self.tours.append(record)
         return record
@@ -453,6 +456,11 @@ class Mission:
             ok = self.prm.projection.get(uav_walk[0]) == below
             checks.append(Check("takeoff_from_ugv", ok, "" if ok else "UAV not above the UGV"))
         return checks
+
+
+def _window(events: list) -> list[float] | None:
+    """First and last time a robot sensed in a tour (None when it did not)."""
+    return [events[0].t_s, events[-1].t_s] if events else None
 
 
 def run_mission(
