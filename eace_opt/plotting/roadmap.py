@@ -179,56 +179,84 @@ def plot_roadmap_3d(
     occ: Any | None = None,
     *,
     regions: Mapping[str, Box] | None = None,
+    bounds: Box | None = None,
     ax: Axes | None = None,
     title: str | None = None,
-    max_voxels: int = 30000,
+    max_voxels: int = 20000,
+    crop_border_m: float = 0.25,
     elev: float = 28.0,
     azim: float = -60.0,
     seed: int = 0,
 ) -> Axes:
-    """3-D view: occupied voxels (subsampled, grey), both layers and rendezvous edges."""
+    """3-D view: occupied voxels (subsampled, grey), both layers and rendezvous edges.
+
+    ``bounds`` restricts the view to a box (a close-up); ``crop_border_m`` hides occupied
+    voxels that close to the map's side borders (the bounding walls) so the inside shows.
+    """
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
     if ax is None:
         fig = plt.figure(figsize=(8, 6.5))
         ax = fig.add_subplot(projection="3d")
+    if bounds is not None:
+        view_lo, view_hi = (np.asarray(v, dtype=float) for v in bounds)
+    elif occ is not None:
+        view_lo = np.asarray(occ.bounds_min, dtype=float).copy()
+        view_hi = np.asarray(occ.bounds_max, dtype=float)
+        view_lo[2] = 0.0
+    else:
+        view_lo, view_hi = np.full(3, -np.inf), np.full(3, np.inf)
+
+    def inside(p: np.ndarray) -> np.ndarray:
+        return np.all((p >= view_lo - 1e-9) & (p <= view_hi + 1e-9), axis=-1)
+
     if occ is not None:
-        g = _grid(occ)
-        idx = np.argwhere(g[:, :, 1:] == 2) + np.array([0, 0, 1])
-        if len(idx) > max_voxels:
-            idx = idx[np.random.default_rng(seed).choice(len(idx), max_voxels, replace=False)]
+        idx = _surface_voxels(_grid(occ))
         pts = occ.origin + (idx + 0.5) * occ.resolution
-        ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=1, c="#7f8c8d", alpha=0.18, depthshade=False)
+        lo_b = np.asarray(occ.bounds_min, dtype=float)[:2] + crop_border_m
+        hi_b = np.asarray(occ.bounds_max, dtype=float)[:2] - crop_border_m
+        keep = inside(pts) & np.all((pts[:, :2] >= lo_b) & (pts[:, :2] <= hi_b), axis=1)
+        pts = pts[keep]
+        if len(pts) > max_voxels:
+            pts = pts[np.random.default_rng(seed).choice(len(pts), max_voxels, replace=False)]
+        ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=1, c="#5d6d7e", alpha=0.25, depthshade=False)
     for graph, color, lw in (
         (roadmap.ugv_graph, UGV_COLOR, 0.8),
         (roadmap.uav_graph, UAV_COLOR, 0.5),
     ):
         seg = _segments(graph)
+        seg = seg[inside(seg[:, 0]) & inside(seg[:, 1])] if len(seg) else seg
         if len(seg):
             ax.add_collection3d(Line3DCollection(seg, colors=color, lw=lw, alpha=0.5))
     _, gp = _pos(roadmap.ugv_graph)
     _, ap = _pos(roadmap.uav_graph)
+    gp, ap = gp[inside(gp)], ap[inside(ap)]
     if len(gp):
         ax.scatter(gp[:, 0], gp[:, 1], gp[:, 2], s=10, marker="s", c=UGV_COLOR, depthshade=False)
     if len(ap):
         ax.scatter(ap[:, 0], ap[:, 1], ap[:, 2], s=10, c=UAV_COLOR, depthshade=False)
-    rnd = [
-        (roadmap.uav_graph.nodes[a]["pos"], roadmap.ugv_graph.nodes[g]["pos"])
-        for a, g in roadmap.projection.items()
-    ]
-    if rnd:
+    rnd = np.array(
+        [
+            (roadmap.uav_graph.nodes[a]["pos"], roadmap.ugv_graph.nodes[g]["pos"])
+            for a, g in roadmap.projection.items()
+        ]
+    ).reshape(-1, 2, 3)
+    rnd = rnd[inside(rnd[:, 0])] if len(rnd) else rnd
+    if len(rnd):
         ax.add_collection3d(
-            Line3DCollection(np.array(rnd), colors=RND_COLOR, lw=0.6, linestyles="--", alpha=0.7)
+            Line3DCollection(rnd, colors=RND_COLOR, lw=0.6, linestyles="--", alpha=0.7)
         )
     for name, (lo, hi) in (regions or {}).items():
-        _box_wire(ax, np.asarray(lo, float), np.asarray(hi, float))
-        ax.text(lo[0], lo[1], hi[2], name, color=REGION_COLOR, fontsize=8)
-    if occ is not None:
-        lo, hi = np.asarray(occ.bounds_min), np.asarray(occ.bounds_max)
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-        ax.set_zlim(0.0, hi[2])
-        ax.set_box_aspect((hi[0] - lo[0], hi[1] - lo[1], 2.0 * hi[2]))
+        lo_r, hi_r = np.maximum(lo, view_lo), np.minimum(hi, view_hi)
+        if np.all(hi_r > lo_r):
+            _box_wire(ax, lo_r, hi_r)
+            ax.text(lo_r[0], lo_r[1], hi_r[2], name, color=REGION_COLOR, fontsize=8)
+    if np.all(np.isfinite(view_lo)) and np.all(np.isfinite(view_hi)):
+        ax.set_xlim(view_lo[0], view_hi[0])
+        ax.set_ylim(view_lo[1], view_hi[1])
+        ax.set_zlim(view_lo[2], view_hi[2])
+        ext = view_hi - view_lo
+        ax.set_box_aspect((ext[0], ext[1], max(ext[2], 0.25 * max(ext[0], ext[1]))))
     ax.view_init(elev=elev, azim=azim)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -242,6 +270,19 @@ def plot_roadmap_3d(
     if title:
         ax.set_title(title)
     return ax
+
+
+def _surface_voxels(grid: np.ndarray) -> np.ndarray:
+    """Indices of occupied voxels above the floor layer with a non-occupied 6-neighbour."""
+    occ = grid == 2
+    pad = np.pad(occ, 1, constant_values=False)
+    inner = np.ones_like(occ)
+    for axis in range(3):
+        for shift in (-1, 1):
+            inner &= np.roll(pad, shift, axis=axis)[1:-1, 1:-1, 1:-1]
+    surface = occ & ~inner
+    surface[:, :, 0] = False
+    return np.argwhere(surface)
 
 
 def _box_wire(ax: Axes, lo: np.ndarray, hi: np.ndarray) -> None:

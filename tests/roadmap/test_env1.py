@@ -14,14 +14,15 @@ from .helpers import in_box  # noqa: E402
 
 
 def env1_regions(boxes) -> dict[str, tuple[tuple[float, ...], tuple[float, ...]]]:
-    """Tunnel passage (below the roof) and the space above each scaffolding slab."""
+    """Tunnel passage (below the roof) and the space above each slab (footprint + 0.5 m)."""
     roof = next(b for b in boxes if b.kind == "tunnel" and b.lo[2] > 0)
     out = {"tunnel": ((roof.lo[0], roof.lo[1], 0.0), (roof.hi[0], roof.hi[1], roof.lo[2]))}
     slabs = [b for b in boxes if b.kind == "scaffold" and b.lo[2] > 0]
+    m = 0.5
     for i, s in enumerate(slabs):
         out[f"scaffold top {i + 1}"] = (
-            (s.lo[0], s.lo[1], s.hi[2]),
-            (s.hi[0], s.hi[1], s.hi[2] + 1.0),
+            (s.lo[0] - m, s.lo[1] - m, s.hi[2]),
+            (s.hi[0] + m, s.hi[1] + m, s.hi[2] + 1.0),
         )
     return out
 
