@@ -32,13 +32,13 @@ class ChangeIndex:
         self, mask: np.ndarray, corner: np.ndarray, resolution: float, block: int = 5
     ) -> None:
         m = np.asarray(mask, dtype=bool)
-        self.any = bool(m.any())
         self._corner = np.asarray(corner, dtype=float)
         self._cell = float(resolution) * block
-        pad = [(0, (-s) % block) for s in m.shape]
-        m = np.pad(m, pad)
-        shape = tuple(s // block for s in m.shape)
-        coarse = m.reshape(shape[0], block, shape[1], block, shape[2], block).any(axis=(1, 3, 5))
+        shape = tuple(-(-s // block) for s in m.shape)
+        ijk = np.unravel_index(np.flatnonzero(m), m.shape)
+        self.any = len(ijk[0]) > 0
+        coarse = np.zeros(shape, dtype=bool)
+        coarse[ijk[0] // block, ijk[1] // block, ijk[2] // block] = True
         self._shape = np.array(shape)
         sat = np.zeros(tuple(s + 1 for s in shape), dtype=np.int64)
         sat[1:, 1:, 1:] = coarse.astype(np.int64).cumsum(0).cumsum(1).cumsum(2)

@@ -118,7 +118,8 @@ class RobotGeometry:
         length = np.linalg.norm(b[idx, :2] - a[idx, :2], axis=1)
         steps = np.maximum(1, np.ceil(length / self.resolution).astype(int))
         owner = np.repeat(np.arange(len(idx)), steps + 1)
-        t = np.concatenate([np.linspace(0.0, 1.0, s + 1) for s in steps])
+        first = np.cumsum(steps + 1) - (steps + 1)
+        t = (np.arange(len(owner)) - first[owner]) / steps[owner]
         xy = a[idx[owner], :2] + t[:, None] * (b[idx[owner], :2] - a[idx[owner], :2])
         floor = self._floor_ok(occ, xy, corners=False)
         bad = np.zeros(len(idx), dtype=bool)
