@@ -117,6 +117,7 @@ class DualLayerPRM:
         self._next_id = 0
         self._rings = ring_offsets(self.params.projection_radius_m, self.params.projection_step_m)
         self._free_prev: np.ndarray | None = None
+        self._reproject: set[int] = set()
         self._trees: dict[str, tuple[np.ndarray, cKDTree] | None] = {}
 
     # ------------------------------------------------------------------ queries
@@ -221,13 +222,14 @@ class DualLayerPRM:
         t = time.perf_counter()
         unprojected = [a for a in self.uav_graph.nodes if a not in self.projection]
         if newly_free is not None:
-            fresh = set(new_air)
+            fresh = set(new_air) | self._reproject
             ids = np.array(unprojected, dtype=np.int64)
             if len(ids):
                 pos = np.array([self.uav_graph.nodes[int(a)]["pos"] for a in ids])
                 reach = geom.air_z_max + p.projection_radius_m + geom.ugv_half[0]
                 near = newly_free.near(pos, reach)
                 unprojected = [int(a) for a, k in zip(ids, near, strict=True) if k or a in fresh]
+        self._reproject.clear()
         rendezvous, projected_ground = self._project(occ, unprojected)
         timings["projection"] = time.perf_counter() - t
 
@@ -473,6 +475,7 @@ class DualLayerPRM:
         else:
             for a in [a for a, gg in self.projection.items() if gg in gone]:
                 del self.projection[a]
+                self._reproject.add(a)
         if nodes:
             self._trees.pop(layer, None)
 
@@ -639,6 +642,7 @@ class DualLayerPRM:
             for (a, _), c in zip(pairs, geom.column_free(occ, a_pos, g_pos), strict=True):
                 if not c:
                     del self.projection[a]
+                    self._reproject.add(a)
         return newly_free, removed, removed_edges
 
     def _snapshot(self, occ: OccupancyMap) -> None:

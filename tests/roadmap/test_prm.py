@@ -213,3 +213,20 @@ def test_nodes_near_changed_voxels(built, truth):
     assert set(exact.tolist()) <= set(near.tolist())
     assert len(near) < len(ids)
     assert len(built.nodes_near("uav", truth, np.zeros(0, np.int64), 1.0)) == 0
+
+
+def test_air_node_is_projected_again_when_its_ground_node_is_pruned(truth, frontiers):
+    prm = DualLayerPRM(seed=2)
+    prm.update(truth, START_AIR, START_GROUND, frontiers)
+    a = prm.nearest_air(START_AIR)
+    g = prm.ground_of(a)
+    assert g is not None
+    gp = prm.ugv_graph.nodes[g]["pos"]
+    changed = truth.copy()
+    lo, hi = gp - np.array([0.05, 0.05, 0.25]), gp + np.array([0.05, 0.05, -0.15])
+    changed.fill_box(lo, hi, OCCUPIED)
+    s = prm.update(changed, START_AIR, START_GROUND, [])
+    assert g in s.removed and g not in prm.ugv_graph
+    g2 = prm.ground_of(a)
+    assert g2 is not None and g2 != g
+    assert prm.geometry.ground_free(changed, prm.ugv_graph.nodes[g2]["pos"][None]).all()
