@@ -57,7 +57,7 @@ def closed_uav_tour(m: Mission, depot: Hashable) -> tuple[tuple[Hashable, ...], 
         solver,
         time_limit=m.cfg.solver_time_limit,
         seed=m.next_seed(),
-        **dict(m.cfg.solver_options),
+        **m.cfg.op_options(),
     )
     rep = validate(inst, res)
     info = {

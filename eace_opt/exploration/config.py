@@ -45,6 +45,7 @@ class MissionConfig:
     coupling: str = "utility"
     solver_time_limit: float | None = None
     solver_options: Mapping[str, Any] = field(default_factory=dict)
+    grasp_iterations: int = 30
     uav: UAVParams = field(default_factory=UAVParams)
     ugv: UGVParams = field(default_factory=UGVParams)
     mission: MissionParams = field(default_factory=MissionParams)
@@ -63,9 +64,18 @@ class MissionConfig:
             raise ValueError(f"sense_spacing_m must be > 0, got {self.sense_spacing_m}")
         if self.initial_scan_yaws < 1:
             raise ValueError(f"initial_scan_yaws must be >= 1, got {self.initial_scan_yaws}")
+        if self.grasp_iterations < 1:
+            raise ValueError(f"grasp_iterations must be >= 1, got {self.grasp_iterations}")
         if self.max_tours < 1 or self.max_idle_tours < 1:
             raise ValueError("max_tours and max_idle_tours must be >= 1")
         object.__setattr__(self, "solver_options", dict(self.solver_options))
+
+    def op_options(self) -> dict[str, Any]:
+        """Options handed to every OP solve of the mission."""
+        opts = dict(self.solver_options)
+        if self.solver == "grasp" and self.solver_time_limit is None:
+            opts.setdefault("iterations", self.grasp_iterations)
+        return opts
 
     def replace(self, **changes: Any) -> MissionConfig:
         """A copy with some fields changed."""
@@ -80,6 +90,7 @@ class MissionConfig:
             "coupling": self.coupling,
             "solver_time_limit": self.solver_time_limit,
             "solver_options": dict(self.solver_options),
+            "grasp_iterations": self.grasp_iterations,
             "uav": asdict(self.uav),
             "ugv": asdict(self.ugv),
             "mission": asdict(self.mission),

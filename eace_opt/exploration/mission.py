@@ -38,7 +38,7 @@ from eace_opt.exploration.invariants import (
     check_time_budget,
 )
 from eace_opt.exploration.metrics import Clocks, TracePoint
-from eace_opt.exploration.planners import plan_ours
+from eace_opt.exploration.planners import plan_ours, resolve_solver
 from eace_opt.exploration.records import MissionResult, TourPlan, TourRecord
 
 __all__ = ["PLANNERS", "ExploredCounter", "Mission", "run_mission"]
@@ -142,6 +142,24 @@ class Mission:
         # UAV-only keeps its static charger here (ground node, air node).
         self.depot: tuple[Hashable, Hashable] | None = None
         self.stop_reason = ""
+        self._warm_up_solver()
+
+    def _warm_up_solver(self) -> None:
+        """Solve two tiny roadmap OPs (closed and open) before the clocks start, so one-time
+        costs (JIT compilation, caches) stay out of the measured computation time."""
+        import networkx as nx
+
+        from eace_opt.instance import OPInstance
+        from eace_opt.solvers.registry import solve
+
+        g = nx.path_graph(4)
+        nx.set_node_attributes(g, 1.0, "reward")
+        nx.set_edge_attributes(g, 1.0, "length")
+        for end in (0, 3):
+            inst = OPInstance.from_roadmap(
+                g, "reward", start=0, end=end, budget=6.0, weight="length"
+            )
+            solve(inst, resolve_solver(self.cfg.solver), seed=0, **self.cfg.op_options())
 
     # ------------------------------------------------------------------ helpers
     @property

@@ -70,7 +70,7 @@ def plan_ours(m: Mission) -> TourPlan:
         solver=resolve_solver(m.cfg.solver),
         time_limit=m.cfg.solver_time_limit,
         seed=m.next_seed(),
-        solver_options=dict(m.cfg.solver_options),
+        solver_options=m.cfg.op_options(),
     )
     return TourPlan(
         kind="fallback" if res.fallback else "coupled",
