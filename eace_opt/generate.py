@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 
+import networkx as nx
 import numpy as np
 
 from eace_opt.errors import InvalidInstanceError
@@ -26,7 +27,7 @@ from eace_opt.instance import OPInstance, euclidean_matrix
 from eace_opt.io.tsplib import coord_distances
 from eace_opt.solvers.greedy import two_opt
 
-__all__ = ["LAYOUTS", "SCORES", "generate", "tour_length"]
+__all__ = ["LAYOUTS", "SCORES", "generate", "generate_roadmap", "tour_length"]
 
 LAYOUTS = ("uniform", "clustered")
 SCORES = ("gen1", "gen2", "gen3", "random")
@@ -163,3 +164,55 @@ def _nearest_neighbour(dist: np.ndarray, start: int, end: int, n: int) -> list[i
         free[nxt] = False
     route.append(end)
     return route
+
+
+def generate_roadmap(
+    n: int,
+    *,
+    k: int = 4,
+    reward_fraction: float = 0.5,
+    budget_fraction: float = 0.3,
+    closed: bool = False,
+    seed: int = 0,
+    side: float = 20.0,
+    name: str | None = None,
+) -> OPInstance:
+    """A random roadmap instance: ``n`` points joined to their ``k`` nearest neighbours.
+
+    Edge lengths are the rounded (0.01) Euclidean lengths; about ``reward_fraction`` of the
+    nodes carry an integer reward in ``1..10``. The start is node 0 and, on open instances,
+    the end is the node farthest from it. The graph is made connected by joining each
+    component to its nearest point of the first one. The budget is the start-end distance
+    plus ``budget_fraction`` times the total edge length of a minimum spanning tree.
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+        raise InvalidInstanceError(f"{n!r} must be an integer >= 2", field="n")
+    if not 0 <= reward_fraction <= 1:
+        raise InvalidInstanceError(f"{reward_fraction} must be in [0, 1]", field="reward_fraction")
+    rng = np.random.default_rng(seed)
+    pts = np.round(rng.uniform(0.0, side, size=(n, 2)), 2)
+    d = euclidean_matrix(pts)
+    g = nx.Graph()
+    for u in range(n):
+        g.add_node(u, pos=pts[u], reward=0.0)
+        for v in np.argsort(d[u])[1 : k + 1]:
+            g.add_edge(u, int(v), weight=round(float(d[u, v]), 2))
+    comps = [sorted(c) for c in nx.connected_components(g)]
+    main = comps[0]
+    for comp in comps[1:]:
+        sub = d[np.ix_(comp, main)]
+        a, b = np.unravel_index(int(np.argmin(sub)), sub.shape)
+        g.add_edge(comp[a], main[b], weight=round(float(sub[a, b]), 2))
+    rewarded = rng.random(n) < reward_fraction
+    for u in range(1, n):
+        if rewarded[u]:
+            g.nodes[u]["reward"] = float(rng.integers(1, 11))
+    lengths = nx.single_source_dijkstra_path_length(g, 0, weight="weight")
+    end = 0 if closed else max(lengths, key=lambda u: (lengths[u], -u))
+    mst = nx.minimum_spanning_tree(g, weight="weight").size(weight="weight")
+    budget = round(float(lengths[end]) + budget_fraction * mst, 2)
+    label = name or f"roadmap-n{n}-{'tour' if closed else 'path'}-s{seed}"
+    metadata = {"generator": "eace_opt.generate_roadmap", "seed": seed, "k": k}
+    return OPInstance.from_roadmap(
+        g, "reward", start=0, end=end, budget=budget, name=label, metadata=metadata
+    )
