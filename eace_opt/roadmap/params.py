@@ -26,6 +26,8 @@ class PRMParams:
     max_frontier_picks
         Bound on frontier picks per layer and update; Algorithm 1 counts only spacing
         failures, so without this bound a frontier surrounded by unknown space never ends.
+    frontier_batch
+        Frontier picks validated together in one vectorised map query.
     local_half_xy_m, local_half_z_m
         Half-size of the local sampling box around a robot (line 14 / 33).
     max_failures_local, max_failures_global
@@ -46,6 +48,7 @@ class PRMParams:
     k_frontier: int = 15
     k_connect: int = 15
     max_frontier_picks: int = 200
+    frontier_batch: int = 8
     local_half_xy_m: float = 5.0
     local_half_z_m: float = 2.0
     max_failures_local: int | None = None
@@ -57,7 +60,14 @@ class PRMParams:
     merge_radius_m: float = 0.3
 
     def __post_init__(self) -> None:
-        for name in ("k_frontier", "k_connect", "max_frontier_picks", "max_region_draws"):
+        names = (
+            "k_frontier",
+            "k_connect",
+            "max_frontier_picks",
+            "frontier_batch",
+            "max_region_draws",
+        )
+        for name in names:
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.batch_size < 1:

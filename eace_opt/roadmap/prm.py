@@ -431,6 +431,7 @@ class DualLayerPRM:
             k=p.k_frontier,
             max_failures=n_max,
             max_picks=p.max_frontier_picks,
+            picks_per_batch=p.frontier_batch,
         )
         stages[f"{layer}.frontier"] = (s.added, s.failures, s.attempts)
         half = np.array([p.local_half_xy_m, p.local_half_xy_m, p.local_half_z_m])

@@ -116,6 +116,16 @@ class NodeSet:
         _, idx = tree.query(q, k=k)
         return self.positions[np.atleast_1d(idx)]
 
+    def knn_many(self, q: np.ndarray, k: int) -> np.ndarray:
+        """``(M, k', 3)`` positions of the ``k' = min(k, N)`` nodes nearest each row of ``q``."""
+        q = np.asarray(q, dtype=float).reshape(-1, 3)
+        tree = self._ensure_tree()
+        if tree is None:
+            return np.zeros((len(q), 0, 3))
+        k = min(k, len(self))
+        _, idx = tree.query(q, k=k)
+        return self.positions[np.asarray(idx).reshape(len(q), k)]
+
     def nearest_distance(self, q: np.ndarray) -> np.ndarray:
         """Distance from each row of ``q`` to its nearest node (``inf`` when empty)."""
         q = np.asarray(q, dtype=float).reshape(-1, 3)
@@ -184,11 +194,15 @@ def frontier_guided(
     k: int,
     max_failures: int,
     max_picks: int,
+    picks_per_batch: int = 8,
 ) -> StageStats:
     """Frontier-guided sampling (Algorithm 1, lines 3–13); adds accepted nodes to ``nodes``.
 
     Ends after ``max_failures`` spacing failures, after ``max_picks`` frontier picks, or at
     once when the layer has no node yet or no frontier is given (footnote of §III-A).
+    ``picks_per_batch`` picks share one kNN query and one map query; their extensions are
+    then accepted in pick order, so nodes added by a pick are seen by the spacing check of
+    the next picks but not by their kNN.
     """
     stats = StageStats()
     if len(nodes) == 0 or not frontiers:
@@ -198,12 +212,14 @@ def frontier_guided(
         w = np.ones(len(frontiers))
     w = w / w.sum()
     while stats.failures < max_failures and stats.attempts < max_picks:
-        stats.attempts += 1
-        target = _frontier_target(frontiers, w, layer, rng)
-        near = nodes.knn(target, k)
-        direction = target - near
+        n = min(picks_per_batch, max_picks - stats.attempts)
+        stats.attempts += n
+        targets = np.array([_frontier_target(frontiers, w, layer, rng) for _ in range(n)])
+        near = nodes.knn_many(targets, k)  # (n, k', 3)
+        direction = targets[:, None, :] - near
         if layer.planar:
-            direction[:, 2] = 0.0
+            direction[..., 2] = 0.0
+        near, direction = near.reshape(-1, 3), direction.reshape(-1, 3)
         norm = np.linalg.norm(direction, axis=1)
         keep = norm > 1e-9
         if not keep.any():
