@@ -318,6 +318,7 @@ class OccupancyMap:
         hit_mask: ArrayLike,
         *,
         step: float | None = None,
+        start: ArrayLike | None = None,
     ) -> NDArray[np.int64]:
         """Integrate a batch of rays: voxels along each ray become FREE, hit voxels OCCUPIED.
 
@@ -331,6 +332,10 @@ class OccupancyMap:
             ``(N,)`` bool, True where the ray hit a surface at its endpoint.
         step
             Sampling step along the rays (default: half a voxel).
+        start
+            Optional ``(N,)`` distance from which each ray marks free space (default 0).
+            Sensors use it to thin out rays near the origin, where neighbouring rays are
+            much closer than a voxel and would only mark the same voxels again.
 
         Returns
         -------
@@ -339,28 +344,11 @@ class OccupancyMap:
         """
         E, _ = _as_points(endpoints, "endpoints")
         O = np.broadcast_to(np.asarray(origins, dtype=np.float64), E.shape)
-        if O.shape != E.shape:
-            raise InvalidInstanceError(f"shape {O.shape} != endpoints {E.shape}", field="origins")
-        hit = np.asarray(hit_mask, dtype=bool).reshape(-1)
-        if hit.shape != (len(E),):
-            raise InvalidInstanceError(f"need shape ({len(E)},), got {hit.shape}", field="hit_mask")
+        free_idx, hit_idx = self.ray_voxels(origins, endpoints, hit_mask, step=step, start=start)
         if len(E) == 0:
             return np.zeros(0, dtype=np.int64)
         r = self.resolution
-        step = 0.5 * r if step is None else float(step)
-        if step <= 0:
-            raise InvalidInstanceError("must be > 0", field="step")
-        d = E - O
-        L = np.linalg.norm(d, axis=1)
-        u = np.divide(d, L[:, None], out=np.zeros_like(d), where=L[:, None] > 0)
-        q0 = (O - self.origin) / r
-        du = u / r
-        free_idx = self._ray_samples(q0, du, L, step)
-        q_hit = q0[hit] + du[hit] * (L[hit] + 1e-3 * r)[:, None]
-        idx_hit = np.floor(q_hit).astype(np.int64)
         shape = np.asarray(self.shape, dtype=np.int64)
-        ok_hit = np.all((idx_hit >= 0) & (idx_hit < shape), axis=1)
-        hit_idx = np.ravel_multi_index(tuple(idx_hit[ok_hit].T), self.shape)
 
         # Compare only the block the rays touched to find the changed voxels.
         pts = np.concatenate([O, E])
@@ -380,14 +368,65 @@ class OccupancyMap:
         self.mark_changed()
         return np.ravel_multi_index(tuple(diff[k] + b0[k] for k in range(3)), self.shape)
 
+    def ray_voxels(
+        self,
+        origins: ArrayLike,
+        endpoints: ArrayLike,
+        hit_mask: ArrayLike,
+        *,
+        step: float | None = None,
+        start: ArrayLike | None = None,
+    ) -> tuple[NDArray[np.integer], NDArray[np.integer]]:
+        """Flat indices of the voxels rays pass through (free) and end in (hits), in the map.
+
+        Same arguments as :meth:`integrate`, which applies them; indices may repeat. Useful
+        to accumulate what sensors observe without a three-state map.
+        """
+        E, _ = _as_points(endpoints, "endpoints")
+        O = np.broadcast_to(np.asarray(origins, dtype=np.float64), E.shape)
+        if O.shape != E.shape:
+            raise InvalidInstanceError(f"shape {O.shape} != endpoints {E.shape}", field="origins")
+        hit = np.asarray(hit_mask, dtype=bool).reshape(-1)
+        if hit.shape != (len(E),):
+            raise InvalidInstanceError(f"need shape ({len(E)},), got {hit.shape}", field="hit_mask")
+        if len(E) == 0:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        r = self.resolution
+        step = 0.5 * r if step is None else float(step)
+        if step <= 0:
+            raise InvalidInstanceError("must be > 0", field="step")
+        d = E - O
+        L = np.linalg.norm(d, axis=1)
+        u = np.divide(d, L[:, None], out=np.zeros_like(d), where=L[:, None] > 0)
+        q0 = (O - self.origin) / r
+        du = u / r
+        if start is None:
+            free_idx = self._ray_samples(q0, du, L, step, 0.0)
+        else:
+            st = np.asarray(start, dtype=np.float64).reshape(-1)
+            if st.shape != L.shape:
+                raise InvalidInstanceError(f"need shape {L.shape}, got {st.shape}", field="start")
+            groups = [np.flatnonzero(st == v) for v in np.unique(st)]
+            free_idx = np.concatenate(
+                [self._ray_samples(q0[g], du[g], L[g], step, float(st[g[0]])) for g in groups]
+            )
+        q_hit = q0[hit] + du[hit] * (L[hit] + 1e-3 * r)[:, None]
+        idx_hit = np.floor(q_hit).astype(np.int64)
+        shape = np.asarray(self.shape, dtype=np.int64)
+        ok_hit = np.all((idx_hit >= 0) & (idx_hit < shape), axis=1)
+        hit_idx = np.ravel_multi_index(tuple(idx_hit[ok_hit].T), self.shape)
+        return free_idx, hit_idx
+
     def _ray_samples(
         self,
         q0: NDArray[np.float64],
         du: NDArray[np.float64],
         L: NDArray[np.float64],
         step: float,
+        start: float,
     ) -> NDArray[np.integer]:
-        """Flat indices of in-map samples at ``t = (k + 0.5) step < L`` and just before ``L``.
+        """Flat indices of in-map samples at ``start <= t = (k + 0.5) step < L``, and just
+        before ``L``.
 
         ``q0`` are ray origins and ``du`` unit directions, both in voxel units. Computed one
         axis at a time in float32 on ``(rays, samples)`` blocks, which is several times faster
@@ -396,7 +435,9 @@ class OccupancyMap:
         r = self.resolution
         Lmax = float(L.max()) if len(L) else 0.0
         K = int(np.ceil(Lmax / step)) if Lmax > 0 else 0
-        t = ((np.arange(K, dtype=np.float64) + 0.5) * step).astype(np.float32)
+        k0 = max(0, int(np.ceil(start / step - 0.5 - 1e-9)))
+        t = ((np.arange(k0, max(K, k0), dtype=np.float64) + 0.5) * step).astype(np.float32)
+        K = len(t)
         mult = (self.shape[1] * self.shape[2], self.shape[2], 1)
         dtype = np.int32 if self.size < 2**31 else np.int64
         out = []

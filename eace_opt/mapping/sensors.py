@@ -1,0 +1,259 @@
+"""Simulated sensors: the UAV's RGB-D camera and the UGV's 3-D LiDAR, ray cast with Open3D.
+
+Both sensors return rays ``(origin, endpoints, hit_mask)``: a ray ends at the first surface
+of the ground-truth mesh within range (hit) or at maximum range (miss). Range is the
+Euclidean length along the ray. Positions are *sensor* positions: the UAV centre for the
+camera, the LiDAR for the UGV (the ground-node convention of the roadmap: ``sensor_z_m``
+above the floor).
+
+Ray counts (Table I geometry, r = 0.1 m): the camera is a 64 × 64 pinhole (90° × 90°), so
+neighbouring rays are at most 0.031 rad apart, 6 cm at the 2 m range; the LiDAR has 360
+azimuths × 32 channels over 30° (1° apart, 8.7 cm at 5 m). Both resolve 0.1 m voxels at
+maximum range. One integration of either scan takes a few milliseconds (see
+``benchmarks/mapping.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from eace_opt.errors import InvalidInstanceError
+from eace_opt.robots import UAVParams, UGVParams
+
+if TYPE_CHECKING:
+    from eace_opt.mapping.occupancy import OccupancyMap
+
+__all__ = ["CameraModel", "LidarModel", "Scan", "Sensors", "cast", "thinning_starts"]
+
+Scan = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """Pinhole depth camera with zero pitch: ``width × height`` rays over ``hfov × vfov``."""
+
+    range_m: float = 2.0
+    hfov_deg: float = 90.0
+    vfov_deg: float = 90.0
+    width: int = 64
+    height: int = 64
+
+    def __post_init__(self) -> None:
+        if self.range_m <= 0:
+            raise InvalidInstanceError("must be > 0", field="range_m")
+        for name in ("hfov_deg", "vfov_deg"):
+            if not 0 < getattr(self, name) < 180:
+                raise InvalidInstanceError("must be in (0, 180)", field=name)
+        if self.width < 1 or self.height < 1:
+            raise InvalidInstanceError("need at least one pixel", field="width")
+
+    @classmethod
+    def from_params(cls, uav: UAVParams, **kwargs: Any) -> CameraModel:
+        """Camera of Table I from the UAV parameters (range, FOVs)."""
+        return cls(
+            range_m=uav.sensor_range_m, hfov_deg=uav.hfov_deg, vfov_deg=uav.vfov_deg, **kwargs
+        )
+
+    @property
+    def num_rays(self) -> int:
+        """Rays per scan."""
+        return self.width * self.height
+
+    def directions(self, yaw: float = 0.0) -> NDArray[np.float64]:
+        """Unit ray directions ``(width*height, 3)`` in the world frame for heading ``yaw``."""
+        tu = math.tan(math.radians(self.hfov_deg) / 2)
+        tv = math.tan(math.radians(self.vfov_deg) / 2)
+        u = ((np.arange(self.width) + 0.5) / self.width * 2 - 1) * tu
+        v = ((np.arange(self.height) + 0.5) / self.height * 2 - 1) * tv
+        U, V = np.meshgrid(u, v)
+        d = np.stack([np.ones_like(U), U, V], axis=-1).reshape(-1, 3)
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        c, s = math.cos(yaw), math.sin(yaw)
+        x = c * d[:, 0] - s * d[:, 1]
+        y = s * d[:, 0] + c * d[:, 1]
+        return np.stack([x, y, d[:, 2]], axis=1)
+
+    def in_view(self, offsets: ArrayLike, yaw: float = 0.0) -> NDArray[np.bool_]:
+        """Whether offsets ``(N, 3)`` from the sensor lie in the frustum and within range."""
+        p = np.atleast_2d(np.asarray(offsets, dtype=np.float64))
+        c, s = math.cos(yaw), math.sin(yaw)
+        fwd = c * p[:, 0] + s * p[:, 1]
+        lat = -s * p[:, 0] + c * p[:, 1]
+        tu = math.tan(math.radians(self.hfov_deg) / 2)
+        tv = math.tan(math.radians(self.vfov_deg) / 2)
+        return (
+            (fwd > 0)
+            & (np.abs(lat) <= fwd * tu)
+            & (np.abs(p[:, 2]) <= fwd * tv)
+            & (np.linalg.norm(p, axis=1) <= self.range_m)
+        )
+
+
+@dataclass(frozen=True)
+class LidarModel:
+    """Spinning 3-D LiDAR: ``n_azimuth`` × ``n_channels`` rays, 360° × ``vfov``, zero pitch."""
+
+    range_m: float = 5.0
+    vfov_deg: float = 30.0
+    n_azimuth: int = 360
+    n_channels: int = 32
+
+    def __post_init__(self) -> None:
+        if self.range_m <= 0:
+            raise InvalidInstanceError("must be > 0", field="range_m")
+        if not 0 <= self.vfov_deg < 180:
+            raise InvalidInstanceError("must be in [0, 180)", field="vfov_deg")
+        if self.n_azimuth < 1 or self.n_channels < 1:
+            raise InvalidInstanceError("need at least one ray", field="n_azimuth")
+
+    @classmethod
+    def from_params(cls, ugv: UGVParams, **kwargs: Any) -> LidarModel:
+        """LiDAR of Table I from the UGV parameters (range, vertical FOV)."""
+        return cls(range_m=ugv.sensor_range_m, vfov_deg=ugv.vfov_deg, **kwargs)
+
+    @property
+    def num_rays(self) -> int:
+        """Rays per scan."""
+        return self.n_azimuth * self.n_channels
+
+    def directions(self) -> NDArray[np.float64]:
+        """Unit ray directions ``(n_azimuth*n_channels, 3)``."""
+        az = np.arange(self.n_azimuth) * (2 * math.pi / self.n_azimuth)
+        half = math.radians(self.vfov_deg) / 2
+        el = np.linspace(-half, half, self.n_channels) if self.n_channels > 1 else np.zeros(1)
+        A, E = np.meshgrid(az, el)
+        d = np.stack([np.cos(E) * np.cos(A), np.cos(E) * np.sin(A), np.sin(E)], axis=-1)
+        return d.reshape(-1, 3)
+
+
+def thinning_starts(
+    rows: int, cols: int, spacing_rad: float, resolution: float, levels: int = 3
+) -> NDArray[np.float64]:
+    """Distance from which each ray of a ``rows × cols`` ray grid must mark free space.
+
+    Rays whose grid indices are both multiples of ``p`` form a grid ``p`` times coarser,
+    dense enough (one ray per voxel) up to ``resolution / (p * spacing_rad)``. A ray of
+    level ``q`` (largest power of two up to ``2**levels`` dividing both indices) is then
+    needed only beyond ``resolution / (2 q spacing_rad)``; rays of the top level start at 0.
+    Every ray still reports its hit. This halves the work of integrating a LiDAR scan
+    without leaving holes near the sensor.
+    """
+    i, j = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+    level = np.ones((rows, cols), dtype=np.int64)
+    top = 2**levels
+    for p in (2**k for k in range(1, levels + 1)):
+        level[(i % p == 0) & (j % p == 0)] = p
+    start = resolution / (2.0 * level * spacing_rad)
+    start[level == top] = 0.0
+    return start.reshape(-1)
+
+
+def _position(p: ArrayLike) -> NDArray[np.float64]:
+    a = np.asarray(p, dtype=np.float64).reshape(-1)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise InvalidInstanceError(f"need a finite (3,) position, got {a.shape}", field="position")
+    return a
+
+
+def cast(scene: Any, origin: ArrayLike, directions: NDArray[np.float64], range_m: float) -> Scan:
+    """Cast unit ``directions`` from one origin (or one per ray) into an Open3D scene.
+
+    Returns ``(origins, endpoints, hit_mask)``; ``origins`` is ``(3,)`` for a shared origin.
+    """
+    import open3d as o3d
+
+    o = np.asarray(origin, dtype=np.float64)
+    rays = np.empty((len(directions), 6), dtype=np.float32)
+    rays[:, :3] = o
+    rays[:, 3:] = directions
+    t = scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy().astype(np.float64)
+    hit = t <= range_m
+    t = np.where(hit, t, range_m)
+    return o, o + directions * t[:, None], hit
+
+
+class Sensors:
+    """The team's two sensors against one world's ground truth.
+
+    Parameters
+    ----------
+    world
+        Anything with a ``scene()`` method returning an Open3D ``RaycastingScene``
+        (:class:`~eace_opt.exploration.worlds.World`).
+    uav, ugv
+        Robot parameters (Table I defaults) giving ranges and fields of view.
+    camera, lidar
+        Explicit sensor models (override ``uav`` / ``ugv``).
+    """
+
+    def __init__(
+        self,
+        world: Any,
+        uav: UAVParams | None = None,
+        ugv: UGVParams | None = None,
+        *,
+        camera: CameraModel | None = None,
+        lidar: LidarModel | None = None,
+    ) -> None:
+        self.world = world
+        self.camera = camera or CameraModel.from_params(uav or UAVParams())
+        self.lidar = lidar or LidarModel.from_params(ugv or UGVParams())
+        self._lidar_dirs = self.lidar.directions()
+        self._cam_dirs: dict[float, NDArray[np.float64]] = {}
+        self._starts: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+
+    def ray_starts(self, resolution: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Per-ray free-space start distances ``(camera, lidar)`` for a map resolution.
+
+        See :func:`thinning_starts`; pass them as ``start=`` to ``OccupancyMap.integrate``.
+        """
+        key = float(resolution)
+        if key not in self._starts:
+            cam, lid = self.camera, self.lidar
+            cam_spacing = 2 * math.tan(math.radians(cam.hfov_deg) / 2) / cam.width
+            cam_spacing = max(
+                cam_spacing, 2 * math.tan(math.radians(cam.vfov_deg) / 2) / cam.height
+            )
+            lid_spacing = max(
+                2 * math.pi / lid.n_azimuth,
+                math.radians(lid.vfov_deg) / max(lid.n_channels - 1, 1),
+            )
+            self._starts[key] = (
+                thinning_starts(cam.height, cam.width, cam_spacing, key),
+                thinning_starts(lid.n_channels, lid.n_azimuth, lid_spacing, key),
+            )
+        return self._starts[key]
+
+    def _camera_dirs(self, yaw: float) -> NDArray[np.float64]:
+        key = round(float(yaw) % (2 * math.pi), 9)
+        dirs = self._cam_dirs.get(key)
+        if dirs is None:
+            if len(self._cam_dirs) > 64:
+                self._cam_dirs.clear()
+            dirs = self._cam_dirs[key] = self.camera.directions(key)
+        return dirs
+
+    def scan_camera(self, position: ArrayLike, yaw: float) -> Scan:
+        """Depth-camera rays from ``position`` looking along ``yaw`` (radians, from +x)."""
+        p = _position(position)
+        return cast(self.world.scene(), p, self._camera_dirs(yaw), self.camera.range_m)
+
+    def scan_lidar(self, position: ArrayLike) -> Scan:
+        """LiDAR rays from ``position`` (the LiDAR itself, ``sensor_z_m`` above the floor)."""
+        p = _position(position)
+        return cast(self.world.scene(), p, self._lidar_dirs, self.lidar.range_m)
+
+    def sense_uav(self, occ: OccupancyMap, position: ArrayLike, yaw: float) -> NDArray[np.int64]:
+        """Scan with the camera and integrate into ``occ``; returns the changed flat indices."""
+        return occ.integrate(
+            *self.scan_camera(position, yaw), start=self.ray_starts(occ.resolution)[0]
+        )
+
+    def sense_ugv(self, occ: OccupancyMap, position: ArrayLike) -> NDArray[np.int64]:
+        """Scan with the LiDAR and integrate into ``occ``; returns the changed flat indices."""
+        return occ.integrate(*self.scan_lidar(position), start=self.ray_starts(occ.resolution)[1])

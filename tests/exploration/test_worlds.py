@@ -1,0 +1,167 @@
+"""Worlds: determinism, Env 1 features, collisions, explorable set, save/load."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("open3d")
+
+from eace_opt.errors import InstanceFormatError, InvalidInstanceError
+from eace_opt.exploration.explorable import (
+    cache_path,
+    feasible_uav_poses,
+    feasible_ugv_poses,
+)
+from eace_opt.exploration.world_builder import Box
+from eace_opt.exploration.worlds import World, make_world, world_boxes
+from eace_opt.robots import UAVParams, UGVParams
+
+
+def tiny_world() -> World:
+    """4 × 3 × 1.5 m room with a solid crate and a sealed hollow box (walls 0.1 m)."""
+    r = 0.1
+    boxes = [
+        Box((-1.0, -1.0, -r), (3.0, 2.0, 0.0), "floor"),
+        Box((-1.0, -1.0, 0.0), (3.0, -0.9, 1.5), "wall"),
+        Box((-1.0, 1.9, 0.0), (3.0, 2.0, 1.5), "wall"),
+        Box((-1.0, -0.9, 0.0), (-0.9, 1.9, 1.5), "wall"),
+        Box((2.9, -0.9, 0.0), (3.0, 1.9, 1.5), "wall"),
+        Box((1.0, -0.5, 0.0), (1.4, 0.5, 0.6)),  # solid crate
+        # sealed hollow box [2.0, 2.6] x [1.0, 1.6] x [0, 0.6], walls one voxel thick
+        Box((2.0, 1.0, 0.0), (2.6, 1.1, 0.6)),
+        Box((2.0, 1.5, 0.0), (2.6, 1.6, 0.6)),
+        Box((2.0, 1.1, 0.0), (2.1, 1.5, 0.6)),
+        Box((2.5, 1.1, 0.0), (2.6, 1.5, 0.6)),
+        Box((2.1, 1.1, 0.5), (2.5, 1.5, 0.6)),
+    ]
+    return World("tiny", boxes, (-1.0, -1.0, -r), (3.0, 2.0, 1.5), r, (0.0, 0.0))
+
+
+def test_worlds_are_deterministic_and_start_free() -> None:
+    for env in (1, 2, 3):
+        a = make_world(env, explorable=False)
+        b = make_world(env, explorable=False)
+        assert a.key() == b.key()
+        np.testing.assert_array_equal(a.occupied, b.occupied)
+        assert len(a.mesh.triangles) == 12 * len(a.boxes)
+        assert not a.boxes_collide([0.0, 0.0, 0.05], (0.3, 0.3, 0.0))[0]
+    sizes = {env: make_world(env, explorable=False).bounds_max for env in (1, 2, 3)}
+    np.testing.assert_allclose(sizes[1], [10, 10, 4])
+    np.testing.assert_allclose(sizes[3], [6, 6, 3])
+    with pytest.raises(InvalidInstanceError, match="env"):
+        world_boxes(4)
+
+
+def test_ground_truth_voxels_match_boxes_and_floor_layer() -> None:
+    w = make_world(3, explorable=False)
+    assert w.occupied[:, :, 0].all()  # floor slab is the bottom layer
+    assert not w.occupied[60, 60, 1:].any()  # above the origin: free
+    # A crate of Env 3 spans x in [2.1, 3.1], y in [2.1, 3.1], z in [0, 1].
+    i = w.ground_truth_map().world_to_index([[2.15, 2.15, 0.05], [3.05, 3.05, 0.95]])
+    assert w.occupied[tuple(i[0])] and w.occupied[tuple(i[1])]
+    j = w.ground_truth_map().world_to_index([[3.15, 2.5, 0.5], [2.5, 2.5, 1.05]])
+    assert not w.occupied[tuple(j[0])] and not w.occupied[tuple(j[1])]
+
+
+def test_env1_tunnel_is_for_the_ugv_only() -> None:
+    w = make_world(1, explorable=False)
+    uav, ugv = UAVParams(), UGVParams()
+    roof = min(b.lo[2] for b in w.boxes if b.kind == "tunnel" and b.lo[2] > 0)
+    assert ugv.height_m < roof < uav.min_flight_z_m + uav.body_half_m
+    air = feasible_uav_poses(w, uav)
+    ground = feasible_ugv_poses(w, ugv)
+    m = w.ground_truth_map()
+    # Middle of the tunnel passage (x = 5, y = -6): the UGV can be there, the UAV cannot.
+    gi = m.world_to_index([5.05, -5.95, 0.05])
+    assert ground[gi[0], gi[1]]
+    ti = m.world_to_index([[5.0, -6.0, 0.5]])
+    i0 = m.world_to_index([1.0, -6.6, 0.0])
+    i1 = m.world_to_index([8.4, -5.4, 2.0])
+    assert not air[i0[0] : i1[0], i0[1] : i1[1], : i1[2]].any()
+    assert w.occupied[ti[0, 0], ti[0, 1], m.world_to_index([5.0, -6.0, 1.0])[2]]
+
+
+def test_env1_scaffolding_is_for_the_uav_only() -> None:
+    w = make_world(1, explorable=False)
+    uav, ugv = UAVParams(), UGVParams()
+    lidar_top = ugv.sensor_z_m + ugv.sensor_range_m * math.tan(math.radians(ugv.vfov_deg / 2))
+    tops = [b for b in w.boxes if b.kind == "object" and b.lo[2] > 1.0]
+    assert len(tops) >= 3
+    for b in tops:
+        assert 2.0 <= b.lo[2] <= 3.0
+        assert b.lo[2] > max(lidar_top, ugv.max_reach_z_m)
+    air = feasible_uav_poses(w, uav)
+    m = w.ground_truth_map()
+    for b in tops:  # the UAV can hover right above every object
+        c = np.array([(b.lo[0] + b.hi[0]) / 2, (b.lo[1] + b.hi[1]) / 2, b.hi[2] + 0.35])
+        c[2] = min(c[2], uav.max_flight_z_m - 0.05)
+        i = m.world_to_index(c)
+        assert air[i[0], i[1], i[2]], b
+
+
+def test_collision_queries() -> None:
+    w = tiny_world()
+    assert w.boxes_collide([[1.2, 0.0, 0.3], [0.0, 0.0, 0.5]], (0.1, 0.1, 0.1)).tolist() == [
+        True,
+        False,
+    ]
+    hit = w.segments_collide([[0.0, 0.0, 0.3], [0.0, 0.0, 1.0]], [[2.0, 0.0, 0.3], [2.0, 0.0, 1.0]])
+    assert hit.tolist() == [True, False]
+
+
+def test_explorable_excludes_solids_and_sealed_rooms(tmp_path) -> None:
+    w = tiny_world()
+    e = w.compute_explorable(cache_dir=tmp_path, stride_xy=0.4, stride_z=0.3)
+    m = w.ground_truth_map()
+    inside_crate = m.world_to_index([1.2, 0.0, 0.3])
+    inside_sealed = m.world_to_index([2.3, 1.3, 0.25])
+    crate_face = m.world_to_index([1.05, 0.0, 0.3])
+    near_start = m.world_to_index([0.0, 0.0, 0.5])
+    assert not e[tuple(inside_crate)] and not e[tuple(inside_sealed)]
+    assert e[tuple(crate_face)] and e[tuple(near_start)]
+    assert not (e & w.occupied & ~_surface(w.occupied)).any()  # only surfaces of solids
+    assert 0.8 < (e & ~w.occupied).sum() / (~w.occupied).sum() < 1.0
+    path = cache_path(w, cache_dir=tmp_path, stride_xy=0.4, stride_z=0.3)
+    assert path.exists()
+    again = World("tiny", w.boxes, w.bounds_min, w.bounds_max, w.resolution)
+    np.testing.assert_array_equal(
+        again.compute_explorable(cache_dir=tmp_path, stride_xy=0.4, stride_z=0.3), e
+    )
+
+
+def _surface(occ: np.ndarray) -> np.ndarray:
+    """Occupied voxels with a free face neighbour (or on the map border)."""
+    p = np.pad(occ, 1, constant_values=False)
+    inner = p[1:-1, 1:-1, 1:-1]
+    solid = inner.copy()
+    for ax in range(3):
+        for s in (-1, 1):
+            solid &= np.roll(p, s, axis=ax)[1:-1, 1:-1, 1:-1]
+    return inner & ~solid
+
+
+def test_save_load_round_trip(tmp_path) -> None:
+    w = tiny_world()
+    w.compute_explorable(cache_dir=tmp_path / "cache", stride_xy=0.6, stride_z=0.6)
+    w.save(tmp_path / "w")
+    back = World.load(tmp_path / "w")
+    assert back.key() == w.key() and back.has_explorable()
+    np.testing.assert_array_equal(back.occupied, w.occupied)
+    np.testing.assert_array_equal(back.explorable, w.explorable)
+    assert len(back.mesh.triangles) == len(w.mesh.triangles)
+    (tmp_path / "w" / "world.json").write_text("{}")
+    with pytest.raises(InstanceFormatError, match=r"world\.json"):
+        World.load(tmp_path / "w")
+
+
+def test_start_must_be_free() -> None:
+    with pytest.raises(InvalidInstanceError, match="start_xy"):
+        World(
+            "bad",
+            [Box((-1, -1, -0.1), (1, 1, 0.0), "floor"), Box((-0.5, -0.5, 0), (0.5, 0.5, 1))],
+            (-1, -1, -0.1),
+            (1, 1, 1),
+        )
