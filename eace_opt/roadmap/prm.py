@@ -90,6 +90,23 @@ class DualLayerPRM:
     params
         Sampling tunables beyond Table I (:class:`PRMParams`).
 
+    Notes
+    -----
+    Choices where Algorithm 1 leaves room (each bounded or documented in :class:`PRMParams`):
+
+    - Frontier stage: only spacing rejections count as failures (line 13), as written; the
+      number of frontier picks is bounded too, since extensions into unknown space are
+      rejected at line 8 without counting.
+    - Local and global stages follow Xu et al.: a free draw closer than ``d_min`` to a node
+      is a failure; the number of draws is bounded.
+    - Lines 17-21 iterate over all air nodes: an air node without a rendezvous edge is
+      projected again whenever space near it became free (or its ground node was pruned).
+    - Edges (lines 16 and 35) are tried for new nodes and again for old nodes near newly
+      free space, so edges blocked by unknown space appear once it is mapped.
+    - The UGV's frontier stage uses the frontiers its LiDAR can see from the ground
+      (centre below ``sensor_z + range·tan(vfov/2)``), all of them if there is none.
+    - A projection within ``merge_radius_m`` of a ground node reuses it.
+
     References
     ----------
     Paper §III-A; Xu et al., heuristic-based incremental PRM (ICRA 2024).
