@@ -19,6 +19,13 @@ Design
   per iteration). Each construction alternates filling with 2-opt/or-opt while shortening
   frees budget. ``alpha`` is fixed, or drawn per iteration from U[0, 1] when ``None``
   (default). Iteration 0 is always the pure greedy ratio construction.
+* **Elite perturbation** (``perturb=``, default 0.9; our addition, not from the paper): once
+  the elite pool is non-empty, an iteration starts with this probability from a random elite
+  member with a random path segment (up to 30 % of its nodes) removed and refilled by the
+  drawn construction rule with those nodes forbidden, instead of from the empty route. Full
+  restarts alone were too slow to reach best-known values on the 200-400-node OPLib
+  instances within 10 s; perturbing elite routes keeps GRASP's randomised constructions but
+  spends the local search near good solutions.
 * **Local search** alternates the two neighbourhoods until neither improves: length at a fixed
   node set (first-improvement 2-opt and or-opt of 1-3 nodes, reversed or not, endpoints
   fixed; 2-opt only when distances are symmetric) and reward (insert the best reward/detour
@@ -303,7 +310,16 @@ def _check_options(alpha: float | None, construction: str, elite_size: int) -> N
     "grasp",
     exact=False,
     description="GRASP with path relinking (Campos et al. 2014), numba local search",
-    options=("iterations", "alpha", "construction", "elite_size", "stop", "target", "relink"),
+    options=(
+        "iterations",
+        "alpha",
+        "construction",
+        "elite_size",
+        "stop",
+        "target",
+        "relink",
+        "perturb",
+    ),
 )
 def solve_grasp(
     instance: OPInstance,
@@ -317,7 +333,7 @@ def solve_grasp(
     stop: StoppingCriterion | None = None,
     target: float | None = None,
     relink: bool = True,
-    perturb: float = 0.5,
+    perturb: float = 0.9,
 ) -> Result:
     """Solve ``instance`` with GRASP and path relinking.
 
@@ -341,10 +357,14 @@ def solve_grasp(
         Stop as soon as this objective is reached.
     relink
         Whether to run path relinking.
+    perturb
+        Probability in [0, 1] that an iteration starts from a perturbed elite route.
     """
     t0 = time.perf_counter()
     c0 = time.process_time()
     _check_options(alpha, construction, elite_size)
+    if not (isinstance(perturb, int | float) and 0.0 <= perturb <= 1.0):
+        raise ValueError(f"perturb must be in [0, 1], got {perturb!r}")
     criteria = _criteria(instance, time_limit, iterations, target, stop)
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver="grasp")
