@@ -130,7 +130,7 @@ class Mission:
         self.instance_dir = Path(instance_dir) if instance_dir is not None else None
         self.progress = progress
         self._changed: list[np.ndarray] = []
-        self.gains = GainState()
+        self.gains = GainState.from_model(self.gain_model)
         sx, sy = (float(v) for v in world.start_xy)
         self.start_ground = np.array([sx, sy, self.geometry.ground_z])
         self.start_air = np.array([sx, sy, self._scan_height()])
@@ -143,6 +143,10 @@ class Mission:
         self.depot: tuple[Hashable, Hashable] | None = None
         self.stop_reason = ""
         self._warm_up_solver()
+        # The gain model compiles each sensor into a visibility tree once; do it now.
+        self.gain_model.tree("camera", float(self.map.resolution))
+        if self.has_ugv:
+            self.gain_model.tree("lidar", float(self.map.resolution))
 
     def _warm_up_solver(self) -> None:
         """Solve two tiny roadmap OPs (closed and open) before the clocks start, so one-time
