@@ -3,10 +3,11 @@
 A small greedy exploration drives the team through Env 1 with the simulated sensors: each
 tour builds the heuristic frontiers, updates the dual-layer PRM (Algorithm 1), updates the
 node gains of new nodes and of nodes within sensor range of the voxels mapped last tour
-(UpdateInfoGain), sends each robot along its roadmap to its highest-gain node within its
-distance budget (τ̄·v), and senses at every node it passes (UAV camera at the node's best
-yaw, UGV LiDAR). This driver is not the paper's planner (no rendezvous); it only produces a
-realistic map and roadmap state so that the per-call costs can be measured.
+(UpdateInfoGain, with the gain caches), sends each robot along its roadmap to its
+highest-gain node within its distance budget (τ̄·v), and senses at every node it passes
+(UAV camera at the node's best yaw, UGV LiDAR). This driver is not the paper's planner (no
+rendezvous); it only produces a realistic map and roadmap state so that the per-call costs
+can be measured.
 
 Measured per call: one sensor integration (ray cast + map integration), one frontier
 detection, one PRM update, one gain update; peak memory (``tracemalloc`` over one extra tour,
@@ -81,7 +82,7 @@ class Explorer:
     """Greedy exploration of a world with the roadmap, the gain model and the sensors."""
 
     def __init__(self, world: Any, seed: int) -> None:
-        from eace_opt.mapping.gain import GainModel
+        from eace_opt.mapping.gain import GainCache, GainModel
         from eace_opt.mapping.sensors import Sensors
 
         self.world = world
@@ -89,6 +90,11 @@ class Explorer:
         self.map = world.new_map()
         self.sensors = Sensors(world, self.uav, self.ugv)
         self.gain = GainModel(self.uav, self.ugv)
+        self.uav_cache = GainCache(self.gain, "uav")
+        self.ugv_cache = GainCache(self.gain, "ugv")
+        # One-off set-up (the sensors' visibility trees), kept out of the per-tour figures.
+        self.gain.tree("camera", self.map.resolution)
+        self.gain.tree("lidar", self.map.resolution)
         self.prm = DualLayerPRM(self.uav, self.ugv, self.mission, seed=seed)
         g = self.prm.geometry
         sx, sy = (float(v) for v in world.start_xy)
@@ -129,7 +135,7 @@ class Explorer:
         """Frontiers, PRM update and gain update; returns their costs (wall and CPU)."""
         from eace_opt.mapping.frontiers import heuristic_frontiers
 
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0 = time.perf_counter()
         frontiers = heuristic_frontiers(self.map)
         t1, c1 = time.perf_counter(), time.process_time()
         stats = self.prm.update(self.map, self.uav_pos, self.ugv_pos, frontiers)
@@ -147,31 +153,20 @@ class Explorer:
         }
 
     def update_gains(self, stats: Any) -> int:
-        """UpdateInfoGain: new nodes and nodes within sensor range of newly mapped voxels."""
+        """UpdateInfoGain with the gain caches: new nodes and nodes near newly mapped voxels."""
         changed = np.concatenate(self.changed) if self.changed else np.zeros(0, np.int64)
         self.changed.clear()
         prm = self.prm
-        reach_uav = self.uav.sensor_range_m + self.map.resolution
-        reach_ugv = self.ugv.sensor_range_m + self.map.resolution
-        air = set(prm.nodes_near("uav", self.map, changed, reach_uav).tolist())
-        air |= {a for a in stats.new_air if a in prm.uav_graph}
-        ground = set(prm.nodes_near("ugv", self.map, changed, reach_ugv).tolist())
-        ground |= {u for u in stats.new_ground if u in prm.ugv_graph}
-        air_ids, ground_ids = sorted(air), sorted(ground)
-        uav_r: dict[int, float] = {}
-        yaws: dict[int, float] = {}
-        if air_ids:
-            pos = np.array([prm.uav_graph.nodes[a]["pos"] for a in air_ids])
-            gains, best = self.gain.uav_gain(self.map, pos)
-            uav_r = dict(zip(air_ids, (float(x) for x in gains), strict=True))
-            yaws = dict(zip(air_ids, (float(y) for y in best), strict=True))
-        ugv_r: dict[int, float] = {}
-        if ground_ids:
-            pos = np.array([prm.ugv_graph.nodes[u]["pos"] for u in ground_ids])
-            gains = self.gain.ugv_gain(self.map, pos)
-            ugv_r = dict(zip(ground_ids, (float(x) for x in gains), strict=True))
-        prm.set_rewards(uav=uav_r, ugv=ugv_r, best_yaws=yaws)
-        return len(air_ids) + len(ground_ids)
+        air = {int(u): d["pos"] for u, d in prm.uav_graph.nodes(data=True)}
+        ground = {int(u): d["pos"] for u, d in prm.ugv_graph.nodes(data=True)}
+        up_a = self.uav_cache.update(self.map, air, changed)
+        up_g = self.ugv_cache.update(self.map, ground, changed)
+        prm.set_rewards(
+            uav={u: self.uav_cache.gain(u) for u in up_a.recomputed},
+            ugv={u: self.ugv_cache.gain(u) for u in up_g.recomputed},
+            best_yaws={u: self.uav_cache.best_yaw(u) for u in up_a.recomputed},
+        )
+        return len(up_a.recomputed) + len(up_g.recomputed)
 
     def _goal_walk(self, g: nx.Graph, start: int, budget: float) -> list[int]:
         """Shortest walk to the highest-reward node within ``budget`` (``[start]`` if none)."""

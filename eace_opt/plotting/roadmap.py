@@ -139,7 +139,11 @@ def plot_roadmap_top(
         ax.add_collection(LineCollection(seg, colors=RND_COLOR, lw=0.8, linestyles="--", zorder=5))
     for f in frontiers:
         c = np.asarray(f.center, dtype=float)
-        ax.add_patch(Circle((c[0], c[1]), float(f.radius_m), fill=False, ec=FRONTIER_COLOR, lw=1))
+        ax.add_patch(
+            Circle(
+                (c[0], c[1]), float(f.radius_m), fill=False, ec=FRONTIER_COLOR, lw=0.8, alpha=0.7
+            )
+        )
     for name, (lo, hi) in (regions or {}).items():
         ax.add_patch(
             Rectangle(
