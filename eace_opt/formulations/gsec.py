@@ -82,7 +82,13 @@ class GSECModel:
         return x[: self.num_edges], x[self.num_edges : self.num_vars]
 
     def separate(
-        self, x: np.ndarray, *, exact: bool = True, tol: float = 1e-6, max_cuts: int | None = None
+        self,
+        x: np.ndarray,
+        *,
+        exact: bool = True,
+        tol: float = 1e-6,
+        max_cuts: int | None = None,
+        skip_covered: bool = True,
     ) -> list[GSEC]:
         """Violated GSECs at point ``x`` (components, then max-flow when ``exact``)."""
         xe, yv = self.split(x)
@@ -96,7 +102,30 @@ class GSECModel:
             tol=tol,
             max_cuts=max_cuts,
             exact=exact,
+            skip_covered=skip_covered,
         )
+
+    def logical_rows(
+        self, x: np.ndarray, *, tol: float = 1e-6, rows: RowBuilder | None = None
+    ) -> RowBuilder:
+        """The logical rows ``x_e <= y_v`` (``<= 2 y_v`` on depot edges of a tour) violated
+        by more than ``tol`` at ``x``, appended to ``rows`` (a new builder by default)."""
+        rows = RowBuilder(self.num_vars) if rows is None else rows
+        xe, yv = self.split(x)
+        closed = self.dummy < 0
+        real = np.ones(self.num_edges, dtype=bool)
+        if not closed:
+            real[self.dummy] = False
+        depot_edge = (self.tails == 0) | (self.heads == 0)
+        coef = np.where(closed & depot_edge, 2.0, 1.0)
+        fixed = 0 if closed else 2
+        for ends in (self.tails, self.heads):
+            viol = real & (ends >= fixed) & (xe - coef * yv[ends] > tol)
+            if closed:
+                viol &= ends != 0
+            for e in np.flatnonzero(viol):
+                rows.add([int(e), self.num_edges + int(ends[e])], [1.0, -coef[e]], -np.inf, 0.0)
+        return rows
 
     def cut_rows(self, cuts: Sequence[GSEC], *, form: str = "auto") -> RowBuilder:
         """The rows of ``cuts`` over this model's variables."""
@@ -167,12 +196,18 @@ class GSECModel:
         return x
 
 
-def build_gsec(instance: OPInstance, *, logical: bool = True) -> tuple[MILPModel, GSECModel]:
+def build_gsec(
+    instance: OPInstance, *, logical: bool | str = "lazy"
+) -> tuple[MILPModel, GSECModel]:
     """The GSEC model of ``instance`` without GSECs, and its index maps.
 
-    ``logical`` adds the rows ``x_e <= y_v`` (they tighten the LP bound a lot on OP instances
-    and cost ``2|E|`` rows).
+    ``logical=True`` adds the rows ``x_e <= y_v`` (they tighten the LP bound a lot on OP
+    instances but cost ``2|E|`` rows); ``"lazy"`` leaves them out so a separator adds only the
+    violated ones (:meth:`GSECModel.logical_rows`; on integer points they follow from the
+    degree equations, so they are never needed for correctness); ``False`` omits them.
     """
+    if logical not in (True, False, "lazy"):
+        raise ValueError(f"logical must be True, False or 'lazy', got {logical!r}")
     s, t = instance.start, instance.end
     closed = s == t
     d = instance.dist
@@ -217,7 +252,7 @@ def build_gsec(instance: OPInstance, *, logical: bool = True) -> tuple[MILPModel
         rows.add(cols, vals, 0.0, 0.0)
     real = np.arange(m) if dummy < 0 else np.delete(np.arange(m), dummy)
     rows.add(real, lengths[real], -np.inf, instance.budget)
-    if logical:
+    if logical is True:
         for e in real:
             for p in (int(tails[e]), int(heads[e])):
                 if not closed and p in (0, 1):
@@ -242,6 +277,6 @@ def build_gsec(instance: OPInstance, *, logical: bool = True) -> tuple[MILPModel
         integ,
         names,
         offset,
-        {"formulation": "gsec", "num_edges": m, "num_nodes": q},
+        {"formulation": "gsec", "num_edges": m, "num_nodes": q, "logical": logical},
     )
     return model, GSECModel(instance, nodes, tails.astype(int), heads.astype(int), dummy)

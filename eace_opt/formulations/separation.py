@@ -142,23 +142,16 @@ def component_gsecs(
     return cuts
 
 
-def _residual_reachable(
-    cap: sp.csr_array, flow: sp.csr_array, source: int, num_nodes: int
-) -> np.ndarray:
-    """Nodes reachable from ``source`` in the residual graph of a maximum flow."""
-    res = (cap - flow).tocsr()
-    res.data[res.data <= 0] = 0
-    res.eliminate_zeros()
-    seen = np.zeros(num_nodes, dtype=bool)
+def _residual_reachable(cap: np.ndarray, flow: np.ndarray, source: int) -> np.ndarray:
+    """Nodes reachable from ``source`` in the residual graph (dense capacity and flow)."""
+    residual = (cap - flow) > 0
+    seen = np.zeros(cap.shape[0], dtype=bool)
     seen[source] = True
-    stack = [source]
-    indptr, indices = res.indptr, res.indices
-    while stack:
-        u = stack.pop()
-        for v in indices[indptr[u] : indptr[u + 1]]:
-            if not seen[v]:
-                seen[v] = True
-                stack.append(int(v))
+    frontier = seen.copy()
+    while frontier.any():
+        new = residual[frontier].any(axis=0) & ~seen
+        seen |= new
+        frontier = new
     return seen
 
 
@@ -173,13 +166,14 @@ def mincut_gsecs(
     tol: float = 1e-6,
     max_cuts: int | None = None,
     scale: float = 1e6,
+    skip_covered: bool = True,
 ) -> list[GSEC]:
     """Exact GSEC separation by minimum root–k cuts (max-flow), for fractional points.
 
-    Nodes k are taken by decreasing ``y_k``; a node already inside a cut found in this call is
-    skipped (its cut would mostly repeat). Returns the violated cuts, most violated first,
-    at most ``max_cuts`` of them. Capacities are ``round(x * scale)``; every cut is re-checked
-    with the real ``x`` before it is returned.
+    Nodes k are taken by decreasing ``y_k``; with ``skip_covered`` a node already inside a cut
+    found in this call is skipped (its cut would mostly repeat). Returns the violated cuts,
+    most violated first, at most ``max_cuts`` of them. Capacities are ``round(x * scale)``;
+    every cut is re-checked with the real ``x`` before it is returned.
     """
     tails, heads = np.asarray(tails, int), np.asarray(heads, int)
     x, y = np.asarray(x, float), np.asarray(y, float)
@@ -195,6 +189,7 @@ def mincut_gsecs(
     ).tocsr()
     cap.sum_duplicates()
     cap = sp.csr_array(cap, dtype=np.int32)
+    cap_dense = cap.toarray()
     covered = np.zeros(num_nodes, dtype=bool)
     covered[root] = True
     cuts: list[GSEC] = []
@@ -206,14 +201,15 @@ def mincut_gsecs(
         res = maximum_flow(cap, root, k)
         if res.flow_value / scale >= 2.0 * y[k] - tol:
             continue
-        reach = _residual_reachable(cap, sp.csr_array(res.flow), root, num_nodes)
+        reach = _residual_reachable(cap_dense, res.flow.toarray(), root)
         members = np.flatnonzero(~reach)
         key = tuple(int(v) for v in members)
         viol = 2.0 * y[k] - cut_value(members, num_nodes, tails, heads, x)
         if viol <= tol or key in seen_sets:
             continue
         seen_sets.add(key)
-        covered[members] = True
+        if skip_covered:
+            covered[members] = True
         cuts.append(GSEC(key, k, float(viol)))
         if max_cuts is not None and len(cuts) >= max_cuts:
             break
@@ -232,11 +228,15 @@ def separate_gsecs(
     tol: float = 1e-6,
     max_cuts: int | None = None,
     exact: bool = True,
+    skip_covered: bool = True,
 ) -> list[GSEC]:
     """Components first; if none is violated and ``exact``, the max-flow separator."""
     cuts = component_gsecs(num_nodes, tails, heads, x, y, root, tol=tol)
     if not cuts and exact:
-        cuts = mincut_gsecs(num_nodes, tails, heads, x, y, root, tol=tol, max_cuts=max_cuts)
+        cuts = mincut_gsecs(
+            num_nodes, tails, heads, x, y, root,
+            tol=tol, max_cuts=max_cuts, skip_covered=skip_covered,
+        )  # fmt: skip
     return cuts if max_cuts is None else cuts[:max_cuts]
 
 

@@ -37,6 +37,17 @@ from eace_opt.solvers.milp.base import get_backend
 __all__ = ["GSECLazy", "improve_route", "safe_bound", "solve_gsec", "start_route"]
 
 
+SCIP_GSEC_PARAMS: dict[str, Any] = {
+    f"separating/{name}/freq": -1
+    for name in (
+        "gomory", "gomorymi", "strongcg", "lagromory", "cmir", "aggregation", "flowcover",
+        "knapsackcover", "zerohalf", "clique", "mcf", "impliedbounds",
+    )
+}  # fmt: skip
+"""SCIP's generic cut separators, switched off for the GSEC model: on the OP they add little
+to the GSECs and cost LP rounds (st70-gen2: 6.8 CPU s with them, 4.4 s without)."""
+
+
 def safe_bound(value: float, instance: OPInstance, *, rel: float = 1e-7) -> float:
     """A floating-point upper bound made safe: raised by a small tolerance, then floored to an
     integer when every reward is an integer (any route's objective is then an integer)."""
@@ -103,12 +114,23 @@ def start_route(
 
 class GSECLazy:
     """GSECs as lazy rows of a GSEC model (the :class:`~eace_opt.solvers.milp.base.LazyRows`
-    protocol): components on rounded integer points, max-flow on fractional ones."""
+    protocol): components on rounded integer points; max-flow on fractional ones, plus the
+    violated logical rows when the model leaves them out (``logical``)."""
 
-    def __init__(self, gm: GSECModel, *, frac_tol: float = 1e-3, max_cuts: int = 100) -> None:
+    def __init__(
+        self,
+        gm: GSECModel,
+        *,
+        frac_tol: float = 1e-3,
+        max_cuts: int = 100,
+        logical: bool = True,
+        skip_covered: bool = False,
+    ) -> None:
         self.gm = gm
+        self.skip_covered = skip_covered
         self.frac_tol = frac_tol
         self.max_cuts = max_cuts
+        self.logical = logical
         self.calls = 0
 
     def __call__(self, x: np.ndarray, *, integral: bool) -> RowBuilder:
@@ -116,9 +138,15 @@ class GSECLazy:
         self.calls += 1
         if integral:
             cuts = self.gm.separate(np.rint(x), exact=False, tol=1e-6)
-        else:
-            cuts = self.gm.separate(x, exact=True, tol=self.frac_tol, max_cuts=self.max_cuts)
-        return self.gm.cut_rows(cuts)
+            return self.gm.cut_rows(cuts)
+        cuts = self.gm.separate(
+            x, exact=True, tol=self.frac_tol, max_cuts=self.max_cuts,
+            skip_covered=self.skip_covered,
+        )  # fmt: skip
+        rows = self.gm.cut_rows(cuts)
+        if self.logical:
+            self.gm.logical_rows(x, tol=self.frac_tol, rows=rows)
+        return rows
 
 
 class _Incumbent:
@@ -175,20 +203,26 @@ def solve_gsec(
     early_stop: bool = True,
     frac_tol: float = 1e-3,
     max_cuts: int = 100,
-    logical: bool = True,
+    logical: bool | str = "lazy",
+    skip_covered: bool = False,
     **options: Any,
 ) -> Result:
     """Solve ``instance`` with the GSEC model; see the module docstring.
 
     ``root_rounds`` caps the LP cut rounds (0 skips them), ``root_time_share`` the share of the
-    time limit they may use; ``early_stop`` stops a HiGHS round at the first incumbent with a
-    subtour; other ``options`` go to the backend (e.g. ``cvxpy_solver``).
+    time limit they may use; ``logical`` goes to
+    :func:`~eace_opt.formulations.gsec.build_gsec` (``"lazy"``: separated, not in the
+    model); ``early_stop`` stops a HiGHS round at the first incumbent with a subtour; other
+    ``options`` go to the backend (e.g. ``cvxpy_solver``, or ``params`` for SCIP).
     """
     t0 = time.perf_counter()
     deadline = math.inf if time_limit is None else t0 + float(time_limit)
     name = f"milp-gsec/{backend}"
     model, gm = build_gsec(instance, logical=logical)
-    lazy = GSECLazy(gm, frac_tol=frac_tol, max_cuts=max_cuts)
+    lazy = GSECLazy(
+        gm, frac_tol=frac_tol, max_cuts=max_cuts, logical=logical == "lazy",
+        skip_covered=skip_covered,
+    )  # fmt: skip
     inc = _Incumbent(instance, gm)
     warm_limit = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
     inc.offer(start_route(instance, warm_start=warm_start, time_limit=warm_limit, seed=seed))
@@ -200,6 +234,7 @@ def solve_gsec(
         return deadline - time.perf_counter()
 
     if backend == "scip":
+        options["params"] = {**SCIP_GSEC_PARAMS, **options.get("params", {})}
         sol = get_backend("scip")(
             model,
             time_limit=None if time_limit is None else max(left(), 0.01),
@@ -233,7 +268,7 @@ def solve_gsec(
         status=status,
         solver=name,
         runtime_s=time.perf_counter() - t0,
-        bound=inc.objective if proven else bound,
+        bound=inc.objective if proven else (bound if math.isfinite(bound) else None),
         stats=stats,
     )
 
@@ -271,10 +306,10 @@ def _cut_loop(
             bound = min(bound, safe_bound(sol.objective, instance))
             if inc.objective >= bound - 1e-9:
                 break
-            cuts = gm.separate(sol.x, exact=True, tol=1e-3, max_cuts=200)
-            if not cuts:
+            rows = lazy(sol.x, integral=False)
+            if not len(rows):
                 break
-            _add_cuts(model, gm.cut_rows(cuts), lp)
+            _add_cuts(model, rows, lp)
             stall = stall + 1 if prev - sol.objective < 1e-4 * max(1.0, abs(sol.objective)) else 0
             if stall >= 5:
                 break
