@@ -68,8 +68,9 @@ class StageStats:
 class NodeSet:
     """Node positions of one layer with nearest-neighbour queries.
 
-    The kd-tree covers the nodes known when it was last built; nodes added since are few
-    and searched by brute force, and the tree is rebuilt lazily when they pile up.
+    Spacing checks (:meth:`nearest_distance`) use a kd-tree of the nodes given at
+    construction plus a brute-force pass over the few nodes added since; kNN queries
+    (:meth:`knn_many`) use a kd-tree of all nodes, rebuilt only when nodes were added.
     """
 
     def __init__(self, positions: np.ndarray) -> None:
@@ -106,15 +107,6 @@ class NodeSet:
             self._tree = cKDTree(self.positions)
             self._tree_n = n
         return self._tree
-
-    def knn(self, q: np.ndarray, k: int) -> np.ndarray:
-        """Positions of the ``k`` nodes nearest to ``q`` (fewer when the set is small)."""
-        tree = self._ensure_tree()
-        if tree is None:
-            return np.zeros((0, 3))
-        k = min(k, len(self))
-        _, idx = tree.query(q, k=k)
-        return self.positions[np.atleast_1d(idx)]
 
     def knn_many(self, q: np.ndarray, k: int) -> np.ndarray:
         """``(M, k', 3)`` positions of the ``k' = min(k, N)`` nodes nearest each row of ``q``."""
