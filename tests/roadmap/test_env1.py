@@ -77,3 +77,33 @@ def test_tunnel_is_ground_only_and_scaffolding_air_only(env1):
     for k in tops:
         assert in_box(air, regions[k]).any(), k
         assert not in_box(ground, regions[k]).any(), k
+
+
+def test_roadmap_on_a_sensed_map_is_free_in_the_ground_truth(env1):
+    sensors_mod = pytest.importorskip("eace_opt.mapping.sensors")
+    world, _, _ = env1
+    occ = world.new_map()
+    sensors = sensors_mod.Sensors(world)
+    for x, y in ((0.0, 0.0), (0.0, -4.0)):
+        for k in range(8):
+            sensors.sense_uav(occ, (x, y, 1.5), 2 * np.pi * k / 8)
+        sensors.sense_ugv(occ, (x, y, 0.4))
+    prm = DualLayerPRM(seed=4)
+    prm.update(occ, (0.0, 0.0, 1.5), (0.0, -4.0, 0.4), [])
+    prm.update(occ, (0.0, -4.0, 1.5), (0.0, 0.0, 0.4), [])
+    g = prm.geometry
+    _, air = prm.positions("uav")
+    _, ground = prm.positions("ugv")
+    assert len(air) >= 10 and len(ground) >= 10 and prm.projection
+    assert not world.boxes_collide(air, g.uav_half).any()
+    body = ground.copy()
+    body[:, 2] = g.ugv_body_z
+    assert not world.boxes_collide(body, g.ugv_half).any()
+    for graph, half, dz in (
+        (prm.uav_graph, g.uav_half, 0.0),
+        (prm.ugv_graph, g.ugv_half, g.ugv_body_z - g.ground_z),
+    ):
+        lift = np.array([0.0, 0.0, dz])
+        a = np.array([graph.nodes[u]["pos"] for u, _ in graph.edges]) + lift
+        b = np.array([graph.nodes[v]["pos"] for _, v in graph.edges]) + lift
+        assert not world.segments_collide(a, b, half).any()
