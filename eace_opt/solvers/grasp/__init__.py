@@ -268,6 +268,22 @@ class ElitePool:
         return True
 
 
+_warm = False
+
+
+def _warm_up() -> None:
+    """Load (or compile) the numba kernels once per process, outside any solver clock."""
+    global _warm
+    if _warm:
+        return
+    _warm = True
+    coords = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [0.5, 0.5]])
+    for end in (0, 3):
+        inst = OPInstance.from_coords(coords, [0, 1, 2, 1, 3], start=0, end=end, budget=3.5)
+        solve_grasp(inst, iterations=4, seed=0, construction="segment")
+        solve_grasp(inst, iterations=4, seed=0)
+
+
 def _criteria(
     instance: OPInstance,
     time_limit: float | None,
@@ -360,6 +376,7 @@ def solve_grasp(
     perturb
         Probability in [0, 1] that an iteration starts from a perturbed elite route.
     """
+    _warm_up()
     t0 = time.perf_counter()
     c0 = time.process_time()
     _check_options(alpha, construction, elite_size)
