@@ -11,6 +11,9 @@ with start node 0 and budget B_ℓ:
 - when a candidate ends at the start itself (a closed tour) a copy of the start is added
   with ``in(copy) = Σ_{c: end_ℓ(c) = 0} z_c`` and no outgoing arcs;
 - ``Σ d_ij x_ij <= B_ℓ``; 2-cycle inequalities ``x_ij + x_ji <= y_i`` and ``<= y_j``;
+- reach links ``y_k <= Σ_{c: d(0, k) + d(k, end_ℓ(c)) <= B_ℓ} z_c``;
+- a zero-reward end node has no outgoing arcs (so ``y_k = t_k``): on a metric closure
+  passing through it is never needed;
 - subtours are excluded by GSECs ``x(δ⁻(S)) >= y_k`` (S ∌ 0, k ∈ S), added by a cut loop.
 
 Objective: ``Σ_ℓ (r_0^ℓ + Σ_k r_k^ℓ y_k)`` = S^uav + S^ugv collected. Nodes and arcs that no
@@ -135,6 +138,7 @@ def build_coupled_joint(
                 b = pair[(j, i)]
                 rows.add([a, b, jl.y_var[i]], [1.0, 1.0, -1.0], -np.inf, 0.0)
                 rows.add([a, b, jl.y_var[j]], [1.0, 1.0, -1.0], -np.inf, 0.0)
+        _reach_rows(rows, layer, jl, dist, z)
         rewards = np.asarray(layer.rewards, dtype=float)
         offset += float(rewards[0])
         for p in range(1, q):
@@ -189,6 +193,25 @@ def decode_layer_path(jl: JointLayer, x: np.ndarray) -> list[int]:
     return [int(jl.nodes[p]) for p in path]
 
 
+def _reach_rows(
+    rows: RowBuilder, layer: LayerData, jl: JointLayer, dist: np.ndarray, z: np.ndarray
+) -> None:
+    """``y_k <= Σ z_c`` over the candidates whose end leaves room for a detour through ``k``.
+
+    Node ``k`` can lie on the path to end ``e`` only if ``d(0, k) + d(k, e) <= B``; when that
+    fails for some candidates the row is added (it is the strongest link between z and y).
+    """
+    slack = layer.budget + max(1e-7, 1e-9 * abs(layer.budget))
+    ends = jl.end_of
+    through = dist[0][:, None] + dist[:, ends]
+    ok = through <= slack
+    for p in range(1, jl.num_nodes):
+        if jl.y_var[p] < 0 or ok[p].all():
+            continue
+        cols = np.append(z[ok[p]], jl.y_var[p])
+        rows.add(cols, [-1.0] * int(ok[p].sum()) + [1.0], -np.inf, 0.0)
+
+
 def _prepare(layer: LayerData) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool, np.ndarray]:
     dist = np.asarray(layer.dist, dtype=float)
     ends = np.asarray(layer.ends, dtype=int)
@@ -213,6 +236,9 @@ def _prepare(layer: LayerData) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool
     if has_copy:
         ok &= ii != m - 1
     ok &= gm[ii] + md + hm[jj] <= slack
+    rewards = np.asarray(layer.rewards, dtype=float)
+    dead_end = np.array([p > 0 and p < nodes.size and rewards[full[p]] <= 0 for p in range(m)])
+    ok &= ~dead_end[ii]
     end_of = np.array([m - 1 if e == 0 else model_of[int(e)] for e in ends], dtype=int)
     return full, ii[ok].ravel(), jj[ok].ravel(), has_copy, end_of
 

@@ -47,20 +47,26 @@ def solve_coupled(
     seed
         Passed to the OP solver.
     options
-        ``solver_options`` (dict passed to every OP solve); ``joint`` also takes ``backend``
-        (MILP backend name) and ``mip_rel_gap``.
+        ``utility``/``exhaustive``: ``solver_options`` (a dict) and any other keyword are passed
+        to every OP solve (e.g. ``iterations=`` for GRASP, ``backend=`` for milp-*).
+        ``joint``: ``backend`` (MILP backend, default ``highs``), ``mip_rel_gap``,
+        ``root_rounds``; other keywords are raw backend options.
     """
     if not isinstance(instance, CoupledInstance):
         raise TypeError(f"expected a CoupledInstance, got {type(instance).__name__}")
-    if coupling == "utility":
-        from eace_opt.solvers.coupled.utility import solve_utility
+    if coupling in ("utility", "exhaustive"):
+        op_options = dict(options.pop("solver_options", None) or {})
+        op_options.update(options)
+        if coupling == "utility":
+            from eace_opt.solvers.coupled.utility import solve_utility
 
-        return solve_utility(instance, solver=solver, time_limit=time_limit, seed=seed, **options)
-    if coupling == "exhaustive":
+            return solve_utility(
+                instance, solver=solver, time_limit=time_limit, seed=seed, solver_options=op_options
+            )
         from eace_opt.solvers.coupled.exhaustive import solve_exhaustive
 
         return solve_exhaustive(
-            instance, solver=solver, time_limit=time_limit, seed=seed, **options
+            instance, solver=solver, time_limit=time_limit, seed=seed, solver_options=op_options
         )
     if coupling == "joint":
         from eace_opt.solvers.coupled.joint import solve_joint

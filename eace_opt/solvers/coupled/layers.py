@@ -11,6 +11,7 @@ the predecessor matrix only for the closure pairs a route uses.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Hashable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -21,7 +22,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from eace_opt.instance import OPInstance, Roadmap
 
-__all__ = ["LayerGraph", "budget_slack"]
+__all__ = ["LayerGraph", "MultiEndClosure", "budget_slack"]
 
 LENGTH = "length"
 REWARD = "reward"
@@ -171,3 +172,45 @@ def _coords(graph: nx.Graph, ids: Sequence[Hashable]) -> np.ndarray | None:
         return None
     arr = np.asarray(pos, dtype=float)
     return arr if arr.ndim == 2 and arr.shape[1] in (2, 3) else None
+
+
+@dataclass(frozen=True)
+class MultiEndClosure:
+    """A closure with several possible end nodes (the joint model's layer data).
+
+    ``closure[0]`` is the start, then the distinct ends other than the start, then every
+    rewarded node ``k`` with ``d(s, k) + min_e d(k, e) <= budget``. ``dist`` holds the
+    distances between closure nodes, ``pred`` the predecessor rows of each closure node.
+    """
+
+    layer: LayerGraph
+    closure: list[int]
+    dist: np.ndarray
+    pred: np.ndarray
+
+    @classmethod
+    def build(
+        cls, layer: LayerGraph, start: int, ends: Sequence[int], budget: float, d_start: np.ndarray
+    ) -> MultiEndClosure:
+        """Closure of ``layer`` for paths from ``start`` to any of ``ends`` within ``budget``."""
+        distinct = list(dict.fromkeys(int(e) for e in ends))
+        d_end, _ = layer.dijkstra(distinct)
+        reach = (layer.rewards > 0) & (d_start + d_end.min(axis=0) <= budget_slack(budget))
+        reach[[start, *distinct]] = False
+        closure = [start] + [e for e in distinct if e != start] + np.flatnonzero(reach).tolist()
+        dist, pred = layer.dijkstra(closure)
+        sub = dist[:, closure]
+        sub = np.minimum(sub, sub.T)
+        np.fill_diagonal(sub, 0.0)
+        return cls(layer, closure, sub, pred)
+
+    def position(self, node: int) -> int:
+        """Closure position of layer node index ``node``."""
+        return self.closure.index(node)
+
+    def expand(self, route: Sequence[int]) -> tuple[Hashable, ...]:
+        """Roadmap walk (node ids) of a route given as closure positions."""
+        walk: list[Hashable] = [self.layer.ids[self.closure[route[0]]]]
+        for a, b in itertools.pairwise(route):
+            walk.extend(self.layer.path(self.pred[a], self.closure[a], self.closure[b])[1:])
+        return tuple(walk)

@@ -23,7 +23,17 @@ from eace_opt.solvers.coupled.fallback import Reach, fallback_target, feasible_c
 from eace_opt.solvers.coupled.layers import LayerGraph
 from eace_opt.solvers.registry import solve as solve_op
 
-__all__ = ["fallback_result", "select_collect", "solve_layer_op", "solve_utility"]
+__all__ = [
+    "ONLINE_GRASP_ITERATIONS",
+    "fallback_result",
+    "select_collect",
+    "solve_layer_op",
+    "solve_utility",
+]
+
+ONLINE_GRASP_ITERATIONS = 50
+"""GRASP iterations per OP when neither a time limit nor an iteration budget is given: the
+online budget of one tour (GRASP's own default of 200 is meant for offline solving)."""
 
 
 def select_collect(
@@ -122,7 +132,11 @@ def solve_utility(
     seed: int | None = None,
     solver_options: Mapping[str, Any] | None = None,
 ) -> CoupledResult:
-    """Algorithm 2 with ``solver`` for both OPs; ``time_limit`` is shared by the two OPs."""
+    """Algorithm 2 with ``solver`` for both OPs; ``time_limit`` is shared by the two OPs.
+
+    With ``solver="grasp"`` and no time limit or iteration budget, each OP gets
+    :data:`ONLINE_GRASP_ITERATIONS` iterations.
+    """
     t0 = time.perf_counter()
     reach = Reach.compute(instance)
     collect, scored = select_collect(instance, reach)
@@ -137,6 +151,8 @@ def solve_utility(
         )
     stats["utility"] = next(c["U"] for c in scored if c["air"] == collect[1])
     options = dict(solver_options or {})
+    if solver == "grasp" and time_limit is None and not {"iterations", "stop"} & set(options):
+        options["iterations"] = ONLINE_GRASP_ITERATIONS
     half = None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 0.0) / 2
     ugv_walk, _, s_g = solve_layer_op(
         instance, "ugv", reach, collect[0], solver, time_limit=half, seed=seed, options=options

@@ -1,0 +1,413 @@
+"""The joint exact coupled solver: the model of ``formulations.coupled_joint`` in a cut loop.
+
+Subtours are excluded by directed GSECs ``x(δ⁻(S)) >= y_k``, found with the pure separators of
+:mod:`eace_opt.formulations.separation` on each layer's support graph closed into a cycle by
+dummy edges ``(end, start)`` of value ``t_end`` (the standard path-to-cycle transform: there
+``x(δ(S)) = 2·x(δ⁻(S))``, so the undirected GSEC ``x(δ(S)) >= 2 y_k`` is exactly the directed
+one). Root rounds solve the LP relaxation and add max-flow cuts until the bound stalls; MILP
+rounds then separate the subtours of integer solutions by connected components until a
+solution has none. On ``highs`` a round stops at the first incumbent with a subtour. Each
+round's dual bound is a valid upper bound, and each integer point yields a feasible tour (both
+layers' start-to-end paths, cycles dropped), so a time-limited run returns a feasible tour,
+its bound and status ``time_limit``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Hashable
+from typing import Any
+
+import numpy as np
+
+from eace_opt.coupled_instance import CoupledInstance
+from eace_opt.coupled_result import CoupledResult
+from eace_opt.formulations.coupled_joint import (
+    JointLayer,
+    LayerData,
+    build_coupled_joint,
+    decode_layer_path,
+    gsec_rows,
+)
+from eace_opt.formulations.model import MILPModel, RowBuilder
+from eace_opt.formulations.separation import component_gsecs, separate_gsecs
+from eace_opt.result import Status
+from eace_opt.solvers.coupled.fallback import Reach, feasible_candidates
+from eace_opt.solvers.coupled.layers import MultiEndClosure
+from eace_opt.solvers.coupled.utility import fallback_result
+from eace_opt.solvers.greedy import greedy_route
+from eace_opt.solvers.milp.base import get_backend
+
+__all__ = ["JointSeparator", "encode", "solve_joint"]
+
+
+class JointSeparator:
+    """Directed GSEC separation for both layers of the joint model (a ``LazyRows``)."""
+
+    def __init__(self, maps: list[JointLayer], z: np.ndarray, num_vars: int) -> None:
+        self.maps, self.z, self.num_vars = maps, z, num_vars
+        self.calls = 0
+
+    def cuts(
+        self, x: np.ndarray, *, integral: bool, tol: float, max_cuts: int | None
+    ) -> RowBuilder:
+        """Rows of the violated GSECs at ``x`` (all layers)."""
+        self.calls += 1
+        out = RowBuilder(self.num_vars)
+        for jl in self.maps:
+            n = jl.num_nodes
+            xa = np.asarray(x)[jl.arc_vars]
+            y = np.zeros(n)
+            y[0] = 1.0
+            has_y = jl.y_var >= 0
+            y[has_y] = np.asarray(x)[jl.y_var[has_y]]
+            t_end = np.zeros(n)
+            np.add.at(t_end, jl.end_of, np.asarray(x)[self.z])
+            dummy = np.flatnonzero(t_end > 0)
+            tails = np.concatenate([jl.tails, dummy])
+            heads = np.concatenate([jl.heads, np.zeros(dummy.size, dtype=int)])
+            vals = np.concatenate([xa, t_end[dummy]])
+            if integral:
+                found = component_gsecs(n, tails, heads, np.rint(vals), np.rint(y), 0, tol=1e-6)
+            else:
+                found = separate_gsecs(n, tails, heads, vals, y, 0, tol=tol, max_cuts=max_cuts)
+            rows = [(c.nodes, c.k) for c in found if has_y[c.k]]
+            if not rows:
+                continue
+            A, lb, ub = gsec_rows(jl, self.num_vars, rows)
+            viol = lb - A @ np.asarray(x)
+            for r in np.flatnonzero(viol > (1e-6 if integral else tol)):
+                lo, hi = A.indptr[r], A.indptr[r + 1]
+                out.add(A.indices[lo:hi], A.data[lo:hi], lb[r], ub[r])
+        return out
+
+    def __call__(self, x: np.ndarray, *, integral: bool) -> RowBuilder:
+        """``LazyRows`` protocol: violated rows at ``x``."""
+        if integral:
+            return self.cuts(np.rint(x), integral=True, tol=1e-6, max_cuts=None)
+        return self.cuts(x, integral=False, tol=1e-3, max_cuts=100)
+
+
+def encode(
+    maps: list[JointLayer], z: np.ndarray, num_vars: int, routes: list[list[int]], choice: int
+) -> np.ndarray | None:
+    """The 0/1 point of a tour given as closure routes per layer and the candidate index."""
+    x = np.zeros(num_vars)
+    x[z[choice]] = 1.0
+    for jl, route in zip(maps, routes, strict=True):
+        model_of = {int(u): p for p, u in enumerate(jl.nodes[: jl.num_nodes - jl.has_copy])}
+        arcs = {
+            (int(t), int(h)): jl.arc0 + a
+            for a, (t, h) in enumerate(zip(jl.tails, jl.heads, strict=False))
+        }
+        seq = [model_of.get(int(u)) for u in route]
+        if len(seq) == 1:
+            seq = [0, jl.copy] if jl.has_copy else seq
+        elif seq[-1] == 0:
+            seq[-1] = jl.copy
+        for a, b in itertools.pairwise(seq):
+            if a is None or b is None or (a, b) not in arcs:
+                return None
+            x[arcs[(a, b)]] = 1.0
+        for p in seq[1:]:
+            if jl.y_var[p] >= 0:
+                x[jl.y_var[p]] = 1.0
+    return x
+
+
+class _Incumbent:
+    """Best feasible tour so far, from integer points (start-to-end paths, cycles dropped)."""
+
+    def __init__(self, layers: list[LayerData], maps: list[JointLayer], z: np.ndarray) -> None:
+        self.layers, self.maps, self.z = layers, maps, z
+        self.objective = -math.inf
+        self.routes: list[list[int]] | None = None
+        self.choice = -1
+        self.x: np.ndarray | None = None
+
+    def offer(self, x: np.ndarray) -> None:
+        x = np.rint(np.asarray(x))
+        routes = [decode_layer_path(jl, x) for jl in self.maps]
+        choice = int(np.argmax(x[self.z]))
+        obj = 0.0
+        for data, route in zip(self.layers, routes, strict=True):
+            end = data.ends[choice]
+            if route[-1] != end:
+                return
+            length = float(sum(data.dist[a, b] for a, b in itertools.pairwise(route)))
+            if length > data.budget + max(1e-7, 1e-9 * data.budget):
+                return
+            obj += float(np.asarray(data.rewards)[np.unique(route)].sum())
+        if obj > self.objective + 1e-9:
+            self.objective, self.routes, self.choice = obj, routes, choice
+            self.x = encode(self.maps, self.z, x.size, routes, choice)
+
+
+def _screen(
+    instance: CoupledInstance, reach: Reach, air: list[Hashable]
+) -> tuple[list[float], list[float], list[list[tuple[Hashable, ...]]]]:
+    """Per candidate: an upper bound (reward of both pruned OP closures), the greedy OPs'
+    reward sum and their routes as layer node ids (UGV-OPs cached by end)."""
+    cache: dict[tuple[int, Hashable], tuple[float, float, tuple[Hashable, ...]]] = {}
+    ubs, lbs, routes = [], [], []
+    for a in air:
+        ub = lb = 0.0
+        pair = []
+        for li, end in enumerate((a, instance.projection[a])):
+            if (li, end) not in cache:
+                lg = reach.uav if li == 0 else reach.ugv
+                start = lg.index[instance.release[1 - li]]
+                op = lg.op_instance(
+                    start,
+                    lg.index[end],
+                    instance.uav_budget_m if li == 0 else instance.ugv_budget_m,
+                    d_start=reach.d_uav if li == 0 else reach.d_ugv,
+                )
+                route = greedy_route(op)
+                cache[(li, end)] = (
+                    float(op.rewards.sum()),
+                    op.route_objective(route),
+                    tuple(op.node_ids[i] for i in route),
+                )
+            u, g, r = cache[(li, end)]
+            ub, lb = ub + u, lb + g
+            pair.append(r)
+        ubs.append(ub)
+        lbs.append(lb)
+        routes.append(pair)
+    return ubs, lbs, routes
+
+
+def _safe(bound: float, integer_rewards: bool) -> float:
+    raised = bound + 1e-6 * max(1.0, abs(bound))
+    return float(math.floor(raised)) if integer_rewards else raised
+
+
+def _add(model: MILPModel, rows: RowBuilder, sessions: list[Any]) -> None:
+    A, lb, ub = rows.matrix(), np.asarray(rows.lb), np.asarray(rows.ub)
+    model.add_rows(A, lb, ub)
+    for s in sessions:
+        s.add_rows(A, lb, ub)
+
+
+def solve_joint(
+    instance: CoupledInstance,
+    *,
+    time_limit: float | None = None,
+    backend: str = "highs",
+    mip_rel_gap: float = 1e-6,
+    root_rounds: int = 50,
+    **options: Any,
+) -> CoupledResult:
+    """Solve the joint coupled MILP to proven optimality (or until ``time_limit``).
+
+    ``backend`` names a MILP backend (``highs`` keeps a live model between rounds and stops a
+    round at the first subtour incumbent; others re-solve the grown model). ``solver`` and
+    ``seed`` given by :func:`solve_coupled` are ignored: the model is solved exactly.
+    """
+    options.pop("solver_options", None)
+    t0 = time.perf_counter()
+    deadline = math.inf if time_limit is None else t0 + float(time_limit)
+    reach = Reach.compute(instance)
+    feas = feasible_candidates(instance, reach)
+    name = f"joint/{backend}"
+    stats: dict[str, Any] = {
+        "candidates": len(instance.candidates),
+        "feasible_candidates": len(feas),
+    }
+    if not feas:
+        return fallback_result(instance, reach, coupling="joint", solver=name, t0=t0, stats=stats)
+    v_rel, va_rel = instance.release
+    air = [a for a, _, _ in feas]
+    ubs, lbs, id_routes = _screen(instance, reach, air)
+    best = int(np.argmax(lbs))
+    keep = [c for c in range(len(air)) if c == best or ubs[c] > lbs[best] + 1e-9]
+    stats["screened_out"] = len(air) - len(keep)
+    air = [air[c] for c in keep]
+    start_choice, start_routes = keep.index(best), id_routes[best]
+    closures = [
+        MultiEndClosure.build(
+            reach.uav,
+            reach.uav.index[va_rel],
+            [reach.uav.index[a] for a in air],
+            instance.uav_budget_m,
+            reach.d_uav,
+        ),
+        MultiEndClosure.build(
+            reach.ugv,
+            reach.ugv.index[v_rel],
+            [reach.ugv.index[instance.projection[a]] for a in air],
+            instance.ugv_budget_m,
+            reach.d_ugv,
+        ),
+    ]
+    layers = []
+    for label, cl, ends in (
+        ("uav", closures[0], air),
+        ("ugv", closures[1], [instance.projection[a] for a in air]),
+    ):
+        lg = cl.layer
+        layers.append(
+            LayerData(
+                label,
+                cl.dist,
+                lg.rewards[cl.closure],
+                instance.uav_budget_m if label == "uav" else instance.ugv_budget_m,
+                [cl.position(lg.index[e]) for e in ends],
+            )
+        )
+    model, maps, z = build_coupled_joint(layers, len(air))
+    stats.update(
+        uav_closure=len(closures[0].closure),
+        ugv_closure=len(closures[1].closure),
+        vars=model.num_vars,
+        rows=model.num_rows,
+    )
+    integer_rewards = all(np.all(np.abs(d.rewards - np.rint(d.rewards)) < 1e-12) for d in layers)
+    sep = JointSeparator(maps, z, model.num_vars)
+    inc = _Incumbent(layers, maps, z)
+    start = encode(
+        maps,
+        z,
+        model.num_vars,
+        [
+            [cl.position(cl.layer.index[u]) for u in r]
+            for cl, r in zip(closures, start_routes, strict=True)
+        ],
+        start_choice,
+    )
+    if start is not None:
+        inc.offer(start)
+    stats["start_objective"] = inc.objective
+    bound, proven = _cut_loop(
+        model, sep, inc, backend, deadline, stats, integer_rewards,
+        mip_rel_gap=mip_rel_gap, root_rounds=root_rounds, options=options,
+    )  # fmt: skip
+    stats.update(cuts=model.num_cuts, separations=sep.calls)
+    if inc.routes is None:
+        a = air[0]
+        return CoupledResult.from_walks(
+            instance,
+            reach.uav_walk_to(instance, a),
+            reach.ugv_walk_to(instance, instance.projection[a]),
+            collect=(instance.projection[a], a),
+            status=Status.TIME_LIMIT,
+            coupling="joint",
+            solver=name,
+            runtime_s=time.perf_counter() - t0,
+            bound=bound if math.isfinite(bound) else None,
+            stats=dict(stats, message="no integer solution in time; shortest paths kept"),
+        )
+    if inc.objective >= bound - 1e-9:
+        proven = True
+    a = air[inc.choice]
+    walks: list[tuple[Hashable, ...]] = [
+        cl.expand(route) for cl, route in zip(closures, inc.routes, strict=True)
+    ]
+    return CoupledResult.from_walks(
+        instance,
+        walks[0],
+        walks[1],
+        collect=(instance.projection[a], a),
+        status=Status.OPTIMAL if proven else Status.TIME_LIMIT,
+        coupling="joint",
+        solver=name,
+        runtime_s=time.perf_counter() - t0,
+        bound=inc.objective if proven else bound,
+        stats=stats,
+    )
+
+
+def _cut_loop(
+    model: MILPModel,
+    sep: JointSeparator,
+    inc: _Incumbent,
+    backend: str,
+    deadline: float,
+    stats: dict[str, Any],
+    integer_rewards: bool,
+    *,
+    mip_rel_gap: float,
+    root_rounds: int,
+    options: dict[str, Any],
+) -> tuple[float, bool]:
+    """Root LP rounds then MILP rounds; returns (best bound, proven)."""
+    from eace_opt.solvers.milp.highs_backend import HighsSession
+
+    def left() -> float:
+        return deadline - time.perf_counter()
+
+    bound = math.inf
+    n_root = 0
+    if root_rounds > 0:
+        lp = HighsSession(model, relax=True)
+        prev, stall = math.inf, 0
+        while n_root < root_rounds and left() > 0:
+            sol = lp.run(time_limit=max(min(left(), 1e6), 1e-3))
+            if sol.status is not Status.OPTIMAL or sol.x is None:
+                break
+            n_root += 1
+            bound = min(bound, _safe(sol.objective, integer_rewards))
+            if inc.objective >= bound - 1e-9:
+                break
+            rows = sep(sol.x, integral=False)
+            if not len(rows):
+                break
+            _add(model, rows, [lp])
+            stall = stall + 1 if prev - sol.objective < 1e-4 * max(1.0, abs(sol.objective)) else 0
+            if stall >= 3:
+                break
+            prev = sol.objective
+    stats.update(root_rounds=n_root, root_cuts=model.num_cuts, root_bound=bound)
+    if backend == "scip":
+        tl = None if not math.isfinite(left()) else max(left(), 1e-3)
+        sol = get_backend("scip")(
+            model, time_limit=tl, mip_rel_gap=mip_rel_gap, lazy=sep, initial=inc.x, **options
+        )
+        stats.update(rounds=1, nodes=sol.stats.get("nodes"))
+        if sol.bound is not None and sol.status is not Status.ERROR:
+            bound = min(bound, _safe(sol.bound, integer_rewards))
+        if sol.x is not None and not len(sep(sol.x, integral=True)):
+            inc.offer(sol.x)
+        return bound, sol.status is Status.OPTIMAL and inc.routes is not None
+    session = HighsSession(model) if backend == "highs" else None
+    solve_fn = None if session is not None else get_backend(backend)
+    rounds = 0
+    proven = False
+    while left() > 0.01:
+        rounds += 1
+        tl = None if not math.isfinite(left()) else max(left(), 1e-3)
+        if session is not None:
+            sol = session.run(
+                time_limit=tl, mip_rel_gap=mip_rel_gap, lazy=sep, initial=inc.x, options=options
+            )
+        else:
+            sol = solve_fn(model, time_limit=tl, mip_rel_gap=mip_rel_gap, initial=inc.x, **options)
+        if sol.bound is not None and sol.status is not Status.ERROR:
+            bound = min(bound, _safe(sol.bound, integer_rewards))
+        feasible_x = sol.stats.get("feasible_x")
+        if feasible_x is not None:
+            inc.offer(feasible_x)
+        if sol.status is Status.INFEASIBLE or sol.x is None:
+            break
+        rows = sep(sol.x, integral=True)
+        inc.offer(sol.x)
+        if not len(rows):
+            if sol.status is Status.OPTIMAL and not sol.stats.get("stopped"):
+                proven = True
+                bound = min(
+                    bound,
+                    _safe(sol.objective if sol.objective is not None else bound, integer_rewards),
+                )
+                break
+            if not sol.stats.get("stopped"):
+                break
+            continue
+        _add(model, rows, [session] if session is not None else [])
+        if inc.objective >= bound - 1e-9:
+            proven = True
+            break
+    stats.update(rounds=rounds)
+    return bound, proven
