@@ -349,8 +349,9 @@ class Mission:
             spacing_m=cfg.sense_spacing_m,
             t0_s=uav_t0,
         )
+        by_robot = {"uav": 0, "ugv": 0}
         for e in merge_events(ugv_events, uav_events):
-            self._sense(e.robot, e.position, e.yaw)
+            by_robot[e.robot] += self._sense(e.robot, e.position, e.yaw)
             self._point(extra_active_s=e.t_s)
         duration = max(t_ugv + t_uav, 0.0) if plan.sequential else max(t_ugv, t_uav)
         checks = self.check_tour(plan, uav_walk, ugv_walk)
@@ -390,6 +391,8 @@ class Mission:
             info=dict(
                 plan.info,
                 sensing_events=len(ugv_events) + len(uav_events),
+                new_voxels_uav=by_robot["uav"],
+                new_voxels_ugv=by_robot["ugv"],
                 ugv_window_s=_window(ugv_events),
                 uav_window_s=_window(uav_events),
             ),

@@ -4,6 +4,7 @@
 - ``tours.json``: the per-tour log (both walks with positions, times, gains, checks) and the
   run summary;
 - ``topview.png``: the final map seen from above with every tour;
+- ``map.npz``: the final occupancy map (:meth:`OccupancyMap.load` reads it);
 - ``instances/tour-NNN.json``: each tour's coupled instance (our method), readable by
   ``eace solve`` (written by the mission while it runs).
 """
@@ -23,7 +24,7 @@ __all__ = ["write_mission_outputs"]
 def write_mission_outputs(
     result: MissionResult, out_dir: str | Path, *, occ: Any = None, world: Any = None
 ) -> dict[str, Path]:
-    """Write the trace CSV, the tour log JSON and (given the final map) the top-view PNG."""
+    """Write the trace CSV, the tour log JSON and (given the final map) the top view and map."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"coverage": out / "coverage.csv", "tours": out / "tours.json"}
@@ -55,4 +56,5 @@ def write_mission_outputs(
         paths["topview"] = out / "topview.png"
         fig.savefig(paths["topview"], dpi=120)
         plt.close(fig)
+        paths["map"] = Path(occ.save(out / "map.npz"))
     return paths

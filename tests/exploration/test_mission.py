@@ -1,0 +1,106 @@
+"""End-to-end missions on Env 3 with a reduced budget: invariants, baselines, determinism."""
+
+import json
+
+import pytest
+
+pytest.importorskip("open3d")
+
+from eace_opt.exploration.config import MissionConfig
+from eace_opt.exploration.mission import Mission
+from eace_opt.exploration.outputs import write_mission_outputs
+from eace_opt.robots import MissionParams, UAVParams
+
+UAV = UAVParams(max_flight_time_s=60.0)
+MISSION = MissionParams(max_mission_time_s=300.0)
+
+
+@pytest.fixture(scope="module")
+def world():
+    from eace_opt.exploration.worlds import make_world
+
+    return make_world(3)
+
+
+def _config(method: str, seed: int = 0, tours: int = 4) -> MissionConfig:
+    return MissionConfig(method=method, seed=seed, uav=UAV, mission=MISSION, max_tours=tours)
+
+
+@pytest.fixture(scope="module")
+def ours(world, tmp_path_factory):
+    out = tmp_path_factory.mktemp("ours")
+    m = Mission(world, _config("ours"), instance_dir=out / "instances")
+    res = m.run()
+    files = write_mission_outputs(res, out, occ=m.map, world=world)
+    return m, res, files, out
+
+
+def test_ours_runs_and_keeps_every_invariant(ours):
+    m, res, _, _ = ours
+    assert res.n_tours >= 1
+    assert res.violations == 0, [c for t in res.tours for c in t.violations]
+    names = {c.name for t in res.tours for c in t.checks}
+    assert {"uav_flight_time", "uav_edges_free"} <= names
+    coupled = [t for t in res.tours if t.kind == "coupled"]
+    assert coupled, "no tour chose a collect pair"
+    for t in coupled:
+        assert t.uav_time_s <= UAV.max_flight_time_s + 1e-6
+        assert t.ugv_time_s <= UAV.max_flight_time_s + 1e-6
+        assert "rendezvous" in {c.name for c in t.checks}
+        assert t.duration_s == pytest.approx(max(t.uav_time_s, t.ugv_time_s))
+    # explored fraction grows and the clocks add up
+    ex = [p.explored for p in res.trace]
+    assert ex == sorted(ex) and ex[-1] > res.initial_explored
+    last = res.trace[-1]
+    assert last.mission_s == pytest.approx(last.active_s + last.comp_s + last.charge_s)
+    assert m.clocks.charge_s == pytest.approx(MISSION.charge_time_s * res.n_flights)
+
+
+def test_outputs_and_saved_instances(ours):
+    from eace_opt.io.coupled_json import read_coupled_json
+    from eace_opt.solvers.coupled import solve_coupled
+
+    _, res, files, out = ours
+    log = json.loads(files["tours"].read_text())
+    assert log["violations"] == 0 and len(log["tours"]) == len(res.tours)
+    assert files["topview"].stat().st_size > 1000
+    assert files["coverage"].read_text().startswith("tour,mission_s")
+    saved = sorted((out / "instances").glob("tour-*.json"))
+    assert saved
+    inst = read_coupled_json(saved[0])
+    r = solve_coupled(inst, seed=0)
+    assert r.uav_time_s <= inst.max_flight_time_s + 1e-6
+
+
+def test_uav_only_never_leaves_its_budget(world):
+    res = Mission(world, _config("uav-only", tours=5)).run()
+    assert res.violations == 0
+    flights = [t for t in res.tours if t.uav_flew]
+    assert flights
+    depot = flights[0].uav_walk[0]
+    for t in flights:
+        assert t.uav_time_s <= UAV.max_flight_time_s + 1e-6
+        assert t.uav_walk[0] == depot and t.uav_walk[-1] == depot
+        assert t.ugv_walk == [] and t.ugv_length_m == 0.0
+
+
+def test_terra_ugv_idle_while_uav_flies(world):
+    res = Mission(world, _config("terra", tours=4)).run()
+    assert res.violations == 0
+    flights = [t for t in res.tours if t.kind == "terra" and t.uav_flew]
+    assert flights
+    for t in flights:
+        ugv, uav = t.info["ugv_window_s"], t.info["uav_window_s"]
+        assert ugv[1] <= uav[0] + 1e-9  # the UGV stopped sensing/moving before take-off
+        assert t.duration_s == pytest.approx(t.ugv_time_s + t.uav_time_s)
+        assert t.uav_walk[0] == t.uav_walk[-1]  # closed tour back to the waiting UGV
+        assert t.uav_time_s <= UAV.max_flight_time_s + 1e-6
+
+
+def test_same_seed_same_mission(world):
+    a = Mission(world, _config("ours", seed=3, tours=2)).run()
+    b = Mission(world, _config("ours", seed=3, tours=2)).run()
+    assert [t.uav_walk for t in a.tours] == [t.uav_walk for t in b.tours]
+    assert [t.ugv_walk for t in a.tours] == [t.ugv_walk for t in b.tours]
+    assert [p.explored for p in a.trace] == [p.explored for p in b.trace]
+    assert [p.active_s for p in a.trace] == [p.active_s for p in b.trace]
