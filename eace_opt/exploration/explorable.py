@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
+from eace_opt.errors import InvalidInstanceError
 from eace_opt.mapping.sensors import LidarModel, cast, thinning_starts
 from eace_opt.robots import UAVParams, UGVParams
 
@@ -167,6 +168,8 @@ def _observe(
     flat = seen.reshape(-1)
     per = max(1, batch_rays // len(dirs))
     scene = world.scene()
+    if len(origins) == 0:
+        return done
     for b in range(0, len(origins), per):
         O = origins[b : b + per]
         n = len(O)
@@ -200,6 +203,7 @@ def explorable_set(
     free_stride_xy: float = 1.0,
     free_stride_z: float = 1.2,
     lidar: LidarModel | None = None,
+    robots: tuple[str, ...] = ("uav", "ugv"),
     progress: ProgressFn | None = None,
 ) -> NDArray[np.bool_]:
     """Boolean grid of voxels observed from some feasible UAV or UGV pose (see module doc).
@@ -214,6 +218,9 @@ def explorable_set(
         Free space is seen from afar, so a coarse lattice finds nearly all of it.
     lidar
         LiDAR model (default: :meth:`LidarModel.from_params` of ``ugv``).
+    robots
+        Which robots' poses count: both (default), or ``("uav",)`` / ``("ugv",)`` for what
+        one robot alone could observe.
     progress
         Called with ``(poses done, poses total)``.
     """
@@ -246,7 +253,14 @@ def explorable_set(
             np.column_stack([g_xy, np.full(len(g_idx), ugv.sensor_z_m)]),
         )
 
+    bad = set(robots) - {"uav", "ugv"}
+    if bad or not robots:
+        raise InvalidInstanceError(f"unknown robots {sorted(bad)}", field="robots")
     passes = [(*poses(stride_xy, stride_z), False), (*poses(free_stride_xy, free_stride_z), True)]
+    if "uav" not in robots:
+        passes = [(np.zeros((0, 3)), g, f) for _, g, f in passes]
+    if "ugv" not in robots:
+        passes = [(a, np.zeros((0, 3)), f) for a, _, f in passes]
     total = sum(len(a) + len(g) for a, g, _ in passes)
     seen = np.zeros(world.shape, dtype=bool)
     done = 0

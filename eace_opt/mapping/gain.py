@@ -232,6 +232,14 @@ class GainModel:
             _TREES[key] = tree
         return tree
 
+    def warm_up(self, resolution: float) -> None:
+        """Build every visibility tree the gains at ``resolution`` use (a one-off 1-3 s)."""
+        self.tree("camera", resolution)
+        if self.ugv_coarsen == 1:
+            self.tree("lidar", resolution)
+        else:
+            self._coarse_lidar_tree(resolution)
+
     # ------------------------------------------------------------------ evaluation
     def uav_gain(
         self, occ: OccupancyMap, positions: ArrayLike

@@ -12,6 +12,7 @@ pytest.importorskip("open3d")
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError
 from eace_opt.exploration.explorable import (
     cache_path,
+    explorable_set,
     feasible_uav_poses,
     feasible_ugv_poses,
 )
@@ -130,6 +131,22 @@ def test_explorable_excludes_solids_and_sealed_rooms(tmp_path) -> None:
     np.testing.assert_array_equal(
         again.compute_explorable(cache_dir=tmp_path, stride_xy=0.4, stride_z=0.3), e
     )
+
+
+def test_each_robot_alone_sees_less() -> None:
+    w = tiny_world()
+    opts = {"stride_xy": 0.4, "stride_z": 0.3}
+    both = explorable_set(w, **opts)
+    air = explorable_set(w, robots=("uav",), **opts)
+    ground = explorable_set(w, robots=("ugv",), **opts)
+    np.testing.assert_array_equal(both, air | ground)
+    assert (both & ~air).any() and (both & ~ground).any()
+    # The LiDAR (0.4 m, ±15°) cannot see the top of the sealed box at 0.6 m from up close,
+    # the UAV's camera can.
+    top = w.ground_truth_map().world_to_index([2.3, 1.3, 0.55])
+    assert air[tuple(top)]
+    with pytest.raises(InvalidInstanceError, match="robots"):
+        explorable_set(w, robots=("boat",))
 
 
 def _surface(occ: np.ndarray) -> np.ndarray:
