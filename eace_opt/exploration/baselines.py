@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import networkx as nx
 
+from eace_opt.exploration.gains import refresh_ground_gains
 from eace_opt.exploration.planners import coupled_instance, reposition_plan, resolve_solver
 from eace_opt.exploration.records import TourPlan
 
@@ -105,6 +106,9 @@ def plan_terra(m: Mission) -> TourPlan:
             if best is None or u > best[0]:
                 best = (u, a)
     if best is None:
+        refresh_ground_gains(m)  # the fallback looks at ground gains too
+        inst = coupled_instance(m, (m.ugv_node, m.uav_node), len(m.tours))
+        reach = Reach.compute(inst)
         target, reason, node = fallback_target(inst, reach)
         walk = reach.ugv_walk_to(inst, target)
         return TourPlan(

@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from eace_opt.exploration.mission import Mission
     from eace_opt.mapping.gain import GainCache, GainModel
 
-__all__ = ["GainState", "refresh_gains"]
+__all__ = ["GainState", "refresh_gains", "refresh_ground_gains"]
 
 
 @dataclass
@@ -42,20 +42,30 @@ def _nodes(m: Mission, layer: str) -> dict[int, np.ndarray]:
     return {int(u): p for u, p in zip(ids, pos, strict=True)}
 
 
-def refresh_gains(m: Mission, changed: np.ndarray, *, ugv: bool) -> None:
-    """Bring the air layer's gains (and the ground layer's when ``ugv``) up to date."""
+def refresh_gains(m: Mission, changed: np.ndarray, *, ugv: bool, track_ugv: bool = True) -> None:
+    """Bring the air layer's gains (and the ground layer's when ``ugv``) up to date.
+
+    With ``ugv=False`` and ``track_ugv`` the ground cache only records the changed voxels,
+    so a later :func:`refresh_ground_gains` (TERRA's fallback) is still exact.
+    """
     state: GainState = m.gains
     air = _nodes(m, "uav")
     up = state.uav.update(m.map, air, changed)
     state.recomputed = {"uav": len(up.recomputed)}
-    ugv_r = None
-    if ugv:
-        ground = _nodes(m, "ugv")
-        gup = state.ugv.update(m.map, ground, changed)
-        state.recomputed["ugv"] = len(gup.recomputed)
-        ugv_r = {u: state.ugv.gain(u) for u in ground}
     m.prm.set_rewards(
         uav={u: state.uav.gain(u) for u in air},
-        ugv=ugv_r,
         best_yaws={u: state.uav.best_yaw(u) for u in air},
     )
+    if ugv:
+        refresh_ground_gains(m, changed)
+    elif track_ugv:
+        state.ugv.mark_changed(changed)
+
+
+def refresh_ground_gains(m: Mission, changed: np.ndarray | None = None) -> None:
+    """Bring the ground layer's gains up to date and write them to the roadmap."""
+    state: GainState = m.gains
+    ground = _nodes(m, "ugv")
+    gup = state.ugv.update(m.map, ground, changed)
+    state.recomputed["ugv"] = len(gup.recomputed)
+    m.prm.set_rewards(ugv={u: state.ugv.gain(u) for u in ground})

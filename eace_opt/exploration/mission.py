@@ -208,7 +208,7 @@ class Mission:
         """
         changed = np.concatenate(self._changed) if self._changed else np.zeros(0, np.int64)
         self._changed.clear()
-        refresh_gains(self, changed, ugv=ugv)
+        refresh_gains(self, changed, ugv=ugv, track_ugv=self.has_ugv)
 
     def candidates(self) -> tuple[Hashable, ...]:
         """GetCandidates: the top-k air nodes by gain with positive gain and a projection."""
@@ -278,7 +278,8 @@ class Mission:
         self.prm.update(self.map, self.uav_pos, self.ugv_pos, frontiers)
         self.after_prm_update()
         t2 = time.perf_counter()
-        self.update_gains(ugv=self.cfg.method != "uav-only")
+        # Ground gains are rewards of our UGV-OP only; TERRA needs them in its fallback alone.
+        self.update_gains(ugv=self.cfg.method == "ours")
         t3 = time.perf_counter()
         plan = planner(self)
         t4 = time.perf_counter()
