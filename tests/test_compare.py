@@ -88,7 +88,7 @@ def test_reference_csv(tmp_path: Path, instances: list[OPInstance]) -> None:
     assert reference_for(Path("x/none.txt"), instances[1], table, None, {}) is None
     bad = tmp_path / "bad.csv"
     bad.write_text("instance,best_known\nr0,lots\n")
-    with pytest.raises(InstanceFormatError, match="bad.csv:2"):
+    with pytest.raises(InstanceFormatError, match=r"bad\.csv:2"):
         load_reference_csv(bad)
     cols = tmp_path / "cols.csv"
     cols.write_text("name,value\nr0,1\n")

@@ -17,23 +17,9 @@ def test_compare_table_and_outputs(
     ref = tmp_path / "ref.csv"
     ref.write_text("instance,best_known\nclassic_tiny.txt,1000\n")
     out = tmp_path / "out"
-    code = main(
-        [
-            "compare",
-            *files,
-            "--solvers",
-            "milp-mtz,grasp",
-            "--seeds",
-            "2",
-            "--set",
-            "grasp.iterations=10",
-            "--reference",
-            str(ref),
-            "--output",
-            str(out),
-            "--no-lp-bound",
-        ]  # fmt: skip
-    )
+    args = ["compare", *files, "--solvers", "milp-mtz,grasp", "--seeds", "2"]
+    args += ["--set", "grasp.iterations=10", "--reference", str(ref), "--output", str(out)]
+    code = main([*args, "--no-lp-bound"])
     text = capsys.readouterr().out
     assert code == 0
     assert "solver comparison" in text and "summary" in text and "milp-mtz" in text
