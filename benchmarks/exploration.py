@@ -72,6 +72,44 @@ def _targets(runs: list[dict], envs: list[int]) -> list[str]:
     return lines
 
 
+def _supplementary(runs: list[dict], envs: list[int]) -> list[str]:
+    """Ours vs TERRA at the levels both reach (50 / 80 / 95 %), and Exp@30 of all three."""
+    lines = [
+        "| Env | level | ours t_exp (min) | TERRA t_exp (min) | ratio | reached (ours, TERRA) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for env in envs:
+        for key, label in (
+            ("t_exp50_min", "50 %"),
+            ("t_exp80_min", "80 %"),
+            ("t_exp95_min", "95 %"),
+        ):
+            o = [r[key] for r in runs if r["env"] == env and r["method"] == "ours"]
+            t = [r[key] for r in runs if r["env"] == env and r["method"] == "terra"]
+            mo, so, ko = mean_sd(o)
+            mt, st, kt = mean_sd(t)
+            both = mo is not None and mt is not None
+            ratio = f"{mo / mt:.2f}" if both else "—"
+            cell_o = "—" if mo is None else f"{mo:.2f} ± {so:.2f}"
+            cell_t = "—" if mt is None else f"{mt:.2f} ± {st:.2f}"
+            reached = f"{ko}/{len(o)}, {kt}/{len(t)}"
+            lines.append(f"| {env} | {label} | {cell_o} | {cell_t} | {ratio} | {reached} |")
+    lines += [
+        "",
+        "| Env | ours Exp@30 (%) | TERRA Exp@30 (%) | UAV-only Exp@30 (%) |",
+        "|---|---|---|---|",
+    ]
+    for env in envs:
+        cells = []
+        for m in ("ours", "terra", "uav-only"):
+            mm, sd, _ = mean_sd(
+                [r["exp_at_30_pct"] for r in runs if r["env"] == env and r["method"] == m]
+            )
+            cells.append("—" if mm is None else f"{mm:.1f} ± {sd:.1f}")
+        lines.append(f"| {env} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="Env 3 only, 2 seeds, 10 min missions")
@@ -162,6 +200,15 @@ def main(argv: list[str] | None = None) -> int:
         "## Targets",
         "",
         *_targets(runs, envs),
+        "",
+        "## Supplementary: common explored levels and Exp@30",
+        "",
+        "Not in the paper: where a method misses 95 % within the mission-time limit, the "
+        "active time to the levels both methods reach still compares them (t_exp^50 is "
+        "defined like t_exp^80). Exp@30 here is the explored % at the cut-off for every run "
+        "(runs that stopped at 95 % keep their final value).",
+        "",
+        *_supplementary(runs, envs),
         "",
         "## Figures",
         "",

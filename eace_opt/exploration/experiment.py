@@ -38,6 +38,7 @@ RUN_FIELDS = [
     "env",
     "method",
     "seed",
+    "t_exp50_min",
     "t_exp80_min",
     "t_exp95_min",
     "t_comp95_s",
@@ -85,6 +86,7 @@ def run_one(
         "env": int(env),
         "method": method,
         "seed": int(seed),
+        "t_exp50_min": m.t_exp50_min,
         "t_exp80_min": m.t_exp80_min,
         "t_exp95_min": m.t_exp95_min,
         "t_comp95_s": m.t_comp95_s,
@@ -99,6 +101,31 @@ def run_one(
         "wall_s": result.wall_s,
         "dir": str(folder.relative_to(Path(out))),
     }
+
+
+def _preload() -> None:
+    """Import the whole pipeline (and register the solvers) before workers are forked, so
+    every mission of a grid runs the same code."""
+    import importlib
+
+    from eace_opt.solvers.registry import available_solvers
+
+    for name in (
+        "eace_opt.exploration.mission",
+        "eace_opt.exploration.outputs",
+        "eace_opt.mapping.frontiers",
+        "eace_opt.mapping.gain",
+        "eace_opt.mapping.sensors",
+        "eace_opt.roadmap.prm",
+        "eace_opt.solvers.coupled",
+        "eace_opt.solvers.coupled.utility",
+        "eace_opt.solvers.coupled.fallback",
+        "eace_opt.validation_coupled",
+        "eace_opt.io.coupled_json",
+        "eace_opt.plotting.exploration",
+    ):
+        importlib.import_module(name)
+    available_solvers()
 
 
 def _run_task(args: tuple) -> dict[str, Any]:
@@ -268,6 +295,7 @@ def run_experiment(
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    _preload()
     for e in envs:  # build and cache each world once before the workers need it
         make_world(int(e))
     tasks = [

@@ -76,6 +76,8 @@ class RunMetrics:
     reached 80 % / 95 %, None when never reached within the mission. ``t_comp95_s``: total
     computation time (s) until 95 % (None when not reached). ``exp_at_30_pct``: percent
     explored at the mission-time cut-off. ``n_tours``: tours until termination.
+    ``t_exp50_min``: like ``t_exp80_min`` at 50 % (not in the paper; used to compare methods
+    where neither reaches 95 %).
     """
 
     t_exp80_min: float | None
@@ -86,6 +88,7 @@ class RunMetrics:
     final_explored_pct: float
     mission_min: float
     violations: int = 0
+    t_exp50_min: float | None = None
     extra: dict = field(default_factory=dict)
 
 
@@ -117,8 +120,11 @@ def run_metrics(
     """Table metrics of one run from its coverage trace (points in time order)."""
     if not trace:
         raise ValueError("empty coverage trace")
+    p50 = _first_reach(trace, 0.50)
     p80 = _first_reach(trace, 0.80)
     p95 = _first_reach(trace, 0.95)
+    if p50 is not None and p50.mission_s > cutoff_s + 1e-9:
+        p50 = None
     if p80 is not None and p80.mission_s > cutoff_s + 1e-9:
         p80 = None
     if p95 is not None and p95.mission_s > cutoff_s + 1e-9:
@@ -132,6 +138,7 @@ def run_metrics(
         final_explored_pct=100.0 * trace[-1].explored,
         mission_min=trace[-1].mission_s / 60.0,
         violations=int(violations),
+        t_exp50_min=None if p50 is None else p50.active_s / 60.0,
     )
 
 
