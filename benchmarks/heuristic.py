@@ -55,9 +55,11 @@ def machine_line() -> str:
     """One line describing the machine (it is shared with other jobs)."""
     import os
 
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     return (
         f"{os.cpu_count()} cores, {platform.machine()}, Python {platform.python_version()}, "
-        "shared with other developers' jobs (load varies; timings pessimistic)"
+        "shared with other developers' jobs (load varies; timings pessimistic; "
+        f"1-min load average {load:.1f} when this report was written)"
     )
 
 
@@ -160,7 +162,8 @@ def write_report(csv_path: Path, md_path: Path, title: str, args: argparse.Names
     if not rows:
         return
     inst = summarise(rows)
-    seeds = max(s["seeds"] for s in inst)
+    lo, hi = min(s["seeds"] for s in inst), max(s["seeds"] for s in inst)
+    seeds = str(hi) if lo == hi else f"{lo}-{hi}"
     limit = rows[0]["time_limit"]
     clock = rows[0]["clock"]
     lines = [
@@ -180,7 +183,7 @@ def write_report(csv_path: Path, md_path: Path, title: str, args: argparse.Names
         "## Per instance",
         "",
         "| set | instance | n | best known | proven | median | best | gap % | iterations |"
-        " time to best s | CPU s | wall s |",
+        " time to best (wall) s | CPU s | wall s |",
         "|---|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for s in inst:

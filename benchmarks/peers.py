@@ -334,6 +334,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--limits", default="1,10")
     ap.add_argument("--solvers", default="grasp,pyvrp,ortools")
     ap.add_argument("--max-n", type=int, default=100, help="largest OPLib instance (oplib100)")
+    ap.add_argument("--only", default=None, help="keep instance files containing this text")
     ap.add_argument("--report-only", action="store_true")
     args = ap.parse_args(argv)
     RESULTS.mkdir(parents=True, exist_ok=True)
@@ -357,6 +358,8 @@ def main(argv: list[str] | None = None) -> int:
         rel = path.relative_to(root).as_posix()
         row = best.get(rel)
         if row is None or (row.set.startswith("oplib") and row.n_nodes > args.max_n):
+            continue
+        if args.only is not None and args.only not in rel:
             continue
         files.append((row, path))
     limits = [float(x) for x in args.limits.split(",")]
