@@ -9,8 +9,10 @@ tree* over voxel offsets:
   half-voxel steps from the centre of the sensor's voxel; every distinct voxel offset they
   reach is a tree node, and its parent is the previous voxel on the first (nearest) ray that
   reaches it;
-- a voxel is visible iff every ancestor is not OCCUPIED, so visibility propagates level by
-  level, vectorised over all voxels of a level and all nodes of a batch at once;
+- a voxel is visible iff its ancestors are not OCCUPIED (a second parent, from the last ray
+  reaching the voxel, must pass light too, which keeps chains of parents from slipping
+  around obstacle edges), so visibility propagates level by level, vectorised over all
+  voxels of a level and all nodes of a batch at once;
 - for the camera, a voxel counts for a yaw bin when a ray of that bin reaches it, and the
   per-bin counts are one matrix product; the UAV gain is the best bin (paper §III-B remark:
   ``S_i = max_ψ G(ξ_i, ψ)``), the UGV gain is yaw-invariant.
@@ -19,9 +21,9 @@ Positions are sensor positions (the UAV centre; the LiDAR, ``sensor_z_m`` above 
 which is where ground nodes sit) and are snapped to their voxel centre. Because the tree is
 built from the same rays as :class:`~eace_opt.mapping.sensors.Sensors`, the gain of a pose
 drops to about zero once that pose has been sensed: exactly zero in open space; near
-occluders a voxel's chain of parents can pass beside an obstacle that stopped the actual
-rays, which leaves well under 1 % of the camera gain and a few per cent of the LiDAR gain
-(measured: 0.2 % and 4-6 % around one box at 1.5 m).
+occluders a chain of parents can rarely pass beside an obstacle that stopped the actual
+rays (measured around two boxes: camera 0 voxels left of 6279, LiDAR 57 of 72 221 at
+0.1 m and 1 at the default 0.2 m cells).
 
 :class:`GainCache` implements UpdateInfoGain: only new nodes and nodes within sensor range
 of voxels that changed since the last update are recomputed.
@@ -53,11 +55,15 @@ __all__ = ["GainCache", "GainModel", "GainUpdate", "VisibilityTree", "build_tree
 class VisibilityTree:
     """Voxel offsets reachable by a sensor, with parents, sorted by depth.
 
-    ``offsets[0]`` is the sensor voxel (the root, no parent). ``levels`` are ``(a, b)``
-    slices of equal depth; parents of level ``d`` lie in levels ``< d``. ``members[u, g]``
-    tells whether a ray of group ``g`` (a yaw bin) reaches voxel ``u``. For a tree over
-    2 × 2 × 2 cells, ``submasks[u, s]`` has bit ``4 dx + 2 dy + dz`` set when the fine rays
-    of a sensor in sub-voxel ``s`` of its cell reach sub-voxel ``(dx, dy, dz)`` of cell ``u``.
+    ``offsets[0]`` is the sensor voxel (the root, no parent). Every other voxel has two
+    parents, the previous voxel on the first and on the last ray (in ray order) reaching it;
+    it is visible when light passes both (``parent2`` defaults to ``parent``). Requiring two
+    rays keeps chains of parents from slipping around the edge of an obstacle. ``levels``
+    are ``(a, b)`` slices of equal depth; parents of level ``d`` lie in levels ``< d``.
+    ``members[u, g]`` tells whether a ray of group ``g`` (a yaw bin) reaches voxel ``u``.
+    For a tree over 2 × 2 × 2 cells, ``submasks[u, s]`` has bit ``4 dx + 2 dy + dz`` set
+    when the fine rays of a sensor in sub-voxel ``s`` of its cell reach sub-voxel
+    ``(dx, dy, dz)`` of cell ``u``.
     """
 
     offsets: NDArray[np.int64]
@@ -66,6 +72,7 @@ class VisibilityTree:
     members: NDArray[np.bool_]
     radius: int
     submasks: NDArray[np.uint8] | None = None
+    parent2: NDArray[np.int64] | None = None
 
     @property
     def size(self) -> int:
@@ -99,7 +106,8 @@ def build_tree(
     P = math.ceil(range_m / resolution) + 1
     W = 2 * P + 1
     root_key = (P * W + P) * W + P
-    keys_all, prev_all, j_all, g_all, act_all = [], [], [], [], []
+    keys_all, prev_all, j_all, g_all, act_all, ray_all = [], [], [], [], [], []
+    ray0 = 0
     for gi, (D, st) in enumerate(zip(groups, start_list, strict=True)):
         off = np.floor(0.5 + D[:, None, :] * (t[None, :, None] / resolution)).astype(np.int64)
         k = ((off[..., 0] + P) * W + (off[..., 1] + P)) * W + (off[..., 2] + P)
@@ -111,6 +119,8 @@ def build_tree(
         prev_all.append(prev[new])
         j_all.append(np.broadcast_to(np.arange(len(t)), k.shape)[new])
         g_all.append(np.full(int(new.sum()), gi))
+        ray_all.append(np.broadcast_to(ray0 + np.arange(len(D))[:, None], k.shape)[new])
+        ray0 += len(D)
         root_run = np.cumsum(new, axis=1) == 0  # samples still in the sensor voxel
         act_all.append(active[(k != nxt) & ~root_run])  # a run is marked if its end is
     keys = np.concatenate(keys_all)
@@ -118,19 +128,27 @@ def build_tree(
     js = np.concatenate(j_all)
     gs = np.concatenate(g_all)
     acts = np.concatenate(act_all)
+    rays = np.concatenate(ray_all)
     uniq, inverse = np.unique(np.concatenate([[root_key], keys]), return_inverse=True)
     inv = inverse[1:]
     root = int(inverse[0])
-    # First (nearest) occurrence of every key gives its parent.
-    order = np.lexsort((js, inv))
-    first = order[np.concatenate([[True], inv[order][1:] != inv[order][:-1]])]
-    parent = np.full(len(uniq), -1, dtype=np.int64)
-    parent[inv[first]] = np.searchsorted(uniq, prevs[first])
-    parent[root] = -1
+
+    # Parents: the previous voxel on the first (nearest) occurrence of every key, and on
+    # its occurrence on the last ray.
+    def parents_by(order: NDArray[np.int64]) -> NDArray[np.int64]:
+        first = order[np.concatenate([[True], inv[order][1:] != inv[order][:-1]])]
+        par = np.full(len(uniq), -1, dtype=np.int64)
+        par[inv[first]] = np.searchsorted(uniq, prevs[first])
+        par[root] = -1
+        return par
+
+    parent = parents_by(np.lexsort((js, inv)))
+    parent2 = parents_by(np.lexsort((js, -rays, inv)))
     depth = np.zeros(len(uniq), dtype=np.int64)
     has = parent >= 0
-    for _ in range(len(t) + 2):
-        nd = np.where(has, depth[np.maximum(parent, 0)] + 1, 0)
+    p1, p2 = np.maximum(parent, 0), np.maximum(parent2, 0)
+    for _ in range(4 * len(t) + 4):
+        nd = np.where(has, np.maximum(depth[p1], depth[p2]) + 1, 0)
         if np.array_equal(nd, depth):
             break
         depth = nd
@@ -138,6 +156,7 @@ def build_tree(
     rank = np.empty_like(perm)
     rank[perm] = np.arange(len(perm))
     new_parent = np.where(parent[perm] >= 0, rank[np.maximum(parent[perm], 0)], -1)
+    new_parent2 = np.where(parent2[perm] >= 0, rank[np.maximum(parent2[perm], 0)], -1)
     d_sorted = depth[perm]
     bounds = np.flatnonzero(np.diff(d_sorted)) + 1
     edges = np.concatenate([[0], bounds, [len(perm)]])
@@ -147,7 +166,7 @@ def build_tree(
     members[0, :] = True  # the sensor voxel itself
     k = uniq[perm]
     offsets = np.stack([k // (W * W) - P, (k // W) % W - P, k % W - P], axis=1)
-    return VisibilityTree(offsets, new_parent, levels, members, P)
+    return VisibilityTree(offsets, new_parent, levels, members, P, None, new_parent2)
 
 
 _TREES: dict[tuple, VisibilityTree] = {}
@@ -293,7 +312,13 @@ class GainModel:
             u = order[pos[hit]]
             np.bitwise_or.at(masks[:, sub], u, (1 << bit[hit]).astype(np.uint8))
         tree = VisibilityTree(
-            coarse.offsets, coarse.parent, coarse.levels, coarse.members, coarse.radius, masks
+            coarse.offsets,
+            coarse.parent,
+            coarse.levels,
+            coarse.members,
+            coarse.radius,
+            masks,
+            coarse.parent2,
         )
         _TREES[key] = tree
         return tree
@@ -404,11 +429,17 @@ def _prune(tree: VisibilityTree, lo: NDArray[np.int64], hi: NDArray[np.int64]) -
     new_index = np.cumsum(keep) - 1
     par = tree.parent[keep]
     parent = np.where(par >= 0, new_index[np.maximum(par, 0)], -1)
+    parent2 = None
+    if tree.parent2 is not None:
+        par2 = tree.parent2[keep]
+        parent2 = np.where(par2 >= 0, new_index[np.maximum(par2, 0)], -1)
     sizes = [int(keep[a:b].sum()) for a, b in tree.levels]
     edges = np.concatenate([[0], np.cumsum(sizes)])
     levels = tuple((int(a), int(b)) for a, b in itertools.pairwise(edges) if b > a)
     sm = None if tree.submasks is None else tree.submasks[keep]
-    return VisibilityTree(tree.offsets[keep], parent, levels, tree.members[keep], tree.radius, sm)
+    return VisibilityTree(
+        tree.offsets[keep], parent, levels, tree.members[keep], tree.radius, sm, parent2
+    )
 
 
 def _count_visible_unknown(
@@ -420,8 +451,8 @@ def _count_visible_unknown(
 ) -> NDArray[np.float64]:
     """Per node (``base`` flat indices in the padded grid) and group, visible unknown voxels.
 
-    Level by level: a voxel passes light when its parent does and it is not OCCUPIED; it
-    counts when its parent passes light and it is UNKNOWN. Map states are gathered only for
+    Level by level: a voxel passes light when both parents do and it is not OCCUPIED; it
+    counts when both parents pass light and it is UNKNOWN. Map states are gathered only for
     voxels whose parent passes light for at least one node of the batch, so rays stopped by
     mapped walls and floor cost nothing further.
     """
@@ -435,8 +466,9 @@ def _count_visible_unknown(
     T[a0:b0] = st != OCCUPIED
     V[a0:b0] = st == UNKNOWN
     parent = tree.parent
+    parent2 = tree.parent if tree.parent2 is None else tree.parent2
     for a, e in tree.levels[1:]:
-        tp = T[parent[a:e]]
+        tp = T[parent[a:e]] & T[parent2[a:e]]
         alive = np.flatnonzero(tp.any(axis=1))
         if len(alive) == 0:
             continue

@@ -93,15 +93,12 @@ def test_gain_drops_to_zero_once_the_view_is_mapped(model: GainModel) -> None:
     s.sense_uav(m, CAM, float(y0[0]))
     bins1 = model.uav_gain_bins(m, [CAM])[0]
     k = int(np.argmax(bins0))
-    # The sensed view: almost nothing left (a few voxels at occlusion edges, where the
-    # first ray reaching a voxel passes beside an obstacle that stopped the others).
-    assert bins1[k] <= 0.01 * bins0[k]
+    assert bins0[k] > 1000 and bins1[k] == 0  # the sensed view: nothing left
     assert bins1[(k + 8) % 16] >= 0.99 * bins0[(k + 8) % 16]  # the opposite view: kept
     u0 = model.ugv_gain(m, [LID])[0]
     s.sense_ugv(m, LID)
     u1 = model.ugv_gain(m, [LID])[0]
-    # The LiDAR sees 5 m: a few per cent leak around the shadow edges of the boxes.
-    assert u1 <= 0.08 * u0
+    assert u0 > 10000 and u1 <= 0.01 * u0
 
 
 def test_cache_recomputes_only_near_changes(model: GainModel) -> None:
