@@ -111,6 +111,10 @@ def run(args: argparse.Namespace) -> int:
     from eace_opt.coupled_instance import CoupledInstance
 
     info = _solver(args.solver)
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise CLIError(f"--time-limit: {args.time_limit:g} must be a positive number of seconds")
+    if args.seed is not None and args.seed < 0:
+        raise CLIError(f"--seed: {args.seed} must be >= 0")
     instances = [(str(p), read_instance(p)) for p in args.instances]
     targets = _output_paths(args, [inst.name for _, inst in instances])
     records: list[dict[str, Any]] = []

@@ -92,6 +92,8 @@ def test_same_seed_same_output(io_data: Path, capsys: pytest.CaptureFixture[str]
         (["--solver", "greedy", "--backend", "scipy"], "has no option 'backend'"),
         (["--solver", "milp-mtz", "--set", "colour=red"], "has no option 'colour'"),
         (["--solver", "milp-mtz", "--set", "junk"], "expected KEY=VALUE"),
+        (["--solver", "greedy", "--time-limit", "0"], "--time-limit: 0 must be a positive"),
+        (["--solver", "greedy", "--seed", "-3"], "--seed: -3 must be >= 0"),
     ],
 )
 def test_bad_options_exit_2_with_one_line(
