@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
 
 from eace_opt.errors import InvalidInstanceError
 from eace_opt.mapping.occupancy import OCCUPIED, UNKNOWN
@@ -567,11 +568,11 @@ class GainCache:
         """Cached nodes within sensor range (+ one cell) of any changed voxel."""
         if changed.size == 0 or not self._pos:
             return set()
-        from scipy.spatial import cKDTree
-
         cell = 5
-        ijk = occ.flat_to_index(np.unique(changed)) // cell
-        cells = np.unique(ijk, axis=0)
+        ijk = np.unravel_index(changed, occ.shape)
+        mark = np.zeros(tuple(-(-n // cell) for n in occ.shape), dtype=bool)
+        mark[ijk[0] // cell, ijk[1] // cell, ijk[2] // cell] = True
+        cells = np.argwhere(mark)
         centers = occ.origin + (cells + 0.5) * cell * occ.resolution
         reach = self.range_m + (math.sqrt(3) / 2 * cell + math.sqrt(3)) * occ.resolution
         ids = list(self._pos)
