@@ -93,8 +93,7 @@ class Explorer:
         self.uav_cache = GainCache(self.gain, "uav")
         self.ugv_cache = GainCache(self.gain, "ugv")
         # One-off set-up (the sensors' visibility trees), kept out of the per-tour figures.
-        self.gain.tree("camera", self.map.resolution)
-        self.gain.tree("lidar", self.map.resolution)
+        self.gain.warm_up(self.map.resolution)
         self.prm = DualLayerPRM(self.uav, self.ugv, self.mission, seed=seed)
         g = self.prm.geometry
         sx, sy = (float(v) for v in world.start_xy)
@@ -275,7 +274,7 @@ def save_figures(
     out = []
     ax = plot_roadmap_top(prm, occ, z=0.3, frontiers=frontiers, regions=regions, title=label)
     p = FIGURES / f"{stem}_top.png"
-    ax.figure.savefig(p, dpi=120, bbox_inches="tight")
+    ax.figure.savefig(p, dpi=100, bbox_inches="tight")
     plt.close(ax.figure)
     out.append(p)
     fig = plt.figure(figsize=(18, 6))
@@ -287,7 +286,7 @@ def save_figures(
         )
     fig.tight_layout()
     p = FIGURES / f"{stem}_3d.png"
-    fig.savefig(p, dpi=110, bbox_inches="tight")
+    fig.savefig(p, dpi=85, bbox_inches="tight")
     plt.close(fig)
     out.append(p)
     return out
