@@ -256,6 +256,58 @@ def run_set(
     console.print(table)
 
 
+def numba_gain(iterations: int = 20) -> None:
+    """CPU time of the same grasp run with and without numba (subprocesses), same route."""
+    import json
+    import os
+    import subprocess
+
+    root = benchmark_dir()
+    if root is None:
+        sys.exit("benchmark folder not found (set EACE_BENCHMARKS)")
+    files = ["chao/set_66/set_66_1_080.txt", "oplib/instances/gen2/eil76-gen2-50.oplib"]
+    code = (
+        "import json, sys, time\n"
+        "from eace_opt.io import read_instance\n"
+        "from eace_opt.solvers import solve\n"
+        "inst = read_instance(sys.argv[1])\n"
+        "solve(inst, 'grasp', iterations=2, seed=0)\n"
+        "t = time.process_time()\n"
+        f"r = solve(inst, 'grasp', iterations={iterations}, seed=0)\n"
+        "print(json.dumps([time.process_time() - t, r.objective, list(r.route)]))\n"
+    )
+    lines = [
+        "# numba gain of the grasp kernels",
+        "",
+        f"Same run (`iterations={iterations}`, seed 0) compiled with numba and with "
+        "`NUMBA_DISABLE_JIT=1` (plain Python); CPU seconds of the run, compilation excluded.",
+        "",
+        f"Machine: {machine_line()}.",
+        "",
+        "| instance | numba CPU s | plain Python CPU s | speed-up | same route |",
+        "|---|---:|---:|---:|---|",
+    ]
+    for f in files:
+        out = {}
+        for jit in ("1", "0"):
+            env = dict(os.environ, NUMBA_DISABLE_JIT="0" if jit == "1" else "1")
+            proc = subprocess.run(
+                [sys.executable, "-c", code, str(root / f)],
+                env=env,
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+            out[jit] = json.loads(proc.stdout.strip().splitlines()[-1])
+        on, off = out["1"], out["0"]
+        lines.append(
+            f"| {f} | {on[0]:.3f} | {off[0]:.2f} | {off[0] / max(on[0], 1e-9):.0f}x |"
+            f" {'yes' if on[2] == off[2] else 'no'} |"
+        )
+        print(lines[-1])
+    (RESULTS / "heuristic_numba.md").write_text("\n".join(lines) + "\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -269,8 +321,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--clock", default="cpu", choices=("cpu", "wall"))
     ap.add_argument("--suffix", default="", help="suffix of the output file names")
     ap.add_argument("--report-only", action="store_true")
+    ap.add_argument("--numba-gain", action="store_true", help="only measure the numba speed-up")
     args = ap.parse_args(argv)
     RESULTS.mkdir(parents=True, exist_ok=True)
+    if args.numba_gain:
+        numba_gain()
+        return 0
     if args.quick:
         args.suffix = args.suffix or "_quick"
     jobs = []
