@@ -99,10 +99,18 @@ def read_rows(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
+def _done(csv_path: Path) -> set[tuple[str, int]]:
+    return {(r["instance"], int(r["seed"])) for r in read_rows(csv_path)}
+
+
 def summarise(rows: list[dict[str, str]]) -> list[dict[str, Any]]:
     """Per-instance summary: median / best objective over seeds and gaps."""
     by: dict[str, list[dict[str, str]]] = {}
-    for r in rows:
+    seen = set()
+    for r in rows:  # a seed run twice (two workers) counts once
+        if (r["instance"], r["seed"]) in seen:
+            continue
+        seen.add((r["instance"], r["seed"]))
         by.setdefault(r["instance"], []).append(r)
     out = []
     for name, rs in by.items():
@@ -214,7 +222,7 @@ def run_set(
         if row is None or row.n_nodes > args.max_n:
             continue
         files.append((row.n_nodes, rel, path, row))
-    files.sort(key=lambda t: (t[0], t[1]))
+    files.sort(key=lambda t: (t[0], t[1]), reverse=args.descending)
     if args.quick:
         files = files[:: max(1, len(files) // 6)]
     new = not csv_path.is_file()
@@ -226,8 +234,10 @@ def run_set(
         task = progress.add_task(f"grasp {name}", total=len(files) * seeds)
         for seed in range(seeds):  # every instance once before the next seed
             for _, rel, path, row in files:
-                if (rel, seed) in done:
+                if (rel, seed) in done or (args.descending and (rel, seed) in _done(csv_path)):
                     progress.advance(task)
+                    if args.descending and (rel, seed) not in done:
+                        return  # met the worker going up
                     continue
                 inst = read_instance(path)
                 assert isinstance(inst, OPInstance)
@@ -320,6 +330,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-n", type=int, default=400)
     ap.add_argument("--clock", default="cpu", choices=("cpu", "wall"))
     ap.add_argument("--suffix", default="", help="suffix of the output file names")
+    ap.add_argument(
+        "--descending",
+        action="store_true",
+        help="largest instances first, stop at the first run already in the CSV (a second "
+        "worker meeting one that goes up)",
+    )
     ap.add_argument("--report-only", action="store_true")
     ap.add_argument("--numba-gain", action="store_true", help="only measure the numba speed-up")
     args = ap.parse_args(argv)
