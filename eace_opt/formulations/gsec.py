@@ -20,8 +20,13 @@ path ``(s, t)`` is the 2-cycle of the real and the dummy edge.
 tour ``(s, i, s)``), and ``y_s`` is a binary variable, so ``y_s = 0`` (nothing but the depot)
 is the trivial tour ``(s,)``; the GSEC for ``S = V \\ {s}`` then forces every other ``y`` to 0.
 
-**Reductions** (always valid): nodes with ``d(s, i) + d(i, t) > B`` and edges with
-``min(d(s, i) + d(j, t), d(s, j) + d(i, t)) + d(i, j) > B`` are dropped.
+**Reductions** (always valid; ``sp`` is the shortest-path closure of ``d``, equal to ``d``
+when the triangle inequality holds, which rounded TSPLIB distances need not satisfy): nodes
+with ``sp(s, i) + sp(i, t) > B`` and edges with ``min(sp(s, i) + sp(j, t), sp(s, j) +
+sp(i, t)) + d(i, j) > B`` are dropped, and two nodes with ``min(sp(s, i) + sp(j, t),
+sp(s, j) + sp(i, t)) + sp(i, j) > B`` cannot both be visited: the *conflict* row
+``y_i + y_j <= 1`` is added (many such pairs exist when the budget is small, and SCIP's
+clique machinery merges them into strong clique inequalities).
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse.csgraph import shortest_path
 
 from eace_opt.errors import InvalidInstanceError
 from eace_opt.formulations.model import MILPModel, RowBuilder
@@ -197,7 +203,7 @@ class GSECModel:
 
 
 def build_gsec(
-    instance: OPInstance, *, logical: bool | str = "lazy"
+    instance: OPInstance, *, logical: bool | str = "lazy", conflicts: bool = True
 ) -> tuple[MILPModel, GSECModel]:
     """The GSEC model of ``instance`` without GSECs, and its index maps.
 
@@ -205,6 +211,8 @@ def build_gsec(
     instances but cost ``2|E|`` rows); ``"lazy"`` leaves them out so a separator adds only the
     violated ones (:meth:`GSECModel.logical_rows`; on integer points they follow from the
     degree equations, so they are never needed for correctness); ``False`` omits them.
+    ``conflicts`` adds ``y_i + y_j <= 1`` for every pair of nodes that no route can visit
+    together (see the module docstring).
     """
     if logical not in (True, False, "lazy"):
         raise ValueError(f"logical must be True, False or 'lazy', got {logical!r}")
@@ -216,16 +224,20 @@ def build_gsec(
             "the GSEC model needs symmetric distances; use milp-flow or milp-mtz", field="dist"
         )
     slack = instance.budget + max(1e-7, 1e-9 * instance.budget)
+    sp = shortest_path(d, method="FW", directed=False)
     others = [
-        k for k in range(instance.num_nodes) if k not in (s, t) and d[s, k] + d[k, t] <= slack
+        k for k in range(instance.num_nodes) if k not in (s, t) and sp[s, k] + sp[k, t] <= slack
     ]
     nodes = np.array([s, *others] if closed else [s, t, *others], dtype=int)
     q = nodes.size
     dd = d[np.ix_(nodes, nodes)]
-    ds, dt = dd[0, :], dd[:, 0 if closed else 1]
+    sq = sp[np.ix_(nodes, nodes)]
+    ds, dt = sq[0, :], sq[:, 0 if closed else 1]
     ii, jj = np.triu_indices(q, 1)
-    through = np.minimum(ds[ii] + dt[jj], ds[jj] + dt[ii]) + 0.5 * (dd[ii, jj] + dd[jj, ii])
-    keep = through <= slack
+    ends = np.minimum(ds[ii] + dt[jj], ds[jj] + dt[ii])
+    keep = ends + 0.5 * (dd[ii, jj] + dd[jj, ii]) <= slack
+    first = 1 if closed else 2
+    clash = (ends + sq[ii, jj] > slack) & (ii >= first)
     tails, heads = ii[keep], jj[keep]
     lengths = 0.5 * (dd[tails, heads] + dd[heads, tails])
     dummy = -1
@@ -259,8 +271,10 @@ def build_gsec(
                     continue
                 coef = 2.0 if closed and 0 in (int(tails[e]), int(heads[e])) else 1.0
                 rows.add([int(e), m + p], [1.0, -coef], -np.inf, 0.0)
+    if conflicts:
+        for a, b in zip(ii[clash], jj[clash], strict=True):
+            rows.add([m + int(a), m + int(b)], [1.0, 1.0], -np.inf, 1.0)
     c = np.zeros(nv)
-    first = 1 if closed else 2
     c[m + first : m + q] = instance.rewards[nodes[first:]]
     offset = float(instance.rewards[s]) + (0.0 if closed else float(instance.rewards[t]))
     names = [f"x[{nodes[a]},{nodes[b]}]" for a, b in zip(tails, heads, strict=True)]
@@ -277,6 +291,12 @@ def build_gsec(
         integ,
         names,
         offset,
-        {"formulation": "gsec", "num_edges": m, "num_nodes": q, "logical": logical},
+        {
+            "formulation": "gsec",
+            "num_edges": m,
+            "num_nodes": q,
+            "logical": logical,
+            "conflicts": int(clash.sum()) if conflicts else 0,
+        },
     )
     return model, GSECModel(instance, nodes, tails.astype(int), heads.astype(int), dummy)

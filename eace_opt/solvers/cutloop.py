@@ -45,7 +45,10 @@ SCIP_GSEC_PARAMS: dict[str, Any] = {
     )
 }  # fmt: skip
 """SCIP's generic cut separators, switched off for the GSEC model: on the OP they add little
-to the GSECs and cost LP rounds (st70-gen2: 6.8 CPU s with them, 4.4 s without)."""
+to the GSECs and cost LP rounds (OPLib st70-gen2: 6.8 CPU s with them, 4.4 s without). On
+Chao set 64 with budget 30 they did help the root bound (496-505 against 501-512, optimum
+474), so this is a trade-off measured on few instances; pass ``params={}`` to keep SCIP's
+defaults."""
 
 
 def safe_bound(value: float, instance: OPInstance, *, rel: float = 1e-7) -> float:

@@ -66,14 +66,19 @@ def _finite(a: np.ndarray) -> np.ndarray:
 class HighsSession:
     """A live HiGHS model of a :class:`MILPModel`; rows can be added between runs.
 
-    ``relax=True`` drops integrality (an LP session for root cut rounds).
+    ``relax=True`` drops integrality (an LP session for root cut rounds). ``threads`` is left
+    to HiGHS by default: its thread scheduler is process-wide, and asking for a different
+    count after another HiGHS user (e.g. cvxpy) started it makes every run fail.
     """
 
-    def __init__(self, model: MILPModel, *, relax: bool = False, threads: int = 1) -> None:
+    def __init__(
+        self, model: MILPModel, *, relax: bool = False, threads: int | None = None
+    ) -> None:
         self.model = model
         self.relax = relax
         self.h = _new_highs()
-        self.h.setOptionValue("threads", int(threads))
+        if threads is not None:
+            self.h.setOptionValue("threads", int(threads))
         lp = highspy.HighsLp()
         lp.num_col_ = model.num_vars
         lp.num_row_ = model.num_rows
@@ -150,7 +155,8 @@ class HighsSession:
         incumbent that satisfied every lazy row, if any, is ``stats['feasible_x']``.
         """
         h = self.h
-        h.setOptionValue("time_limit", float(time_limit) if time_limit is not None else np.inf)
+        limit = float(time_limit) if time_limit is not None else highspy.kHighsInf
+        h.setOptionValue("time_limit", max(limit, 1e-3))
         h.setOptionValue("mip_rel_gap", float(mip_rel_gap))
         for key, val in (options or {}).items():
             h.setOptionValue(key, val)
@@ -203,7 +209,7 @@ def solve(
     mip_rel_gap: float = 1e-6,
     initial: np.ndarray | None = None,
     lazy: LazyRows | None = None,
-    threads: int = 1,
+    threads: int | None = None,
     **options: Any,
 ) -> MILPSolution:
     """Solve ``model`` once with highspy (``options`` are raw HiGHS options).
