@@ -588,6 +588,10 @@ class GainCache:
     ) -> GainUpdate:
         """UpdateInfoGain: recompute new, moved and nearby-changed nodes; drop vanished ones.
 
+        Valid while the map only gains information (voxels never return to UNKNOWN, occupied
+        ones are never freed), as :meth:`OccupancyMap.integrate` guarantees; after any other
+        edit call :meth:`invalidate`.
+
         Parameters
         ----------
         occ
@@ -609,7 +613,9 @@ class GainCache:
         for n in [n for n in self._gain if n not in nodes]:
             res.dropped.append(n)
             self.invalidate([n])
-        todo = self._dirty(occ, pending)
+        # Gains never grow (voxels only leave UNKNOWN, and only become more blocking), so a
+        # node at zero stays at zero: only positive-gain nodes near changes are recomputed.
+        todo = {n for n in self._dirty(occ, pending) if self._gain.get(n, 1.0) > 0}
         for n, p in nodes.items():
             pa = np.asarray(p, dtype=np.float64).reshape(3)
             old = self._pos.get(n)

@@ -123,6 +123,16 @@ def test_cache_recomputes_only_near_changes(model: GainModel) -> None:
     up = cache.update(m, {1: nodes[1], 2: [4.5, 4.0, 1.0]})
     assert up.recomputed == [2] and sorted(up.dropped) == [3, 4]
     assert 3 not in cache
+    # A node whose view is fully known keeps gain 0 without recomputation.
+    before = m.grid_view.copy()
+    m.fill_box((2.0, 2.0, -0.1), (6.0, 6.0, 2.4), FREE)
+    changed = np.flatnonzero(m.grid_view.reshape(-1) != before.reshape(-1))
+    up = cache.update(m, {1: nodes[1], 2: [4.5, 4.0, 1.0]}, changed)
+    assert up.recomputed == [2] and cache.gain(2) == 0
+    before = m.grid_view.copy()
+    m.fill_box((2.5, 2.5, 0.5), (3.0, 3.0, 1.0), OCCUPIED)
+    changed = np.flatnonzero(m.grid_view.reshape(-1) != before.reshape(-1))
+    assert cache.update(m, {1: nodes[1], 2: [4.5, 4.0, 1.0]}, changed).recomputed == []
     ugv = GainCache(model, "ugv")
     ugv.update(m, {7: LID})
     assert ugv.gain(7) > 0 and ugv.best_yaw(7) == 0.0
