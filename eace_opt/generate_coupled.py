@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import networkx as nx
 import numpy as np
@@ -28,7 +29,7 @@ from scipy.spatial import cKDTree
 from eace_opt.coupled_instance import CoupledInstance
 from eace_opt.errors import InvalidInstanceError
 
-__all__ = ["Box", "generate_coupled", "segments_hit_boxes"]
+__all__ = ["Box", "generate_coupled", "main", "segments_hit_boxes", "write_instance_set"]
 
 
 @dataclass(frozen=True)
@@ -266,3 +267,114 @@ def _obstacles(
         height = z_hi + 0.6 if rng.random() < 0.5 else max(z_lo - 0.3, 0.1)
         boxes.append(Box((*map(float, lo_xy), 0.0), (*map(float, hi_xy), float(height))))
     return boxes
+
+
+OPTIMA_FIELDS = (
+    "instance_file",
+    "name",
+    "n_air",
+    "n_ground",
+    "seed",
+    "uav_reward_nodes",
+    "ugv_reward_nodes",
+    "candidates",
+    "feasible_candidates",
+    "uav_closure",
+    "ugv_closure",
+    "optimum",
+    "bound",
+    "status",
+    "collect_ground",
+    "collect_air",
+    "runtime_s",
+)
+"""Columns of ``optima.csv``: the joint exact solver's answer for every saved instance."""
+
+
+def write_instance_set(
+    out: str | Path,
+    sizes: Sequence[int],
+    seeds: Sequence[int],
+    *,
+    time_limit: float = 600.0,
+    force: bool = False,
+) -> list[dict[str, object]]:
+    """Generate, save and solve (joint exact) one instance per size and seed.
+
+    Writes ``coupled-n<size>-s<seed>.json`` files and ``optima.csv`` into ``out``; each joint
+    result is checked by the coupled validator first (a failure raises). Returns the rows.
+    """
+    import csv
+
+    from rich.progress import Progress
+
+    from eace_opt.io.coupled_json import OutputExistsError, write_coupled_json
+    from eace_opt.solvers.coupled import solve_coupled
+    from eace_opt.validation_coupled import validate_coupled
+
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    csv_path = folder / "optima.csv"
+    if csv_path.exists() and not force:
+        raise OutputExistsError(f"{csv_path} exists; pass force=True to overwrite")
+    rows: list[dict[str, object]] = []
+    jobs = [(n, s) for n in sizes for s in seeds]
+    with Progress() as progress:
+        task = progress.add_task("coupled instances", total=len(jobs))
+        for n, s in jobs:
+            inst = generate_coupled(n, seed=s)
+            path = write_coupled_json(inst, folder / f"{inst.name}.json", force=force)
+            res = solve_coupled(inst, coupling="joint", time_limit=time_limit)
+            report = validate_coupled(inst, res)
+            if not report.ok:
+                raise RuntimeError(f"{inst.name}: joint result invalid: {report.violations}")
+            rows.append(
+                {
+                    "instance_file": path.name,
+                    "name": inst.name,
+                    "n_air": inst.uav_graph.number_of_nodes(),
+                    "n_ground": inst.ugv_graph.number_of_nodes(),
+                    "seed": s,
+                    "uav_reward_nodes": sum(1 for a in inst.uav_graph if inst.uav_reward(a) > 0),
+                    "ugv_reward_nodes": sum(1 for g in inst.ugv_graph if inst.ugv_reward(g) > 0),
+                    "candidates": len(inst.candidates),
+                    "feasible_candidates": res.stats.get("feasible_candidates", 0),
+                    "uav_closure": res.stats.get("uav_closure", ""),
+                    "ugv_closure": res.stats.get("ugv_closure", ""),
+                    "optimum": res.objective,
+                    "bound": "" if res.bound is None else res.bound,
+                    "status": "fallback" if res.fallback else res.status.value,
+                    "collect_ground": "" if res.collect is None else res.collect[0],
+                    "collect_air": "" if res.collect is None else res.collect[1],
+                    "runtime_s": round(res.runtime_s, 3),
+                }
+            )
+            progress.advance(task)
+    with csv_path.open("w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=OPTIMA_FIELDS)
+        writer.writeheader()
+        writer.writerows(rows)
+    return rows
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m eace_opt.generate_coupled --out instances/coupled``: the saved set."""
+    import argparse
+
+    p = argparse.ArgumentParser(description=main.__doc__)
+    p.add_argument("--out", default="instances/coupled")
+    p.add_argument("--sizes", type=int, nargs="+", default=[20, 50, 100, 200, 500])
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
+    p.add_argument("--time-limit", type=float, default=600.0)
+    p.add_argument("--force", action="store_true")
+    args = p.parse_args(argv)
+    rows = write_instance_set(
+        args.out, args.sizes, args.seeds, time_limit=args.time_limit, force=args.force
+    )
+    for r in rows:
+        print(f"{r['name']:<18} {r['status']:<10} optimum {r['optimum']:<8g} {r['runtime_s']:>8} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,257 @@
+"""Coupled UAV/UGV tours: Algorithm 2 + GRASP speed, joint exact MILP time, decomposition loss.
+
+For generated instances with 50, 100, 200 and 500 nodes per layer (``eace_opt.generate_coupled``,
+Table I robot parameters), measures
+
+- Algorithm 2 (``coupling="utility"``) with GRASP: wall time per tour (median over instances and
+  repeated seeds; GRASP's kernels are compiled before the clock starts);
+- Algorithm 2 with exact OPs (``milp-gsec``): isolates the loss of the decomposition itself;
+- the joint exact MILP (``coupling="joint"``): time to proven optimum;
+- the loss of Algorithm 2 against the joint optimum, in %.
+
+Every result is checked by the coupled validator (a failure aborts the run). Writes
+``benchmarks/results/coupled.md`` and ``coupled.csv``.
+
+    .venv/bin/python benchmarks/coupled.py [--quick] [--seeds 5] [--joint-limit 120]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import Progress
+from rich.table import Table
+
+from eace_opt.generate_coupled import generate_coupled
+from eace_opt.solvers.coupled import solve_coupled
+from eace_opt.solvers.registry import available_solvers
+from eace_opt.validation_coupled import validate_coupled
+
+RESULTS = Path(__file__).parent / "results"
+SIZES = (50, 100, 200, 500)
+
+
+def _checked(inst, res):
+    report = validate_coupled(inst, res)
+    if not report.ok:
+        raise SystemExit(f"{inst.name} ({res.coupling}/{res.solver}): invalid: {report.violations}")
+    return res
+
+
+def _loss(opt: float, value: float) -> float:
+    return 0.0 if opt <= 0 else 100.0 * (opt - value) / opt
+
+
+def _warm_up() -> None:
+    inst = generate_coupled(30, seed=999)
+    solve_coupled(inst, solver="grasp", seed=0)
+
+
+def run(sizes, seeds, repeats, joint_limit, exact_limit, console) -> list[dict]:
+    """One row per instance."""
+    rows = []
+    exact_op = "milp-gsec" if "milp-gsec" in available_solvers() else "milp-mtz"
+    with Progress(console=console) as progress:
+        task = progress.add_task("coupled benchmark", total=len(sizes) * len(seeds))
+        for n in sizes:
+            for s in seeds:
+                inst = generate_coupled(n, seed=s)
+                times, cpus, objs = [], [], []
+                for r in range(repeats):
+                    c0 = time.process_time()
+                    res = _checked(inst, solve_coupled(inst, solver="grasp", seed=r))
+                    cpus.append(time.process_time() - c0)
+                    times.append(res.runtime_s)
+                    objs.append(res.objective)
+                util_exact = _checked(
+                    inst, solve_coupled(inst, solver=exact_op, time_limit=exact_limit)
+                )
+                c0 = time.process_time()
+                joint = solve_coupled(inst, coupling="joint", time_limit=joint_limit)
+                joint_cpu = time.process_time() - c0
+                _checked(inst, joint)
+                opt = joint.objective
+                rows.append(
+                    {
+                        "instance": inst.name,
+                        "nodes_per_layer": n,
+                        "seed": s,
+                        "uav_reward_nodes": sum(
+                            1 for a in inst.uav_graph if inst.uav_reward(a) > 0
+                        ),
+                        "ugv_reward_nodes": sum(
+                            1 for g in inst.ugv_graph if inst.ugv_reward(g) > 0
+                        ),
+                        "feasible_candidates": joint.stats.get("feasible_candidates", 0),
+                        "joint_uav_closure": joint.stats.get("uav_closure", 0),
+                        "joint_ugv_closure": joint.stats.get("ugv_closure", 0),
+                        "fallback": joint.fallback,
+                        "grasp_median_ms": 1000 * statistics.median(times),
+                        "grasp_max_ms": 1000 * max(times),
+                        "grasp_cpu_median_ms": 1000 * statistics.median(cpus),
+                        "grasp_objective_median": statistics.median(objs),
+                        "utility_exact_objective": util_exact.objective,
+                        "utility_exact_s": util_exact.runtime_s,
+                        "joint_objective": opt,
+                        "joint_bound": joint.bound,
+                        "joint_status": joint.status.value,
+                        "joint_s": joint.runtime_s,
+                        "joint_cpu_s": joint_cpu,
+                        "loss_grasp_pct": _loss(opt, statistics.median(objs)),
+                        "loss_utility_exact_pct": _loss(opt, util_exact.objective),
+                        "all_grasp_times_ms": [round(1000 * t, 2) for t in times],
+                        "all_grasp_cpu_ms": [round(1000 * t, 2) for t in cpus],
+                    }
+                )
+                progress.advance(task)
+    return rows
+
+
+def summarise(rows) -> list[dict]:
+    """One row per size."""
+    out = []
+    for n in sorted({r["nodes_per_layer"] for r in rows}):
+        rs = [r for r in rows if r["nodes_per_layer"] == n]
+        times = [t for r in rs for t in r["all_grasp_times_ms"]]
+        cpus = [t for r in rs for t in r["all_grasp_cpu_ms"]]
+        proven = [r for r in rs if r["joint_status"] == "optimal"]
+        out.append(
+            {
+                "n": n,
+                "instances": len(rs),
+                "reward_nodes": f"{statistics.median([r['uav_reward_nodes'] for r in rs]):g}/"
+                f"{statistics.median([r['ugv_reward_nodes'] for r in rs]):g}",
+                "closure": f"{statistics.median([r['joint_uav_closure'] for r in rs]):g}/"
+                f"{statistics.median([r['joint_ugv_closure'] for r in rs]):g}",
+                "grasp_median_ms": statistics.median(times),
+                "grasp_p90_ms": sorted(times)[int(0.9 * (len(times) - 1))],
+                "grasp_cpu_median_ms": statistics.median(cpus),
+                "joint_cpu_median_s": statistics.median([r["joint_cpu_s"] for r in rs]),
+                "proven_30s_cpu": f"{sum(1 for r in proven if r['joint_cpu_s'] <= 30)}/{len(rs)}",
+                "joint_median_s": statistics.median([r["joint_s"] for r in rs]),
+                "joint_max_s": max(r["joint_s"] for r in rs),
+                "proven": f"{len(proven)}/{len(rs)}",
+                "proven_30s": f"{sum(1 for r in proven if r['joint_s'] <= 30)}/{len(rs)}",
+                "loss_grasp_mean": statistics.mean([r["loss_grasp_pct"] for r in rs]),
+                "loss_grasp_max": max(r["loss_grasp_pct"] for r in rs),
+                "loss_exact_mean": statistics.mean([r["loss_utility_exact_pct"] for r in rs]),
+                "loss_exact_max": max(r["loss_utility_exact_pct"] for r in rs),
+            }
+        )
+    return out
+
+
+def machine_line(load_start, load_end) -> str:
+    return (
+        f"Machine: {os.cpu_count()} cores, {platform.machine()}, Python "
+        f"{platform.python_version()}, shared with other developers' jobs (1-min load average "
+        f"{load_start:.1f} at start, {load_end:.1f} at end): wall times are pessimistic."
+    )
+
+
+def write_markdown(path: Path, summary, rows, args, machine: str) -> None:
+    lines = [
+        "# Coupled tours: Algorithm 2 + GRASP vs the joint exact MILP",
+        "",
+        machine,
+        "",
+        f"Command: `.venv/bin/python benchmarks/coupled.py{' --quick' if args.quick else ''} "
+        f"--seeds {args.seeds} --repeats {args.repeats} --joint-limit {args.joint_limit:g}`. "
+        "Instances: `generate_coupled(n, seed)` (constant node density, 20 % rewarded nodes, "
+        "Table I: τ̄ = 120 s, budgets 30 m / 20.4 m). Every result passed `validate_coupled`.",
+        "",
+        "- *reward nodes*: rewarded nodes per layer (UAV/UGV, median); *closure*: nodes of the",
+        "  joint model per layer after reachability pruning (median).",
+        "- *A2+GRASP*: Algorithm 2 with GRASP (50 iterations per OP, the online default), wall",
+        "  time per tour over all instances and repeats (median, 90th percentile); CPU = process",
+        "  time of the same calls (single-threaded code: what the tour costs without contention).",
+        "- *joint*: joint exact MILP (HiGHS, GSEC cut loop); *proven ≤ 30 s*: instances proven",
+        "  optimal within 30 s.",
+        "- *loss*: (joint optimum − Algorithm 2 objective) / joint optimum, mean and max, for",
+        "  Algorithm 2 with GRASP and with exact OPs (milp-gsec).",
+        "",
+        "| n/layer | inst. | reward nodes | closure | A2+GRASP median ms (CPU) | p90 ms "
+        "| joint median s (CPU) | joint max s | proven | proven ≤ 30 s wall (CPU) "
+        "| loss GRASP % (mean/max) | loss exact OPs % (mean/max) |",
+        "|---:|---:|---|---|---:|---:|---:|---:|---|---|---|---|",
+    ]
+    for s in summary:
+        lines.append(
+            f"| {s['n']} | {s['instances']} | {s['reward_nodes']} | {s['closure']} "
+            f"| {s['grasp_median_ms']:.1f} ({s['grasp_cpu_median_ms']:.1f}) "
+            f"| {s['grasp_p90_ms']:.1f} "
+            f"| {s['joint_median_s']:.2f} ({s['joint_cpu_median_s']:.2f}) "
+            f"| {s['joint_max_s']:.2f} | {s['proven']} | {s['proven_30s']} ({s['proven_30s_cpu']}) "
+            f"| {s['loss_grasp_mean']:.2f} / {s['loss_grasp_max']:.2f} "
+            f"| {s['loss_exact_mean']:.2f} / {s['loss_exact_max']:.2f} |"
+        )
+    lines += [
+        "",
+        "## Per instance",
+        "",
+        "| instance | reward nodes | closure | cands | A2+GRASP ms | A2+GRASP obj | A2+exact obj "
+        "| joint obj | joint status | joint s (CPU) |",
+        "|---|---|---|---:|---:|---:|---:|---:|---|---:|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['instance']} | {r['uav_reward_nodes']}/{r['ugv_reward_nodes']} "
+            f"| {r['joint_uav_closure']}/{r['joint_ugv_closure']} | {r['feasible_candidates']} "
+            f"| {r['grasp_median_ms']:.1f} | {r['grasp_objective_median']:g} "
+            f"| {r['utility_exact_objective']:g} | {r['joint_objective']:g} "
+            f"| {r['joint_status']} | {r['joint_s']:.2f} ({r['joint_cpu_s']:.2f}) |"
+        )
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="50 and 100 nodes, 2 seeds, 3 repeats")
+    p.add_argument("--seeds", type=int, default=5)
+    p.add_argument("--repeats", type=int, default=5, help="Algorithm 2 runs per instance")
+    p.add_argument("--joint-limit", type=float, default=120.0)
+    p.add_argument("--exact-limit", type=float, default=60.0)
+    args = p.parse_args()
+    if args.quick:
+        args.seeds, args.repeats = min(args.seeds, 2), min(args.repeats, 3)
+    sizes = (50, 100) if args.quick else SIZES
+    console = Console()
+    load_start = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    _warm_up()
+    rows = run(sizes, range(args.seeds), args.repeats, args.joint_limit, args.exact_limit, console)
+    summary = summarise(rows)
+    machine = machine_line(load_start, os.getloadavg()[0])
+    table = Table(title="coupled tours")
+    for col in ("n", "reward_nodes", "closure", "grasp_median_ms", "joint_median_s", "proven_30s",
+                "loss_grasp_mean", "loss_exact_mean"):  # fmt: skip
+        table.add_column(col, justify="right")
+    for s in summary:
+        table.add_row(
+            str(s["n"]), s["reward_nodes"], s["closure"], f"{s['grasp_median_ms']:.1f}",
+            f"{s['joint_median_s']:.2f}", s["proven_30s"], f"{s['loss_grasp_mean']:.2f}",
+            f"{s['loss_exact_mean']:.2f}",
+        )  # fmt: skip
+    console.print(table)
+    console.print(machine)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    suffix = "-quick" if args.quick else ""
+    write_markdown(RESULTS / f"coupled{suffix}.md", summary, rows, args, machine)
+    with (RESULTS / f"coupled{suffix}.csv").open("w", newline="", encoding="utf-8") as fh:
+        fields = [k for k in rows[0] if not k.startswith("all_")]
+        w = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    console.print(f"wrote {RESULTS / f'coupled{suffix}.md'} in {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

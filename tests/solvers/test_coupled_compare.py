@@ -1,0 +1,45 @@
+"""Coupled comparison harness and the coupled tour plot (smoke-level but checked)."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import pytest
+
+from eace_opt.compare_coupled import compare_coupled, parse_method
+from eace_opt.generate_coupled import generate_coupled
+from eace_opt.plotting.coupled import plot_coupled_tour
+from eace_opt.solvers.coupled import solve_coupled
+
+
+def test_compare_reports_loss_against_the_joint_optimum() -> None:
+    insts = [generate_coupled(14, seed=s, reward_fraction=0.4) for s in (0, 1)]
+    cmp = compare_coupled(insts, ["utility+greedy", "utility+milp-mtz", "joint"], seeds=2)
+    assert all(r.valid for r in cmp.records)
+    assert len(cmp.records) == 2 * (2 + 1 + 1)
+    for inst in insts:
+        assert cmp.proven[inst.name]
+        assert cmp.loss_pct(inst.name, "joint") == pytest.approx(0.0)
+        for m in ("utility+greedy", "utility+milp-mtz"):
+            assert cmp.loss_pct(inst.name, m) >= -1e-9
+    rows = cmp.rows()
+    assert rows[0]["joint:loss_pct"] == pytest.approx(0.0) and rows[0]["proven"]
+
+
+def test_parse_method_rejects_bad_names() -> None:
+    assert parse_method("utility+grasp") == ("utility", "grasp")
+    assert parse_method("joint") == ("joint", "")
+    for bad in ("utility", "magic+grasp", "utility+nosuch"):
+        with pytest.raises(ValueError):
+            parse_method(bad)
+
+
+def test_plot_draws_both_walks() -> None:
+    inst = generate_coupled(30, seed=1)
+    res = solve_coupled(inst, solver="greedy")
+    ax = plot_coupled_tour(inst, res)
+    labels = {t.get_text() for t in ax.get_legend().get_texts()}
+    assert {"σ_ugv", "σ_uav", "release", "collect"} <= labels
+    assert "objective" in ax.get_title()
