@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -67,8 +68,12 @@ def _targets(runs: list[dict], envs: list[int]) -> list[str]:
         f"| invariant violations | 0 | {viol} in {checks} checks | {'yes' if viol == 0 else 'no'} |"
     )
     worst = max(r["wall_s"] for r in runs)
+    cpu = [r["cpu_s"] for r in runs if r.get("cpu_s") not in (None, "")]
+    cpu_note = (
+        f"; CPU time max {max(cpu):.1f} s, median {float(np.median(cpu)):.1f} s" if cpu else ""
+    )
     met = "yes" if worst <= 60 else "no"
-    lines.append(f"| wall time of one mission | ≤ 60 s | max {worst:.1f} s | {met} |")
+    lines.append(f"| wall time of one mission | ≤ 60 s | max {worst:.1f} s{cpu_note} | {met} |")
     return lines
 
 

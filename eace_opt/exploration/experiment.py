@@ -51,6 +51,7 @@ RUN_FIELDS = [
     "violations",
     "stop_reason",
     "wall_s",
+    "cpu_s",
     "dir",
 ]
 
@@ -99,6 +100,7 @@ def run_one(
         "violations": result.violations,
         "stop_reason": result.stop_reason,
         "wall_s": result.wall_s,
+        "cpu_s": result.cpu_s,
         "dir": str(folder.relative_to(Path(out))),
     }
 

@@ -231,6 +231,7 @@ class Mission:
     def run(self) -> MissionResult:
         """Run the mission to its stop criterion and return the result."""
         wall0 = time.perf_counter()
+        cpu0 = time.process_time()
         planner = PLANNERS[self.cfg.method]
         self.initial_scan()
         initial = self.explored
@@ -263,6 +264,7 @@ class Mission:
             trace=self.trace,
             stop_reason=self.stop_reason,
             wall_s=time.perf_counter() - wall0,
+            cpu_s=time.process_time() - cpu0,
             explorable_voxels=self.counter.total,
             initial_explored=initial,
         )

@@ -126,6 +126,7 @@ class MissionResult:
     wall_s: float
     explorable_voxels: int
     initial_explored: float
+    cpu_s: float = 0.0
 
     @property
     def violations(self) -> int:
@@ -151,7 +152,12 @@ class MissionResult:
         """Table metrics of this run (cut-off: the mission-time limit of the config)."""
         cut = float(self.config["mission"]["max_mission_time_s"]) if cutoff_s is None else cutoff_s
         m = run_metrics(self.trace, n_tours=self.n_tours, cutoff_s=cut, violations=self.violations)
-        m.extra.update(n_flights=self.n_flights, stop_reason=self.stop_reason, wall_s=self.wall_s)
+        m.extra.update(
+            n_flights=self.n_flights,
+            stop_reason=self.stop_reason,
+            wall_s=self.wall_s,
+            cpu_s=self.cpu_s,
+        )
         return m
 
     def to_dict(self) -> dict[str, Any]:
@@ -162,6 +168,7 @@ class MissionResult:
             "config": self.config,
             "stop_reason": self.stop_reason,
             "wall_s": self.wall_s,
+            "cpu_s": self.cpu_s,
             "explorable_voxels": self.explorable_voxels,
             "initial_explored": self.initial_explored,
             "final_explored": self.trace[-1].explored if self.trace else 0.0,
