@@ -327,7 +327,7 @@ class GainModel:
     def _grid(self, occ: OccupancyMap, factor: int) -> _Grid:
         """Padded (coarsened) states and weights of ``occ``, cached per map version."""
         c = self._padded.get(factor)
-        if c is not None and c[0] == id(occ) and c[1] == occ.version:
+        if c is not None and c[0] == occ.uid and c[1] == occ.version:
             return c[2]
         r = occ.resolution * factor
         pad = math.ceil(max(self.camera.range_m, self.lidar.range_m) / r) + 1
@@ -339,7 +339,7 @@ class GainModel:
             g = np.pad(states, pad, mode="constant", constant_values=OCCUPIED)
             w = np.pad(weights, pad, mode="constant", constant_values=0)
         grid = _Grid(g.reshape(-1), None if w is None else w.reshape(-1), g.shape, pad, r)
-        self._padded[factor] = (id(occ), occ.version, grid)
+        self._padded[factor] = (occ.uid, occ.version, grid)
         return grid
 
     def _visible_unknown(

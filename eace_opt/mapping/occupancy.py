@@ -20,6 +20,7 @@ attribute also marks the caches stale because the caller may write through it (u
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -44,6 +45,7 @@ _STATE_COLORS = {
     int(OCCUPIED): (0.35, 0.45, 0.70),
 }
 _EPS = 1e-9
+_UIDS = itertools.count()
 
 
 def _as_points(P: ArrayLike, name: str) -> tuple[NDArray[np.float64], bool]:
@@ -86,6 +88,7 @@ class OccupancyMap:
         shape = np.ceil((hi - lo) / self.resolution - 1e-6).astype(np.int64)
         self.shape: tuple[int, int, int] = (int(shape[0]), int(shape[1]), int(shape[2]))
         self._grid = np.zeros(self.shape, dtype=np.int8)
+        self._uid = next(_UIDS)
         self._version = 0
         self._sat: NDArray[np.int32] | None = None
         self._sat_version = -1
@@ -118,6 +121,12 @@ class OccupancyMap:
     def version(self) -> int:
         """Counter bumped on every change; lets other caches (e.g. gain) detect map updates."""
         return self._version
+
+    @property
+    def uid(self) -> int:
+        """Identifier unique to this map object in the process (with :attr:`version`, a key
+        for caches of derived data; ``id()`` can be reused after garbage collection)."""
+        return self._uid
 
     def mark_changed(self) -> None:
         """Declare that the grid was modified outside the map's own methods."""
@@ -482,6 +491,7 @@ class OccupancyMap:
         other.origin = self.origin.copy()
         other.shape = self.shape
         other._grid = self._grid.copy()
+        other._uid = next(_UIDS)
         other._version = 0
         other._sat = None
         other._sat_version = -1

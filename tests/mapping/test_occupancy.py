@@ -148,3 +148,16 @@ def test_to_voxel_grid_matches_indices() -> None:
     np.testing.assert_array_equal(idx, expected)
     both = m.to_voxel_grid((OCCUPIED, UNKNOWN))
     assert len(both.get_voxels()) == m.counts()[0] + m.counts()[2]
+
+
+def test_uid_and_version_track_changes() -> None:
+    a, b = small_map(), small_map()
+    assert a.uid != b.uid and a.copy().uid != a.uid
+    v = a.version
+    a.integrate((0.05, 0.05, 0.05), [[0.5, 0.05, 0.05]], [True])
+    assert a.version > v
+    v = a.version
+    _ = a.grid_view
+    assert a.version == v
+    _ = a.grid  # writable access: caches must assume a change
+    assert a.version > v
