@@ -12,6 +12,8 @@ the targets checked against the measured figures, and the figures
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import platform
 import shutil
 import sys
@@ -22,7 +24,14 @@ import numpy as np
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from eace_opt.exploration.experiment import markdown_table, run_experiment, table2_rows, table3_rows
+from eace_opt.exploration.experiment import (
+    markdown_table,
+    read_runs_csv,
+    run_experiment,
+    table2_rows,
+    table3_rows,
+    write_tables_and_figure,
+)
 from eace_opt.exploration.metrics import mean_sd
 from eace_opt.robots import MissionParams
 
@@ -89,8 +98,8 @@ def _supplementary(runs: list[dict], envs: list[int]) -> list[str]:
             ("t_exp80_min", "80 %"),
             ("t_exp95_min", "95 %"),
         ):
-            o = [r[key] for r in runs if r["env"] == env and r["method"] == "ours"]
-            t = [r[key] for r in runs if r["env"] == env and r["method"] == "terra"]
+            o = [r.get(key) for r in runs if r["env"] == env and r["method"] == "ours"]
+            t = [r.get(key) for r in runs if r["env"] == env and r["method"] == "terra"]
             mo, so, ko = mean_sd(o)
             mt, st, kt = mean_sd(t)
             both = mo is not None and mt is not None
@@ -115,20 +124,44 @@ def _supplementary(runs: list[dict], envs: list[int]) -> list[str]:
     return lines
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="Env 3 only, 2 seeds, 10 min missions")
-    ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--out", type=Path, default=None, help="experiment folder (default: temp)")
-    args = ap.parse_args(argv)
-    envs = [3] if args.quick else [1, 2, 3]
-    seeds = list(range(2 if args.quick else args.seeds))
-    methods = ["ours", "terra", "uav-only"]
-    overrides = {}
-    if args.quick:
-        overrides["mission"] = MissionParams(max_mission_time_s=600.0)
-    out = args.out or Path("benchmarks") / ".exploration-run"
+def _diagnostics(out: Path, runs: list[dict], envs: list[int]) -> list[str]:
+    """Measured per-tour yields and where the unexplored remainder lies (final maps)."""
+    from eace_opt.exploration.worlds import make_world
+    from eace_opt.mapping.occupancy import UNKNOWN, OccupancyMap
+
+    lines = [
+        "| Env | method | new voxels per tour: UAV | UGV | tours | unexplored share above "
+        "1.74 m (out of the UGV LiDAR's reach) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for env in envs:
+        world = make_world(env)
+        for method in ("ours", "terra", "uav-only"):
+            rs = [r for r in runs if r["env"] == env and r["method"] == method]
+            uav, ugv, high = [], [], []
+            for r in rs:
+                log = json.loads((out / r["dir"] / "tours.json").read_text())
+                for t in log["tours"]:
+                    uav.append(t["info"].get("new_voxels_uav", 0))
+                    ugv.append(t["info"].get("new_voxels_ugv", 0))
+                occ = OccupancyMap.load(out / r["dir"] / "map.npz")
+                miss = world.explorable & (occ.grid_view == UNKNOWN)
+                z = occ.origin[2] + (np.nonzero(miss)[2] + 0.5) * occ.resolution
+                if z.size:
+                    high.append(float(np.mean(z > 1.74)))
+            if not rs:
+                continue
+            share = f"{100 * np.mean(high):.0f} %" if high else "—"
+            lines.append(
+                f"| {env} | {method} | {np.mean(uav):.0f} | {np.mean(ugv):.0f} | {len(uav)} | "
+                f"{share} |"
+            )
+    return lines
+
+
+def run_grid(args: argparse.Namespace, envs, methods, seeds, overrides) -> tuple[list, float]:
+    """Run the missions (same code as ``eace experiment``); returns rows and wall seconds."""
+    out = args.out
     if out.exists():
         shutil.rmtree(out)
     con = Console()
@@ -156,7 +189,45 @@ def main(argv: list[str] | None = None) -> int:
             envs, methods, seeds, out, jobs=args.jobs, overrides=overrides, on_done=done
         )
     wall = time.perf_counter() - t0
-    runs = sorted(res.runs, key=lambda r: (r["env"], r["method"], r["seed"]))
+    (out / "experiment.json").write_text(
+        json.dumps({"wall_s": wall, "jobs": args.jobs, "load_avg": os.getloadavg()})
+    )
+    return res.runs, wall
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="Env 3 only, 2 seeds, 10 min missions")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument(
+        "--out", type=Path, default=Path("benchmarks") / ".exploration-run", help="run folder"
+    )
+    ap.add_argument(
+        "--from-run",
+        action="store_true",
+        help="do not run: rebuild the report from the missions already in --out",
+    )
+    ap.add_argument("--wall-s", type=float, default=None, help="grid wall time (--from-run)")
+    args = ap.parse_args(argv)
+    envs = [3] if args.quick else [1, 2, 3]
+    seeds = list(range(2 if args.quick else args.seeds))
+    methods = ["ours", "terra", "uav-only"]
+    overrides = {}
+    if args.quick:
+        overrides["mission"] = MissionParams(max_mission_time_s=600.0)
+    out: Path = args.out
+    con = Console()
+    if args.from_run:
+        runs = read_runs_csv(out / "runs.csv")
+        meta = out / "experiment.json"
+        wall = json.loads(meta.read_text())["wall_s"] if meta.exists() else args.wall_s
+        if wall is None:
+            raise SystemExit("--from-run needs experiment.json in --out or --wall-s")
+        write_tables_and_figure(out, runs, envs, methods)
+    else:
+        runs, wall = run_grid(args, envs, methods, seeds, overrides)
+    runs = sorted(runs, key=lambda r: (r["env"], r["method"], r["seed"]))
     t2 = markdown_table(table2_rows(runs, envs))
     t3 = markdown_table(table3_rows(runs, envs, methods))
     con.print(t2)
@@ -164,30 +235,30 @@ def main(argv: list[str] | None = None) -> int:
     RESULTS.mkdir(parents=True, exist_ok=True)
     suffix = "-quick" if args.quick else ""
     fig = RESULTS / f"exploration{suffix}-coverage.png"
-    shutil.copy(res.files["coverage"], fig)
-    for name in ("runs", "table2_csv", "table3_csv"):
-        src = res.files[name]
-        shutil.copy(src, RESULTS / f"exploration{suffix}-{src.name}")
+    shutil.copy(out / "coverage.png", fig)
+    for name in ("runs.csv", "table2.csv", "table3.csv"):
+        shutil.copy(out / name, RESULTS / f"exploration{suffix}-{name}")
     tops = []
     for env in envs:
-        src = out / f"env{env}" / "ours" / "seed0" / "topview.png"
-        if src.exists():
-            dst = RESULTS / f"exploration{suffix}-env{env}-ours-topview.png"
-            shutil.copy(src, dst)
-            tops.append(dst.name)
+        for method in methods:
+            src = out / f"env{env}" / method / "seed0" / "topview.png"
+            if src.exists():
+                dst = RESULTS / f"exploration{suffix}-env{env}-{method}-topview.png"
+                shutil.copy(src, dst)
+                tops.append(dst.name)
     machine = (
         f"{platform.machine()}, 2 cores shared with other developers' jobs (shared load), "
         f"Python {platform.python_version()}"
     )
+    limit_min = (overrides.get("mission") or MissionParams()).max_mission_time_s / 60
     lines = [
         "# Exploration: our method vs TERRA vs UAV-only",
         "",
         f"Grid: Env {', '.join(map(str, envs))} × {', '.join(methods)} × {len(seeds)} seeds "
-        f"(seeds {seeds[0]}–{seeds[-1]}), `--jobs {args.jobs}`, GRASP + utility coupling, "
-        f"Table I parameters; stop at 95 % explored or "
-        f"{(overrides.get('mission') or MissionParams()).max_mission_time_s / 60:g} min of mission "
-        f"time. Produced by `benchmarks/exploration.py{' --quick' if args.quick else ''}` "
-        f"(the code behind `eace experiment`) in {wall / 60:.1f} min wall.",
+        f"(seeds {seeds[0]}–{seeds[-1]}), `--jobs {args.jobs}`, GRASP (30 iterations per OP) + "
+        f"utility coupling, Table I parameters; stop at 95 % explored or {limit_min:g} min of "
+        f"mission time. Produced by `benchmarks/exploration.py{' --quick' if args.quick else ''}`"
+        f" (the code behind `eace experiment`) in {wall / 60:.1f} min wall.",
         "",
         f"Machine: {machine}.",
         "",
@@ -215,13 +286,21 @@ def main(argv: list[str] | None = None) -> int:
         "",
         *_supplementary(runs, envs),
         "",
+        "## Diagnostics (measured on the same runs)",
+        "",
+        "Voxels of the explorable set newly mapped per tour by each robot, and the share of "
+        "the explorable voxels still unknown at the end that lie above 1.74 m, the highest "
+        "point the UGV LiDAR sees (0.4 m + 5 m · tan 15°), i.e. space only the UAV can map.",
+        "",
+        *_diagnostics(out, runs, envs),
+        "",
         "## Figures",
         "",
         f"![coverage]({fig.name})",
         "",
         *[f"![{t}]({t})" for t in tops],
         "",
-        "Per-run rows (every metric, stop reason, invariant checks, wall time): "
+        "Per-run rows (every metric, stop reason, invariant checks, wall and CPU time): "
         f"`exploration{suffix}-runs.csv`.",
         "",
     ]

@@ -28,6 +28,7 @@ __all__ = [
     "ExperimentResult",
     "coverage_curves",
     "format_cell",
+    "read_runs_csv",
     "run_experiment",
     "run_one",
     "table2_rows",
@@ -128,6 +129,25 @@ def _preload() -> None:
     ):
         importlib.import_module(name)
     available_solvers()
+
+
+def read_runs_csv(path: str | Path) -> list[dict[str, Any]]:
+    """Rows of a ``runs.csv`` with numbers parsed (empty cells become None)."""
+    ints = {"env", "seed", "n_tours", "n_flights", "checks", "violations"}
+    text = {"method", "stop_reason", "dir"}
+    rows = []
+    with open(path, newline="") as fh:
+        for r in csv.DictReader(fh):
+            row: dict[str, Any] = {}
+            for k, v in r.items():
+                if k in text:
+                    row[k] = v
+                elif v in ("", None):
+                    row[k] = None
+                else:
+                    row[k] = int(v) if k in ints else float(v)
+            rows.append(row)
+    return rows
 
 
 def _run_task(args: tuple) -> dict[str, Any]:
