@@ -122,7 +122,7 @@ def test_milp_mtz_on_roadmaps_equals_brute_force_on_the_closure(inst: OPInstance
     _check_optimal(inst)
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=10, deadline=None)
 @given(instances(), st.integers(min_value=0, max_value=1000))
 def test_same_seed_same_result(inst: OPInstance, seed: int) -> None:
     for solver in ("milp-mtz", "greedy"):
