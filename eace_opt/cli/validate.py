@@ -13,6 +13,7 @@ from pathlib import Path
 
 from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
 from eace_opt.io import read_instance, read_solution, result_from_dict
+from eace_opt.result import Result, Status
 from eace_opt.validation import ValidationReport, validate
 
 __all__ = ["add_parser", "run"]
@@ -50,5 +51,12 @@ def run(args: argparse.Namespace) -> int:
             raise CLIError(f"{args.solution}: field 'route': missing")
         claim = result_from_dict(data, instance, path=args.solution)
         report = validate(instance, claim)
+        if report.ok and isinstance(claim, Result) and claim.status is Status.INFEASIBLE:
+            d = float(instance.dist[instance.start, instance.end])
+            print(
+                f"{args.solution}: infeasible claim confirmed: d(start, end) = {d:g} "
+                f"exceeds the budget {instance.budget:g}"
+            )
+            return EXIT_OK
     print(f"{args.solution}: {report}")
     return EXIT_OK if report.ok else EXIT_FAILED

@@ -95,3 +95,16 @@ def test_bad_solution_files_exit_2(
     assert main(["validate", str(io_data / "tiny_euc.oplib"), str(sol)]) == 2
     err = capsys.readouterr().err
     assert message in err and str(sol) in err and err.count("\n") == 1
+
+
+def test_an_infeasible_claim_is_checked(
+    io_data: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    inst = str(io_data / "classic_infeasible_budget.txt")
+    assert main(["solve", inst, "--solver", "greedy", "--output", str(tmp_path)]) == 0
+    sol = str(tmp_path / "classic_infeasible_budget.solution.json")
+    capsys.readouterr()
+    assert main(["validate", inst, sol]) == 0
+    assert "infeasible claim confirmed" in capsys.readouterr().out
+    assert main(["validate", str(io_data / "classic_tiny.txt"), sol]) == 1
+    assert "fits the budget" in capsys.readouterr().out

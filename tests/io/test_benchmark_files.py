@@ -16,6 +16,7 @@ import pytest
 from eace_opt.io import read_instance, read_solution, route_from_ids
 from eace_opt.io.benchmarks import (
     BENCHMARK_SETS,
+    benchmark_dir,
     benchmark_set,
     iter_benchmark_files,
     load_best_known,
@@ -98,3 +99,12 @@ def test_milp_mtz_reproduces_best_known_on_tsiligirides(bench_root: Path, rel: s
     assert res.status is Status.OPTIMAL
     assert res.objective == best.best_known
     assert validate(inst, res).ok
+
+
+def test_benchmark_dir_follows_the_environment(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("EACE_BENCHMARKS", str(tmp_path))
+    assert benchmark_dir() == tmp_path
+    monkeypatch.setenv("EACE_BENCHMARKS", str(tmp_path / "absent"))
+    assert benchmark_dir() is None
