@@ -189,6 +189,9 @@ def _table_from_dict(
     if node_ids is not None:
         if not isinstance(node_ids, list) or len(node_ids) != n:
             raise f.error("node_ids", f"expected a list of {n} ids")
+        bad_ids = [i for i in node_ids if isinstance(i, bool) or not isinstance(i, int | str)]
+        if bad_ids:
+            raise f.error("node_ids", f"{bad_ids[0]!r} is neither an integer nor a string")
         if len({json.dumps(i) for i in node_ids}) != n:
             raise f.error("node_ids", "ids must be unique")
         node_ids = tuple(node_ids)
