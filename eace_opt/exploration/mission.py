@@ -130,6 +130,7 @@ class Mission:
         self.instance_dir = Path(instance_dir) if instance_dir is not None else None
         self.progress = progress
         self._changed: list[np.ndarray] = []
+        self._reanchored = False
         self.gains = GainState.from_model(self.gain_model)
         sx, sy = (float(v) for v in world.start_xy)
         self.start_ground = np.array([sx, sy, self.geometry.ground_z])
@@ -285,6 +286,9 @@ class Mission:
         t3 = time.perf_counter()
         plan = planner(self)
         t4 = time.perf_counter()
+        if self._reanchored:
+            plan.info["ugv_reanchored"] = True
+            self._reanchored = False
         breakdown = {
             "frontiers": t1 - t0,
             "prm": t2 - t1,
@@ -315,6 +319,9 @@ class Mission:
             return
         # The update may prune nodes the map now shows blocked: re-anchor the team.
         if self.ugv_node is None or self.ugv_node not in self.prm.ugv_graph:
+            if self.ugv_node is not None:
+                # Logged in the tour record: the UGV snaps to the nearest remaining node.
+                self._reanchored = True
             self.ugv_node = self.prm.nearest_ground(self.ugv_pos)
             self.uav_node = None
         if self.uav_node is not None and (
