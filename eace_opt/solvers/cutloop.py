@@ -230,7 +230,8 @@ def solve_gsec(
     warm_limit = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
     inc.offer(start_route(instance, warm_start=warm_start, time_limit=warm_limit, seed=seed))
     stats: dict[str, Any] = {"start_objective": inc.objective}
-    bound = math.inf
+    # Every kept node's reward: a valid bound before any LP is solved.
+    bound = safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), instance)
     proven = False
 
     def left() -> float:
@@ -253,7 +254,7 @@ def solve_gsec(
         proven = sol.status is Status.OPTIMAL
         stats.update(sol.stats, rounds=1)
     else:
-        proven, bound = _cut_loop(
+        proven, loop_bound = _cut_loop(
             instance, model, gm, lazy, inc, backend, left, stats,
             mip_rel_gap=mip_rel_gap,
             root_rounds=root_rounds,
@@ -261,6 +262,7 @@ def solve_gsec(
             early_stop=early_stop,
             options=options,
         )  # fmt: skip
+        bound = min(bound, loop_bound)
     if inc.objective >= bound - 1e-9:
         proven = True
     status = Status.OPTIMAL if proven else Status.TIME_LIMIT
@@ -271,7 +273,7 @@ def solve_gsec(
         status=status,
         solver=name,
         runtime_s=time.perf_counter() - t0,
-        bound=inc.objective if proven else (bound if math.isfinite(bound) else None),
+        bound=inc.objective if proven else bound,
         stats=stats,
     )
 

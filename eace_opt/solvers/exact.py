@@ -6,7 +6,9 @@
   ``scip`` (the default when PySCIPOpt is installed), a cutting-plane loop on the others.
 
 Every solver takes ``backend=`` (``scipy``, ``highs``, ``cvxpy``, ``scip``; ``cvxpy_solver=``
-picks cvxpy's solver) and honours ``time_limit``. On the limit the result has status
+picks cvxpy's solver) and honours ``time_limit``; ``warm_start`` (``auto``, ``greedy``,
+``grasp``) names the start heuristic whose route is the fallback and, for ``milp-gsec``, the
+start solution. On the limit the result has status
 ``time_limit``, the best route found (never worse than the start heuristic's) and the best
 bound.
 """
@@ -49,11 +51,12 @@ def _solve_arc_model(
     options: dict[str, Any],
 ) -> Result:
     t0 = time.perf_counter()
+    warm_start = options.pop("warm_start", "auto")
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver=name)
     model, arcs = build(instance)
     warm = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
-    fallback = start_route(instance, time_limit=warm, seed=0)
+    fallback = start_route(instance, warm_start=warm_start, time_limit=warm, seed=0)
     left = None if time_limit is None else max(float(time_limit) - (time.perf_counter() - t0), 1e-3)
     sol = get_backend(backend)(model, time_limit=left, mip_rel_gap=mip_rel_gap, **options)
     runtime = time.perf_counter() - t0
@@ -86,7 +89,7 @@ def _solve_arc_model(
     "milp-mtz",
     exact=True,
     description="MTZ model (Vansteenwegen et al. 2011) on a MILP backend; small instances only",
-    options=("backend", "mip_rel_gap", "cvxpy_solver"),
+    options=("backend", "mip_rel_gap", "warm_start", "cvxpy_solver"),
 )
 def solve_mtz(
     instance: OPInstance,
@@ -108,7 +111,7 @@ def solve_mtz(
     "milp-flow",
     exact=True,
     description="single-commodity flow model on a MILP backend",
-    options=("backend", "mip_rel_gap", "cvxpy_solver"),
+    options=("backend", "mip_rel_gap", "warm_start", "cvxpy_solver"),
 )
 def solve_flow(
     instance: OPInstance,
