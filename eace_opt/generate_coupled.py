@@ -48,16 +48,18 @@ def segments_hit_boxes(a: np.ndarray, b: np.ndarray, boxes: Sequence[Box]) -> np
     d = b - a
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = np.where(d != 0, 1.0 / d, np.inf)
+    parallel = d == 0
     for box in boxes:
         lo, hi = np.asarray(box.lo), np.asarray(box.hi)
-        t1 = (lo - a) * inv
-        t2 = (hi - a) * inv
-        parallel = d == 0
+        with np.errstate(invalid="ignore"):
+            t1 = (lo - a) * inv
+            t2 = (hi - a) * inv
         inside = (a >= lo) & (a <= hi)
-        t1 = np.where(parallel, np.where(inside, -np.inf, np.inf), t1)
-        t2 = np.where(parallel, np.where(inside, np.inf, -np.inf), t2)
-        tmin = np.minimum(t1, t2).max(axis=1)
-        tmax = np.maximum(t1, t2).min(axis=1)
+        # a parallel axis allows every t when the segment lies within the slab, none otherwise
+        t_in = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2))
+        t_out = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
+        tmin = t_in.max(axis=1)
+        tmax = t_out.min(axis=1)
         hit |= (tmax >= np.maximum(tmin, 0.0)) & (tmin <= 1.0)
     return hit
 

@@ -1,0 +1,76 @@
+"""The coupled instance generator: seeded, layered, obstacle-aware."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eace_opt.errors import InvalidInstanceError
+from eace_opt.generate_coupled import Box, generate_coupled, segments_hit_boxes
+from eace_opt.io.coupled_json import coupled_to_dict
+from eace_opt.solvers.coupled import solve_coupled
+
+
+def test_same_seed_same_instance_other_seed_differs() -> None:
+    a, b, c = (generate_coupled(40, seed=s) for s in (3, 3, 4))
+    assert coupled_to_dict(a) == coupled_to_dict(b)
+    assert coupled_to_dict(a) != coupled_to_dict(c)
+
+
+@pytest.mark.parametrize("n", [10, 60])
+def test_layers_projection_and_edges(n: int) -> None:
+    inst = generate_coupled(n, seed=1, n_ground=n + 5)
+    assert inst.uav_graph.number_of_nodes() == n
+    assert inst.ugv_graph.number_of_nodes() == n + 5
+    boxes = [Box(tuple(b["lo"]), tuple(b["hi"])) for b in inst.metadata["obstacles"]]
+    for a, g in inst.projection.items():
+        pa, pg = inst.uav_graph.nodes[a]["pos"], inst.ugv_graph.nodes[g]["pos"]
+        np.testing.assert_allclose(pa[:2], pg[:2])
+        assert 1.0 <= pa[2] <= 3.4 and pg[2] == 0.0
+    for graph, z in ((inst.uav_graph, None), (inst.ugv_graph, 0.05)):
+        for u, v, d in graph.edges(data=True):
+            pu, pv = graph.nodes[u]["pos"].copy(), graph.nodes[v]["pos"].copy()
+            assert d["length"] == pytest.approx(np.linalg.norm(pu - pv))
+            assert d["length"] <= 3.0 + 1e-9
+            if z is not None:
+                pu[2] = pv[2] = z
+            assert not segments_hit_boxes(pu[None], pv[None], boxes)[0]
+    assert inst.release == (n, 0)
+    assert inst.uav_reward(0) == 0 and inst.ugv_reward(n) == 0
+
+
+def test_no_reward_means_fallback_that_stays() -> None:
+    inst = generate_coupled(20, seed=0, reward_fraction=0.0)
+    assert inst.candidates == ()
+    res = solve_coupled(inst, solver="greedy")
+    assert res.fallback and res.ugv_walk == (inst.release[0],)
+
+
+def test_segment_box_test() -> None:
+    box = [Box((1.0, -1.0, 0.0), (2.0, 1.0, 1.0))]
+    a = np.array([[0.0, 0.0, 0.5], [0.0, 0.0, 1.5], [0.0, 2.0, 0.5], [1.5, 0.0, 0.5]])
+    b = np.array([[3.0, 0.0, 0.5], [3.0, 0.0, 1.5], [3.0, 2.0, 0.5], [1.5, 0.0, 0.6]])
+    assert segments_hit_boxes(a, b, box).tolist() == [True, False, False, True]
+
+
+def test_bad_parameters_name_the_field() -> None:
+    with pytest.raises(InvalidInstanceError, match="n_air"):
+        generate_coupled(0)
+    with pytest.raises(InvalidInstanceError, match="reward_fraction"):
+        generate_coupled(10, reward_fraction=1.5)
+    with pytest.raises(InvalidInstanceError, match="spacing_m"):
+        generate_coupled(50, area_per_node_m2=0.01, spacing_m=2.0)
+
+
+def test_segment_box_test_agrees_with_dense_sampling() -> None:
+    rng = np.random.default_rng(7)
+    box = [Box((0.4, 0.4, 0.4), (0.6, 0.7, 0.8))]
+    a, b = rng.random((300, 3)), rng.random((300, 3))
+    b[:50, 2] = a[:50, 2]  # some segments parallel to a face
+    t = np.linspace(0.0, 1.0, 2001)[None, :, None]
+    pts = a[:, None, :] + t * (b - a)[:, None, :]
+    sampled = np.all((pts >= 0.4) & (pts <= np.array([0.6, 0.7, 0.8])), axis=2).any(axis=1)
+    exact = segments_hit_boxes(a, b, box)
+    assert np.all(exact[sampled])
+    assert (exact & ~sampled).sum() <= 3  # only grazing segments the sampling misses
+    assert 0 < sampled.sum() < 300
