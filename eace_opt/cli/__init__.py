@@ -46,9 +46,24 @@ def build_parser() -> argparse.ArgumentParser:
         except ModuleNotFoundError as exc:
             if exc.name == module_name:
                 continue
-            raise
+            if exc.name is None or exc.name.split(".")[0] == "eace_opt":
+                raise
+            _add_unavailable(sub, name, exc.name)
+            continue
         module.add_parser(sub)
     return parser
+
+
+def _add_unavailable(sub: argparse._SubParsersAction, name: str, missing: str) -> None:
+    """A placeholder for a command whose optional dependency is not installed."""
+    message = f"'eace {name}' needs the optional package {missing!r}, which is not installed"
+
+    def run(args: argparse.Namespace) -> int:
+        raise CLIError(message)
+
+    p = sub.add_parser(name, help=f"(unavailable: needs {missing})", prefix_chars="+")
+    p.add_argument("rest", nargs=argparse.REMAINDER)
+    p.set_defaults(func=run)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import csv
+import sys
+import types
 from pathlib import Path
 
 import pytest
@@ -56,3 +58,21 @@ def test_available_commands_are_registered() -> None:
     parser = build_parser()
     choices = parser._subparsers._group_actions[0].choices  # type: ignore[union-attr]
     assert {"solve", "validate", "solvers"} <= set(choices) <= set(COMMANDS)
+
+
+def test_a_command_with_a_missing_optional_dependency_is_reported(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def broken_import(name: str) -> types.ModuleType:
+        if name == "eace_opt.cli.explore":
+            raise ModuleNotFoundError("No module named 'open3d'", name="open3d")
+        return real_import(name)
+
+    real_import = __import__("importlib").import_module
+    monkeypatch.setattr("eace_opt.cli.importlib.import_module", broken_import)
+    monkeypatch.delitem(sys.modules, "eace_opt.cli.explore", raising=False)
+    assert main(["solvers", "--format", "json"]) == 0
+    capsys.readouterr()
+    assert main(["explore", "--env", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "needs the optional package 'open3d'" in err and err.count("\n") == 1
