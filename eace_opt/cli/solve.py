@@ -14,6 +14,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
@@ -108,8 +110,6 @@ def result_line(instance: OPInstance, result: Result, path: str) -> dict[str, An
 
 def run(args: argparse.Namespace) -> int:
     """Solve every instance; exit 1 when a solver reported an error, else 0."""
-    from eace_opt.coupled_instance import CoupledInstance
-
     info = _solver(args.solver)
     if args.time_limit is not None and not args.time_limit > 0:
         raise CLIError(f"--time-limit: {args.time_limit:g} must be a positive number of seconds")
@@ -119,37 +119,68 @@ def run(args: argparse.Namespace) -> int:
     targets = _output_paths(args, [inst.name for _, inst in instances])
     records: list[dict[str, Any]] = []
     failed = False
-    for k, (path, inst) in enumerate(instances):
-        coupled = isinstance(inst, CoupledInstance)
-        options = _options(args, info, coupled)
-        if coupled:
-            from eace_opt.solvers.coupled import solve_coupled
-
-            cres = solve_coupled(
-                inst,
-                coupling=args.coupling,
-                solver=info.name,
-                time_limit=args.time_limit,
-                seed=args.seed,
-                **options,
-            )
-            record = {"instance": inst.name, "file": path, **cres.to_dict()}
-            failed |= cres.status is Status.ERROR
-            if targets:
-                write_text(targets[k], json.dumps(record, indent=1) + "\n", force=args.force)
-            _emit(args, record, cres.summary())
-        else:
-            res = solve(inst, info.name, time_limit=args.time_limit, seed=args.seed, **options)
-            record = result_line(inst, res, path)
-            failed |= res.status is Status.ERROR
-            if targets:
-                write_solution(res, targets[k], force=args.force, instance=inst)
-            records.append(record)
-            if args.format == "json":
-                print(json.dumps(record), flush=True)
+    with _progress(len(instances)) as progress:
+        task = progress.add_task("solving", total=len(instances))
+        for k, (path, inst) in enumerate(instances):
+            progress.update(task, description=f"{info.name} {inst.name}")
+            failed |= _solve_one(args, info, path, inst, targets[k] if targets else None, records)
+            progress.advance(task)
     if args.format == "table" and records:
         _print_table(records)
     return EXIT_FAILED if failed else EXIT_OK
+
+
+def _solve_one(
+    args: argparse.Namespace,
+    info: SolverInfo,
+    path: str,
+    inst: Any,
+    target: Path | None,
+    records: list[dict[str, Any]],
+) -> bool:
+    """Solve one instance, print or collect its record; True when the solver failed."""
+    from eace_opt.coupled_instance import CoupledInstance
+
+    coupled = isinstance(inst, CoupledInstance)
+    options = _options(args, info, coupled)
+    if coupled:
+        from eace_opt.solvers.coupled import solve_coupled
+
+        cres = solve_coupled(
+            inst,
+            coupling=args.coupling,
+            solver=info.name,
+            time_limit=args.time_limit,
+            seed=args.seed,
+            **options,
+        )
+        record = {"instance": inst.name, "file": path, **cres.to_dict()}
+        if target is not None:
+            write_text(target, json.dumps(record, indent=1) + "\n", force=args.force)
+        _emit(args, record, cres.summary())
+        return cres.status is Status.ERROR
+    res = solve(inst, info.name, time_limit=args.time_limit, seed=args.seed, **options)
+    record = result_line(inst, res, path)
+    if target is not None:
+        write_solution(res, target, force=args.force, instance=inst)
+    records.append(record)
+    if args.format == "json":
+        print(json.dumps(record), flush=True)
+    return res.status is Status.ERROR
+
+
+def _progress(total: int) -> Progress:
+    """A transient progress bar on stderr, shown only on a terminal and for several files."""
+    err = Console(stderr=True)
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=err,
+        transient=True,
+        disable=total < 2 or not err.is_terminal,
+    )
 
 
 def _emit(args: argparse.Namespace, record: dict[str, Any], summary: str) -> None:
@@ -207,6 +238,7 @@ def _print_table(records: list[dict[str, Any]]) -> None:
     out.print(table)
     for r in records:
         ids = r.get("route_ids", r.get("walk", r["route"]))
-        out.print(f"{r['instance']}: route {' '.join(map(str, ids)) or '(none)'}", soft_wrap=True)
+        route = " ".join(map(str, ids)) or "(none)"
+        out.print(f"{r['instance']}: route {route}", soft_wrap=True, highlight=False)
         if "message" in r:
-            out.print(f"{r['instance']}: {r['message']}", soft_wrap=True)
+            out.print(f"{r['instance']}: {r['message']}", soft_wrap=True, highlight=False)
