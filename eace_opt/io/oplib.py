@@ -113,8 +113,8 @@ def _section(p: _Parsed, name: str, path: PathLike) -> tuple[int, list[tuple[int
 
 def _node_rows(
     p: _Parsed, name: str, path: PathLike, n: int, width: int, what: tuple[str, ...]
-) -> tuple[list[int], np.ndarray, list[int]]:
-    """Rows ``id v1 .. v{width}`` of a section: ids, values (n, width) and line numbers."""
+) -> tuple[list[int], np.ndarray]:
+    """Rows ``id v1 .. v{width}`` of a section: ids and values (n, width), in file order."""
     start_line, rows = _section(p, name, path)
     dim_line = p.header["DIMENSION"][1]
     if len(rows) != n:
@@ -126,7 +126,6 @@ def _node_rows(
         )
     ids: list[int] = []
     values = np.empty((n, width))
-    lines: list[int] = []
     seen: dict[int, int] = {}
     for k, (line, fields) in enumerate(rows):
         if len(fields) != width + 1:
@@ -144,10 +143,9 @@ def _node_rows(
             )
         seen[node] = line
         ids.append(node)
-        lines.append(line)
         for c in range(width):
             values[k, c] = parse_float(fields[c + 1], path=path, line=line, what=what[c])
-    return ids, values, lines
+    return ids, values
 
 
 def read_oplib(path: PathLike, *, name: str | None = None) -> OPInstance:
@@ -167,15 +165,14 @@ def read_oplib(path: PathLike, *, name: str | None = None) -> OPInstance:
     ewt = ewt_text.upper()
     coords: np.ndarray | None = None
     if ewt in COORD_TYPES:
-        ids, coords, _ = _node_rows(p, "NODE_COORD_SECTION", path, n, 2, ("x", "y"))
+        ids, coords = _node_rows(p, "NODE_COORD_SECTION", path, n, 2, ("x", "y"))
         dist = coord_distances(coords, ewt)
         ewf = None
     elif ewt == "EXPLICIT":
         ewf, dist = _explicit(p, path, n)
         ids = list(range(1, n + 1))
         if "NODE_COORD_SECTION" in p.sections:
-            node_ids, coords, _ = _node_rows(p, "NODE_COORD_SECTION", path, n, 2, ("x", "y"))
-            ids = _check_explicit_ids(node_ids, n, "NODE_COORD_SECTION", p, path)
+            coords = _coords_by_id(p, "NODE_COORD_SECTION", path, n)
     else:
         raise InstanceFormatError(
             f"EDGE_WEIGHT_TYPE: unsupported value {ewt_text!r} "
@@ -184,10 +181,7 @@ def read_oplib(path: PathLike, *, name: str | None = None) -> OPInstance:
             line=ewt_line,
         )
     if coords is None and "DISPLAY_DATA_SECTION" in p.sections:
-        disp_ids, disp, _ = _node_rows(p, "DISPLAY_DATA_SECTION", path, n, 2, ("x", "y"))
-        order = np.argsort(np.asarray(disp_ids))
-        _check_explicit_ids(disp_ids, n, "DISPLAY_DATA_SECTION", p, path)
-        coords = disp[order]
+        coords = _coords_by_id(p, "DISPLAY_DATA_SECTION", path, n)
     index = {node: k for k, node in enumerate(ids)}
     rewards = _scores(p, path, n, index)
     depot = _depot(p, path, index)
@@ -220,18 +214,17 @@ def read_oplib(path: PathLike, *, name: str | None = None) -> OPInstance:
         raise InstanceFormatError(str(exc), path=str(path)) from exc
 
 
-def _check_explicit_ids(
-    ids: list[int], n: int, section: str, p: _Parsed, path: PathLike
-) -> list[int]:
+def _coords_by_id(p: _Parsed, section: str, path: PathLike, n: int) -> np.ndarray:
+    """Coordinates of an explicit-matrix instance, reordered to the matrix order ``1..n``."""
+    ids, values = _node_rows(p, section, path, n, 2, ("x", "y"))
     if sorted(ids) != list(range(1, n + 1)):
         bad = sorted(set(ids) - set(range(1, n + 1)))
-        line = p.sections[section][0]
         raise InstanceFormatError(
             f"{section}: node ids must be 1..{n} for an explicit matrix, found {bad[:3]}",
             path=str(path),
-            line=line,
+            line=p.sections[section][0],
         )
-    return ids
+    return values[np.argsort(np.asarray(ids))]
 
 
 def _explicit(p: _Parsed, path: PathLike, n: int) -> tuple[str, np.ndarray]:

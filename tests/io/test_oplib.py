@@ -101,3 +101,17 @@ def test_reads_an_ea4op_solution(tmp_path: Path) -> None:
     sol = read_oplib_solution(p)
     assert sol["route_ids"] == [1, 3, 2, 1]
     assert sol["header"]["ROUTE_SCORE"] == "12"
+
+
+def test_explicit_matrix_coordinates_follow_the_node_ids(tmp_path: Path) -> None:
+    p = tmp_path / "x.oplib"
+    p.write_text(
+        "NAME : x\nDIMENSION : 3\nCOST_LIMIT : 9\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
+        "EDGE_WEIGHT_FORMAT : UPPER_ROW\nEDGE_WEIGHT_SECTION\n2 7\n4\n"
+        "DISPLAY_DATA_SECTION\n3 0 1\n1 0 0\n2 1 0\n"
+        "NODE_SCORE_SECTION\n1 0\n2 1\n3 2\nDEPOT_SECTION\n1\n-1\nEOF\n"
+    )
+    inst = read_oplib(p)
+    assert inst.node_ids == (1, 2, 3)
+    assert inst.coords is not None and inst.coords.tolist() == [[0, 0], [1, 0], [0, 1]]
+    assert inst.dist.tolist() == [[0, 2, 7], [2, 0, 4], [7, 4, 0]]
