@@ -318,6 +318,47 @@ def numba_gain(iterations: int = 20) -> None:
     (RESULTS / "heuristic_numba.md").write_text("\n".join(lines) + "\n")
 
 
+COMPARE_SET = (
+    "tsiligirides/set_2/tsiligirides_problem_2_budget_15.txt",
+    "tsiligirides/set_1/tsiligirides_problem_1_budget_40.txt",
+    "chao/set_64/set_64_1_30.txt",
+    "oplib/instances/gen1/att48-gen1-50.oplib",
+    "oplib/instances/gen2/eil51-gen2-50.oplib",
+)
+"""A mixed set (paths and tours, real and integer distances) for the ``eace compare`` demo."""
+
+
+def compare_demo(limit: float, seeds: int) -> None:
+    """Run ``eace compare`` (milp-gsec against grasp) on :data:`COMPARE_SET`; keep its output."""
+    import contextlib
+    import io
+
+    from eace_opt.cli import main as eace
+
+    root = benchmark_dir()
+    if root is None:
+        sys.exit("benchmark folder not found (set EACE_BENCHMARKS)")
+    files = [str(root / f) for f in COMPARE_SET]
+    out_dir = RESULTS / "heuristic_compare"
+    buf = io.StringIO()
+    args = ["compare", *files, "--solvers", "milp-gsec,grasp", "--time-limit", str(limit)]
+    args += ["--seeds", str(seeds), "--output", str(out_dir), "--force"]
+    with contextlib.redirect_stdout(buf):
+        code = eace(args)
+    text = buf.getvalue()
+    print(text)
+    shown = " ".join(["eace", *args[:1], *COMPARE_SET, *args[1 + len(files) :]])
+    (RESULTS / "heuristic_compare.md").write_text(
+        "# eace compare: exact (milp-gsec) against grasp on a mixed set\n\n"
+        f"Machine: {machine_line()}.\n\n"
+        f"Command (instance paths relative to the benchmark folder; exit code {code}):\n\n"
+        f"```\n{shown.replace(str(out_dir), 'benchmarks/results/heuristic_compare')}\n```\n\n"
+        "`bound` is the certified upper bound (the exact solver's bound, or the LP relaxation "
+        "when smaller); `gap bound %` is the gap of each median objective to it.\n\n"
+        f"```\n{text}```\n"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -338,10 +379,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--report-only", action="store_true")
     ap.add_argument("--numba-gain", action="store_true", help="only measure the numba speed-up")
+    ap.add_argument("--compare-demo", action="store_true", help="only the eace compare demo")
     args = ap.parse_args(argv)
     RESULTS.mkdir(parents=True, exist_ok=True)
     if args.numba_gain:
         numba_gain()
+        return 0
+    if args.compare_demo:
+        compare_demo(args.classic_limit * 10, 3)
         return 0
     if args.quick:
         args.suffix = args.suffix or "_quick"
