@@ -234,10 +234,8 @@ def run_set(
         task = progress.add_task(f"grasp {name}", total=len(files) * seeds)
         for seed in range(seeds):  # every instance once before the next seed
             for _, rel, path, row in files:
-                if (rel, seed) in done or (args.descending and (rel, seed) in _done(csv_path)):
-                    progress.advance(task)
-                    if args.descending and (rel, seed) not in done:
-                        return  # met the worker going up
+                if (rel, seed) in done or (rel, seed) in _done(csv_path):
+                    progress.advance(task)  # done before, or by a second worker
                     continue
                 inst = read_instance(path)
                 assert isinstance(inst, OPInstance)
@@ -374,8 +372,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--descending",
         action="store_true",
-        help="largest instances first, stop at the first run already in the CSV (a second "
-        "worker meeting one that goes up)",
+        help="largest instances first (a second worker; runs already in the CSV are skipped)",
     )
     ap.add_argument("--report-only", action="store_true")
     ap.add_argument("--numba-gain", action="store_true", help="only measure the numba speed-up")
