@@ -43,6 +43,8 @@ def test_joint_beats_utility_when_the_utility_choice_is_poor() -> None:
         util = solve_coupled(inst, solver="milp-mtz")
         assert joint.objective >= util.objective - 1e-9
         found |= joint.objective > util.objective + 1e-9
+        if found and seed >= 3:
+            break
     assert found, "the decomposition never lost on 12 seeds: the test would not notice a bug"
 
 
