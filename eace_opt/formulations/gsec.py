@@ -36,7 +36,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse.csgraph import shortest_path
 
 from eace_opt.errors import InvalidInstanceError
 from eace_opt.formulations.model import MILPModel, RowBuilder
@@ -185,7 +184,9 @@ class GSECModel:
         pos = {int(v): p for p, v in enumerate(self.nodes)}
         x = np.zeros(self.num_vars)
         edge_of = {
-            (int(a), int(b)): e for e, (a, b) in enumerate(zip(self.tails, self.heads, strict=True))
+            (int(a), int(b)): e
+            for e, (a, b) in enumerate(zip(self.tails, self.heads, strict=True))
+            if e != self.dummy
         }
         if self.dummy >= 0:
             x[self.dummy] = 1.0
@@ -200,6 +201,15 @@ class GSECModel:
         for p in set(r):
             x[self.num_edges + p] = 1.0
         return x
+
+
+def _closure(d: np.ndarray) -> np.ndarray:
+    """Shortest-path distances (Floyd-Warshall; zero distances are real edges here, unlike in
+    a dense :mod:`scipy.sparse.csgraph` input)."""
+    sp = np.array(d, dtype=float)
+    for k in range(sp.shape[0]):
+        np.minimum(sp, sp[:, k : k + 1] + sp[k : k + 1, :], out=sp)
+    return sp
 
 
 def build_gsec(
@@ -224,7 +234,7 @@ def build_gsec(
             "the GSEC model needs symmetric distances; use milp-flow or milp-mtz", field="dist"
         )
     slack = instance.budget + max(1e-7, 1e-9 * instance.budget)
-    sp = shortest_path(d, method="FW", directed=False)
+    sp = _closure(d)
     others = [
         k for k in range(instance.num_nodes) if k not in (s, t) and sp[s, k] + sp[k, t] <= slack
     ]
