@@ -343,7 +343,7 @@ def compare_demo(limit: float, seeds: int) -> None:
     args += ["--seeds", str(seeds), "--output", str(out_dir), "--force"]
     with contextlib.redirect_stdout(buf):
         code = eace(args)
-    text = buf.getvalue()
+    text = buf.getvalue().replace(str(RESULTS.parent.parent) + "/", "")
     print(text)
     shown = " ".join(["eace", *args[:1], *COMPARE_SET, *args[1 + len(files) :]])
     (RESULTS / "heuristic_compare.md").write_text(

@@ -84,8 +84,9 @@ def _fmt(x: float | None, spec: str = ".2f") -> str:
 def print_comparison(result: Comparison) -> None:
     """The comparison table (one row per instance and solver) and a summary row per solver."""
     table = Table(title="solver comparison")
-    for col in ("instance", "n", "best known", "bound", "solver", "median", "best"):
-        table.add_column(col, justify="left" if col in ("instance", "solver") else "right")
+    table.add_column("instance", overflow="fold")
+    for col in ("n", "best known", "bound", "solver", "median", "best"):
+        table.add_column(col, justify="left" if col == "solver" else "right")
     for col in ("gap BK %", "gap bound %", "s", "runs"):
         table.add_column(col, justify="right")
     for i in result.instances:
