@@ -46,8 +46,14 @@ Design
   the same seed and the same iteration count give the same route.
 * **Randomness** comes from one ``numpy.random.default_rng(seed)``: it draws ``alpha``, the
   construction, the elite partner and arrays of uniforms handed to the compiled kernels.
-* **Speed.** Distances are one contiguous matrix; the inner loops (:mod:`.kernels`) are
-  compiled with numba (measured: see ``benchmarks/results/heuristic_*.md``).
+* **Speed.** Distances are one contiguous matrix (plus its transpose when asymmetric, so
+  every insertion scan reads rows); candidate insertion costs are updated in O(1) per
+  insertion; the inner loops (:mod:`.kernels`) are compiled with numba, about 120 times
+  faster than the same code in plain Python with identical routes
+  (``benchmarks/results/heuristic_numba.md``). The kernels are loaded once per process
+  before the clock starts (the first compilation, cached on disk, takes tens of seconds).
+* **Time.** ``time_limit`` is wall-clock; ``stop=MaxRuntime(s, clock="cpu")`` limits process
+  CPU time instead (used by the benchmarks on a shared machine).
 """
 
 from __future__ import annotations
