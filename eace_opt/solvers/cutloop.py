@@ -186,6 +186,11 @@ class _Incumbent:
             return None
 
 
+def _limit(left: float) -> float | None:
+    """A backend time limit from the time left (None when unlimited)."""
+    return None if math.isinf(left) else max(left, 1e-3)
+
+
 def _add_cuts(model: MILPModel, rows: RowBuilder, session: Any = None) -> None:
     A, lb, ub = rows.matrix(), np.asarray(rows.lb), np.asarray(rows.ub)
     model.add_rows(A, lb, ub)
@@ -304,7 +309,7 @@ def _cut_loop(
         lp = HighsSession(model, relax=True)
         prev, stall = math.inf, 0
         while n_root < root_rounds and time.perf_counter() < root_end and left() > 0:
-            sol = lp.run(time_limit=max(left(), 1e-3))
+            sol = lp.run(time_limit=_limit(left()))
             if sol.status is not Status.OPTIMAL or sol.x is None:
                 break
             n_root += 1
@@ -331,7 +336,7 @@ def _cut_loop(
         start = inc.x
         if session is not None:
             sol = session.run(
-                time_limit=max(left(), 1e-3),
+                time_limit=_limit(left()),
                 mip_rel_gap=mip_rel_gap,
                 initial=start,
                 lazy=lazy if early_stop else None,
@@ -339,7 +344,7 @@ def _cut_loop(
             )
         else:
             sol = solve_fn(
-                model, time_limit=max(left(), 1e-3), mip_rel_gap=mip_rel_gap, initial=start,
+                model, time_limit=_limit(left()), mip_rel_gap=mip_rel_gap, initial=start,
                 **options,
             )  # fmt: skip
         if sol.bound is not None and sol.status is not Status.ERROR:

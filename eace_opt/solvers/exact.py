@@ -69,12 +69,15 @@ def _solve_arc_model(
         )  # fmt: skip
     if sol.status is Status.ERROR and sol.x is None:
         return Result((), 0.0, Status.ERROR, name, runtime, stats=stats)
+    trivial = safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), instance)
     route = fallback
     if sol.x is not None:
         decoded = decode_arc_path(arcs, np.asarray(sol.x[: arcs.num_arcs]))
         if instance.route_objective(decoded) >= instance.route_objective(fallback):
             route = decoded
-    bound = None if sol.bound is None else safe_bound(sol.bound, instance, rel=1e-6)
+    bound = (
+        trivial if sol.bound is None else min(trivial, safe_bound(sol.bound, instance, rel=1e-6))
+    )
     status = sol.status
     if status is Status.OPTIMAL:
         bound = instance.route_objective(route)

@@ -106,3 +106,23 @@ def test_unknown_backend_is_rejected() -> None:
     inst = OPInstance.from_coords([[0, 0], [1, 0]], [0, 1], start=0, budget=5)
     with pytest.raises(KeyError, match="unknown MILP backend"):
         solve(inst, "milp-flow", backend="nope")
+
+
+@pytest.mark.parametrize(
+    "cvxpy_solver",
+    [
+        "HIGHS",
+        "SCIPY",
+        pytest.param(
+            "SCIP", marks=pytest.mark.skipif(not HAS_SCIP, reason="pyscipopt is not installed")
+        ),
+    ],
+)
+def test_cvxpy_backend_by_solver_name(cvxpy_solver: str) -> None:
+    rng = np.random.default_rng(11)
+    inst = OPInstance.from_coords(rng.uniform(0, 10, (8, 2)), rng.integers(1, 9, 8), budget=20)
+    res = solve(inst, "milp-gsec", backend="cvxpy", cvxpy_solver=cvxpy_solver, warm_start="greedy")
+    assert res.status is Status.OPTIMAL and validate(inst, res).ok
+    assert res.objective == pytest.approx(brute_force_optimum(inst))
+    with pytest.raises(ValueError, match="not installed"):
+        solve(inst, "milp-mtz", backend="cvxpy", cvxpy_solver="NO_SUCH_SOLVER")

@@ -11,7 +11,9 @@ Status decisions (cvxpy statuses are coarser than ours):
 * ``optimal_inaccurate`` → ``time_limit``, unless the solver's own statistics report a
   relative gap within ``mip_rel_gap`` (then ``optimal``): SCIPY reports a stopped MILP this
   way, with a UserWarning, so it must not be read as a proof;
-* ``infeasible`` / ``infeasible_inaccurate`` → ``infeasible``; anything else → ``error``.
+* ``infeasible`` / ``infeasible_inaccurate`` → ``infeasible``; anything else → ``error``;
+* a ``SolverError`` raised once the time limit has (almost) passed → ``time_limit`` without a
+  point (cvxpy's SCIP interface fails this way when SCIP stops without a solution).
 
 **Bound sign:** for a ``Maximize`` problem cvxpy hands HiGHS the negated objective, and the
 ``mip_dual_bound`` in ``solver_stats.extra_stats`` is in that minimisation sign; it is negated
@@ -137,9 +139,12 @@ def solve(
             warnings.simplefilter("ignore", UserWarning)
             prob.solve(solver=solver, **kwargs)
     except cp.error.SolverError as exc:
+        runtime = time.perf_counter() - t0
+        hit_limit = left is not None and runtime >= 0.9 * left
         return MILPSolution(
-            Status.ERROR, None, None, None, time.perf_counter() - t0, {"message": str(exc)}
-        )
+            Status.TIME_LIMIT if hit_limit else Status.ERROR, None, None, None, runtime,
+            {"message": str(exc)},
+        )  # fmt: skip
     runtime = time.perf_counter() - t0
     x = None
     if (xi is None or xi.value is not None) and (xc is None or xc.value is not None):
