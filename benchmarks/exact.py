@@ -169,8 +169,8 @@ def write_report(rows: list[dict[str, Any]], path: Path, title: str, notes: list
     lines = [f"# {title}", "", *notes, "", "## Summary per formulation × backend", ""]
     lines += [
         "| formulation | backend | limit s | runs | proven optimal | = best known | "
-        "above best known | invalid | median s | max s | median CPU s |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "above best known | invalid | median s | max s | median CPU s | max CPU s |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for (form, be), rs in sorted(groups.items(), key=lambda kv: (ORDER.get(kv[0][0], 9), kv[0])):
         secs = [float(r["seconds"]) for r in rs]
@@ -182,7 +182,8 @@ def write_report(rows: list[dict[str, Any]], path: Path, title: str, notes: list
             f"{sum(_truthy(r['matches_best']) for r in rs)} | "
             f"{sum(_truthy(r['above_best']) for r in rs)} | "
             f"{sum(not _truthy(r['valid']) for r in rs)} | "
-            f"{statistics.median(secs):.2f} | {max(secs):.2f} | {statistics.median(cpus):.2f} |"
+            f"{statistics.median(secs):.2f} | {max(secs):.2f} | {statistics.median(cpus):.2f} | "
+            f"{max(cpus):.2f} |"
         )
     lines += ["", "## Runs", ""]
     lines += [
@@ -214,6 +215,9 @@ def _notes(kind: str, limits: dict[str, float], load: tuple[float, float]) -> li
         "may legitimately match or exceed them); every route was re-checked by the validator.",
         "Solver `milp-<formulation>` with `backend=<backend>`; `gsec` on `scip` is "
         "branch-and-cut, on the other backends the cutting-plane loop.",
+        "Every solver starts from the `grasp` route (short run; `greedy` when grasp is not "
+        "registered) and never returns a worse one, so on time-limited runs `= best known` "
+        "mostly credits that start heuristic; `proven optimal` is what the exact method adds.",
     ]
 
 
@@ -245,6 +249,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fresh", action="store_true", help="ignore runs already in the CSV")
     p.add_argument("--report-only", action="store_true", help="rewrite reports from the CSV")
     p.add_argument("--out", type=Path, default=RESULTS, help="results folder")
+    p.add_argument("--note", action="append", default=[], help="extra line for the reports")
     args = p.parse_args(argv)
     console = Console()
     root = benchmark_dir()
@@ -292,7 +297,7 @@ def main(argv: list[str] | None = None) -> int:
             f"Exact solvers on OPLib gen1-3, n <= {args.max_n}"
         )  # fmt: skip
         md = args.out / f"exact_{k}{suffix}.md"
-        write_report(rows, md, title, _notes(k, limits, (load0, load1)))
+        write_report(rows, md, title, [*_notes(k, limits, (load0, load1)), *args.note])
         _print_summary(console, rows, k)
         console.print(f"wrote {md}")
     return 0
