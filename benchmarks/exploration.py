@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import platform
 import shutil
 import sys
@@ -189,9 +188,6 @@ def run_grid(args: argparse.Namespace, envs, methods, seeds, overrides) -> tuple
             envs, methods, seeds, out, jobs=args.jobs, overrides=overrides, on_done=done
         )
     wall = time.perf_counter() - t0
-    (out / "experiment.json").write_text(
-        json.dumps({"wall_s": wall, "jobs": args.jobs, "load_avg": os.getloadavg()})
-    )
     return res.runs, wall
 
 

@@ -5,13 +5,15 @@
 writes ``runs.csv`` (one row per mission), ``table2.{md,csv}`` (our method per environment,
 shaped like the paper's Table II), ``table3.{md,csv}`` (the three methods, Table III) and
 ``coverage.png`` (explored % over mission time, mean and ±1 sd band, one panel per
-environment).
+environment) and ``experiment.json`` (grid, jobs, wall time).
 """
 
 from __future__ import annotations
 
 import csv
 import itertools
+import json
+import os
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -338,5 +340,20 @@ def run_experiment(
                 runs.append(f.result())
                 if on_done:
                     on_done(runs[-1], len(runs), len(tasks))
+    wall = time.perf_counter() - t0
     files = write_tables_and_figure(out, runs, list(envs), list(methods))
-    return ExperimentResult(runs=runs, files=files, wall_s=time.perf_counter() - t0)
+    files["experiment"] = out / "experiment.json"
+    files["experiment"].write_text(
+        json.dumps(
+            {
+                "envs": [int(e) for e in envs],
+                "methods": list(methods),
+                "seeds": [int(s) for s in seeds],
+                "jobs": int(jobs),
+                "wall_s": wall,
+                "load_avg_at_end": list(os.getloadavg()),
+            },
+            indent=1,
+        )
+    )
+    return ExperimentResult(runs=runs, files=files, wall_s=wall)
