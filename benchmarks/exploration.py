@@ -247,14 +247,24 @@ def main(argv: list[str] | None = None) -> int:
         f"Python {platform.python_version()}"
     )
     limit_min = (overrides.get("mission") or MissionParams()).max_mission_time_s / 60
+    if args.from_run:
+        provenance = (
+            f"Missions run by `eace experiment --envs {','.join(map(str, envs))} --methods "
+            f"{','.join(methods)} --seeds {len(seeds)} --jobs {args.jobs} --out RUN`, report "
+            "written by `benchmarks/exploration.py --from-run --out RUN`."
+        )
+    else:
+        provenance = (
+            f"Produced by `benchmarks/exploration.py{' --quick' if args.quick else ''}` "
+            "(the code behind `eace experiment`)."
+        )
     lines = [
         "# Exploration: our method vs TERRA vs UAV-only",
         "",
         f"Grid: Env {', '.join(map(str, envs))} × {', '.join(methods)} × {len(seeds)} seeds "
         f"(seeds {seeds[0]}–{seeds[-1]}), `--jobs {args.jobs}`, GRASP (30 iterations per OP) + "
         f"utility coupling, Table I parameters; stop at 95 % explored or {limit_min:g} min of "
-        f"mission time. Produced by `benchmarks/exploration.py{' --quick' if args.quick else ''}`"
-        f" (the code behind `eace experiment`) in {wall / 60:.1f} min wall.",
+        f"mission time. {provenance} The missions took {wall / 60:.1f} min wall in all.",
         "",
         f"Machine: {machine}.",
         "",
