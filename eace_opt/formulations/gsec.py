@@ -94,6 +94,7 @@ class GSECModel:
         tol: float = 1e-6,
         max_cuts: int | None = None,
         skip_covered: bool = True,
+        heuristic: Sequence[float] = (),
     ) -> list[GSEC]:
         """Violated GSECs at point ``x`` (components, then max-flow when ``exact``)."""
         xe, yv = self.split(x)
@@ -108,6 +109,7 @@ class GSECModel:
             max_cuts=max_cuts,
             exact=exact,
             skip_covered=skip_covered,
+            heuristic=heuristic,
         )
 
     def logical_rows(

@@ -121,15 +121,19 @@ def component_gsecs(
     root: int,
     *,
     tol: float = 1e-6,
+    support: float | None = None,
 ) -> list[GSEC]:
     """One violated GSEC per support component that misses ``root`` and has some ``y_k > tol``.
 
     ``k`` is the node of the component with the largest ``y``. On an integer point the cuts
-    returned are exactly the subtours; an empty list means the point is connected.
+    returned are exactly the subtours; an empty list means the point is connected. The
+    support graph has the edges with ``x > support`` (``tol`` by default); a larger
+    ``support`` makes this a heuristic for fractional points (the violation is always
+    checked with every edge).
     """
     tails, heads = np.asarray(tails, int), np.asarray(heads, int)
     x, y = np.asarray(x, float), np.asarray(y, float)
-    labels = support_components(num_nodes, tails, heads, x, tol=tol)
+    labels = support_components(num_nodes, tails, heads, x, tol=tol if support is None else support)
     cuts: list[GSEC] = []
     for lab in np.unique(labels):
         if lab == labels[root]:
@@ -229,9 +233,18 @@ def separate_gsecs(
     max_cuts: int | None = None,
     exact: bool = True,
     skip_covered: bool = True,
+    heuristic: Sequence[float] = (),
 ) -> list[GSEC]:
-    """Components first; if none is violated and ``exact``, the max-flow separator."""
+    """Components first, then (``exact``) components of the edges above ``heuristic``
+    thresholds, and only if these find nothing the exact max-flow separator."""
     cuts = component_gsecs(num_nodes, tails, heads, x, y, root, tol=tol)
+    if not cuts and exact:
+        seen: set[tuple[int, ...]] = set()
+        for level in heuristic:
+            for cut in component_gsecs(num_nodes, tails, heads, x, y, root, tol=tol, support=level):
+                if cut.nodes not in seen:
+                    seen.add(cut.nodes)
+                    cuts.append(cut)
     if not cuts and exact:
         cuts = mincut_gsecs(
             num_nodes, tails, heads, x, y, root,

@@ -128,8 +128,10 @@ class GSECLazy:
         max_cuts: int = 100,
         logical: bool = True,
         skip_covered: bool = False,
+        heuristic: Sequence[float] = (),
     ) -> None:
         self.gm = gm
+        self.heuristic = tuple(heuristic)
         self.skip_covered = skip_covered
         self.frac_tol = frac_tol
         self.max_cuts = max_cuts
@@ -144,7 +146,7 @@ class GSECLazy:
             return self.gm.cut_rows(cuts)
         cuts = self.gm.separate(
             x, exact=True, tol=self.frac_tol, max_cuts=self.max_cuts,
-            skip_covered=self.skip_covered,
+            skip_covered=self.skip_covered, heuristic=self.heuristic,
         )  # fmt: skip
         rows = self.gm.cut_rows(cuts)
         if self.logical:
@@ -213,6 +215,7 @@ def solve_gsec(
     max_cuts: int = 100,
     logical: bool | str = "lazy",
     skip_covered: bool = False,
+    heuristic_levels: Sequence[float] = (),
     **options: Any,
 ) -> Result:
     """Solve ``instance`` with the GSEC model; see the module docstring.
@@ -229,7 +232,7 @@ def solve_gsec(
     model, gm = build_gsec(instance, logical=logical)
     lazy = GSECLazy(
         gm, frac_tol=frac_tol, max_cuts=max_cuts, logical=logical == "lazy",
-        skip_covered=skip_covered,
+        skip_covered=skip_covered, heuristic=heuristic_levels,
     )  # fmt: skip
     inc = _Incumbent(instance, gm)
     warm_limit = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))

@@ -126,3 +126,16 @@ def test_bad_input_is_rejected() -> None:
         support_components(4, tails, heads, np.zeros(2))
     with pytest.raises(ValueError, match="root"):
         gsec_row(GSEC((0, 1), 1, 1.0), 4, tails, heads, root=0)
+
+
+def test_threshold_heuristic_finds_the_weakly_linked_set() -> None:
+    n = 6
+    tails, heads = _complete(n)
+    x = np.zeros(tails.size)
+    index = {(int(a), int(b)): e for e, (a, b) in enumerate(zip(tails, heads, strict=True))}
+    for a, b, v in [(0, 1, 1), (1, 2, 1), (0, 2, 0.75), (3, 4, 1), (4, 5, 1), (3, 5, 0.75),
+                    (2, 3, 0.25), (0, 5, 0.25)]:  # fmt: skip
+        x[index[(a, b)]] = v
+    y = np.ones(n)
+    cuts = separate_gsecs(n, tails, heads, x, y, root=0, heuristic=(0.5,))
+    assert [set(c.nodes) for c in cuts] == [{3, 4, 5}]
