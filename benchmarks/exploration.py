@@ -35,6 +35,7 @@ from eace_opt.exploration.metrics import mean_sd
 from eace_opt.robots import MissionParams
 
 RESULTS = Path(__file__).resolve().parent / "results"
+LEVELS = (("t_exp50_min", "50 %"), ("t_exp80_min", "80 %"), ("t_exp95_min", "95 %"))
 
 
 def _targets(runs: list[dict], envs: list[int]) -> list[str]:
@@ -158,6 +159,44 @@ def _diagnostics(out: Path, runs: list[dict], envs: list[int]) -> list[str]:
     return lines
 
 
+def _long_horizon(run: Path) -> list[str]:
+    """Ours vs TERRA on a longer mission-time limit (a separate ``eace experiment`` run)."""
+    rows = read_runs_csv(run / "runs.csv")
+    meta = json.loads((run / "experiment.json").read_text())
+    log = json.loads((run / rows[0]["dir"] / "tours.json").read_text())
+    limit = log["config"]["mission"]["max_mission_time_s"] / 60
+    lines = [
+        f"Separate run: `eace experiment --envs {','.join(map(str, meta['envs']))} --methods "
+        f"{','.join(meta['methods'])} --seeds {len(meta['seeds'])} --max-minutes {limit:g} "
+        f"--jobs {meta['jobs']}` ({meta['wall_s'] / 60:.1f} min wall). Active time (min) to "
+        f"each level within {limit:g} min of mission time; ratio = ours / TERRA.",
+        "",
+        "| Env | level | ours | TERRA | ratio | reached (ours, TERRA) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for env in meta["envs"]:
+        for key, label in (
+            ("t_exp50_min", "50 %"),
+            ("t_exp80_min", "80 %"),
+            ("t_exp95_min", "95 %"),
+        ):
+            o = [r[key] for r in rows if r["env"] == env and r["method"] == "ours"]
+            t = [r[key] for r in rows if r["env"] == env and r["method"] == "terra"]
+            mo, so, ko = mean_sd(o)
+            mt, st, kt = mean_sd(t)
+            ratio = f"{mo / mt:.2f}" if mo is not None and mt is not None else "—"
+            cell_o = "—" if mo is None else f"{mo:.2f} ± {so:.2f}"
+            cell_t = "—" if mt is None else f"{mt:.2f} ± {st:.2f}"
+            reached = f"{ko}/{len(o)}, {kt}/{len(t)}"
+            lines.append(f"| {env} | {label} | {cell_o} | {cell_t} | {ratio} | {reached} |")
+        for m in ("ours", "terra"):
+            fin = [r["final_explored_pct"] for r in rows if r["env"] == env and r["method"] == m]
+            mm, sd, _ = mean_sd(fin)
+            if mm is not None:
+                lines.append(f"| {env} | final ({m}) | {mm:.1f} ± {sd:.1f} % | | | |")
+    return lines
+
+
 def run_grid(args: argparse.Namespace, envs, methods, seeds, overrides) -> tuple[list, float]:
     """Run the missions (same code as ``eace experiment``); returns rows and wall seconds."""
     out = args.out
@@ -205,6 +244,9 @@ def main(argv: list[str] | None = None) -> int:
         help="do not run: rebuild the report from the missions already in --out",
     )
     ap.add_argument("--wall-s", type=float, default=None, help="grid wall time (--from-run)")
+    ap.add_argument(
+        "--long-run", type=Path, default=None, help="extra eace experiment folder, longer limit"
+    )
     args = ap.parse_args(argv)
     envs = [3] if args.quick else [1, 2, 3]
     seeds = list(range(2 if args.quick else args.seeds))
@@ -292,6 +334,11 @@ def main(argv: list[str] | None = None) -> int:
         "",
         *_supplementary(runs, envs),
         "",
+        *(
+            ["## Supplementary: longer missions", "", *_long_horizon(args.long_run), ""]
+            if args.long_run
+            else []
+        ),
         "## Diagnostics (measured on the same runs)",
         "",
         "Voxels of the explorable set newly mapped per tour by each robot, and the share of "
