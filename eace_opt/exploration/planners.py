@@ -15,6 +15,7 @@ import networkx as nx
 from eace_opt.exploration.records import TourPlan
 
 if TYPE_CHECKING:
+    from eace_opt.coupled_instance import CoupledInstance
     from eace_opt.exploration.mission import Mission
 
 __all__ = ["coupled_instance", "plan_ours", "reposition_plan", "resolve_solver"]
@@ -33,7 +34,7 @@ def resolve_solver(name: str) -> str:
     raise ValueError("no exact OP solver is registered")
 
 
-def coupled_instance(m: Mission, release: tuple[Hashable, Hashable], index: int):
+def coupled_instance(m: Mission, release: tuple[Hashable, Hashable], index: int) -> CoupledInstance:
     """The roadmap's coupled instance of this tour, with GetCandidates' candidate set."""
     name = f"{getattr(m.world, 'name', 'world')}-{m.cfg.method}-s{m.cfg.seed}-t{index:03d}"
     return m.prm.to_coupled_instance(release, candidates=m.candidates(), name=name)
