@@ -77,7 +77,8 @@ def run(sizes, seeds, repeats, joint_limit, exact_limit, console) -> list[dict]:
                 joint = solve_coupled(inst, coupling="joint", time_limit=joint_limit)
                 joint_cpu = time.process_time() - c0
                 _checked(inst, joint)
-                opt = joint.objective
+                # reference: the proven joint optimum, else the best objective any method found
+                opt = max(joint.objective, statistics.median(objs), util_exact.objective)
                 rows.append(
                     {
                         "instance": inst.name,
@@ -101,6 +102,8 @@ def run(sizes, seeds, repeats, joint_limit, exact_limit, console) -> list[dict]:
                         "utility_exact_s": util_exact.runtime_s,
                         "joint_objective": opt,
                         "joint_bound": joint.bound,
+                        "reference": opt,
+                        "joint_gap_pct": 100.0 * (joint.gap or 0.0),
                         "joint_status": joint.status.value,
                         "joint_s": joint.runtime_s,
                         "joint_cpu_s": joint_cpu,
@@ -174,8 +177,11 @@ def write_markdown(path: Path, summary, rows, args, machine: str) -> None:
         "  time of the same calls (single-threaded code: what the tour costs without contention).",
         "- *joint*: joint exact MILP (HiGHS, GSEC cut loop); *proven ≤ 30 s*: instances proven",
         "  optimal within 30 s.",
-        "- *loss*: (joint optimum − Algorithm 2 objective) / joint optimum, mean and max, for",
-        "  Algorithm 2 with GRASP and with exact OPs (milp-gsec).",
+        "- *loss*: (reference − Algorithm 2 objective) / reference, mean and max, for Algorithm 2",
+        "  with GRASP (median over seeds) and with exact OPs (milp-gsec). The reference is the",
+        "  joint optimum where it is proven, else the best objective any method found (a lower",
+        "  bound on the optimum, so the loss shown there is a lower bound on the true loss; the",
+        "  joint MILP's remaining gap is in the per-instance table).",
         "",
         "| n/layer | inst. | reward nodes | closure | A2+GRASP median ms (CPU) | p90 ms "
         "| joint median s (CPU) | joint max s | proven | proven ≤ 30 s wall (CPU) "
@@ -197,7 +203,7 @@ def write_markdown(path: Path, summary, rows, args, machine: str) -> None:
         "## Per instance",
         "",
         "| instance | reward nodes | closure | cands | A2+GRASP ms | A2+GRASP obj | A2+exact obj "
-        "| joint obj | joint status | joint s (CPU) |",
+        "| joint obj | joint status (gap %) | joint s (CPU) |",
         "|---|---|---|---:|---:|---:|---:|---:|---|---:|",
     ]
     for r in rows:
@@ -206,7 +212,8 @@ def write_markdown(path: Path, summary, rows, args, machine: str) -> None:
             f"| {r['joint_uav_closure']}/{r['joint_ugv_closure']} | {r['feasible_candidates']} "
             f"| {r['grasp_median_ms']:.1f} | {r['grasp_objective_median']:g} "
             f"| {r['utility_exact_objective']:g} | {r['joint_objective']:g} "
-            f"| {r['joint_status']} | {r['joint_s']:.2f} ({r['joint_cpu_s']:.2f}) |"
+            f"| {r['joint_status']} ({r['joint_gap_pct']:.1f}) "
+            f"| {r['joint_s']:.2f} ({r['joint_cpu_s']:.2f}) |"
         )
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
