@@ -24,6 +24,7 @@ __all__ = [
     "CoupledComparison",
     "CoupledRecord",
     "compare_coupled",
+    "coupled_table",
     "default_methods",
     "parse_method",
 ]
@@ -162,3 +163,27 @@ def compare_coupled(
             exact[0].objective if exact else max((r.objective for r in mine), default=0.0)
         )
     return CoupledComparison(methods, records, optimum, proven)
+
+
+def coupled_table(cmp: CoupledComparison) -> Any:
+    """A rich Table: instance, optimum (``*`` = not proven), per method objective/loss/seconds."""
+    from rich.table import Table
+
+    table = Table(title="coupled methods (loss vs the joint optimum)")
+    table.add_column("instance")
+    table.add_column("optimum", justify="right")
+    for m in cmp.methods:
+        table.add_column(f"{m} obj", justify="right")
+        table.add_column("loss %", justify="right")
+        table.add_column("s", justify="right")
+    for row in cmp.rows():
+        cells = [row["instance"], f"{row['optimum']:g}{'' if row['proven'] else '*'}"]
+        for m in cmp.methods:
+            obj, loss, sec = row[f"{m}:objective"], row[f"{m}:loss_pct"], row[f"{m}:seconds"]
+            cells += [
+                "-" if obj is None else f"{obj:g}",
+                "-" if loss is None else f"{loss:.2f}",
+                "-" if sec is None else f"{sec:.3f}",
+            ]
+        table.add_row(*cells)
+    return table

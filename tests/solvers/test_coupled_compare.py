@@ -43,3 +43,11 @@ def test_plot_draws_both_walks() -> None:
     labels = {t.get_text() for t in ax.get_legend().get_texts()}
     assert {"σ_ugv", "σ_uav", "release", "collect"} <= labels
     assert "objective" in ax.get_title()
+
+
+def test_table_has_a_row_per_instance() -> None:
+    from eace_opt.compare_coupled import coupled_table
+
+    inst = generate_coupled(12, seed=0, reward_fraction=0.4)
+    table = coupled_table(compare_coupled([inst], ["utility+greedy", "joint"]))
+    assert table.row_count == 1 and len(table.columns) == 2 + 3 * 2
