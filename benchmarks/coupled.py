@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import os
 import platform
 import statistics
@@ -36,6 +37,7 @@ from eace_opt.validation_coupled import validate_coupled
 
 RESULTS = Path(__file__).parent / "results"
 SIZES = (50, 100, 200, 500)
+PIPELINE = Path(__file__).parents[1] / "instances" / "coupled" / "from-pipeline"
 
 
 def _checked(inst, res):
@@ -54,74 +56,81 @@ def _warm_up() -> None:
     solve_coupled(inst, solver="grasp", seed=0)
 
 
-def run(sizes, seeds, repeats, joint_limit, exact_limit, console) -> list[dict]:
+def generated(sizes, seeds) -> list[tuple[str, object]]:
+    """``(group, instance)`` for every generated size and seed."""
+    return [(str(n), generate_coupled(n, seed=s)) for n in sizes for s in seeds]
+
+
+def pipeline(folder: Path) -> list[tuple[str, object]]:
+    """``(name, instance)`` for every coupled file saved by the exploration pipeline."""
+    from eace_opt.io.coupled_json import read_coupled_json
+
+    return [(p.stem, read_coupled_json(p)) for p in sorted(folder.glob("*.json"))]
+
+
+def run(items, repeats, joint_limit, exact_limit, console) -> list[dict]:
     """One row per instance."""
     rows = []
     exact_op = "milp-gsec" if "milp-gsec" in available_solvers() else "milp-mtz"
     with Progress(console=console) as progress:
-        task = progress.add_task("coupled benchmark", total=len(sizes) * len(seeds))
-        for n in sizes:
-            for s in seeds:
-                inst = generate_coupled(n, seed=s)
-                times, cpus, objs = [], [], []
-                for r in range(repeats):
-                    c0 = time.process_time()
-                    res = _checked(inst, solve_coupled(inst, solver="grasp", seed=r))
-                    cpus.append(time.process_time() - c0)
-                    times.append(res.runtime_s)
-                    objs.append(res.objective)
-                util_exact = _checked(
-                    inst, solve_coupled(inst, solver=exact_op, time_limit=exact_limit)
-                )
+        task = progress.add_task("coupled benchmark", total=len(items))
+        for group, inst in items:
+            times, cpus, objs = [], [], []
+            for r in range(repeats):
                 c0 = time.process_time()
-                joint = solve_coupled(inst, coupling="joint", time_limit=joint_limit)
-                joint_cpu = time.process_time() - c0
-                _checked(inst, joint)
-                # reference: the proven joint optimum, else the best objective any method found
-                opt = max(joint.objective, statistics.median(objs), util_exact.objective)
-                rows.append(
-                    {
-                        "instance": inst.name,
-                        "nodes_per_layer": n,
-                        "seed": s,
-                        "uav_reward_nodes": sum(
-                            1 for a in inst.uav_graph if inst.uav_reward(a) > 0
-                        ),
-                        "ugv_reward_nodes": sum(
-                            1 for g in inst.ugv_graph if inst.ugv_reward(g) > 0
-                        ),
-                        "feasible_candidates": joint.stats.get("feasible_candidates", 0),
-                        "joint_uav_closure": joint.stats.get("uav_closure", 0),
-                        "joint_ugv_closure": joint.stats.get("ugv_closure", 0),
-                        "fallback": joint.fallback,
-                        "grasp_median_ms": 1000 * statistics.median(times),
-                        "grasp_max_ms": 1000 * max(times),
-                        "grasp_cpu_median_ms": 1000 * statistics.median(cpus),
-                        "grasp_objective_median": statistics.median(objs),
-                        "utility_exact_objective": util_exact.objective,
-                        "utility_exact_s": util_exact.runtime_s,
-                        "joint_objective": opt,
-                        "joint_bound": joint.bound,
-                        "reference": opt,
-                        "joint_gap_pct": 100.0 * (joint.gap or 0.0),
-                        "joint_status": joint.status.value,
-                        "joint_s": joint.runtime_s,
-                        "joint_cpu_s": joint_cpu,
-                        "loss_grasp_pct": _loss(opt, statistics.median(objs)),
-                        "loss_utility_exact_pct": _loss(opt, util_exact.objective),
-                        "all_grasp_times_ms": [round(1000 * t, 2) for t in times],
-                        "all_grasp_cpu_ms": [round(1000 * t, 2) for t in cpus],
-                    }
-                )
-                progress.advance(task)
+                res = _checked(inst, solve_coupled(inst, solver="grasp", seed=r))
+                cpus.append(time.process_time() - c0)
+                times.append(res.runtime_s)
+                objs.append(res.objective)
+            util_exact = _checked(
+                inst, solve_coupled(inst, solver=exact_op, time_limit=exact_limit)
+            )
+            c0 = time.process_time()
+            joint = solve_coupled(inst, coupling="joint", time_limit=joint_limit)
+            joint_cpu = time.process_time() - c0
+            _checked(inst, joint)
+            # reference: the proven joint optimum, else the best objective any method found
+            opt = max(joint.objective, statistics.median(objs), util_exact.objective)
+            rows.append(
+                {
+                    "instance": inst.name,
+                    "group": group,
+                    "nodes_per_layer": f"{inst.uav_graph.number_of_nodes()}/"
+                    f"{inst.ugv_graph.number_of_nodes()}",
+                    "uav_reward_nodes": sum(1 for a in inst.uav_graph if inst.uav_reward(a) > 0),
+                    "ugv_reward_nodes": sum(1 for g in inst.ugv_graph if inst.ugv_reward(g) > 0),
+                    "feasible_candidates": joint.stats.get("feasible_candidates", 0),
+                    "joint_uav_closure": joint.stats.get("uav_closure", 0),
+                    "joint_ugv_closure": joint.stats.get("ugv_closure", 0),
+                    "fallback": joint.fallback,
+                    "grasp_median_ms": 1000 * statistics.median(times),
+                    "grasp_max_ms": 1000 * max(times),
+                    "grasp_cpu_median_ms": 1000 * statistics.median(cpus),
+                    "grasp_objective_median": statistics.median(objs),
+                    "utility_exact_objective": util_exact.objective,
+                    "utility_exact_s": util_exact.runtime_s,
+                    "joint_objective": opt,
+                    "joint_bound": joint.bound,
+                    "reference": opt,
+                    "joint_gap_pct": 100.0 * (joint.gap or 0.0),
+                    "joint_status": joint.status.value,
+                    "joint_s": joint.runtime_s,
+                    "joint_cpu_s": joint_cpu,
+                    "loss_grasp_pct": _loss(opt, statistics.median(objs)),
+                    "loss_utility_exact_pct": _loss(opt, util_exact.objective),
+                    "all_grasp_times_ms": [round(1000 * t, 2) for t in times],
+                    "all_grasp_cpu_ms": [round(1000 * t, 2) for t in cpus],
+                }
+            )
+            progress.advance(task)
     return rows
 
 
 def summarise(rows) -> list[dict]:
     """One row per size."""
     out = []
-    for n in sorted({r["nodes_per_layer"] for r in rows}):
-        rs = [r for r in rows if r["nodes_per_layer"] == n]
+    for n in dict.fromkeys(r["group"] for r in rows):
+        rs = [r for r in rows if r["group"] == n]
         times = [t for r in rs for t in r["all_grasp_times_ms"]]
         cpus = [t for r in rs for t in r["all_grasp_cpu_ms"]]
         proven = [r for r in rs if r["joint_status"] == "optimal"]
@@ -134,7 +143,7 @@ def summarise(rows) -> list[dict]:
                 "closure": f"{statistics.median([r['joint_uav_closure'] for r in rs]):g}/"
                 f"{statistics.median([r['joint_ugv_closure'] for r in rs]):g}",
                 "grasp_median_ms": statistics.median(times),
-                "grasp_p90_ms": sorted(times)[int(0.9 * (len(times) - 1))],
+                "grasp_p90_ms": sorted(times)[max(0, math.ceil(0.9 * len(times)) - 1)],
                 "grasp_cpu_median_ms": statistics.median(cpus),
                 "joint_cpu_median_s": statistics.median([r["joint_cpu_s"] for r in rs]),
                 "proven_30s_cpu": f"{sum(1 for r in proven if r['joint_cpu_s'] <= 30)}/{len(rs)}",
@@ -160,15 +169,24 @@ def machine_line(load_start, load_end) -> str:
 
 
 def write_markdown(path: Path, summary, rows, args, machine: str) -> None:
+    flags = " --quick" if args.quick else " --pipeline" if args.pipeline else ""
+    source = (
+        "Instances: the coupled instances saved by the exploration pipeline "
+        "(`instances/coupled/from-pipeline/`, real tours of Algorithm 3: roadmap layers and "
+        "information gains of that moment, 30 GetCandidates collect candidates)."
+        if args.pipeline
+        else "Instances: `generate_coupled(n, seed)` (constant node density, 20 % rewarded "
+        "nodes, Table I: τ̄ = 120 s, budgets 30 m / 20.4 m)."
+    )
     lines = [
-        "# Coupled tours: Algorithm 2 + GRASP vs the joint exact MILP",
+        "# Coupled tours: Algorithm 2 + GRASP vs the joint exact MILP"
+        + (" (pipeline tours)" if args.pipeline else ""),
         "",
         machine,
         "",
-        f"Command: `.venv/bin/python benchmarks/coupled.py{' --quick' if args.quick else ''} "
+        f"Command: `.venv/bin/python benchmarks/coupled.py{flags} "
         f"--seeds {args.seeds} --repeats {args.repeats} --joint-limit {args.joint_limit:g}`. "
-        "Instances: `generate_coupled(n, seed)` (constant node density, 20 % rewarded nodes, "
-        "Table I: τ̄ = 120 s, budgets 30 m / 20.4 m). Every result passed `validate_coupled`.",
+        f"{source} Every result passed `validate_coupled`.",
         "",
         "- *reward nodes*: rewarded nodes per layer (UAV/UGV, median); *closure*: nodes of the",
         "  joint model per layer after reachability pruning (median).",
@@ -183,7 +201,7 @@ def write_markdown(path: Path, summary, rows, args, machine: str) -> None:
         "  bound on the optimum, so the loss shown there is a lower bound on the true loss; the",
         "  joint MILP's remaining gap is in the per-instance table).",
         "",
-        "| n/layer | inst. | reward nodes | closure | A2+GRASP median ms (CPU) | p90 ms "
+        "| group | inst. | reward nodes | closure | A2+GRASP median ms (CPU) | p90 ms "
         "| joint median s (CPU) | joint max s | proven | proven ≤ 30 s wall (CPU) "
         "| loss GRASP % (mean/max) | loss exact OPs % (mean/max) |",
         "|---:|---:|---|---|---:|---:|---:|---:|---|---|---|---|",
@@ -225,6 +243,9 @@ def main() -> int:
     p.add_argument("--repeats", type=int, default=5, help="Algorithm 2 runs per instance")
     p.add_argument("--joint-limit", type=float, default=120.0)
     p.add_argument("--exact-limit", type=float, default=60.0)
+    p.add_argument(
+        "--pipeline", action="store_true", help="the coupled instances saved by the pipeline"
+    )
     args = p.parse_args()
     if args.quick:
         args.seeds, args.repeats = min(args.seeds, 2), min(args.repeats, 3)
@@ -233,12 +254,16 @@ def main() -> int:
     load_start = os.getloadavg()[0]
     t0 = time.perf_counter()
     _warm_up()
-    rows = run(sizes, range(args.seeds), args.repeats, args.joint_limit, args.exact_limit, console)
+    items = pipeline(PIPELINE) if args.pipeline else generated(sizes, range(args.seeds))
+    if not items:
+        raise SystemExit(f"no coupled instances found in {PIPELINE}")
+    rows = run(items, args.repeats, args.joint_limit, args.exact_limit, console)
     summary = summarise(rows)
     machine = machine_line(load_start, os.getloadavg()[0])
     table = Table(title="coupled tours")
-    for col in ("n", "reward_nodes", "closure", "grasp_median_ms", "joint_median_s", "proven_30s",
-                "loss_grasp_mean", "loss_exact_mean"):  # fmt: skip
+    cols = ("group", "reward_nodes", "closure", "grasp_median_ms", "joint_median_s",
+            "proven_30s", "loss_grasp_mean", "loss_exact_mean")  # fmt: skip
+    for col in cols:
         table.add_column(col, justify="right")
     for s in summary:
         table.add_row(
@@ -249,7 +274,7 @@ def main() -> int:
     console.print(table)
     console.print(machine)
     RESULTS.mkdir(parents=True, exist_ok=True)
-    suffix = "-quick" if args.quick else ""
+    suffix = "-quick" if args.quick else "-pipeline" if args.pipeline else ""
     write_markdown(RESULTS / f"coupled{suffix}.md", summary, rows, args, machine)
     with (RESULTS / f"coupled{suffix}.csv").open("w", newline="", encoding="utf-8") as fh:
         fields = [k for k in rows[0] if not k.startswith("all_")]
