@@ -33,12 +33,15 @@ from eace_opt.formulations.coupled_joint import (
 )
 from eace_opt.formulations.model import MILPModel, RowBuilder
 from eace_opt.formulations.separation import component_gsecs, separate_gsecs
+from eace_opt.instance import OPInstance
 from eace_opt.result import Status
 from eace_opt.solvers.coupled.fallback import Reach, feasible_candidates
 from eace_opt.solvers.coupled.layers import MultiEndClosure
 from eace_opt.solvers.coupled.utility import fallback_result
 from eace_opt.solvers.greedy import greedy_route
 from eace_opt.solvers.milp.base import get_backend
+from eace_opt.solvers.registry import available_solvers
+from eace_opt.solvers.registry import solve as solve_op
 
 __all__ = ["JointSeparator", "encode", "solve_joint"]
 
@@ -145,11 +148,26 @@ class _Incumbent:
             self.x = encode(self.maps, self.z, x.size, routes, choice)
 
 
+START_GRASP_ITERATIONS = 10
+"""GRASP iterations per candidate OP for the joint model's start solution (when registered)."""
+
+
+def _start_route(op: OPInstance) -> list[int]:
+    """The better of greedy insertion and a short GRASP run (seed 0) on one layer's OP."""
+    route = greedy_route(op)
+    if "grasp" in available_solvers() and not op.is_trivially_infeasible:
+        res = solve_op(op, "grasp", seed=0, iterations=START_GRASP_ITERATIONS)
+        if res.is_feasible and res.objective > op.route_objective(route) + 1e-9:
+            route = list(res.route)
+    return route
+
+
 def _screen(
     instance: CoupledInstance, reach: Reach, air: list[Hashable]
 ) -> tuple[list[float], list[float], list[list[tuple[Hashable, ...]]]]:
-    """Per candidate: an upper bound (reward of both pruned OP closures), the greedy OPs'
-    reward sum and their routes as layer node ids (UGV-OPs cached by end)."""
+    """Per candidate: an upper bound (reward of both pruned OP closures), the start OPs'
+    reward sum (:func:`_start_route`) and their routes as layer node ids (UGV-OPs cached by
+    end)."""
     cache: dict[tuple[int, Hashable], tuple[float, float, tuple[Hashable, ...]]] = {}
     ubs, lbs, routes = [], [], []
     for a in air:
@@ -165,7 +183,7 @@ def _screen(
                     instance.uav_budget_m if li == 0 else instance.ugv_budget_m,
                     d_start=reach.d_uav if li == 0 else reach.d_ugv,
                 )
-                route = greedy_route(op)
+                route = _start_route(op)
                 cache[(li, end)] = (
                     float(op.rewards.sum()),
                     op.route_objective(route),
