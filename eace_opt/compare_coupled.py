@@ -13,6 +13,7 @@ import statistics
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from eace_opt.coupled_instance import CoupledInstance
@@ -26,7 +27,10 @@ __all__ = [
     "compare_coupled",
     "coupled_table",
     "default_methods",
+    "methods_from_solvers",
     "parse_method",
+    "run_cli",
+    "write_comparison",
 ]
 
 
@@ -187,3 +191,73 @@ def coupled_table(cmp: CoupledComparison) -> Any:
             ]
         table.add_row(*cells)
     return table
+
+
+def methods_from_solvers(spec: str | None) -> tuple[str, ...]:
+    """``eace compare --solvers`` for coupled files: ``grasp,milp-gsec`` -> ``utility+grasp``,
+    ``utility+milp-gsec`` (+ ``joint``, the reference, always); names with ``+``, ``joint``
+    and ``exhaustive`` are kept as they are. The OP default ``milp-gsec,grasp`` or ``None``
+    gives :func:`default_methods`."""
+    if spec is None or spec.replace(" ", "") in ("milp-gsec,grasp", "grasp,milp-gsec"):
+        return default_methods()
+    out = []
+    for name in (s.strip() for s in spec.split(",")):
+        if not name:
+            continue
+        out.append(name if "+" in name or name in ("joint", "exhaustive") else f"utility+{name}")
+    if "joint" not in out:
+        out.append("joint")
+    for m in out:
+        parse_method(m)
+    return tuple(dict.fromkeys(out))
+
+
+def write_comparison(cmp: CoupledComparison, folder: Path, *, force: bool = False) -> list[Path]:
+    """``compare-coupled.csv`` (one row per instance) and ``compare-coupled.json`` (every run)."""
+    import csv
+    import json
+
+    from eace_opt.io.coupled_json import OutputExistsError
+
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = [folder / "compare-coupled.csv", folder / "compare-coupled.json"]
+    for p in paths:
+        if p.exists() and not force:
+            raise OutputExistsError(f"{p} exists; pass --force to overwrite")
+    rows = cmp.rows()
+    with paths[0].open("w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    runs = [
+        {
+            "instance": r.instance,
+            "method": r.method,
+            "seed": r.seed,
+            "valid": r.valid,
+            **r.result.to_dict(),
+        }
+        for r in cmp.records
+    ]
+    paths[1].write_text(json.dumps({"rows": rows, "runs": runs}, indent=1) + "\n", "utf-8")
+    return paths
+
+
+def run_cli(args: Any, instances: Sequence[CoupledInstance]) -> int:
+    """``eace compare`` on coupled files: table, optional ``--output`` files; 1 if invalid."""
+    from rich.console import Console
+
+    console = Console()
+    methods = methods_from_solvers(getattr(args, "solvers", None))
+    cmp = compare_coupled(
+        instances,
+        methods,
+        time_limit=getattr(args, "time_limit", None),
+        seeds=max(1, int(getattr(args, "seeds", 1) or 1)),
+    )
+    console.print(coupled_table(cmp))
+    out = getattr(args, "output", None)
+    if out is not None:
+        for p in write_comparison(cmp, Path(out), force=bool(getattr(args, "force", False))):
+            console.print(f"wrote {p}")
+    return 1 if any(not r.valid for r in cmp.records) else 0

@@ -51,3 +51,21 @@ def test_table_has_a_row_per_instance() -> None:
     inst = generate_coupled(12, seed=0, reward_fraction=0.4)
     table = coupled_table(compare_coupled([inst], ["utility+greedy", "joint"]))
     assert table.row_count == 1 and len(table.columns) == 2 + 3 * 2
+
+
+def test_cli_helper_writes_files_and_never_overwrites(tmp_path) -> None:
+    import argparse
+
+    from eace_opt.compare_coupled import methods_from_solvers, run_cli
+    from eace_opt.io.coupled_json import OutputExistsError
+
+    assert methods_from_solvers("greedy") == ("utility+greedy", "joint")
+    assert methods_from_solvers("joint,utility+greedy") == ("joint", "utility+greedy")
+    inst = generate_coupled(12, seed=1, reward_fraction=0.4)
+    args = argparse.Namespace(
+        solvers="greedy", time_limit=None, seeds=1, output=tmp_path, force=False
+    )
+    assert run_cli(args, [inst]) == 0
+    assert (tmp_path / "compare-coupled.csv").read_text().startswith("instance,optimum,proven")
+    with pytest.raises(OutputExistsError):
+        run_cli(args, [inst])
