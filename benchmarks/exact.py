@@ -142,12 +142,16 @@ def _truthy(v: Any) -> bool:
     return str(v).lower() in ("true", "1")
 
 
-def _machine_line(load: tuple[float, float]) -> str:
+def _machine_line(load: tuple[float, float] | None) -> str:
+    seen = (
+        ""
+        if load is None
+        else f" (1-min load average {load[0]:.1f} at the start, {load[1]:.1f} at the end)"
+    )
     return (
         f"Machine: {os.cpu_count()} cores, {platform.machine()}, Python "
-        f"{platform.python_version()}, shared with other developers' jobs during the run "
-        f"(1-min load average {load[0]:.1f} at the start, {load[1]:.1f} at the end); wall "
-        "seconds are inflated by that load, CPU seconds much less."
+        f"{platform.python_version()}, shared with other developers' jobs during the run"
+        f"{seen}; wall seconds are inflated by that load, CPU seconds much less."
     )
 
 
@@ -169,7 +173,8 @@ def write_report(rows: list[dict[str, Any]], path: Path, title: str, notes: list
     lines = [f"# {title}", "", *notes, "", "## Summary per formulation × backend", ""]
     lines += [
         "| formulation | backend | limit s | runs | proven optimal | = best known | "
-        "above best known | invalid | median s | max s | median CPU s | max CPU s |",
+        "above best known (of which proven) | invalid | median s | max s | median CPU s | "
+        "max CPU s |",
         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for (form, be), rs in sorted(groups.items(), key=lambda kv: (ORDER.get(kv[0][0], 9), kv[0])):
@@ -180,10 +185,28 @@ def write_report(rows: list[dict[str, Any]], path: Path, title: str, notes: list
             f"| {form} | {be} | {'/'.join(limits)} | {len(rs)} | "
             f"{sum(r['status'] == 'optimal' for r in rs)} | "
             f"{sum(_truthy(r['matches_best']) for r in rs)} | "
-            f"{sum(_truthy(r['above_best']) for r in rs)} | "
+            f"{sum(_truthy(r['above_best']) for r in rs)} "
+            f"({sum(_truthy(r['above_best']) and _truthy(r['proven_best']) for r in rs)}) | "
             f"{sum(not _truthy(r['valid']) for r in rs)} | "
             f"{statistics.median(secs):.2f} | {max(secs):.2f} | {statistics.median(cpus):.2f} | "
             f"{max(cpus):.2f} |"
+        )
+    lines += ["", "## Per set", ""]
+    lines += [
+        "| set | formulation | backend | runs | proven optimal | = best known | median s |",
+        "|---|---|---|---:|---:|---:|---:|",
+    ]
+    by_set: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
+    for r in rows:
+        by_set.setdefault((r["set"], r["formulation"], r["backend"]), []).append(r)
+    for (name, form, be), rs in sorted(
+        by_set.items(), key=lambda kv: (kv[0][0], ORDER.get(kv[0][1], 9), kv[0][2])
+    ):
+        lines.append(
+            f"| {name} | {form} | {be} | {len(rs)} | "
+            f"{sum(r['status'] == 'optimal' for r in rs)} | "
+            f"{sum(_truthy(r['matches_best']) for r in rs)} | "
+            f"{statistics.median(float(r['seconds']) for r in rs):.2f} |"
         )
     lines += ["", "## Runs", ""]
     lines += [
@@ -203,7 +226,7 @@ def write_report(rows: list[dict[str, Any]], path: Path, title: str, notes: list
     path.write_text("\n".join(lines) + "\n")
 
 
-def _notes(kind: str, limits: dict[str, float], load: tuple[float, float]) -> list[str]:
+def _notes(kind: str, limits: dict[str, float], load: tuple[float, float] | None) -> list[str]:
     gsec_limit = limits["oplib" if kind == "oplib" else "gsec"]
     return [
         _machine_line(load),
@@ -297,7 +320,8 @@ def main(argv: list[str] | None = None) -> int:
             f"Exact solvers on OPLib gen1-3, n <= {args.max_n}"
         )  # fmt: skip
         md = args.out / f"exact_{k}{suffix}.md"
-        write_report(rows, md, title, [*_notes(k, limits, (load0, load1)), *args.note])
+        load = None if args.report_only else (load0, load1)
+        write_report(rows, md, title, [*_notes(k, limits, load), *args.note])
         _print_summary(console, rows, k)
         console.print(f"wrote {md}")
     return 0
