@@ -38,7 +38,7 @@ RESULTS = Path(__file__).resolve().parent / "results"
 LEVELS = (("t_exp50_min", "50 %"), ("t_exp80_min", "80 %"), ("t_exp95_min", "95 %"))
 
 
-def _targets(runs: list[dict], envs: list[int]) -> list[str]:
+def _targets(runs: list[dict], envs: list[int], wall_s: float, jobs: int) -> list[str]:
     lines = ["| check | target | measured | met |", "|---|---|---|---|"]
     for env in envs:
         ours = [r["t_exp95_min"] for r in runs if r["env"] == env and r["method"] == "ours"]
@@ -83,6 +83,11 @@ def _targets(runs: list[dict], envs: list[int]) -> list[str]:
     )
     met = "yes" if worst <= 60 else "no"
     lines.append(f"| wall time of one mission | ≤ 60 s | max {worst:.1f} s{cpu_note} | {met} |")
+    met = "yes" if wall_s <= 1800 and len(runs) >= 45 else "no"
+    lines.append(
+        f"| wall time of the grid ({len(runs)} missions, --jobs {jobs}) | ≤ 30 min | "
+        f"{wall_s / 60:.1f} min | {met} |"
+    )
     return lines
 
 
@@ -323,7 +328,7 @@ def main(argv: list[str] | None = None) -> int:
         t3,
         "## Targets",
         "",
-        *_targets(runs, envs),
+        *_targets(runs, envs, wall, args.jobs),
         "",
         "## Supplementary: common explored levels and Exp@30",
         "",
