@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import csv
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from eace_opt.errors import InvalidInstanceError
 from eace_opt.generate_coupled import Box, generate_coupled, segments_hit_boxes
-from eace_opt.io.coupled_json import coupled_to_dict
+from eace_opt.io.coupled_json import coupled_to_dict, read_coupled_json
 from eace_opt.solvers.coupled import solve_coupled
 
 
@@ -74,3 +77,31 @@ def test_segment_box_test_agrees_with_dense_sampling() -> None:
     assert np.all(exact[sampled])
     assert (exact & ~sampled).sum() <= 3  # only grazing segments the sampling misses
     assert 0 < sampled.sum() < 300
+
+
+INSTANCES = Path(__file__).parents[2] / "instances" / "coupled"
+
+
+def _optima() -> list[dict[str, str]]:
+    path = INSTANCES / "optima.csv"
+    if not path.exists():
+        pytest.skip("instances/coupled/optima.csv is not present")
+    return list(csv.DictReader(path.open()))
+
+
+def test_saved_instances_are_reproducible() -> None:
+    for row in _optima():
+        if int(row["n_air"]) > 100:
+            continue
+        saved = read_coupled_json(INSTANCES / row["instance_file"])
+        again = generate_coupled(int(row["n_air"]), seed=int(row["seed"]))
+        assert coupled_to_dict(saved) == coupled_to_dict(again), row["name"]
+
+
+def test_small_saved_instances_resolve_to_their_recorded_optimum() -> None:
+    for row in _optima():
+        if int(row["n_air"]) > 20 or row["status"] != "optimal":
+            continue
+        inst = read_coupled_json(INSTANCES / row["instance_file"])
+        res = solve_coupled(inst, coupling="joint")
+        assert res.objective == pytest.approx(float(row["optimum"])), row["name"]
