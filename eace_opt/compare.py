@@ -320,14 +320,14 @@ def _summarise(
     )
 
 
-def _lp_bound(instance: OPInstance) -> float | None:
+def _lp_bound(instance: OPInstance, time_limit: float | None) -> float | None:
     """The LP relaxation bound when the exact side provides it (``None`` otherwise)."""
     try:
         from eace_opt.solvers.bounds import lp_bound
     except ImportError:
         return None
     try:
-        value = float(lp_bound(instance))
+        value = float(lp_bound(instance, time_limit=time_limit))
     except Exception:  # a failing relaxation must not abort the comparison
         return None
     return value if math.isfinite(value) else None
@@ -381,7 +381,7 @@ def compare(
     refs = list(references) if references is not None else [None] * len(instances)
     summaries = []
     for i, inst in enumerate(instances):
-        lp = _lp_bound(inst) if lp_bounds else None
+        lp = _lp_bound(inst, time_limit) if lp_bounds else None
         rs = [r for r in records if r.index == i]
         summaries.append(_summarise(i, inst, rs, solvers, refs[i], lp))
     return Comparison(tuple(solvers), summaries, records, time_limit, seeds)
