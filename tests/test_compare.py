@@ -96,3 +96,15 @@ def test_reference_csv(tmp_path: Path, instances: list[OPInstance]) -> None:
         load_reference_csv(cols)
     with pytest.raises(InstanceFormatError):
         load_reference_csv(tmp_path / "missing.csv")
+
+
+def test_lp_bound_without_exact_solver(instances: list[OPInstance]) -> None:
+    result = compare(instances[:1], ["grasp"], options={"grasp": {"iterations": 10}})
+    summary = result.instances[0]
+    assert summary.bound_source == "lp_bound"
+    assert summary.bound >= summary.solvers["grasp"].best - 1e-6
+    assert summary.solvers["grasp"].gap_bound >= -1e-6
+    plain = compare(instances[:1], ["greedy"], lp_bounds=False)
+    assert (
+        plain.instances[0].bound is None and plain.instances[0].solvers["greedy"].gap_bound is None
+    )
