@@ -139,6 +139,7 @@ def _diagnostics(out: Path, runs: list[dict], envs: list[int]) -> list[str]:
         "1.74 m (out of the UGV LiDAR's reach) |",
         "|---|---|---|---|---|---|",
     ]
+    sizes: dict[int, int] = {}
     for env in envs:
         world = make_world(env)
         for method in ("ours", "terra", "uav-only"):
@@ -156,11 +157,18 @@ def _diagnostics(out: Path, runs: list[dict], envs: list[int]) -> list[str]:
                     high.append(float(np.mean(z > 1.74)))
             if not rs:
                 continue
+            sizes[env] = log["explorable_voxels"]
             share = f"{100 * np.mean(high):.0f} %" if high else "—"
             lines.append(
                 f"| {env} | {method} | {np.mean(uav):.0f} | {np.mean(ugv):.0f} | {len(uav)} | "
                 f"{share} |"
             )
+    lines += [
+        "",
+        "Explorable set (the denominator of explored %): "
+        + ", ".join(f"Env {e} {n:,} voxels ({n / 1000:.0f} m³)" for e, n in sizes.items())
+        + ".",
+    ]
     return lines
 
 
