@@ -154,6 +154,13 @@ def _write_outputs(result: Comparison, out: Path, force: bool) -> list[Path]:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``eace compare``."""
+    from eace_opt.coupled_instance import CoupledInstance
+
+    loaded = [read_instance(p) for p in args.instances]
+    if loaded and all(isinstance(i, CoupledInstance) for i in loaded):
+        from eace_opt.compare_coupled import run_cli
+
+        return run_cli(args, loaded)
     solvers = [s.strip() for s in args.solvers.split(",") if s.strip()]
     known = available_solvers()
     for s in solvers:
@@ -171,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
     for p in paths:
         inst = read_instance(p)
         if not isinstance(inst, OPInstance):
-            raise CLIError(f"{p}: compare supports OP instances only (coupled: not yet)")
+            raise CLIError(f"{p}: give either OP instances or coupled instances, not a mix")
         instances.append(inst)
     references: dict[str, Reference] = {}
     if args.reference is not None:
