@@ -42,8 +42,9 @@ def solve_coupled(
         (default: ``milp-gsec`` when registered, else ``milp-mtz``; a non-exact name is refused).
         Ignored by ``joint``.
     time_limit
-        Seconds for the whole call (``utility``: shared by the two OPs; ``joint``: the cut loop;
-        ``exhaustive``: all OPs).
+        Seconds (``utility``: shared by the two OPs; ``joint``: measured from the start of the
+        call, checked before each LP/MILP round, so the model preparation and the last round's
+        bookkeeping may exceed it slightly; ``exhaustive``: checked before each OP).
     seed
         Passed to the OP solver.
     options

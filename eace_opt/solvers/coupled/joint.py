@@ -152,10 +152,10 @@ START_GRASP_ITERATIONS = 10
 """GRASP iterations per candidate OP for the joint model's start solution (when registered)."""
 
 
-def _start_route(op: OPInstance) -> list[int]:
-    """The better of greedy insertion and a short GRASP run (seed 0) on one layer's OP."""
+def _start_route(op: OPInstance, use_grasp: bool) -> list[int]:
+    """The better of greedy insertion and (``use_grasp``) a short GRASP run (seed 0)."""
     route = greedy_route(op)
-    if "grasp" in available_solvers() and not op.is_trivially_infeasible:
+    if use_grasp and "grasp" in available_solvers() and not op.is_trivially_infeasible:
         res = solve_op(op, "grasp", seed=0, iterations=START_GRASP_ITERATIONS)
         if res.is_feasible and res.objective > op.route_objective(route) + 1e-9:
             route = list(res.route)
@@ -163,11 +163,11 @@ def _start_route(op: OPInstance) -> list[int]:
 
 
 def _screen(
-    instance: CoupledInstance, reach: Reach, air: list[Hashable]
+    instance: CoupledInstance, reach: Reach, air: list[Hashable], grasp_until: float
 ) -> tuple[list[float], list[float], list[list[tuple[Hashable, ...]]]]:
     """Per candidate: an upper bound (reward of both pruned OP closures), the start OPs'
-    reward sum (:func:`_start_route`) and their routes as layer node ids (UGV-OPs cached by
-    end)."""
+    reward sum (:func:`_start_route`; GRASP only before ``grasp_until``) and their routes as
+    layer node ids (UGV-OPs cached by end)."""
     cache: dict[tuple[int, Hashable], tuple[float, float, tuple[Hashable, ...]]] = {}
     ubs, lbs, routes = [], [], []
     for a in air:
@@ -183,7 +183,7 @@ def _screen(
                     instance.uav_budget_m if li == 0 else instance.ugv_budget_m,
                     d_start=reach.d_uav if li == 0 else reach.d_ugv,
                 )
-                route = _start_route(op)
+                route = _start_route(op, time.perf_counter() < grasp_until)
                 cache[(li, end)] = (
                     float(op.rewards.sum()),
                     op.route_objective(route),
@@ -239,7 +239,9 @@ def solve_joint(
         return fallback_result(instance, reach, coupling="joint", solver=name, t0=t0, stats=stats)
     v_rel, va_rel = instance.release
     air = [a for a, _, _ in feas]
-    ubs, lbs, id_routes = _screen(instance, reach, air)
+    # GRASP start routes only within the first 20 % of the time limit (greedy afterwards)
+    grasp_until = math.inf if time_limit is None else t0 + 0.2 * float(time_limit)
+    ubs, lbs, id_routes = _screen(instance, reach, air, grasp_until)
     best = int(np.argmax(lbs))
     keep = [c for c in range(len(air)) if c == best or ubs[c] > lbs[best] + 1e-9]
     stats["screened_out"] = len(air) - len(keep)
