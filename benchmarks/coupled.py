@@ -184,8 +184,9 @@ def write_markdown(path: Path, summary, rows, args, machine: str) -> None:
         "",
         machine,
         "",
-        f"Command: `.venv/bin/python benchmarks/coupled.py{flags} "
-        f"--seeds {args.seeds} --repeats {args.repeats} --joint-limit {args.joint_limit:g}`. "
+        f"Command: `.venv/bin/python benchmarks/coupled.py{flags}"
+        f"{'' if args.pipeline else f' --seeds {args.seeds}'} --repeats {args.repeats} "
+        f"--joint-limit {args.joint_limit:g} --exact-limit {args.exact_limit:g}`. "
         f"{source} Every result passed `validate_coupled`.",
         "",
         "- *reward nodes*: rewarded nodes per layer (UAV/UGV, median); *closure*: nodes of the",
