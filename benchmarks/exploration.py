@@ -206,7 +206,7 @@ def _long_horizon(run: Path) -> list[str]:
             fin = [r["final_explored_pct"] for r in rows if r["env"] == env and r["method"] == m]
             mm, sd, _ = mean_sd(fin)
             if mm is not None:
-                lines.append(f"| {env} | final ({m}) | {mm:.1f} ± {sd:.1f} % | | | |")
+                lines.append(f"| {env} | explored at the end ({m}) | {mm:.1f} ± {sd:.1f} % | | | |")
     return lines
 
 
