@@ -360,6 +360,24 @@ def main(argv: list[str] | None = None) -> int:
         "",
         *_diagnostics(out, runs, envs),
         "",
+        "## How the runs are made",
+        "",
+        "- Execution: both robots follow their expanded roadmap walks at 0.25 / 0.17 m/s and "
+        "sense at every node (the UAV at the node's best yaw) and every 0.5 m along edges; a "
+        "tour lasts until both reach the collect point; τ_c = 5 s after each flight.",
+        "- Computation time is the measured wall time of frontiers, Algorithm 1, the gain "
+        "update and planning; one-time set-up (numba compilation of GRASP, the gain model's "
+        "visibility trees) happens before the clocks start. Under the shared load it is "
+        "inflated, and with it mission time.",
+        "- Invariants checked on every tour: UAV flight time ≤ τ̄; UGV time ≤ τ̄ on tours with "
+        "a collect pair (Algorithm 2's fallback and repositioning moves have no rendezvous and "
+        "no budget, as in the paper); every traversed edge is a roadmap edge whose swept robot "
+        "box is free in the ground truth; the coupled validator (ours) or the closed-tour "
+        "check (baselines); take-off from the air node above the UGV; walks executed as "
+        "planned.",
+        "- GRASP runs a fixed 30 iterations per OP so that missions are deterministic per "
+        "seed; GetCandidates keeps the 30 best air nodes.",
+        "",
         "## Figures",
         "",
         f"![coverage]({fig.name})",
