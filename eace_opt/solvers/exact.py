@@ -36,7 +36,12 @@ __all__ = ["default_gsec_backend", "solve_flow", "solve_gsec_milp", "solve_mtz"]
 
 
 def default_gsec_backend() -> str:
-    """``scip`` when PySCIPOpt is installed (fastest in ``benchmarks/exact.py``), else ``highs``."""
+    """``scip`` when PySCIPOpt is installed, else ``highs``.
+
+    Measured in ``benchmarks/exact.py`` (89 classic instances, 30 s each, shared machine):
+    branch-and-cut on scip proved 67 optimal (median 4.6 s), the cut loop on scipy and cvxpy
+    64, on highs 63; MTZ and flow (10 s) proved at most 20.
+    """
     return "scip" if importlib.util.find_spec("pyscipopt") is not None else "highs"
 
 
