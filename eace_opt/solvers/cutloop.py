@@ -31,7 +31,7 @@ from eace_opt.formulations.gsec import GSECModel, build_gsec
 from eace_opt.formulations.model import MILPModel, RowBuilder
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
-from eace_opt.solvers.greedy import greedy_route, two_opt
+from eace_opt.solvers.greedy import greedy_route, insert_greedily
 from eace_opt.solvers.milp.base import get_backend
 
 __all__ = ["GSECLazy", "improve_route", "safe_bound", "solve_gsec", "start_route"]
@@ -62,36 +62,7 @@ def safe_bound(value: float, instance: OPInstance, *, rel: float = 1e-7) -> floa
 
 def improve_route(instance: OPInstance, route: Sequence[int]) -> list[int]:
     """Greedy ratio insertion of unvisited nodes into a feasible ``route``, with 2-opt."""
-    dist, rewards, budget = instance.dist, instance.rewards, instance.budget
-    r = [int(v) for v in route]
-    if instance.is_tour and len(r) == 1:
-        r = [r[0], r[0]]
-    length = instance.route_length(r)
-    free = np.ones(instance.num_nodes, dtype=bool)
-    free[r] = False
-    free[[instance.start, instance.end]] = False
-    free &= rewards > 0
-    while free.any():
-        cand = np.flatnonzero(free)
-        arr = np.asarray(r)
-        a, b = arr[:-1], arr[1:]
-        detour = dist[a][:, cand] + dist[cand][:, b].T - dist[a, b][:, None]
-        pos = np.argmin(detour, axis=0)
-        best = detour[pos, np.arange(cand.size)]
-        ok = length + best <= budget + max(1e-7, 1e-9 * budget)
-        if not ok.any():
-            shorter = two_opt(dist, r)
-            new_len = instance.route_length(shorter)
-            if new_len < length - 1e-9:
-                r, length = shorter, new_len
-                continue
-            break
-        ratio = np.where(ok, rewards[cand] / (best + 1e-9), -np.inf)
-        k = int(np.argmax(ratio))
-        r.insert(int(pos[k]) + 1, int(cand[k]))
-        length += float(best[k])
-        free[cand[k]] = False
-    return r
+    return insert_greedily(instance, route)
 
 
 def start_route(

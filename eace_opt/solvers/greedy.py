@@ -8,6 +8,7 @@ then 2-opt shortens the path to free budget for further insertions.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -16,7 +17,7 @@ from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.registry import register
 
-__all__ = ["greedy_route", "solve_greedy", "two_opt"]
+__all__ = ["greedy_route", "insert_greedily", "solve_greedy", "two_opt"]
 
 
 def two_opt(dist: np.ndarray, route: list[int]) -> list[int]:
@@ -41,12 +42,22 @@ def two_opt(dist: np.ndarray, route: list[int]) -> list[int]:
 
 def greedy_route(instance: OPInstance) -> list[int]:
     """The greedy ratio-insertion route of ``instance`` (start and end included)."""
+    return insert_greedily(instance, [instance.start, instance.end])
+
+
+def insert_greedily(instance: OPInstance, route: Sequence[int]) -> list[int]:
+    """Extend a feasible ``route`` by greedy ratio insertion of unvisited nodes, with 2-opt.
+
+    Each step inserts the unvisited rewarded node with the best reward per detour at its
+    cheapest position; when nothing fits, 2-opt shortens the route and the loop goes on.
+    """
     dist, rewards, budget = instance.dist, instance.rewards, instance.budget
-    route = [instance.start] if instance.is_tour else [instance.start, instance.end]
-    if instance.is_tour:
-        route.append(instance.start)
+    route = [int(v) for v in route]
+    if instance.is_tour and len(route) == 1:
+        route = [route[0], route[0]]
     length = instance.route_length(route)
     free = np.ones(instance.num_nodes, dtype=bool)
+    free[route] = False
     free[[instance.start, instance.end]] = False
     free &= rewards > 0
     while free.any():
