@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError
+from eace_opt.mapping.summed_area import box_counts, summed_area_table
 
 if TYPE_CHECKING:
     import open3d as o3d
@@ -238,10 +239,7 @@ class OccupancyMap:
     def _not_free_sat(self) -> NDArray[np.int32]:
         """Summed-area table of not-free voxels, shape ``shape + 1`` with a zero border."""
         if self._sat is None or self._sat_version != self._version:
-            nf = (self._grid != FREE).astype(np.int32)
-            sat = np.zeros(tuple(s + 1 for s in self.shape), dtype=np.int32)
-            sat[1:, 1:, 1:] = nf.cumsum(0).cumsum(1).cumsum(2)
-            self._sat = sat
+            self._sat = summed_area_table(self._grid != FREE)
             self._sat_version = self._version
         return self._sat
 
@@ -256,20 +254,7 @@ class OccupancyMap:
         outside = np.any((i0 < 0) | (i1 > shape), axis=1)
         i0 = np.clip(i0, 0, shape)
         i1 = np.clip(i1, 0, shape)
-        S = self._not_free_sat()
-        x0, y0, z0 = i0.T
-        x1, y1, z1 = i1.T
-        total = (
-            S[x1, y1, z1]
-            - S[x0, y1, z1]
-            - S[x1, y0, z1]
-            - S[x1, y1, z0]
-            + S[x0, y0, z1]
-            + S[x0, y1, z0]
-            + S[x1, y0, z0]
-            - S[x0, y0, z0]
-        )
-        return outside | (total > 0)
+        return outside | (box_counts(self._not_free_sat(), i0, i1) > 0)
 
     def boxes_are_free(
         self, centers: ArrayLike, half_extents: ArrayLike

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from eace_opt.mapping.summed_area import box_counts, summed_area_table
+
 __all__ = ["ChangeIndex"]
 
 
@@ -40,9 +42,7 @@ class ChangeIndex:
         coarse = np.zeros(shape, dtype=bool)
         coarse[ijk[0] // block, ijk[1] // block, ijk[2] // block] = True
         self._shape = np.array(shape)
-        sat = np.zeros(tuple(s + 1 for s in shape), dtype=np.int64)
-        sat[1:, 1:, 1:] = coarse.astype(np.int64).cumsum(0).cumsum(1).cumsum(2)
-        self._sat = sat
+        self._sat = summed_area_table(coarse, np.int64)
 
     def near(self, points: np.ndarray, reach_m: float | np.ndarray) -> np.ndarray:
         """``(N,)`` bool: some changed voxel may lie in the box ``points ± reach_m``."""
@@ -54,17 +54,4 @@ class ChangeIndex:
         hi = np.floor((p + reach - self._corner) / self._cell).astype(int)
         lo = np.clip(lo, 0, self._shape - 1)
         hi = np.clip(hi, 0, self._shape - 1) + 1
-        s = self._sat
-        x0, y0, z0 = lo.T
-        x1, y1, z1 = hi.T
-        total = (
-            s[x1, y1, z1]
-            - s[x0, y1, z1]
-            - s[x1, y0, z1]
-            - s[x1, y1, z0]
-            + s[x0, y0, z1]
-            + s[x0, y1, z0]
-            + s[x1, y0, z0]
-            - s[x0, y0, z0]
-        )
-        return total > 0
+        return box_counts(self._sat, lo, hi) > 0
