@@ -7,7 +7,16 @@ result with status ``infeasible`` instead.
 
 from __future__ import annotations
 
-__all__ = ["EaceError", "InfeasibleInstanceError", "InstanceFormatError", "InvalidInstanceError"]
+import os
+
+__all__ = [
+    "EaceError",
+    "InfeasibleInstanceError",
+    "InstanceFormatError",
+    "InvalidInstanceError",
+    "InvalidParameterError",
+    "OutputExistsError",
+]
 
 
 class EaceError(Exception):
@@ -36,3 +45,19 @@ class InstanceFormatError(EaceError, ValueError):
 
 class InfeasibleInstanceError(EaceError):
     """Raised only where no result object can carry the answer (e.g. a required path is absent)."""
+
+
+class InvalidParameterError(EaceError, ValueError):
+    """A robot, sensor or solver parameter is out of range; ``field`` names it."""
+
+    def __init__(self, message: str, *, field: str | None = None) -> None:
+        self.field = field
+        super().__init__(f"{field}: {message}" if field else message)
+
+
+class OutputExistsError(EaceError, FileExistsError):
+    """A writer refused to overwrite an existing file (pass ``force=True`` / ``--force``)."""
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = str(path)
+        super().__init__(f"{path}: file exists (use force=True / --force to overwrite)")

@@ -19,58 +19,17 @@ flight floor block only the UGV. Construction:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
 
+from eace_opt.boxes import Box, points_in_boxes, segments_hit_boxes
 from eace_opt.coupled_instance import CoupledInstance
 from eace_opt.errors import InvalidInstanceError
 
 __all__ = ["Box", "generate_coupled", "main", "segments_hit_boxes", "write_instance_set"]
-
-
-@dataclass(frozen=True)
-class Box:
-    """An axis-aligned obstacle ``[lo, hi]`` (metres)."""
-
-    lo: tuple[float, float, float]
-    hi: tuple[float, float, float]
-
-
-def segments_hit_boxes(a: np.ndarray, b: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
-    """Whether each segment ``a[i] -> b[i]`` intersects any box (slab test), shape ``(m,)``."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    hit = np.zeros(a.shape[0], dtype=bool)
-    d = b - a
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = np.where(d != 0, 1.0 / d, np.inf)
-    parallel = d == 0
-    for box in boxes:
-        lo, hi = np.asarray(box.lo), np.asarray(box.hi)
-        with np.errstate(invalid="ignore"):
-            t1 = (lo - a) * inv
-            t2 = (hi - a) * inv
-        inside = (a >= lo) & (a <= hi)
-        # a parallel axis allows every t when the segment lies within the slab, none otherwise
-        t_in = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2))
-        t_out = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
-        tmin = t_in.max(axis=1)
-        tmax = t_out.min(axis=1)
-        hit |= (tmax >= np.maximum(tmin, 0.0)) & (tmin <= 1.0)
-    return hit
-
-
-def _inside(p: np.ndarray, boxes: Sequence[Box], margin: float) -> np.ndarray:
-    out = np.zeros(p.shape[0], dtype=bool)
-    for box in boxes:
-        lo = np.asarray(box.lo) - margin
-        hi = np.asarray(box.hi) + margin
-        out |= np.all((p >= lo) & (p <= hi), axis=1)
-    return out
 
 
 def _sample(
@@ -89,7 +48,7 @@ def _sample(
     tries = 0
     while len(new) < n and tries < 200 * n + 1000:
         batch = rng.uniform(lo, hi, size=(64, lo.size))
-        batch = batch[~_inside(batch, boxes, margin)]
+        batch = batch[~points_in_boxes(batch, boxes, margin)]
         for p in batch:
             tries += 1
             if pts and np.min(np.linalg.norm(np.asarray(pts) - p, axis=1)) < spacing:
@@ -185,7 +144,7 @@ def generate_coupled(
             ),
         ]
     )
-    proj_ok = ~_inside(np.c_[air[:, :2], np.zeros(n_air)], boxes, margin)
+    proj_ok = ~points_in_boxes(np.c_[air[:, :2], np.zeros(n_air)], boxes, margin)
     proj_ok[0] = True
     proj_idx = np.flatnonzero(proj_ok)[:n_ground]
     ground_xy = air[proj_idx, :2]

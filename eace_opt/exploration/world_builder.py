@@ -10,13 +10,12 @@ the default resolution (0.1 m), so at that resolution mesh and grid agree exactl
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from eace_opt.errors import InvalidInstanceError
+from eace_opt.boxes import Box
 
 if TYPE_CHECKING:
     import open3d as o3d
@@ -31,41 +30,6 @@ KIND_COLORS: dict[str, tuple[float, float, float]] = {
     "object": (0.85, 0.70, 0.25),
     "clutter": (0.55, 0.60, 0.45),
 }
-
-
-@dataclass(frozen=True)
-class Box:
-    """Axis-aligned solid box ``[lo, hi]`` in metres with a label used for colours."""
-
-    lo: tuple[float, float, float]
-    hi: tuple[float, float, float]
-    kind: str = "clutter"
-
-    def __post_init__(self) -> None:
-        lo = tuple(float(v) for v in self.lo)
-        hi = tuple(float(v) for v in self.hi)
-        if len(lo) != 3 or len(hi) != 3:
-            raise InvalidInstanceError("lo and hi need three coordinates", field="box")
-        if not all(h > l for l, h in zip(lo, hi, strict=True)):
-            raise InvalidInstanceError(f"hi {hi} must exceed lo {lo} on every axis", field="box")
-        object.__setattr__(self, "lo", lo)
-        object.__setattr__(self, "hi", hi)
-
-    @classmethod
-    def at(
-        cls, x: float, y: float, sx: float, sy: float, h: float, kind: str = "clutter", z=0.0
-    ) -> Box:
-        """Box with footprint centred at ``(x, y)``, size ``sx × sy``, from ``z`` to ``z + h``."""
-        return cls((x - sx / 2, y - sy / 2, z), (x + sx / 2, y + sy / 2, z + h), kind)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-able form."""
-        return {"lo": list(self.lo), "hi": list(self.hi), "kind": self.kind}
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> Box:
-        """Inverse of :meth:`to_dict`."""
-        return cls(tuple(d["lo"]), tuple(d["hi"]), str(d.get("kind", "clutter")))
 
 
 def boxes_to_mesh(boxes: Iterable[Box]) -> o3d.geometry.TriangleMesh:

@@ -6,7 +6,7 @@ import math
 import os
 from pathlib import Path
 
-from eace_opt.errors import EaceError, InstanceFormatError
+from eace_opt.errors import InstanceFormatError, OutputExistsError
 
 __all__ = [
     "OutputExistsError",
@@ -19,14 +19,6 @@ __all__ = [
 ]
 
 PathLike = str | os.PathLike[str]
-
-
-class OutputExistsError(EaceError, FileExistsError):
-    """A writer refused to overwrite an existing file (pass ``force=True`` to allow it)."""
-
-    def __init__(self, path: PathLike) -> None:
-        self.path = str(path)
-        super().__init__(f"{path}: file exists (use force=True / --force to overwrite)")
 
 
 def read_lines(path: PathLike) -> list[str]:

@@ -18,7 +18,7 @@ import networkx as nx
 import numpy as np
 
 from eace_opt.coupled_instance import CoupledInstance
-from eace_opt.errors import EaceError, InstanceFormatError, InvalidInstanceError
+from eace_opt.errors import InstanceFormatError, InvalidInstanceError, OutputExistsError
 
 __all__ = [
     "FORMAT",
@@ -35,10 +35,6 @@ __all__ = [
 FORMAT = "eace-coupled"
 VERSION = 1
 PARAMS = ("max_flight_time_s", "v_uav", "v_ugv", "lambda_", "charge_time_s")
-
-
-class OutputExistsError(EaceError, FileExistsError):
-    """The output file exists and ``force`` was not given."""
 
 
 def is_coupled_dict(d: Any) -> bool:
@@ -246,7 +242,7 @@ def write_coupled_json(instance: CoupledInstance, path: str | Path, *, force: bo
     """Write ``instance``; refuses to overwrite an existing file unless ``force``."""
     p = Path(path)
     if p.exists() and not force:
-        raise OutputExistsError(f"{p} exists; pass force=True to overwrite")
+        raise OutputExistsError(p)
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text(dumps_coupled(coupled_to_dict(instance)), encoding="utf-8")
     return p
