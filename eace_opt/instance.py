@@ -24,6 +24,7 @@ import networkx as nx
 import numpy as np
 
 from eace_opt.errors import InvalidInstanceError
+from eace_opt.tolerance import fits_budget
 
 __all__ = ["OPInstance", "Roadmap", "euclidean_matrix"]
 
@@ -309,8 +310,8 @@ class OPInstance:
         return not self.fits(float(self.dist[self.start, self.end]))
 
     def fits(self, length: float) -> bool:
-        """Whether ``length`` respects the budget (relative tolerance 1e-9, absolute 1e-7)."""
-        return length <= self.budget + max(1e-7, 1e-9 * abs(self.budget))
+        """Whether ``length`` respects the budget, within the shared :mod:`eace_opt.tolerance`."""
+        return fits_budget(length, self.budget)
 
     def route_length(self, route: Sequence[int]) -> float:
         """Length of a route given as node indices (consecutive pairs summed)."""

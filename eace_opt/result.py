@@ -6,10 +6,10 @@ import math
 from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-if TYPE_CHECKING:
-    from eace_opt.instance import OPInstance
+from eace_opt.instance import OPInstance
+from eace_opt.jsonable import to_jsonable
 
 __all__ = ["Result", "Status", "relative_gap"]
 
@@ -164,18 +164,6 @@ class Result:
             "runtime_s": self.runtime_s,
             "length": self.length,
             "route": list(self.route),
-            "walk": None if self.walk is None else [_jsonable(u) for u in self.walk],
-            "stats": {k: _jsonable(v) for k, v in self.stats.items()},
+            "walk": None if self.walk is None else [to_jsonable(u) for u in self.walk],
+            "stats": {k: to_jsonable(v) for k, v in self.stats.items()},
         }
-
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, str | int | float | bool) or v is None:
-        return v
-    if isinstance(v, list | tuple):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if hasattr(v, "item"):
-        return v.item()
-    return str(v)

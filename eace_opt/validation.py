@@ -16,6 +16,7 @@ import numpy as np
 
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
+from eace_opt.tolerance import close
 
 __all__ = ["OBJECTIVE_TOL", "ValidationReport", "validate"]
 
@@ -106,7 +107,7 @@ def validate(instance: OPInstance, solution: Result | Sequence[int]) -> Validati
         tol = OBJECTIVE_TOL * max(1.0, abs(objective))
         if abs(result.objective - objective) > tol:
             v.append(f"reported objective {result.objective:g} != recomputed {objective:g}")
-        if abs(result.length - length) > max(1e-7, 1e-9 * length):
+        if not close(result.length, length):
             v.append(f"reported length {result.length:.9g} != recomputed {length:.9g}")
         if result.bound is not None and result.bound < objective - tol:
             v.append(f"bound {result.bound:g} is below the objective {objective:g}")

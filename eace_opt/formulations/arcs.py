@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from eace_opt.instance import OPInstance
+from eace_opt.tolerance import budget_slack
 
 __all__ = ["ArcSet", "build_arcs", "decode_arc_path"]
 
@@ -61,7 +62,7 @@ def build_arcs(instance: OPInstance) -> ArcSet:
     dist = instance.dist[np.ix_(nodes, nodes)]
     q = nodes.size
     src, snk = 0, q - 1
-    slack = instance.budget + max(1e-7, 1e-9 * instance.budget)
+    slack = budget_slack(instance.budget)
     through = dist[src, :] + dist[:, snk]
     keep = np.ones(q, dtype=bool)
     keep[1:-1] = through[1:-1] <= slack

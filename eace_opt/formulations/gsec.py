@@ -41,6 +41,7 @@ from eace_opt.errors import InvalidInstanceError
 from eace_opt.formulations.model import MILPModel, RowBuilder
 from eace_opt.formulations.separation import GSEC, gsec_row, separate_gsecs
 from eace_opt.instance import OPInstance
+from eace_opt.tolerance import budget_slack
 
 __all__ = ["GSECModel", "build_gsec"]
 
@@ -235,7 +236,7 @@ def build_gsec(
         raise InvalidInstanceError(
             "the GSEC model needs symmetric distances; use milp-flow or milp-mtz", field="dist"
         )
-    slack = instance.budget + max(1e-7, 1e-9 * instance.budget)
+    slack = budget_slack(instance.budget)
     sp = _closure(d)
     others = [
         k for k in range(instance.num_nodes) if k not in (s, t) and sp[s, k] + sp[k, t] <= slack

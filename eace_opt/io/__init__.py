@@ -10,10 +10,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from eace_opt.errors import InstanceFormatError
+from eace_opt.errors import InstanceFormatError, OutputExistsError
 from eace_opt.instance import OPInstance
 from eace_opt.io.classic import read_classic, write_classic
-from eace_opt.io.common import OutputExistsError, PathLike, read_lines
+from eace_opt.io.common import PathLike, read_lines
 from eace_opt.io.json_format import (
     instance_from_dict,
     instance_to_dict,
@@ -31,7 +31,7 @@ from eace_opt.io.solution import (
 )
 
 if TYPE_CHECKING:
-    from eace_opt.coupled_instance import CoupledInstance
+    from eace_opt.coupled.instance import CoupledInstance
 
 __all__ = [
     "FORMATS",
@@ -117,7 +117,7 @@ def write_instance(
     """Write ``instance`` to ``path`` in ``format`` (default: from the suffix, else JSON).
 
     ``.txt`` / ``.op`` -> classic, ``.oplib`` -> OPLib, anything else -> JSON. A
-    :class:`~eace_opt.coupled_instance.CoupledInstance` is always written as coupled JSON.
+    :class:`~eace_opt.coupled.instance.CoupledInstance` is always written as coupled JSON.
     Never overwrites an existing file unless ``force``.
     """
     if not isinstance(instance, OPInstance):

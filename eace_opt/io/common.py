@@ -9,7 +9,6 @@ from pathlib import Path
 from eace_opt.errors import InstanceFormatError, OutputExistsError
 
 __all__ = [
-    "OutputExistsError",
     "PathLike",
     "format_number",
     "parse_float",

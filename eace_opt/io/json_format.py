@@ -27,6 +27,7 @@ from eace_opt.errors import InstanceFormatError, InvalidInstanceError
 from eace_opt.instance import OPInstance, euclidean_matrix
 from eace_opt.io.common import PathLike, write_text
 from eace_opt.io.tsplib import COORD_TYPES, coord_distances
+from eace_opt.jsonable import to_jsonable
 
 __all__ = [
     "FORMAT",
@@ -306,7 +307,7 @@ def instance_to_dict(instance: OPInstance) -> dict[str, Any]:
         if instance.node_ids is not None:
             out["node_ids"] = [_json_id(i) for i in instance.node_ids]
     out["budget"] = instance.budget
-    out["metadata"] = _jsonable(meta)
+    out["metadata"] = to_jsonable(meta)
     return out
 
 
@@ -336,20 +337,6 @@ def _json_id(i: Any) -> Any:
     if isinstance(i, bool) or not isinstance(i, int | str):
         raise InvalidInstanceError(f"node id {i!r} is neither an int nor a str", field="node_ids")
     return i
-
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, str | int | float | bool) or v is None:
-        return v
-    if isinstance(v, Mapping):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, np.generic):
-        return v.item()
-    return str(v)
 
 
 def read_json_instance(path: PathLike) -> OPInstance:

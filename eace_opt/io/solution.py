@@ -14,6 +14,7 @@ from eace_opt.errors import InstanceFormatError
 from eace_opt.instance import OPInstance
 from eace_opt.io.common import PathLike, write_text
 from eace_opt.io.json_format import dumps_by_key, load_json
+from eace_opt.jsonable import to_jsonable
 from eace_opt.result import Result, Status
 
 __all__ = [
@@ -35,12 +36,8 @@ def solution_to_dict(result: Result, instance: OPInstance | None = None) -> dict
         out["instance"] = instance.name
     out.update(result.to_dict())
     if instance is not None and instance.node_ids is not None and instance.roadmap is None:
-        out["route_ids"] = [_plain(instance.node_ids[i]) for i in result.route]
+        out["route_ids"] = [to_jsonable(instance.node_ids[i]) for i in result.route]
     return out
-
-
-def _plain(v: Hashable) -> Any:
-    return v.item() if hasattr(v, "item") else v
 
 
 def write_solution(

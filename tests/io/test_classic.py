@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eace_opt.errors import InvalidInstanceError
+from eace_opt.errors import InvalidInstanceError, OutputExistsError
 from eace_opt.instance import OPInstance
-from eace_opt.io import OutputExistsError, read_classic, read_instance, write_classic
+from eace_opt.io import read_classic, read_instance, write_classic
 
 
 def test_reads_file_order_start_0_end_1(io_data: Path) -> None:

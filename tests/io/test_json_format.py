@@ -9,9 +9,9 @@ import networkx as nx
 import numpy as np
 import pytest
 
+from eace_opt.errors import OutputExistsError
 from eace_opt.instance import OPInstance
 from eace_opt.io import (
-    OutputExistsError,
     instance_from_dict,
     instance_to_dict,
     read_instance,

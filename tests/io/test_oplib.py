@@ -8,10 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eace_opt.errors import InvalidInstanceError
+from eace_opt.errors import InvalidInstanceError, OutputExistsError
 from eace_opt.instance import OPInstance
 from eace_opt.io import read_instance, read_oplib, read_oplib_solution, write_oplib
-from eace_opt.io.common import OutputExistsError
 
 
 def test_euc_2d_tour_with_ids_scores_and_ignored_keys(io_data: Path) -> None:

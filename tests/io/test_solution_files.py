@@ -7,10 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from eace_opt.errors import InstanceFormatError
+from eace_opt.errors import InstanceFormatError, OutputExistsError
 from eace_opt.instance import OPInstance
 from eace_opt.io import (
-    OutputExistsError,
     read_oplib,
     read_solution,
     result_from_dict,
