@@ -12,10 +12,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from eace_opt.formulations.model import RowBuilder
 from eace_opt.instance import OPInstance
 from eace_opt.tolerance import budget_slack
 
-__all__ = ["ArcSet", "build_arcs", "decode_arc_path"]
+__all__ = [
+    "ArcSet",
+    "add_path_rows",
+    "arc_names",
+    "build_arcs",
+    "decode_arc_path",
+    "visit_objective",
+]
 
 
 @dataclass(frozen=True)
@@ -87,3 +95,47 @@ def decode_arc_path(arcs: ArcSet, x_arcs: np.ndarray) -> list[int]:
     if path[-1] != arcs.sink:
         raise ValueError("chosen arcs do not form a source-sink path")
     return [int(arcs.nodes[p]) for p in path]
+
+
+def arc_names(arcs: ArcSet, var: str) -> list[str]:
+    """Variable names ``var[i,j]`` of the arcs, in arc order, with instance node indices."""
+    return [
+        f"{var}[{arcs.nodes[i]},{arcs.nodes[j]}]"
+        for i, j in zip(arcs.tails, arcs.heads, strict=True)
+    ]
+
+
+def add_path_rows(
+    rows: RowBuilder, arcs: ArcSet, y_of: dict[int, int], budget: float
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Add the rows every arc model shares; return the out- and in-arcs of each model node.
+
+    One arc leaves the source and one enters the sink; an interior node ``k`` has one arc out
+    and one in exactly when it is visited (``y_k``, column ``y_of[k]``); the arc lengths sum
+    to at most ``budget``.
+    """
+    q = arcs.nodes.size
+    out_arcs = [np.flatnonzero(arcs.tails == p) for p in range(q)]
+    in_arcs = [np.flatnonzero(arcs.heads == p) for p in range(q)]
+    rows.add(out_arcs[arcs.source], 1.0, 1.0, 1.0)
+    rows.add(in_arcs[arcs.sink], 1.0, 1.0, 1.0)
+    for k in arcs.interior:
+        y = y_of[int(k)]
+        rows.add(np.append(out_arcs[k], y), np.append(np.ones(out_arcs[k].size), -1.0), 0.0, 0.0)
+        rows.add(np.append(in_arcs[k], y), np.append(np.ones(in_arcs[k].size), -1.0), 0.0, 0.0)
+    rows.add(np.arange(arcs.num_arcs), arcs.lengths, -np.inf, budget)
+    return out_arcs, in_arcs
+
+
+def visit_objective(
+    instance: OPInstance, arcs: ArcSet, y_of: dict[int, int], num_vars: int
+) -> tuple[np.ndarray, float]:
+    """Objective ``c`` (the reward on each visit variable) and the offset of start and end."""
+    c = np.zeros(num_vars)
+    rewards = instance.rewards[arcs.nodes]
+    for k in arcs.interior:
+        c[y_of[int(k)]] = rewards[k]
+    offset = float(instance.rewards[instance.start])
+    if not instance.is_tour:
+        offset += float(instance.rewards[instance.end])
+    return c, offset

@@ -19,7 +19,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from eace_opt.formulations.arcs import ArcSet, build_arcs
+from eace_opt.formulations.arcs import (
+    ArcSet,
+    add_path_rows,
+    arc_names,
+    build_arcs,
+    visit_objective,
+)
 from eace_opt.formulations.model import MILPModel, RowBuilder
 from eace_opt.instance import OPInstance
 
@@ -32,23 +38,15 @@ def build_flow(instance: OPInstance) -> tuple[MILPModel, ArcSet]:
     Variables: ``x_a`` (arc ``a``), then ``y_k`` (interior nodes), then ``f_a``.
     """
     arcs = build_arcs(instance)
-    q, na = arcs.nodes.size, arcs.num_arcs
+    na = arcs.num_arcs
     interior = arcs.interior
     m = int(interior.size)
     y_of = {int(k): na + i for i, k in enumerate(interior)}
     f0 = na + m
     nv = na + m + na
     rows = RowBuilder(nv)
-    out_arcs = [np.flatnonzero(arcs.tails == p) for p in range(q)]
-    in_arcs = [np.flatnonzero(arcs.heads == p) for p in range(q)]
+    out_arcs, in_arcs = add_path_rows(rows, arcs, y_of, instance.budget)
     src, snk = arcs.source, arcs.sink
-    rows.add(out_arcs[src], 1.0, 1.0, 1.0)
-    rows.add(in_arcs[snk], 1.0, 1.0, 1.0)
-    for k in interior:
-        y = y_of[int(k)]
-        rows.add(np.append(out_arcs[k], y), np.append(np.ones(out_arcs[k].size), -1.0), 0.0, 0.0)
-        rows.add(np.append(in_arcs[k], y), np.append(np.ones(in_arcs[k].size), -1.0), 0.0, 0.0)
-    rows.add(np.arange(na), arcs.lengths, -np.inf, instance.budget)
     ys = np.array([y_of[int(k)] for k in interior], dtype=int)
     rows.add(np.concatenate([f0 + out_arcs[src], ys]),
              np.concatenate([np.ones(out_arcs[src].size), -np.ones(m)]), 1.0, 1.0)  # fmt: skip
@@ -61,34 +59,11 @@ def build_flow(instance: OPInstance) -> tuple[MILPModel, ArcSet]:
         big = float(m + 1 if int(arcs.tails[a]) == src else max(m, 1))
         rows.add([f0 + a, a], [1.0, -big], -np.inf, 0.0)
         rows.add([f0 + a, a], [1.0, -1.0], 0.0, np.inf)
-    c = np.zeros(nv)
-    rewards = instance.rewards[arcs.nodes]
-    for k in interior:
-        c[y_of[int(k)]] = rewards[k]
-    offset = float(instance.rewards[instance.start])
-    if not instance.is_tour:
-        offset += float(instance.rewards[instance.end])
+    c, offset = visit_objective(instance, arcs, y_of, nv)
     lb, ub = np.zeros(nv), np.ones(nv)
     ub[f0:] = m + 1.0
     integ = np.ones(nv)
     integ[f0:] = 0.0
-    names = [
-        f"x[{arcs.nodes[i]},{arcs.nodes[j]}]" for i, j in zip(arcs.tails, arcs.heads, strict=True)
-    ]
-    names += [f"y[{arcs.nodes[k]}]" for k in interior]
-    names += [
-        f"f[{arcs.nodes[i]},{arcs.nodes[j]}]" for i, j in zip(arcs.tails, arcs.heads, strict=True)
-    ]
-    model = MILPModel(
-        c,
-        rows.matrix(),
-        np.array(rows.lb),
-        np.array(rows.ub),
-        lb,
-        ub,
-        integ,
-        names,
-        offset,
-        {"formulation": "flow", "num_arcs": na},
-    )
+    names = arc_names(arcs, "x") + [f"y[{arcs.nodes[k]}]" for k in interior] + arc_names(arcs, "f")
+    model = rows.model(c, lb, ub, integ, names, offset, {"formulation": "flow", "num_arcs": na})
     return model, arcs

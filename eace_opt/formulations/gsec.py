@@ -294,11 +294,8 @@ def build_gsec(
     if dummy >= 0:
         names[dummy] = f"dummy[{nodes[1]},{nodes[0]}]"
     names += [f"y[{v}]" for v in nodes]
-    model = MILPModel(
+    model = rows.model(
         c,
-        rows.matrix(),
-        np.array(rows.lb),
-        np.array(rows.ub),
         lb,
         ub,
         integ,

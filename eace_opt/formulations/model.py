@@ -144,3 +144,27 @@ class RowBuilder:
         cols = np.concatenate(self._cols)
         vals = np.concatenate(self._vals)
         return sp.csr_array((vals, (rows, cols)), shape=(len(self.lb), self.num_vars))
+
+    def model(
+        self,
+        c: np.ndarray,
+        lb: np.ndarray,
+        ub: np.ndarray,
+        integrality: np.ndarray,
+        var_names: list[str],
+        offset: float,
+        metadata: dict[str, Any],
+    ) -> MILPModel:
+        """The :class:`MILPModel` with these rows and the given objective and variables."""
+        return MILPModel(
+            c,
+            self.matrix(),
+            np.array(self.lb),
+            np.array(self.ub),
+            lb,
+            ub,
+            integrality,
+            var_names,
+            offset,
+            metadata,
+        )

@@ -9,7 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from eace_opt.formulations.arcs import ArcSet, build_arcs
+from eace_opt.formulations.arcs import (
+    ArcSet,
+    add_path_rows,
+    arc_names,
+    build_arcs,
+    visit_objective,
+)
 from eace_opt.formulations.model import MILPModel, RowBuilder
 from eace_opt.instance import OPInstance
 
@@ -19,52 +25,25 @@ __all__ = ["build_mtz"]
 def build_mtz(instance: OPInstance) -> tuple[MILPModel, ArcSet]:
     """The MTZ model of ``instance`` and the arc set needed to decode its solutions."""
     arcs = build_arcs(instance)
-    q, na = arcs.nodes.size, arcs.num_arcs
+    na = arcs.num_arcs
     interior = arcs.interior
     m = max(int(interior.size), 1)
     y_of = {int(k): na + i for i, k in enumerate(interior)}
     u_of = {int(k): na + interior.size + i for i, k in enumerate(interior)}
     nv = na + 2 * interior.size
     rows = RowBuilder(nv)
-    out_arcs = [np.flatnonzero(arcs.tails == p) for p in range(q)]
-    in_arcs = [np.flatnonzero(arcs.heads == p) for p in range(q)]
-    rows.add(out_arcs[arcs.source], 1.0, 1.0, 1.0)
-    rows.add(in_arcs[arcs.sink], 1.0, 1.0, 1.0)
-    for k in interior:
-        y = y_of[int(k)]
-        rows.add(np.append(out_arcs[k], y), np.append(np.ones(out_arcs[k].size), -1.0), 0.0, 0.0)
-        rows.add(np.append(in_arcs[k], y), np.append(np.ones(in_arcs[k].size), -1.0), 0.0, 0.0)
-    rows.add(np.arange(na), arcs.lengths, -np.inf, instance.budget)
+    add_path_rows(rows, arcs, y_of, instance.budget)
     for a in range(na):
         i, j = int(arcs.tails[a]), int(arcs.heads[a])
         if i in u_of and j in u_of:
             rows.add([u_of[i], u_of[j], a], [1.0, -1.0, float(m)], -np.inf, m - 1.0)
-    c = np.zeros(nv)
-    rewards = instance.rewards[arcs.nodes]
-    for k in interior:
-        c[y_of[int(k)]] = rewards[k]
-    offset = float(instance.rewards[instance.start])
-    if not instance.is_tour:
-        offset += float(instance.rewards[instance.end])
+    c, offset = visit_objective(instance, arcs, y_of, nv)
     lb = np.zeros(nv)
     ub = np.ones(nv)
     integ = np.ones(nv)
     for k in interior:
         lb[u_of[int(k)]], ub[u_of[int(k)]], integ[u_of[int(k)]] = 1.0, float(m), 0.0
-    names = [
-        f"x[{arcs.nodes[i]},{arcs.nodes[j]}]" for i, j in zip(arcs.tails, arcs.heads, strict=True)
-    ]
+    names = arc_names(arcs, "x")
     names += [f"y[{arcs.nodes[k]}]" for k in interior] + [f"u[{arcs.nodes[k]}]" for k in interior]
-    model = MILPModel(
-        c,
-        rows.matrix(),
-        np.array(rows.lb),
-        np.array(rows.ub),
-        lb,
-        ub,
-        integ,
-        names,
-        offset,
-        {"formulation": "mtz", "num_arcs": na},
-    )
+    model = rows.model(c, lb, ub, integ, names, offset, {"formulation": "mtz", "num_arcs": na})
     return model, arcs

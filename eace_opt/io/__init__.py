@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 from eace_opt.errors import InstanceFormatError, OutputExistsError
 from eace_opt.instance import OPInstance
 from eace_opt.io.classic import read_classic, write_classic
-from eace_opt.io.common import PathLike, read_lines
+from eace_opt.io.common import PathLike, is_number, read_lines
 from eace_opt.io.json_format import (
     instance_from_dict,
     instance_to_dict,
@@ -79,7 +79,7 @@ def detect_format(path: PathLike) -> str:
     if ":" in first or (head.isupper() and head.isidentifier()):
         return "oplib"
     fields = first.split()
-    if all(_is_number(t) for t in fields):
+    if all(is_number(t) for t in fields):
         return "classic"
     raise InstanceFormatError(
         f"unknown instance format (first line {first[:40]!r} is neither JSON, an OPLib "
@@ -87,14 +87,6 @@ def detect_format(path: PathLike) -> str:
         path=str(path),
         line=first_line,
     )
-
-
-def _is_number(token: str) -> bool:
-    try:
-        float(token)
-    except ValueError:
-        return False
-    return True
 
 
 def read_instance(path: PathLike) -> OPInstance | CoupledInstance:

@@ -24,6 +24,7 @@ from eace_opt.io.common import (
     format_number,
     parse_float,
     parse_int,
+    parse_score,
     read_lines,
     write_text,
 )
@@ -70,7 +71,7 @@ def read_classic(path: PathLike, *, name: str | None = None) -> OPInstance:
             )
         coords[k, 0] = parse_float(fields[0], path=path, line=line, what="x")
         coords[k, 1] = parse_float(fields[1], path=path, line=line, what="y")
-        scores[k] = _score(fields[2], path, line)
+        scores[k] = parse_score(fields[2], path=path, line=line)
     label = name or Path(path).stem
     return OPInstance(
         rewards=scores,
@@ -82,20 +83,6 @@ def read_classic(path: PathLike, *, name: str | None = None) -> OPInstance:
         coords=coords,
         metadata={"format": "classic", "distance": "euclidean"},
     )
-
-
-def _score(token: str, path: PathLike, line: int) -> float:
-    try:
-        value = float(token)
-    except ValueError:
-        raise InstanceFormatError(
-            f"score: {token!r} is not a number", path=str(path), line=line
-        ) from None
-    if not np.isfinite(value) or value < 0:
-        raise InstanceFormatError(
-            f"score: {token} must be a finite number >= 0", path=str(path), line=line
-        )
-    return value
 
 
 def write_classic(instance: OPInstance, path: PathLike, *, force: bool = False) -> Path:

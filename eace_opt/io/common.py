@@ -11,8 +11,10 @@ from eace_opt.errors import InstanceFormatError, OutputExistsError
 __all__ = [
     "PathLike",
     "format_number",
+    "is_number",
     "parse_float",
     "parse_int",
+    "parse_score",
     "read_lines",
     "write_text",
 ]
@@ -57,6 +59,31 @@ def parse_float(token: str, *, path: PathLike, line: int, what: str) -> float:
     if not math.isfinite(value):
         raise InstanceFormatError(
             f"{what}: {token!r} is not a finite number", path=str(path), line=line
+        )
+    return value
+
+
+def is_number(token: str) -> bool:
+    """Whether ``float(token)`` succeeds (used to tell a header word from a data row)."""
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def parse_score(token: str, *, path: PathLike, line: int, node: int | None = None) -> float:
+    """A node score: a finite number ``>= 0``, else an :class:`InstanceFormatError`."""
+    try:
+        value = float(token)
+    except ValueError:
+        raise InstanceFormatError(
+            f"score: {token!r} is not a number", path=str(path), line=line
+        ) from None
+    if not math.isfinite(value) or value < 0:
+        of = "" if node is None else f" of node {node}"
+        raise InstanceFormatError(
+            f"score: {token}{of} must be a finite number >= 0", path=str(path), line=line
         )
     return value
 

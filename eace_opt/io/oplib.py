@@ -22,8 +22,10 @@ from eace_opt.instance import OPInstance
 from eace_opt.io.common import (
     PathLike,
     format_number,
+    is_number,
     parse_float,
     parse_int,
+    parse_score,
     read_lines,
     write_text,
 )
@@ -73,7 +75,7 @@ def _parse(path: PathLike) -> _Parsed:
             current = []
             out.sections[token] = (i, current)
             continue
-        if current is not None and _is_number(token):
+        if current is not None and is_number(token):
             current.append((i, s.split()))
             continue
         if ":" not in s:
@@ -89,14 +91,6 @@ def _parse(path: PathLike) -> _Parsed:
         out.header[key] = (value.strip(), i)
         current = None
     return out
-
-
-def _is_number(token: str) -> bool:
-    try:
-        float(token)
-    except ValueError:
-        return False
-    return True
 
 
 def _require(p: _Parsed, key: str, path: PathLike) -> tuple[str, int]:
@@ -135,13 +129,7 @@ def _node_rows(
                 line=line,
             )
         node = parse_int(fields[0], path=path, line=line, what="node id")
-        if node in seen:
-            raise InstanceFormatError(
-                f"duplicate node id {node} in {name} (first on line {seen[node]})",
-                path=str(path),
-                line=line,
-            )
-        seen[node] = line
+        _note_id(node, seen, name, path, line)
         ids.append(node)
         for c in range(width):
             values[k, c] = parse_float(fields[c + 1], path=path, line=line, what=what[c])
@@ -257,6 +245,17 @@ def _explicit(p: _Parsed, path: PathLike, n: int) -> tuple[str, np.ndarray]:
     return fmt, matrix_from_weights(np.asarray(values), n, fmt)
 
 
+def _note_id(node: int, seen: dict[int, int], section: str, path: PathLike, line: int) -> None:
+    """Record that ``node`` is given on ``line`` of ``section``; a second time is an error."""
+    if node in seen:
+        raise InstanceFormatError(
+            f"duplicate node id {node} in {section} (first on line {seen[node]})",
+            path=str(path),
+            line=line,
+        )
+    seen[node] = line
+
+
 def _scores(p: _Parsed, path: PathLike, n: int, index: dict[int, int]) -> np.ndarray:
     start_line, rows = _section(p, "NODE_SCORE_SECTION", path)
     rewards = np.full(n, np.nan)
@@ -273,26 +272,8 @@ def _scores(p: _Parsed, path: PathLike, n: int, index: dict[int, int]) -> np.nda
             raise InstanceFormatError(
                 f"NODE_SCORE_SECTION: unknown node id {node}", path=str(path), line=line
             )
-        if node in first:
-            raise InstanceFormatError(
-                f"duplicate node id {node} in NODE_SCORE_SECTION (first on line {first[node]})",
-                path=str(path),
-                line=line,
-            )
-        first[node] = line
-        try:
-            score = float(fields[1])
-        except ValueError:
-            raise InstanceFormatError(
-                f"score: {fields[1]!r} is not a number", path=str(path), line=line
-            ) from None
-        if not np.isfinite(score) or score < 0:
-            raise InstanceFormatError(
-                f"score: {fields[1]} of node {node} must be a finite number >= 0",
-                path=str(path),
-                line=line,
-            )
-        rewards[index[node]] = score
+        _note_id(node, first, "NODE_SCORE_SECTION", path, line)
+        rewards[index[node]] = parse_score(fields[1], path=path, line=line, node=node)
     missing = [node for node, k in index.items() if np.isnan(rewards[k])]
     if missing:
         raise InstanceFormatError(

@@ -30,7 +30,7 @@ from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.cutloop import safe_bound, solve_gsec, start_route
 from eace_opt.solvers.milp.base import get_backend
-from eace_opt.solvers.registry import register
+from eace_opt.solvers.registry import SolverFunction, register
 
 __all__ = ["default_gsec_backend", "solve_flow", "solve_gsec_milp", "solve_mtz"]
 
@@ -93,48 +93,55 @@ def _solve_arc_model(
     )
 
 
-@register(
+def _arc_solver(
+    build: Callable[[OPInstance], tuple[MILPModel, ArcSet]],
+    label: str,
+    default_backend: str,
+    doc: str,
+) -> SolverFunction:
+    """The registered solver function of the arc formulation ``build`` (MTZ or flow)."""
+
+    def solve(
+        instance: OPInstance,
+        *,
+        time_limit: float | None = None,
+        seed: int | None = None,
+        backend: str = default_backend,
+        mip_rel_gap: float = 1e-6,
+        **options: Any,
+    ) -> Result:
+        return _solve_arc_model(
+            instance, build, f"milp-{label}/{backend}",
+            time_limit=time_limit, backend=backend, mip_rel_gap=mip_rel_gap, options=options,
+        )  # fmt: skip
+
+    solve.__name__ = solve.__qualname__ = f"solve_{label}"
+    solve.__doc__ = doc
+    return solve
+
+
+_ARC_OPTIONS = ("backend", "mip_rel_gap", "warm_start", "cvxpy_solver")
+
+solve_mtz = register(
     "milp-mtz",
     exact=True,
     description="MTZ model (Vansteenwegen et al. 2011) on a MILP backend; small instances only",
-    options=("backend", "mip_rel_gap", "warm_start", "cvxpy_solver"),
-)
-def solve_mtz(
-    instance: OPInstance,
-    *,
-    time_limit: float | None = None,
-    seed: int | None = None,
-    backend: str = "scipy",
-    mip_rel_gap: float = 1e-6,
-    **options: Any,
-) -> Result:
-    """Solve ``instance`` exactly with the MTZ formulation."""
-    return _solve_arc_model(
-        instance, build_mtz, f"milp-mtz/{backend}",
-        time_limit=time_limit, backend=backend, mip_rel_gap=mip_rel_gap, options=options,
-    )  # fmt: skip
+    options=_ARC_OPTIONS,
+)(_arc_solver(build_mtz, "mtz", "scipy", "Solve ``instance`` exactly with the MTZ formulation."))
 
-
-@register(
+solve_flow = register(
     "milp-flow",
     exact=True,
     description="single-commodity flow model on a MILP backend",
-    options=("backend", "mip_rel_gap", "warm_start", "cvxpy_solver"),
+    options=_ARC_OPTIONS,
+)(
+    _arc_solver(
+        build_flow,
+        "flow",
+        "highs",
+        "Solve ``instance`` exactly with the single-commodity flow formulation.",
+    )
 )
-def solve_flow(
-    instance: OPInstance,
-    *,
-    time_limit: float | None = None,
-    seed: int | None = None,
-    backend: str = "highs",
-    mip_rel_gap: float = 1e-6,
-    **options: Any,
-) -> Result:
-    """Solve ``instance`` exactly with the single-commodity flow formulation."""
-    return _solve_arc_model(
-        instance, build_flow, f"milp-flow/{backend}",
-        time_limit=time_limit, backend=backend, mip_rel_gap=mip_rel_gap, options=options,
-    )  # fmt: skip
 
 
 @register(
