@@ -12,9 +12,11 @@ setup: $(STAMP)
 $(STAMP): pyproject.toml
 	@if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1 && \
 	   ! { ldconfig -p | grep -q 'libEGL.so.1' && ldconfig -p | grep -q 'libGL.so.1' && \
-	       ldconfig -p | grep -q 'libusb-1.0.so.0'; }; then \
-		echo "installing the Debian libraries open3d needs (libegl1 libgl1 libusb-1.0-0)"; \
-		apt-get update -q && apt-get install -y -q --no-install-recommends libegl1 libgl1 libusb-1.0-0; \
+	       ldconfig -p | grep -q 'libusb-1.0.so.0' && test -x /usr/bin/chromium; }; then \
+		echo "installing the Debian libraries open3d needs (libegl1 libgl1 libusb-1.0-0)" \
+		     "and chromium for the viewer's browser test"; \
+		apt-get update -q && apt-get install -y -q --no-install-recommends \
+			libegl1 libgl1 libusb-1.0-0 chromium; \
 	fi
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip

@@ -20,7 +20,7 @@ from eace_opt.errors import EaceError
 
 __all__ = ["COMMANDS", "CLIError", "build_parser", "main"]
 
-COMMANDS = ("solve", "validate", "solvers", "compare", "explore", "experiment")
+COMMANDS = ("solve", "validate", "solvers", "compare", "explore", "experiment", "view")
 """Subcommand modules, in the order ``eace --help`` lists them."""
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
