@@ -23,7 +23,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from eace_opt.errors import InvalidInstanceError
+from eace_opt.errors import InfeasibleInstanceError, InvalidInstanceError
 from eace_opt.tolerance import fits_budget
 
 __all__ = ["OPInstance", "Roadmap", "euclidean_matrix"]
@@ -178,16 +178,10 @@ class OPInstance:
             )
         if not np.all(np.isfinite(pts)):
             raise InvalidInstanceError("coordinates must be finite", field="coords")
-        return cls(
-            rewards=np.asarray(rewards, dtype=float),
-            dist=euclidean_matrix(pts),
-            start=start,
-            end=start if end is None else end,
-            budget=budget,
-            name=name,
-            coords=pts,
-            **kwargs,
-        )
+        return cls.from_matrix(
+            euclidean_matrix(pts), rewards, start=start, end=end, budget=budget, name=name,
+            coords=pts, **kwargs,
+        )  # fmt: skip
 
     @classmethod
     def from_matrix(
@@ -231,8 +225,9 @@ class OPInstance:
         are ``start``, ``end`` and every node with a positive reward reachable from ``start``
         (nodes not reachable cannot be visited by any route). Edge lengths come from the
         ``weight`` attribute. Raises :class:`InvalidInstanceError` when ``start`` or ``end``
-        is not in the graph; a disconnected ``end`` gives an instance whose ``d(start, end)``
-        is infinite, reported as ``infeasible`` by every solver (see ``metadata``).
+        is not in the graph or a length or reward is invalid, and
+        :class:`InfeasibleInstanceError` when ``end`` cannot be reached from ``start``: no
+        route exists, and an instance with an infinite ``d(start, end)`` cannot be built.
         """
         end = start if end is None else end
         for label, node in (("start", start), ("end", end)):
@@ -257,8 +252,8 @@ class OPInstance:
                 )
         lengths, paths = nx.single_source_dijkstra(graph, start, weight=weight)
         if end not in lengths:
-            raise InvalidInstanceError(
-                f"start {start!r} and end {end!r} are not connected in the roadmap", field="end"
+            raise InfeasibleInstanceError(
+                f"end: start {start!r} and end {end!r} are not connected in the roadmap"
             )
         closure: list[Hashable] = [start]
         if end != start:

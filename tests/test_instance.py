@@ -9,7 +9,7 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from eace_opt.errors import InvalidInstanceError
+from eace_opt.errors import InfeasibleInstanceError, InvalidInstanceError
 from eace_opt.instance import OPInstance, euclidean_matrix
 
 
@@ -133,9 +133,15 @@ def test_roadmap_rewards_from_a_mapping(roadmap_graph: nx.Graph) -> None:
     assert inst.is_tour and set(inst.node_ids) == {"a", "e"}
 
 
+def test_roadmap_with_unreachable_end_is_infeasible(roadmap_graph: nx.Graph) -> None:
+    g = roadmap_graph.copy()
+    g.add_node("island", reward=1)
+    with pytest.raises(InfeasibleInstanceError, match="not connected"):
+        OPInstance.from_roadmap(g, start="a", end="island", budget=5)
+
+
 @pytest.mark.parametrize(
-    ("change", "field"),
-    [("start", "start"), ("end", "end"), ("disconnected", "end"), ("weight", "weight")],
+    ("change", "field"), [("start", "start"), ("end", "end"), ("weight", "weight")]
 )
 def test_roadmap_errors(roadmap_graph: nx.Graph, change: str, field: str) -> None:
     g = roadmap_graph.copy()
@@ -144,9 +150,6 @@ def test_roadmap_errors(roadmap_graph: nx.Graph, change: str, field: str) -> Non
         start = "nowhere"
     elif change == "end":
         end = "nowhere"
-    elif change == "disconnected":
-        g.add_node("island", reward=1)
-        end = "island"
     else:
         g.edges["a", "b"]["weight"] = -1.0
     with pytest.raises(InvalidInstanceError) as err:

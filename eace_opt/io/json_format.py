@@ -23,7 +23,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from eace_opt.errors import InstanceFormatError, InvalidInstanceError
+from eace_opt.errors import InfeasibleInstanceError, InstanceFormatError, InvalidInstanceError
 from eace_opt.instance import OPInstance, euclidean_matrix
 from eace_opt.io.common import PathLike, write_text
 from eace_opt.io.tsplib import COORD_TYPES, coord_distances
@@ -136,6 +136,8 @@ def instance_from_dict(data: Any, path: PathLike | None = None) -> OPInstance:
         return _table_from_dict(f, kind, name, budget, dict(metadata))
     except InvalidInstanceError as exc:
         raise f.error(exc.field or "instance", str(exc).removeprefix(f"{exc.field}: ")) from exc
+    except InfeasibleInstanceError as exc:
+        raise f.error("end", str(exc).removeprefix("end: ")) from exc
 
 
 def _index(f: _Fields, field: str, n: int, default: Any = ...) -> int:
