@@ -12,23 +12,26 @@
 from __future__ import annotations
 
 from collections.abc import Hashable
-from typing import TYPE_CHECKING
 
 import networkx as nx
 
-from eace_opt.exploration.gains import refresh_ground_gains
+from eace_opt.coupled.fallback import Reach, fallback_target
+from eace_opt.exploration.context import PlanningContext
+from eace_opt.exploration.plan import TourPlan
 from eace_opt.exploration.planners import coupled_instance, reposition_plan, resolve_solver
-from eace_opt.exploration.records import TourPlan
-
-if TYPE_CHECKING:
-    from eace_opt.exploration.mission import Mission
+from eace_opt.instance import OPInstance
+from eace_opt.pair import Pair
+from eace_opt.solvers.registry import solve
+from eace_opt.validation import validate
 
 __all__ = ["closed_uav_tour", "plan_terra", "plan_uav_only"]
 
 _TOL = 1e-9
 
 
-def closed_uav_tour(m: Mission, depot: Hashable) -> tuple[tuple[Hashable, ...], float, dict]:
+def closed_uav_tour(
+    m: PlanningContext, depot: Hashable
+) -> tuple[tuple[Hashable, ...], float, dict]:
     """Best closed UAV tour from ``depot`` within τ̄·v_uav by the configured OP solver.
 
     Only air nodes within half the budget (path length) can lie on a closed tour, so the OP
@@ -36,10 +39,6 @@ def closed_uav_tour(m: Mission, depot: Hashable) -> tuple[tuple[Hashable, ...], 
     expanded roadmap walk (``(depot,)``: take off and scan only; ``()``: stay), its reward
     and solver info.
     """
-    from eace_opt.instance import OPInstance
-    from eace_opt.solvers.registry import solve
-    from eace_opt.validation import validate
-
     g = m.prm.uav_graph
     budget = m.cfg.uav.budget_m
     dist = nx.single_source_dijkstra_path_length(
@@ -75,28 +74,27 @@ def closed_uav_tour(m: Mission, depot: Hashable) -> tuple[tuple[Hashable, ...], 
     return walk, float(res.objective), info
 
 
-def plan_uav_only(m: Mission) -> TourPlan:
+def plan_uav_only(m: PlanningContext) -> TourPlan:
     """UAV-only: one closed OP tour from the static charger at the origin."""
-    if m.depot is None or m.depot[1] is None:
+    if m.depot is None or m.depot.air is None:
         return TourPlan("idle", info={"reason": "no air node at the charger"})
     ground, air = m.depot
     walk, reward, info = closed_uav_tour(m, air)
     return TourPlan(
         "uav-only",
         uav_walk=walk,
-        uav_depot=(air, ground if ground in m.prm.ugv_graph else None),
+        uav_depot=Pair(ground if ground in m.prm.ugv_graph else None, air),
         planned_uav_gain=reward,
         info=info,
     )
 
 
-def plan_terra(m: Mission) -> TourPlan:
+def plan_terra(m: PlanningContext) -> TourPlan:
     """TERRA: drive to the best release point (eq. (1), λ = 0, no budget), then a closed tour."""
-    from eace_opt.solvers.coupled.fallback import Reach, fallback_target
-
     if m.ugv_node is None or m.uav_node is None:
         return reposition_plan(m)
-    inst = coupled_instance(m, (m.ugv_node, m.uav_node), len(m.tours))
+    release = Pair(m.ugv_node, m.uav_node)
+    inst = coupled_instance(m, release)
     reach = Reach.compute(inst)
     best: tuple[float, Hashable] | None = None
     for a in inst.candidates:
@@ -106,15 +104,15 @@ def plan_terra(m: Mission) -> TourPlan:
             if best is None or u > best[0]:
                 best = (u, a)
     if best is None:
-        refresh_ground_gains(m)  # the fallback looks at ground gains too
-        inst = coupled_instance(m, (m.ugv_node, m.uav_node), len(m.tours))
+        m.refresh_ground_gains()  # the fallback looks at ground gains too
+        inst = coupled_instance(m, release)
         reach = Reach.compute(inst)
         target, reason, node = fallback_target(inst, reach)
         walk = reach.ugv_walk_to(inst, target)
         return TourPlan(
             "fallback",
             ugv_walk=walk,
-            release=inst.release,
+            release=Pair(*inst.release),
             info={"reason": f"no reachable release candidate; fallback to {reason} {node!r}"},
         )
     air = best[1]
@@ -127,9 +125,9 @@ def plan_terra(m: Mission) -> TourPlan:
         uav_walk=walk,
         ugv_walk=drive,
         sequential=True,
-        release=(ground, air),
-        collect=(ground, air),
-        uav_depot=(air, ground),
+        release=Pair(ground, air),
+        collect=Pair(ground, air),
+        uav_depot=Pair(ground, air),
         planned_uav_gain=reward,
         info=info,
     )

@@ -17,7 +17,14 @@ from dataclasses import dataclass
 import networkx as nx
 import numpy as np
 
-__all__ = ["SensingEvent", "merge_events", "walk_events", "walk_length"]
+__all__ = [
+    "SensingEvent",
+    "TourMotion",
+    "merge_events",
+    "tour_motion",
+    "walk_events",
+    "walk_length",
+]
 
 LENGTH = "length"
 
@@ -109,3 +116,65 @@ def merge_events(*streams: Sequence[SensingEvent]) -> list[SensingEvent]:
     merged = [e for s in streams for e in s]
     order = sorted(range(len(merged)), key=lambda i: merged[i].t_s)
     return [merged[i] for i in order]
+
+
+@dataclass(frozen=True)
+class TourMotion:
+    """Both walks of a planned tour turned into lengths, travel times and sensing events.
+
+    ``sequential`` tours (TERRA) start the UAV when the UGV arrives; otherwise both robots
+    start together. ``duration_s`` is the active time the tour adds to the mission.
+    """
+
+    uav_walk: tuple[Hashable, ...]
+    ugv_walk: tuple[Hashable, ...]
+    uav_length_m: float
+    ugv_length_m: float
+    uav_time_s: float
+    ugv_time_s: float
+    uav_events: list[SensingEvent]
+    ugv_events: list[SensingEvent]
+    duration_s: float
+
+    @property
+    def moved(self) -> bool:
+        """True when either robot travelled."""
+        return self.uav_length_m > 0 or self.ugv_length_m > 0
+
+    def events(self) -> list[SensingEvent]:
+        """Every sensing event of the tour, in time order (UGV first on equal times)."""
+        return merge_events(self.ugv_events, self.uav_events)
+
+
+def tour_motion(
+    uav_graph: nx.Graph,
+    ugv_graph: nx.Graph,
+    uav_walk: Sequence[Hashable],
+    ugv_walk: Sequence[Hashable],
+    *,
+    uav_speed_mps: float,
+    ugv_speed_mps: float,
+    spacing_m: float,
+    sequential: bool,
+) -> TourMotion:
+    """Lengths, times and sensing events of one tour (see :class:`TourMotion`)."""
+    uav_walk, ugv_walk = tuple(uav_walk), tuple(ugv_walk)
+    uav_len = walk_length(uav_graph, uav_walk) if len(uav_walk) > 1 else 0.0
+    ugv_len = walk_length(ugv_graph, ugv_walk) if len(ugv_walk) > 1 else 0.0
+    t_ugv = ugv_len / ugv_speed_mps
+    t_uav = uav_len / uav_speed_mps
+    ugv_events = walk_events(
+        ugv_graph, ugv_walk, robot="ugv", speed_mps=ugv_speed_mps, spacing_m=spacing_m
+    )
+    uav_events = walk_events(
+        uav_graph,
+        uav_walk,
+        robot="uav",
+        speed_mps=uav_speed_mps,
+        spacing_m=spacing_m,
+        t0_s=t_ugv if sequential else 0.0,
+    )
+    duration = max(t_ugv + t_uav, 0.0) if sequential else max(t_ugv, t_uav)
+    return TourMotion(
+        uav_walk, ugv_walk, uav_len, ugv_len, t_uav, t_ugv, uav_events, ugv_events, duration
+    )

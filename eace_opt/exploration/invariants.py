@@ -16,13 +16,19 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
+from eace_opt.coupled.validation import validate_coupled
 from eace_opt.exploration.execution import walk_length
+from eace_opt.exploration.plan import TourPlan
+from eace_opt.roadmap.geometry import RobotGeometry
+from eace_opt.roadmap.prm import DualLayerPRM
+from eace_opt.robots import UAVParams, UGVParams
 
 __all__ = [
     "Check",
     "check_closed_tour",
     "check_edges_collision_free",
     "check_time_budget",
+    "tour_checks",
 ]
 
 TIME_TOL = 1e-7
@@ -102,3 +108,61 @@ def check_closed_tour(
             name, False, f"air node {depot_air!r} does not project to ground {depot_ground!r}"
         )
     return Check(name, True, f"closed at air {depot_air!r} above ground {depot_ground!r}")
+
+
+def tour_checks(
+    plan: TourPlan,
+    uav_walk: Sequence[Hashable],
+    ugv_walk: Sequence[Hashable],
+    *,
+    world: Any,
+    prm: DualLayerPRM,
+    geometry: RobotGeometry,
+    uav: UAVParams,
+    ugv: UGVParams,
+    has_ugv: bool,
+) -> list[Check]:
+    """Every invariant of one executed tour.
+
+    Flight time and edge collisions for both robots; for our method the UGV reaching the
+    collect point in time, the coupled validator and "executed as planned"; for the
+    baselines the closed-tour structure; and the UAV taking off above the UGV.
+    """
+    ug, vg = prm.uav_graph, prm.ugv_graph
+    checks = [
+        check_time_budget("uav_flight_time", ug, uav_walk, uav.speed_mps, uav.max_flight_time_s),
+        check_edges_collision_free("uav_edges_free", world, ug, uav_walk, geometry.uav_half),
+    ]
+    if ugv_walk:
+        checks.append(
+            check_edges_collision_free(
+                "ugv_edges_free",
+                world,
+                vg,
+                ugv_walk,
+                geometry.ugv_half,
+                z_offset_m=geometry.ugv_body_z - geometry.ground_z,
+            )
+        )
+    if plan.kind == "coupled":
+        checks.append(
+            check_time_budget(
+                "ugv_rendezvous_time", vg, ugv_walk, ugv.speed_mps, uav.max_flight_time_s
+            )
+        )
+    if plan.instance is not None and plan.result is not None:
+        rep = validate_coupled(plan.instance, plan.result)
+        checks.append(Check("rendezvous", rep.ok, "valid" if rep.ok else "; ".join(rep.violations)))
+        same = tuple(plan.result.uav_walk) == tuple(uav_walk) and tuple(
+            plan.result.ugv_walk
+        ) == tuple(ugv_walk)
+        checks.append(Check("executed_as_planned", same, "" if same else "walks differ"))
+    if plan.uav_depot is not None and uav_walk:
+        ground, air = plan.uav_depot
+        proj = prm.projection if ground is not None else {air: None}
+        checks.append(check_closed_tour("rendezvous", uav_walk, air, ground, proj))
+    if uav_walk and has_ugv and ugv_walk:
+        below = ugv_walk[-1] if plan.sequential else ugv_walk[0]
+        ok = prm.projection.get(uav_walk[0]) == below
+        checks.append(Check("takeoff_from_ugv", ok, "" if ok else "UAV not above the UGV"))
+    return checks

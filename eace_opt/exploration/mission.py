@@ -25,74 +25,41 @@ from collections.abc import Callable, Hashable
 from pathlib import Path
 from typing import Any
 
+import networkx as nx
 import numpy as np
 
 from eace_opt.exploration.baselines import plan_terra, plan_uav_only
 from eace_opt.exploration.config import MissionConfig
-from eace_opt.exploration.execution import merge_events, walk_events, walk_length
-from eace_opt.exploration.gains import GainState, refresh_gains
-from eace_opt.exploration.invariants import (
-    Check,
-    check_closed_tour,
-    check_edges_collision_free,
-    check_time_budget,
-)
+from eace_opt.exploration.context import PlanningContext
+from eace_opt.exploration.counters import ExploredCounter, map_grid
+from eace_opt.exploration.execution import SensingEvent, TourMotion, tour_motion
+from eace_opt.exploration.gains import GainState, refresh_gains, refresh_ground_gains
+from eace_opt.exploration.invariants import Check, tour_checks
 from eace_opt.exploration.metrics import Clocks, TracePoint
+from eace_opt.exploration.plan import TourPlan
 from eace_opt.exploration.planners import plan_ours, resolve_solver
-from eace_opt.exploration.records import MissionResult, TourPlan, TourRecord
+from eace_opt.exploration.records import MissionResult, TourRecord
+from eace_opt.instance import OPInstance
+from eace_opt.io.coupled_json import write_coupled_json
+from eace_opt.mapping.frontiers import heuristic_frontiers
+from eace_opt.mapping.gain import GainModel
+from eace_opt.mapping.sensors import Sensors
+from eace_opt.pair import Pair
+from eace_opt.roadmap.geometry import RobotGeometry
+from eace_opt.roadmap.prm import DualLayerPRM
+from eace_opt.solvers.registry import solve
 
-__all__ = ["PLANNERS", "ExploredCounter", "Mission", "run_mission"]
+__all__ = ["PLANNERS", "ExploredCounter", "Mission", "map_grid", "run_mission"]
 
 ProgressFn = Callable[["Mission", TourRecord | None], None]
+Planner = Callable[[PlanningContext], TourPlan]
 
-PLANNERS: dict[str, Callable[[Mission], TourPlan]] = {
+PLANNERS: dict[str, Planner] = {
     "ours": plan_ours,
     "terra": plan_terra,
     "uav-only": plan_uav_only,
 }
 """Method name -> per-tour planner."""
-
-
-def map_grid(occ: Any) -> np.ndarray:
-    """The map's state array, read-only (keeps the map's query caches valid)."""
-    view = getattr(occ, "grid_view", None)
-    return np.asarray(view if view is not None else occ.grid)
-
-
-class ExploredCounter:
-    """Incremental count of mapped voxels inside the world's explorable set.
-
-    A voxel never returns to unknown, so the count only grows: each sensor integration
-    reports the voxels whose state changed and only those are looked at.
-    """
-
-    def __init__(self, explorable: np.ndarray, grid: np.ndarray) -> None:
-        self._mask = np.asarray(explorable, dtype=bool).ravel()
-        self.total = int(self._mask.sum())
-        if self.total == 0:
-            raise ValueError("the world's explorable set is empty")
-        flat = np.asarray(grid).ravel()
-        self._known = self._mask & (flat != 0)
-        self.count = int(self._known.sum())
-
-    def update(self, grid: np.ndarray, changed: np.ndarray) -> int:
-        """Account for ``changed`` flat indices; returns the number of newly mapped voxels."""
-        idx = np.asarray(changed, dtype=np.int64).ravel()
-        if idx.size == 0:
-            return 0
-        flat = np.asarray(grid).ravel()
-        idx = idx[self._mask[idx] & ~self._known[idx] & (flat[idx] != 0)]
-        if idx.size == 0:
-            return 0
-        idx = np.unique(idx)
-        self._known[idx] = True
-        self.count += int(idx.size)
-        return int(idx.size)
-
-    @property
-    def fraction(self) -> float:
-        """Explored fraction of the explorable set."""
-        return self.count / self.total
 
 
 class Mission:
@@ -106,11 +73,6 @@ class Mission:
         instance_dir: str | Path | None = None,
         progress: ProgressFn | None = None,
     ) -> None:
-        from eace_opt.mapping.gain import GainModel
-        from eace_opt.mapping.sensors import Sensors
-        from eace_opt.roadmap.geometry import RobotGeometry
-        from eace_opt.roadmap.prm import DualLayerPRM
-
         self.world = world
         self.cfg = config
         self.rng = np.random.default_rng(config.seed)
@@ -140,8 +102,8 @@ class Mission:
         self.uav_node: Hashable | None = None
         self.ugv_pos = self.start_ground.copy()
         self.uav_pos = self.start_air.copy()
-        # UAV-only keeps its static charger here (ground node, air node).
-        self.depot: tuple[Hashable, Hashable] | None = None
+        # UAV-only keeps its static charger here.
+        self.depot: Pair | None = None
         self.stop_reason = ""
         self._warm_up_solver()
         # The gain model compiles each sensor into a visibility tree once; do it now.
@@ -152,11 +114,6 @@ class Mission:
     def _warm_up_solver(self) -> None:
         """Solve two tiny roadmap OPs (closed and open) before the clocks start, so one-time
         costs (JIT compilation, caches) stay out of the measured computation time."""
-        import networkx as nx
-
-        from eace_opt.instance import OPInstance
-        from eace_opt.solvers.registry import solve
-
         g = nx.path_graph(4)
         nx.set_node_attributes(g, 1.0, "reward")
         nx.set_edge_attributes(g, 1.0, "length")
@@ -176,6 +133,16 @@ class Mission:
     def explored(self) -> float:
         """Explored fraction of the world's explorable set."""
         return self.counter.fraction
+
+    @property
+    def world_name(self) -> str:
+        """Name of the world (``"world"`` when it has none)."""
+        return str(getattr(self.world, "name", "world"))
+
+    @property
+    def tour_index(self) -> int:
+        """Index of the next tour (the number of tours run so far)."""
+        return len(self.tours)
 
     def next_seed(self) -> int:
         """A fresh solver seed drawn from the mission's generator."""
@@ -209,7 +176,11 @@ class Mission:
         """
         changed = np.concatenate(self._changed) if self._changed else np.zeros(0, np.int64)
         self._changed.clear()
-        refresh_gains(self, changed, ugv=ugv, track_ugv=self.has_ugv)
+        refresh_gains(self.gains, self.prm, self.map, changed, ugv=ugv, track_ugv=self.has_ugv)
+
+    def refresh_ground_gains(self) -> None:
+        """Bring the ground layer's gains up to date (TERRA's fallback reads them)."""
+        refresh_ground_gains(self.gains, self.prm, self.map)
 
     def candidates(self) -> tuple[Hashable, ...]:
         """GetCandidates: the top-k air nodes by gain with positive gain and a projection."""
@@ -229,6 +200,18 @@ class Mission:
             self._sense("ugv", self.start_ground)
         self._point()
 
+    def _stop_reason(self, idle: int) -> str:
+        """Why the mission stops now ("" while it goes on)."""
+        if self.explored >= self.cfg.mission.target_explored - 1e-12:
+            return "target"
+        if self.clocks.mission_s >= self.cfg.mission.max_mission_time_s:
+            return "time limit"
+        if len(self.tours) >= self.cfg.max_tours:
+            return "max tours"
+        if idle >= self.cfg.max_idle_tours:
+            return "stalled"
+        return ""
+
     def run(self) -> MissionResult:
         """Run the mission to its stop criterion and return the result."""
         wall0 = time.perf_counter()
@@ -239,27 +222,14 @@ class Mission:
         if self.progress:
             self.progress(self, None)
         idle = 0
-        target = self.cfg.mission.target_explored
-        limit = self.cfg.mission.max_mission_time_s
-        while True:
-            if self.explored >= target - 1e-12:
-                self.stop_reason = "target"
-                break
-            if self.clocks.mission_s >= limit:
-                self.stop_reason = "time limit"
-                break
-            if len(self.tours) >= self.cfg.max_tours:
-                self.stop_reason = "max tours"
-                break
-            if idle >= self.cfg.max_idle_tours:
-                self.stop_reason = "stalled"
-                break
+        while not (reason := self._stop_reason(idle)):
             record = self.tour(planner)
             idle = idle + 1 if record.kind == "idle" else 0
             if self.progress:
                 self.progress(self, record)
+        self.stop_reason = reason
         return MissionResult(
-            world=str(getattr(self.world, "name", "world")),
+            world=self.world_name,
             config=self.cfg.to_dict(),
             tours=self.tours,
             trace=self.trace,
@@ -270,10 +240,8 @@ class Mission:
             initial_explored=initial,
         )
 
-    def tour(self, planner: Callable[[Mission], TourPlan]) -> TourRecord:
+    def tour(self, planner: Planner) -> TourRecord:
         """One iteration of Algorithm 3: construct, plan, execute, check, recharge."""
-        from eace_opt.mapping.frontiers import heuristic_frontiers
-
         index = len(self.tours)
         t0 = time.perf_counter()
         frontiers = heuristic_frontiers(self.map)
@@ -300,22 +268,26 @@ class Mission:
         self._point()
         return self.execute(index, plan, comp, breakdown)
 
+    def _place_charger(self) -> None:
+        """UAV-only: keep the static charger (and the UAV on it) on the current roadmap."""
+        if self.depot is None:
+            g = self.prm.nearest_ground(self.start_ground)
+            a = self.prm.air_above(g, self.map) if g is not None else None
+            if a is None:
+                a = self.prm.nearest_air(self.start_air)
+            self.depot = Pair(g, a)
+        g, a = self.depot
+        if a is not None and a not in self.prm.uav_graph:
+            a = self.prm.nearest_air(self.start_air)
+            self.depot = Pair(g, a)
+        self.uav_node = a
+        if a is not None:
+            self.uav_pos = np.asarray(self.prm.uav_graph.nodes[a]["pos"], float)
+
     def after_prm_update(self) -> None:
         """Make sure the release pair exists on the (possibly new) roadmap."""
         if not self.has_ugv:
-            if self.depot is None:
-                g = self.prm.nearest_ground(self.start_ground)
-                a = self.prm.air_above(g, self.map) if g is not None else None
-                if a is None:
-                    a = self.prm.nearest_air(self.start_air)
-                self.depot = (g, a)
-            g, a = self.depot
-            if a is not None and a not in self.prm.uav_graph:
-                a = self.prm.nearest_air(self.start_air)
-                self.depot = (g, a)
-            self.uav_node = a
-            if a is not None:
-                self.uav_pos = np.asarray(self.prm.uav_graph.nodes[a]["pos"], float)
+            self._place_charger()
             return
         # The update may prune nodes the map now shows blocked: re-anchor the team.
         if self.ugv_node is None or self.ugv_node not in self.prm.ugv_graph:
@@ -338,77 +310,105 @@ class Mission:
     ) -> TourRecord:
         """Run a plan: sense along both walks in time order, check invariants, recharge."""
         cfg = self.cfg
-        ug, vg = self.prm.uav_graph, self.prm.ugv_graph
         before = self.explored
         count0 = self.counter.count
-        uav_walk = tuple(plan.uav_walk)
-        ugv_walk = tuple(plan.ugv_walk)
-        uav_len = walk_length(ug, uav_walk) if len(uav_walk) > 1 else 0.0
-        ugv_len = walk_length(vg, ugv_walk) if len(ugv_walk) > 1 else 0.0
-        t_ugv = ugv_len / cfg.ugv.speed_mps
-        t_uav = uav_len / cfg.uav.speed_mps
-        ugv_events = walk_events(
-            vg, ugv_walk, robot="ugv", speed_mps=cfg.ugv.speed_mps, spacing_m=cfg.sense_spacing_m
-        )
-        uav_t0 = t_ugv if plan.sequential else 0.0
-        uav_events = walk_events(
-            ug,
-            uav_walk,
-            robot="uav",
-            speed_mps=cfg.uav.speed_mps,
+        motion = tour_motion(
+            self.prm.uav_graph,
+            self.prm.ugv_graph,
+            plan.uav_walk,
+            plan.ugv_walk,
+            uav_speed_mps=cfg.uav.speed_mps,
+            ugv_speed_mps=cfg.ugv.speed_mps,
             spacing_m=cfg.sense_spacing_m,
-            t0_s=uav_t0,
+            sequential=plan.sequential,
         )
         by_robot = {"uav": 0, "ugv": 0}
-        for e in merge_events(ugv_events, uav_events):
+        for e in motion.events():
             by_robot[e.robot] += self._sense(e.robot, e.position, e.yaw)
             self._point(extra_active_s=e.t_s)
-        duration = max(t_ugv + t_uav, 0.0) if plan.sequential else max(t_ugv, t_uav)
-        checks = self.check_tour(plan, uav_walk, ugv_walk)
-        self.clocks.active_s += duration
-        charge = cfg.mission.charge_time_s if uav_len > 0 else 0.0
+        checks = tour_checks(
+            plan,
+            motion.uav_walk,
+            motion.ugv_walk,
+            world=self.world,
+            prm=self.prm,
+            geometry=self.geometry,
+            uav=cfg.uav,
+            ugv=cfg.ugv,
+            has_ugv=self.has_ugv,
+        )
+        self.clocks.active_s += motion.duration_s
+        charge = cfg.mission.charge_time_s if motion.uav_length_m > 0 else 0.0
         self.clocks.charge_s += charge
         self._point()
-        self._advance(plan, uav_walk, ugv_walk)
-        instance_file = self._save_instance(plan, index)
-        moved = uav_len > 0 or ugv_len > 0
-        kind = plan.kind if moved or self.counter.count > count0 else "idle"
-        record = TourRecord(
+        self._advance(plan, motion.uav_walk, motion.ugv_walk)
+        new_voxels = self.counter.count - count0
+        record = self._record(
+            index,
+            plan,
+            motion,
+            checks=checks,
+            charge_s=charge,
+            comp_s=comp_s,
+            breakdown=breakdown,
+            explored_before=before,
+            new_voxels=new_voxels,
+            by_robot=by_robot,
+        )
+        self.tours.append(record)
+        return record
+
+    def _record(
+        self,
+        index: int,
+        plan: TourPlan,
+        motion: TourMotion,
+        *,
+        checks: list[Check],
+        charge_s: float,
+        comp_s: float,
+        breakdown: dict[str, float],
+        explored_before: float,
+        new_voxels: int,
+        by_robot: dict[str, int],
+    ) -> TourRecord:
+        """The log line of an executed tour (a tour that moved nothing and mapped nothing is
+        recorded as ``idle``)."""
+        ug, vg = self.prm.uav_graph, self.prm.ugv_graph
+        return TourRecord(
             index=index,
-            kind=kind,
+            kind=plan.kind if motion.moved or new_voxels > 0 else "idle",
             release=plan.release,
             collect=plan.collect,
-            uav_walk=list(uav_walk),
-            ugv_walk=list(ugv_walk),
-            uav_path=[list(map(float, ug.nodes[u]["pos"])) for u in uav_walk],
-            ugv_path=[list(map(float, vg.nodes[u]["pos"])) for u in ugv_walk],
-            uav_length_m=uav_len,
-            ugv_length_m=ugv_len,
-            uav_time_s=t_uav,
-            ugv_time_s=t_ugv,
-            duration_s=duration,
-            charge_s=charge,
+            uav_walk=list(motion.uav_walk),
+            ugv_walk=list(motion.ugv_walk),
+            uav_path=[list(map(float, ug.nodes[u]["pos"])) for u in motion.uav_walk],
+            ugv_path=[list(map(float, vg.nodes[u]["pos"])) for u in motion.ugv_walk],
+            uav_length_m=motion.uav_length_m,
+            ugv_length_m=motion.ugv_length_m,
+            uav_time_s=motion.uav_time_s,
+            ugv_time_s=motion.ugv_time_s,
+            duration_s=motion.duration_s,
+            charge_s=charge_s,
             comp_s=comp_s,
             comp_breakdown_s=breakdown,
             planned_uav_gain=float(plan.planned_uav_gain),
             planned_ugv_gain=float(plan.planned_ugv_gain),
-            new_voxels=self.counter.count - count0,
-            explored_before=before,
+            new_voxels=new_voxels,
+            explored_before=explored_before,
             explored_after=self.explored,
             mission_end_s=self.clocks.mission_s,
             checks=checks,
-            instance_file=instance_file,
+            instance_file=self._save_instance(plan, index),
             info=dict(
                 plan.info,
-                sensing_events=len(ugv_events) + len(uav_events),
+                sensing_events=len(motion.ugv_events) + len(motion.uav_events),
                 new_voxels_uav=by_robot["uav"],
                 new_voxels_ugv=by_robot["ugv"],
-                ugv_window_s=_window(ugv_events),
-                uav_window_s=_window(uav_events),
+                ugv_window_s=_window(motion.ugv_events),
+                uav_window_s=_window(motion.uav_events),
             ),
         )
-        self.tours.append(record)
-        return record
 
     def _advance(self, plan: TourPlan, uav_walk: tuple, ugv_walk: tuple) -> None:
         """Algorithm 3, lines 10-14: the collect pair becomes the next release pair."""
@@ -420,7 +420,7 @@ class Mission:
         if uav_walk and plan.kind == "coupled":
             self.uav_node = uav_walk[-1]
         elif uav_walk and plan.uav_depot is not None:
-            self.uav_node = plan.uav_depot[0]
+            self.uav_node = plan.uav_depot.air
         else:
             self.uav_node = self.prm.air_above(self.ugv_node, self.map)
         if self.uav_node is not None:
@@ -432,68 +432,13 @@ class Mission:
     def _save_instance(self, plan: TourPlan, index: int) -> str | None:
         if self.instance_dir is None or plan.instance is None:
             return None
-        from eace_opt.io.coupled_json import write_coupled_json
-
         self.instance_dir.mkdir(parents=True, exist_ok=True)
         path = self.instance_dir / f"tour-{index:03d}.json"
         write_coupled_json(plan.instance, path, force=True)
         return path.name
 
-    # ------------------------------------------------------------------ invariants
-    def check_tour(self, plan: TourPlan, uav_walk: tuple, ugv_walk: tuple) -> list[Check]:
-        """The invariants of one tour (see :mod:`eace_opt.exploration.invariants`)."""
-        cfg, g = self.cfg, self.geometry
-        ug, vg = self.prm.uav_graph, self.prm.ugv_graph
-        checks = [
-            check_time_budget(
-                "uav_flight_time", ug, uav_walk, cfg.uav.speed_mps, cfg.uav.max_flight_time_s
-            ),
-            check_edges_collision_free("uav_edges_free", self.world, ug, uav_walk, g.uav_half),
-        ]
-        if ugv_walk:
-            checks.append(
-                check_edges_collision_free(
-                    "ugv_edges_free",
-                    self.world,
-                    vg,
-                    ugv_walk,
-                    g.ugv_half,
-                    z_offset_m=g.ugv_body_z - g.ground_z,
-                )
-            )
-        if plan.kind == "coupled":
-            checks.append(
-                check_time_budget(
-                    "ugv_rendezvous_time",
-                    vg,
-                    ugv_walk,
-                    cfg.ugv.speed_mps,
-                    cfg.uav.max_flight_time_s,
-                )
-            )
-        if plan.instance is not None and plan.result is not None:
-            from eace_opt.validation_coupled import validate_coupled
 
-            rep = validate_coupled(plan.instance, plan.result)
-            checks.append(
-                Check("rendezvous", rep.ok, "valid" if rep.ok else "; ".join(rep.violations))
-            )
-            same = tuple(plan.result.uav_walk) == tuple(uav_walk) and tuple(
-                plan.result.ugv_walk
-            ) == tuple(ugv_walk)
-            checks.append(Check("executed_as_planned", same, "" if same else "walks differ"))
-        if plan.uav_depot is not None and uav_walk:
-            air, ground = plan.uav_depot
-            proj = self.prm.projection if ground is not None else {air: None}
-            checks.append(check_closed_tour("rendezvous", uav_walk, air, ground, proj))
-        if uav_walk and self.has_ugv and ugv_walk:
-            below = ugv_walk[-1] if plan.sequential else ugv_walk[0]
-            ok = self.prm.projection.get(uav_walk[0]) == below
-            checks.append(Check("takeoff_from_ugv", ok, "" if ok else "UAV not above the UGV"))
-        return checks
-
-
-def _window(events: list) -> list[float] | None:
+def _window(events: list[SensingEvent]) -> list[float] | None:
     """First and last time a robot sensed in a tour (None when it did not)."""
     return [events[0].t_s, events[-1].t_s] if events else None
 

@@ -1,22 +1,22 @@
 """Per-tour planner of our method (Algorithm 2 via ``solve_coupled``) and shared helpers.
 
-A planner reads the mission state (roadmap with fresh gains, release pair, generator) and
-returns a :class:`~eace_opt.exploration.records.TourPlan`; it never moves the robots. The
-baselines live in :mod:`eace_opt.exploration.baselines` and share these helpers.
+A planner reads the mission state through a
+:class:`~eace_opt.exploration.context.PlanningContext` (roadmap with fresh gains, release
+pair, generator) and returns a :class:`~eace_opt.exploration.plan.TourPlan`; it never moves
+the robots. The baselines live in :mod:`eace_opt.exploration.baselines` and share these
+helpers.
 """
 
 from __future__ import annotations
 
-from collections.abc import Hashable
-from typing import TYPE_CHECKING
-
 import networkx as nx
 
-from eace_opt.exploration.records import TourPlan
-
-if TYPE_CHECKING:
-    from eace_opt.coupled_instance import CoupledInstance
-    from eace_opt.exploration.mission import Mission
+from eace_opt.coupled import solve_coupled
+from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.exploration.context import PlanningContext
+from eace_opt.exploration.plan import TourPlan
+from eace_opt.pair import Pair
+from eace_opt.solvers.registry import available_solvers
 
 __all__ = ["coupled_instance", "plan_ours", "reposition_plan", "resolve_solver"]
 
@@ -25,8 +25,6 @@ def resolve_solver(name: str) -> str:
     """Registry name of an OP solver; ``"exact"`` means the strongest registered MILP."""
     if name != "exact":
         return name
-    from eace_opt.solvers.registry import available_solvers
-
     names = available_solvers()
     for cand in ("milp-gsec", "milp-flow", "milp-mtz"):
         if cand in names:
@@ -34,13 +32,13 @@ def resolve_solver(name: str) -> str:
     raise ValueError("no exact OP solver is registered")
 
 
-def coupled_instance(m: Mission, release: tuple[Hashable, Hashable], index: int) -> CoupledInstance:
+def coupled_instance(m: PlanningContext, release: Pair) -> CoupledInstance:
     """The roadmap's coupled instance of this tour, with GetCandidates' candidate set."""
-    name = f"{getattr(m.world, 'name', 'world')}-{m.cfg.method}-s{m.cfg.seed}-t{index:03d}"
+    name = f"{m.world_name}-{m.cfg.method}-s{m.cfg.seed}-t{m.tour_index:03d}"
     return m.prm.to_coupled_instance(release, candidates=m.candidates(), name=name)
 
 
-def reposition_plan(m: Mission) -> TourPlan:
+def reposition_plan(m: PlanningContext) -> TourPlan:
     """The UGV has no aerial projection above it: drive to the nearest ground node with one.
 
     Returns an idle plan when no such node is reachable.
@@ -57,14 +55,12 @@ def reposition_plan(m: Mission) -> TourPlan:
     return TourPlan("reposition", ugv_walk=tuple(paths[best]), info={"target": best})
 
 
-def plan_ours(m: Mission) -> TourPlan:
+def plan_ours(m: PlanningContext) -> TourPlan:
     """Our method: Algorithm 2 on the current roadmap (``solve_coupled``)."""
-    from eace_opt.solvers.coupled import solve_coupled
-
     if m.ugv_node is None or m.uav_node is None:
         return reposition_plan(m)
-    release = (m.ugv_node, m.uav_node)
-    inst = coupled_instance(m, release, len(m.tours))
+    release = Pair(m.ugv_node, m.uav_node)
+    inst = coupled_instance(m, release)
     res = solve_coupled(
         inst,
         coupling=m.cfg.coupling,
@@ -78,7 +74,7 @@ def plan_ours(m: Mission) -> TourPlan:
         uav_walk=tuple(res.uav_walk),
         ugv_walk=tuple(res.ugv_walk),
         release=release,
-        collect=res.collect,
+        collect=None if res.collect is None else Pair(*res.collect),
         instance=inst,
         result=res,
         planned_uav_gain=res.uav_reward,

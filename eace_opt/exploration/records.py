@@ -1,4 +1,4 @@
-"""What a planner hands to execution (:class:`TourPlan`) and what a tour leaves behind.
+"""What a tour leaves behind (the planner's :class:`TourPlan` lives in :mod:`.plan`).
 
 A :class:`TourRecord` is one line of the per-tour log: both walks with their node positions,
 lengths and times, planned gains, voxels mapped, the clocks spent, and every invariant check.
@@ -7,40 +7,14 @@ lengths and times, planned gains, voxels mapped, the clocks spent, and every inv
 
 from __future__ import annotations
 
-from collections.abc import Hashable
 from dataclasses import dataclass, field
 from typing import Any
 
 from eace_opt.exploration.invariants import Check
 from eace_opt.exploration.metrics import RunMetrics, TracePoint, run_metrics
+from eace_opt.exploration.plan import TourPlan
 
 __all__ = ["MissionResult", "TourPlan", "TourRecord"]
-
-
-@dataclass
-class TourPlan:
-    """A planned tour.
-
-    ``kind`` is ``coupled`` (Algorithm 2 chose a collect pair), ``fallback`` (Algorithm 2's
-    fallback: UAV stays on the UGV), ``reposition`` (UGV drives to a node with an aerial
-    projection), ``terra`` (drive, then closed UAV tour), ``uav-only`` (closed tour from the
-    static charger) or ``idle``. ``sequential`` tours run the UGV walk first, then the UAV
-    walk (TERRA); otherwise both start together. ``uav_depot`` is the air node a closed
-    baseline tour must start and end at.
-    """
-
-    kind: str
-    uav_walk: tuple[Hashable, ...] = ()
-    ugv_walk: tuple[Hashable, ...] = ()
-    sequential: bool = False
-    release: tuple[Hashable, Hashable] | None = None
-    collect: tuple[Hashable, Hashable] | None = None
-    uav_depot: tuple[Hashable, Hashable | None] | None = None
-    instance: Any = None
-    result: Any = None
-    planned_uav_gain: float = 0.0
-    planned_ugv_gain: float = 0.0
-    info: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
