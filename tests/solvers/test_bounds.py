@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from exact_cases import brute_force_optimum, instances
 from hypothesis import HealthCheck, given, settings
+from oracles import brute_force_optimum, op_instances
 
 from eace_opt.formulations.model import MILPModel
 from eace_opt.instance import OPInstance
@@ -16,7 +16,7 @@ from eace_opt.solvers.bounds import certified_bound, lp_bound, solve_lp
 @pytest.mark.parametrize("solver", ["CLARABEL", "HIGHS", "highspy"])
 @pytest.mark.parametrize("formulation", ["gsec", "flow", "mtz"])
 @settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(inst=instances(max_n=9))
+@given(inst=op_instances(max_n=9))
 def test_lp_bound_is_at_least_the_optimum(formulation: str, solver: str, inst: OPInstance) -> None:
     assert lp_bound(inst, formulation, solver) >= brute_force_optimum(inst) - 1e-9
 

@@ -6,8 +6,8 @@ import importlib.util
 
 import numpy as np
 import pytest
-from exact_cases import brute_force_optimum, instances
 from hypothesis import HealthCheck, given, settings
+from oracles import brute_force_optimum, op_instances
 
 from eace_opt.instance import OPInstance
 from eace_opt.result import Status
@@ -32,7 +32,7 @@ def _check(inst: OPInstance, solver: str, backend: str) -> None:
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("solver", ["milp-mtz", "milp-flow", "milp-gsec"])
 @SETTINGS
-@given(inst=instances(max_n=9))
+@given(inst=op_instances(max_n=9))
 def test_every_formulation_and_backend_is_exact(
     solver: str, backend: str, inst: OPInstance
 ) -> None:
@@ -40,7 +40,7 @@ def test_every_formulation_and_backend_is_exact(
 
 
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(inst=instances(max_n=12, min_n=10))
+@given(inst=op_instances(max_n=12, min_n=10))
 def test_gsec_default_backend_is_exact_up_to_twelve_nodes(inst: OPInstance) -> None:
     _check(inst, "milp-gsec", "scip" if HAS_SCIP else "highs")
 

@@ -1,14 +1,11 @@
-"""grasp on random instances (n <= 12) against an exact enumeration, plus its edge cases.
-
-The reference optimum is a Held-Karp dynamic programme over subsets of interior nodes (the
-shortest start -> end path through each subset), exact for open paths and closed tours.
-"""
+"""grasp on random instances (n <= 12) against the brute-force oracle, plus its edge cases."""
 
 from __future__ import annotations
 
 import networkx as nx
 import numpy as np
 import pytest
+from oracles import brute_force_optimum as optimum
 
 from eace_opt.instance import OPInstance
 from eace_opt.result import Status
@@ -23,41 +20,6 @@ from eace_opt.solvers.grasp import (
 )
 from eace_opt.solvers.registry import get_solver, solve
 from eace_opt.validation import validate
-
-
-def optimum(inst: OPInstance) -> float:
-    """Exact optimal objective by Held-Karp over the interior nodes (vectorised over masks)."""
-    s, t = inst.start, inst.end
-    inner = [k for k in range(inst.num_nodes) if k not in (s, t)]
-    m = len(inner)
-    base = float(inst.rewards[s] + (inst.rewards[t] if s != t else 0.0))
-    best = base if inst.fits(float(inst.dist[s, t])) else -np.inf
-    if m == 0:
-        return best
-    d = inst.dist[np.ix_(inner, inner)]
-    dp = np.full((1 << m, m), np.inf)
-    for j in range(m):
-        dp[1 << j, j] = inst.dist[s, inner[j]]
-    masks = np.arange(1 << m)
-    for mask in range(1, 1 << m):
-        row = dp[mask]
-        if not np.isfinite(row).any():
-            continue
-        # extend by every node k not in mask
-        cand = (row[:, None] + d).min(axis=0)
-        for k in range(m):
-            if not mask >> k & 1:
-                nxt = mask | 1 << k
-                if cand[k] < dp[nxt, k]:
-                    dp[nxt, k] = cand[k]
-    rewards = inst.rewards[inner]
-    bits = (masks[:, None] >> np.arange(m)) & 1
-    gains = bits @ rewards
-    lengths = (dp + inst.dist[inner, t][None, :]).min(axis=1)
-    ok = np.array([inst.fits(float(x)) for x in lengths])
-    if ok[1:].any():
-        best = max(best, base + float(gains[1:][ok[1:]].max()))
-    return best
 
 
 def random_instance(rng: np.random.Generator, tour: bool) -> OPInstance:

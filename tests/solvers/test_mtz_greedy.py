@@ -1,9 +1,4 @@
-"""milp-mtz and greedy on random instances (n <= 10), checked against a brute force.
-
-The brute force enumerates every subset of interior nodes and finds the shortest
-start -> end path through it by dynamic programming over subsets (Held-Karp), so it is exact
-for open paths and closed tours alike.
-"""
+"""milp-mtz and greedy on random instances (n <= 10), checked against the brute-force oracle."""
 
 from __future__ import annotations
 
@@ -13,6 +8,7 @@ import networkx as nx
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from oracles import brute_force_optimum, op_instances
 
 from eace_opt.instance import OPInstance
 from eace_opt.result import Status
@@ -20,60 +16,6 @@ from eace_opt.solvers.registry import solve
 from eace_opt.validation import validate
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-
-
-def brute_force_optimum(inst: OPInstance) -> float:
-    """The optimal objective of ``inst`` by enumeration of visited subsets."""
-    s, t = inst.start, inst.end
-    inner = [k for k in range(inst.num_nodes) if k not in (s, t)]
-    m = len(inner)
-    d = inst.dist
-    best = -np.inf
-    if inst.fits(float(d[s, t])):
-        best = float(inst.rewards[[s, t]].sum()) if s != t else float(inst.rewards[s])
-    # dp[mask][j]: shortest path from s visiting exactly the inner nodes in mask, ending at j
-    dp = np.full((1 << m, m), np.inf)
-    for j in range(m):
-        dp[1 << j, j] = d[s, inner[j]]
-    for mask in range(1, 1 << m):
-        for j in range(m):
-            if not mask >> j & 1 or not np.isfinite(dp[mask, j]):
-                continue
-            for k in range(m):
-                if mask >> k & 1:
-                    continue
-                nxt = mask | 1 << k
-                cand = dp[mask, j] + d[inner[j], inner[k]]
-                if cand < dp[nxt, k]:
-                    dp[nxt, k] = cand
-    base = inst.rewards[s] + (inst.rewards[t] if s != t else 0.0)
-    for mask in range(1, 1 << m):
-        length = min(dp[mask, j] + d[inner[j], t] for j in range(m) if mask >> j & 1)
-        if inst.fits(float(length)):
-            reward = base + sum(inst.rewards[inner[j]] for j in range(m) if mask >> j & 1)
-            best = max(best, float(reward))
-    return best
-
-
-@st.composite
-def instances(draw: st.DrawFn, max_n: int = 10) -> OPInstance:
-    """Random coordinate instances, open or closed, with integer rewards."""
-    closed = draw(st.booleans())
-    n = draw(st.integers(min_value=1 if closed else 2, max_value=max_n))
-    seed = draw(st.integers(min_value=0, max_value=2**32 - 1))
-    rng = np.random.default_rng(seed)
-    coords = rng.uniform(0, 20, size=(n, 2))
-    rewards = rng.integers(0, 11, size=n)
-    factor = draw(st.floats(min_value=0.0, max_value=3.0))
-    reach = float(np.max(np.hypot(*(coords - coords[0]).T))) if n > 1 else 1.0
-    return OPInstance.from_coords(
-        coords,
-        rewards,
-        start=0,
-        end=0 if closed else 1,
-        budget=factor * reach,
-        name=f"rand-{seed}",
-    )
 
 
 @st.composite
@@ -100,7 +42,7 @@ def _check_optimal(inst: OPInstance) -> None:
     optimum = brute_force_optimum(inst)
     report = validate(inst, res)
     assert report.ok, report.violations
-    if not np.isfinite(optimum):
+    if optimum is None:
         assert res.status is Status.INFEASIBLE
         return
     assert res.status is Status.OPTIMAL
@@ -111,7 +53,7 @@ def _check_optimal(inst: OPInstance) -> None:
 
 
 @SETTINGS
-@given(instances())
+@given(op_instances(min_n=1, allow_infeasible=True))
 def test_milp_mtz_equals_brute_force(inst: OPInstance) -> None:
     _check_optimal(inst)
 
@@ -123,7 +65,7 @@ def test_milp_mtz_on_roadmaps_equals_brute_force_on_the_closure(inst: OPInstance
 
 
 @settings(max_examples=10, deadline=None)
-@given(instances(), st.integers(min_value=0, max_value=1000))
+@given(op_instances(min_n=1, allow_infeasible=True), st.integers(min_value=0, max_value=1000))
 def test_same_seed_same_result(inst: OPInstance, seed: int) -> None:
     for solver in ("milp-mtz", "greedy"):
         a = solve(inst, solver, seed=seed)
@@ -138,7 +80,7 @@ def test_brute_force_on_a_hand_solved_instance(line_path: OPInstance) -> None:
     # 0 -> 3 -> 1 and 0 -> 2 -> 1 are both sqrt10 + sqrt2 = 4.58 long
     assert brute_force_optimum(line_path.replace(budget=4.6)) == 7
     assert brute_force_optimum(line_path.replace(budget=4.5)) == 0
-    assert brute_force_optimum(line_path.replace(budget=3.9)) == -np.inf
+    assert brute_force_optimum(line_path.replace(budget=3.9)) is None
 
 
 def test_greedy_is_deterministic_and_feasible_on_a_tour(square_tour: OPInstance) -> None:
