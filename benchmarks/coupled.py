@@ -1,6 +1,6 @@
 """Coupled UAV/UGV tours: Algorithm 2 + GRASP speed, joint exact MILP time, decomposition loss.
 
-For generated instances with 50, 100, 200 and 500 nodes per layer (``eace_opt.generate_coupled``,
+For generated instances with 50, 100, 200 and 500 nodes per layer (``eace_opt.coupled.generate``,
 Table I robot parameters), measures
 
 - Algorithm 2 (``coupling="utility"``) with GRASP: wall time per tour (median over instances and
@@ -30,10 +30,10 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
-from eace_opt.generate_coupled import generate_coupled
-from eace_opt.solvers.coupled import solve_coupled
+from eace_opt.coupled.generate import generate_coupled
+from eace_opt.coupled import solve_coupled
 from eace_opt.solvers.registry import available_solvers
-from eace_opt.validation_coupled import validate_coupled
+from eace_opt.coupled.validation import validate_coupled
 
 RESULTS = Path(__file__).parent / "results"
 SIZES = (50, 100, 200, 500)

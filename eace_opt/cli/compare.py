@@ -17,9 +17,10 @@ from typing import Any
 from rich.progress import Progress
 from rich.table import Table
 
-from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
+from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError, compare_coupled
 from eace_opt.cli._common import console, parse_assignments
 from eace_opt.compare import Comparison, Reference, compare, load_reference_csv, reference_for
+from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.instance import OPInstance
 from eace_opt.io import read_instance
 from eace_opt.io.benchmarks import benchmark_dir, load_best_known
@@ -154,13 +155,9 @@ def _write_outputs(result: Comparison, out: Path, force: bool) -> list[Path]:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``eace compare``."""
-    from eace_opt.coupled_instance import CoupledInstance
-
     loaded = [read_instance(p) for p in args.instances]
     if loaded and all(isinstance(i, CoupledInstance) for i in loaded):
-        from eace_opt.compare_coupled import run_cli
-
-        return run_cli(args, loaded)
+        return compare_coupled.run(args, [i for i in loaded if isinstance(i, CoupledInstance)])
     solvers = [s.strip() for s in args.solvers.split(",") if s.strip()]
     known = available_solvers()
     for s in solvers:

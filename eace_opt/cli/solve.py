@@ -4,7 +4,7 @@ Every instance is read (format detected) before any is solved, so a bad file fai
 ``--format json`` prints one JSON object per instance per line; the default prints a rich
 table. ``--output DIR`` writes ``DIR/<instance name>.solution.json`` per instance and never
 overwrites an existing file without ``--force``. Coupled UAV/UGV instances are solved with
-:func:`eace_opt.solvers.coupled.solve_coupled` (``--coupling``).
+:func:`eace_opt.coupled.solve_coupled` (``--coupling``, any registered coupling).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from rich.table import Table
 
 from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
 from eace_opt.cli._common import console, parse_assignments
+from eace_opt.coupled import COUPLINGS, CoupledInstance, solve_coupled
 from eace_opt.instance import OPInstance
 from eace_opt.io import read_instance, solution_to_dict, write_solution
 from eace_opt.io.common import write_text
@@ -27,8 +28,6 @@ from eace_opt.result import Result, Status
 from eace_opt.solvers.registry import SolverInfo, available_solvers, solve
 
 __all__ = ["add_parser", "result_line", "run"]
-
-COUPLINGS = ("utility", "joint", "exhaustive")
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -139,13 +138,9 @@ def _solve_one(
     records: list[dict[str, Any]],
 ) -> bool:
     """Solve one instance, print or collect its record; True when the solver failed."""
-    from eace_opt.coupled_instance import CoupledInstance
-
     coupled = isinstance(inst, CoupledInstance)
     options = _options(args, info, coupled)
     if coupled:
-        from eace_opt.solvers.coupled import solve_coupled
-
         cres = solve_coupled(
             inst,
             coupling=args.coupling,

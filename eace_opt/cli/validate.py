@@ -3,7 +3,7 @@
 Exit code 0 when the solution is feasible and its claims (objective, length, bound) hold,
 1 listing every violation otherwise, 2 for unreadable input. OP solutions are checked by
 :func:`eace_opt.validation.validate`, coupled ones by
-:func:`eace_opt.validation_coupled.validate_coupled`.
+:func:`eace_opt.coupled.validation.validate_coupled`.
 """
 
 from __future__ import annotations
@@ -33,13 +33,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Validate and print the report."""
-    from eace_opt.coupled_instance import CoupledInstance
+    from eace_opt.coupled.instance import CoupledInstance
 
     instance = read_instance(args.instance)
     data = read_solution(args.solution)
     if isinstance(instance, CoupledInstance):
-        from eace_opt.solvers.coupled import CoupledResult
-        from eace_opt.validation_coupled import validate_coupled
+        from eace_opt.coupled import CoupledResult
+        from eace_opt.coupled.validation import validate_coupled
 
         try:
             cres = CoupledResult.from_dict(data)

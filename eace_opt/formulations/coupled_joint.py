@@ -30,6 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from eace_opt.formulations.model import MILPModel, RowBuilder
+from eace_opt.tolerance import budget_slack
 
 __all__ = ["JointLayer", "LayerData", "build_coupled_joint", "decode_layer_path", "gsec_rows"]
 
@@ -201,7 +202,7 @@ def _reach_rows(
     Node ``k`` can lie on the path to end ``e`` only if ``d(0, k) + d(k, e) <= B``; when that
     fails for some candidates the row is added (it is the strongest link between z and y).
     """
-    slack = layer.budget + max(1e-7, 1e-9 * abs(layer.budget))
+    slack = budget_slack(layer.budget)
     ends = jl.end_of
     through = dist[0][:, None] + dist[:, ends]
     ok = through <= slack
@@ -215,7 +216,7 @@ def _reach_rows(
 def _prepare(layer: LayerData) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool, np.ndarray]:
     dist = np.asarray(layer.dist, dtype=float)
     ends = np.asarray(layer.ends, dtype=int)
-    slack = layer.budget + max(1e-7, 1e-9 * abs(layer.budget))
+    slack = budget_slack(layer.budget)
     g = dist[0]
     end_set = np.unique(ends)
     h = dist[:, end_set].min(axis=1)

@@ -1,6 +1,6 @@
 """The coupled instance JSON format (``"format": "eace-coupled"``, version 1).
 
-One file holds one :class:`~eace_opt.coupled_instance.CoupledInstance`; the layout is
+One file holds one :class:`~eace_opt.coupled.instance.CoupledInstance`; the layout is
 documented in ``docs/coupled-format.md``. Node ids are JSON integers or strings. Extra node
 attributes (e.g. ``best_yaw``) are kept. Readers name the offending field in every error;
 writers never overwrite a file unless ``force=True``.
@@ -17,8 +17,9 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from eace_opt.coupled_instance import CoupledInstance
+from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError, OutputExistsError
+from eace_opt.pair import Pair
 
 __all__ = [
     "FORMAT",
@@ -183,7 +184,7 @@ def coupled_from_dict(d: Mapping[str, Any], path: str | Path | None = None) -> C
     if unknown:
         raise r.fail(f"params.{unknown[0]}", "unknown parameter")
     rel = r.get(d, "release", "release", dict)
-    release = (
+    release = Pair(
         r.node_id(rel.get("ground"), "release.ground"),
         r.node_id(rel.get("air"), "release.air"),
     )

@@ -1,7 +1,7 @@
 """Top view of a coupled tour: both roadmap layers, rewards, release/collect pair, both walks.
 
-Functions take data (a :class:`~eace_opt.coupled_instance.CoupledInstance` and optionally a
-:class:`~eace_opt.coupled_result.CoupledResult`) and an optional Axes; they never solve.
+Functions take data (a :class:`~eace_opt.coupled.instance.CoupledInstance` and optionally a
+:class:`~eace_opt.coupled.result.CoupledResult`) and an optional Axes; they never solve.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from matplotlib.collections import LineCollection
 from matplotlib.patches import Rectangle
 
 if TYPE_CHECKING:
-    from eace_opt.coupled_instance import CoupledInstance
-    from eace_opt.coupled_result import CoupledResult
+    from eace_opt.coupled.instance import CoupledInstance
+    from eace_opt.coupled.result import CoupledResult
 
 __all__ = ["UAV_COLOR", "UGV_COLOR", "plot_coupled_tour"]
 

@@ -23,7 +23,7 @@ import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
 
-from eace_opt.coupled_instance import CoupledInstance
+from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.roadmap.changes import ChangeIndex
 from eace_opt.roadmap.geometry import RobotGeometry
 from eace_opt.roadmap.params import PRMParams

@@ -4,13 +4,12 @@
 
 * ``scip``: one branch-and-cut solve; GSECs are separated inside SCIP's tree (max-flow on
   fractional points, components on integer ones), the heuristic route is the start solution.
-* any other backend: a cutting-plane loop. Root rounds solve the LP relaxation with HiGHS and
-  add max-flow GSECs until the bound stalls; then MILP rounds solve the model, separate the
-  subtours of the integer solution by connected components, add them and solve again, until
-  a solution has no subtour. Cuts are kept across rounds, the best route so far is passed as
-  the start solution, and on ``highs`` a round stops as soon as an incumbent with a subtour
-  appears (the live model keeps its rows, see
-  :class:`~eace_opt.solvers.milp.highs_backend.HighsSession`).
+* any other backend: the cutting-plane loop of :mod:`eace_opt.solvers.cutengine`. Root rounds
+  solve the LP relaxation with HiGHS and add max-flow GSECs until the bound stalls (five
+  rounds); then MILP rounds solve the model, separate the subtours of the integer solution by
+  connected components, add them and solve again, until a solution has no subtour. Cuts are
+  kept across rounds, the best route so far is passed as the start solution, and on a backend
+  with live sessions (``highs``) a round stops as soon as an incumbent with a subtour appears.
 
 Every round's dual bound is an upper bound on the OP optimum (each round solves a relaxation),
 so the loop keeps the smallest one. Subtour solutions are repaired into routes (the root's
@@ -28,13 +27,18 @@ from typing import Any
 import numpy as np
 
 from eace_opt.formulations.gsec import GSECModel, build_gsec
-from eace_opt.formulations.model import MILPModel, RowBuilder
+from eace_opt.formulations.model import RowBuilder
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
+from eace_opt.solvers.cutengine import CutLoop, CutLoopSettings, integer_valued, safe_bound
 from eace_opt.solvers.greedy import greedy_route, insert_greedily
 from eace_opt.solvers.milp.base import get_backend
+from eace_opt.solvers.registry import available_solvers
 
-__all__ = ["GSECLazy", "improve_route", "safe_bound", "solve_gsec", "start_route"]
+__all__ = ["GSEC_STALL_ROUNDS", "GSECLazy", "improve_route", "solve_gsec", "start_route"]
+
+GSEC_STALL_ROUNDS = 5
+"""Root LP rounds of the OP GSEC loop end after this many rounds without bound progress."""
 
 
 SCIP_GSEC_PARAMS: dict[str, Any] = {
@@ -51,15 +55,6 @@ Chao set 64 with budget 30 they did help the root bound (496-505 against 501-512
 defaults."""
 
 
-def safe_bound(value: float, instance: OPInstance, *, rel: float = 1e-7) -> float:
-    """A floating-point upper bound made safe: raised by a small tolerance, then floored to an
-    integer when every reward is an integer (any route's objective is then an integer)."""
-    raised = value + rel * max(1.0, abs(value)) + 1e-9
-    if np.all(np.abs(instance.rewards - np.rint(instance.rewards)) < 1e-12):
-        return float(math.floor(raised))
-    return float(raised)
-
-
 def improve_route(instance: OPInstance, route: Sequence[int]) -> list[int]:
     """Greedy ratio insertion of unvisited nodes into a feasible ``route``, with 2-opt."""
     return insert_greedily(instance, route)
@@ -72,8 +67,6 @@ def start_route(
     when it is registered, within ``time_limit`` seconds, and keeps the better route)."""
     route = greedy_route(instance)
     if warm_start in ("auto", "grasp"):
-        from eace_opt.solvers.registry import available_solvers
-
         info = available_solvers().get("grasp")
         if info is not None:
             res = info.function(instance, time_limit=time_limit, seed=seed)
@@ -126,6 +119,8 @@ class GSECLazy:
 
 
 class _Incumbent:
+    """The best feasible route so far (the cut engine's ``Incumbent``)."""
+
     def __init__(self, instance: OPInstance, gm: GSECModel) -> None:
         self.instance, self.gm = instance, gm
         self.route: list[int] = []
@@ -157,18 +152,6 @@ class _Incumbent:
             return self.gm.encode(self.route)
         except (KeyError, ValueError):
             return None
-
-
-def _limit(left: float) -> float | None:
-    """A backend time limit from the time left (None when unlimited)."""
-    return None if math.isinf(left) else max(left, 1e-3)
-
-
-def _add_cuts(model: MILPModel, rows: RowBuilder, session: Any = None) -> None:
-    A, lb, ub = rows.matrix(), np.asarray(rows.lb), np.asarray(rows.ub)
-    model.add_rows(A, lb, ub)
-    if session is not None:
-        session.add_rows(A, lb, ub)
 
 
 def solve_gsec(
@@ -209,8 +192,9 @@ def solve_gsec(
     warm_limit = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
     inc.offer(start_route(instance, warm_start=warm_start, time_limit=warm_limit, seed=seed))
     stats: dict[str, Any] = {"start_objective": inc.objective}
+    integer = integer_valued(instance.rewards)
     # Every kept node's reward: a valid bound before any LP is solved.
-    bound = safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), instance)
+    bound = safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), integer=integer)
     proven = False
 
     def left() -> float:
@@ -229,19 +213,19 @@ def solve_gsec(
         if sol.x is not None and not len(lazy(sol.x, integral=True)):
             inc.offer(gm.decode(np.rint(sol.x)))
         if sol.bound is not None:
-            bound = min(bound, safe_bound(sol.bound, instance, rel=1e-6))
+            bound = min(bound, safe_bound(sol.bound, integer=integer, rel=1e-6))
         proven = sol.status is Status.OPTIMAL
         stats.update(sol.stats, rounds=1)
     else:
-        proven, loop_bound = _cut_loop(
-            instance, model, gm, lazy, inc, backend, left, stats,
-            mip_rel_gap=mip_rel_gap,
-            root_rounds=root_rounds,
-            root_budget=root_time_share * (left() if time_limit is not None else 60.0),
-            early_stop=early_stop,
-            options=options,
+        loop = CutLoop(
+            model, lazy, inc, deadline=deadline, stats=stats,
+            settings=CutLoopSettings(stall_rounds=GSEC_STALL_ROUNDS, integer=integer),
         )  # fmt: skip
-        bound = min(bound, loop_bound)
+        loop.root(root_rounds, root_time_share * (left() if time_limit is not None else 60.0))
+        proven = loop.closed() or loop.milp(
+            backend, mip_rel_gap=mip_rel_gap, early_stop=early_stop, options=options
+        )
+        bound = min(bound, loop.bound)
     if inc.objective >= bound - 1e-9:
         proven = True
     status = Status.OPTIMAL if proven else Status.TIME_LIMIT
@@ -255,93 +239,3 @@ def solve_gsec(
         bound=inc.objective if proven else bound,
         stats=stats,
     )
-
-
-def _cut_loop(
-    instance: OPInstance,
-    model: MILPModel,
-    gm: GSECModel,
-    lazy: GSECLazy,
-    inc: _Incumbent,
-    backend: str,
-    left: Any,
-    stats: dict[str, Any],
-    *,
-    mip_rel_gap: float,
-    root_rounds: int,
-    root_budget: float,
-    early_stop: bool,
-    options: dict[str, Any],
-) -> tuple[bool, float]:
-    """Root LP rounds, then MILP rounds; returns (proven optimal, best bound)."""
-    from eace_opt.solvers.milp.highs_backend import HighsSession
-
-    bound = math.inf
-    root_end = time.perf_counter() + root_budget
-    n_root = 0
-    if root_rounds > 0:
-        lp = HighsSession(model, relax=True)
-        prev, stall = math.inf, 0
-        while n_root < root_rounds and time.perf_counter() < root_end and left() > 0:
-            sol = lp.run(time_limit=_limit(left()))
-            if sol.status is not Status.OPTIMAL or sol.x is None:
-                break
-            n_root += 1
-            bound = min(bound, safe_bound(sol.objective, instance))
-            if inc.objective >= bound - 1e-9:
-                break
-            rows = lazy(sol.x, integral=False)
-            if not len(rows):
-                break
-            _add_cuts(model, rows, lp)
-            stall = stall + 1 if prev - sol.objective < 1e-4 * max(1.0, abs(sol.objective)) else 0
-            if stall >= 5:
-                break
-            prev = sol.objective
-    stats.update(root_rounds=n_root, root_cuts=model.num_cuts, root_bound=bound)
-    if inc.objective >= bound - 1e-9:
-        return True, bound
-    session = HighsSession(model) if backend == "highs" else None
-    solve_fn = None if session is not None else get_backend(backend)
-    rounds = 0
-    proven = False
-    while left() > 0.05:
-        rounds += 1
-        start = inc.x
-        if session is not None:
-            sol = session.run(
-                time_limit=_limit(left()),
-                mip_rel_gap=mip_rel_gap,
-                initial=start,
-                lazy=lazy if early_stop else None,
-                options=options,
-            )
-        else:
-            sol = solve_fn(
-                model, time_limit=_limit(left()), mip_rel_gap=mip_rel_gap, initial=start,
-                **options,
-            )  # fmt: skip
-        if sol.bound is not None and sol.status is not Status.ERROR:
-            bound = min(bound, safe_bound(sol.bound, instance, rel=1e-6))
-        feasible_x = sol.stats.get("feasible_x")
-        if feasible_x is not None:
-            inc.offer_point(feasible_x)
-        if sol.status is Status.INFEASIBLE or sol.x is None:
-            break
-        rows = lazy(sol.x, integral=True)
-        if not len(rows):
-            inc.offer_point(sol.x)
-            if sol.status is Status.OPTIMAL and not sol.stats.get("stopped"):
-                proven = True
-                bound = min(bound, safe_bound(sol.objective, instance, rel=1e-6))
-                break
-            if not sol.stats.get("stopped"):
-                break
-            continue
-        _add_cuts(model, rows, session)
-        inc.offer_point(sol.x)
-        if inc.objective >= bound - 1e-9:
-            proven = True
-            break
-    stats.update(rounds=rounds, cuts=model.num_cuts)
-    return proven, bound

@@ -28,7 +28,8 @@ from eace_opt.formulations.model import MILPModel
 from eace_opt.formulations.mtz import build_mtz
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
-from eace_opt.solvers.cutloop import safe_bound, solve_gsec, start_route
+from eace_opt.solvers.cutengine import integer_valued, safe_bound
+from eace_opt.solvers.cutloop import solve_gsec, start_route
 from eace_opt.solvers.milp.base import get_backend
 from eace_opt.solvers.registry import SolverFunction, register
 
@@ -74,14 +75,17 @@ def _solve_arc_model(
         )  # fmt: skip
     if sol.status is Status.ERROR and sol.x is None:
         return Result((), 0.0, Status.ERROR, name, runtime, stats=stats)
-    trivial = safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), instance)
+    integer = integer_valued(instance.rewards)
+    trivial = safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), integer=integer)
     route = fallback
     if sol.x is not None:
         decoded = decode_arc_path(arcs, np.asarray(sol.x[: arcs.num_arcs]))
         if instance.route_objective(decoded) >= instance.route_objective(fallback):
             route = decoded
     bound = (
-        trivial if sol.bound is None else min(trivial, safe_bound(sol.bound, instance, rel=1e-6))
+        trivial
+        if sol.bound is None
+        else min(trivial, safe_bound(sol.bound, integer=integer, rel=1e-6))
     )
     status = sol.status
     if status is Status.OPTIMAL:

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from eace_opt.cli import main
-from eace_opt.generate_coupled import generate_coupled
+from eace_opt.coupled.generate import generate_coupled
 from eace_opt.io import write_instance
 
 

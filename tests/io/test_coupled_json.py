@@ -9,9 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eace_opt.coupled_instance import CoupledInstance
+from eace_opt.coupled import solve_coupled
+from eace_opt.coupled.generate import generate_coupled
+from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.errors import InstanceFormatError
-from eace_opt.generate_coupled import generate_coupled
 from eace_opt.io.coupled_json import (
     OutputExistsError,
     coupled_from_dict,
@@ -19,7 +20,6 @@ from eace_opt.io.coupled_json import (
     read_coupled_json,
     write_coupled_json,
 )
-from eace_opt.solvers.coupled import solve_coupled
 
 DATA = Path(__file__).parents[1] / "data" / "coupled"
 

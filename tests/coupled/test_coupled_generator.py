@@ -8,10 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from eace_opt.boxes import Box, segments_hit_boxes
+from eace_opt.coupled import solve_coupled
+from eace_opt.coupled.generate import generate_coupled
 from eace_opt.errors import InvalidInstanceError
-from eace_opt.generate_coupled import Box, generate_coupled, segments_hit_boxes
 from eace_opt.io.coupled_json import coupled_to_dict, read_coupled_json
-from eace_opt.solvers.coupled import solve_coupled
 
 
 def test_same_seed_same_instance_other_seed_differs() -> None:

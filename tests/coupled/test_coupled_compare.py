@@ -8,10 +8,10 @@ matplotlib.use("Agg")
 
 import pytest
 
-from eace_opt.compare_coupled import compare_coupled, parse_method
-from eace_opt.generate_coupled import generate_coupled
+from eace_opt.coupled import solve_coupled
+from eace_opt.coupled.compare import compare_coupled, parse_method
+from eace_opt.coupled.generate import generate_coupled
 from eace_opt.plotting.coupled import plot_coupled_tour
-from eace_opt.solvers.coupled import solve_coupled
 
 
 def test_compare_reports_loss_against_the_joint_optimum() -> None:
@@ -46,7 +46,7 @@ def test_plot_draws_both_walks() -> None:
 
 
 def test_table_has_a_row_per_instance() -> None:
-    from eace_opt.compare_coupled import coupled_table
+    from eace_opt.cli.compare_coupled import coupled_table
 
     inst = generate_coupled(12, seed=0, reward_fraction=0.4)
     table = coupled_table(compare_coupled([inst], ["utility+greedy", "joint"]))
@@ -56,8 +56,9 @@ def test_table_has_a_row_per_instance() -> None:
 def test_cli_helper_writes_files_and_never_overwrites(tmp_path) -> None:
     import argparse
 
-    from eace_opt.compare_coupled import methods_from_solvers, run_cli
-    from eace_opt.io.coupled_json import OutputExistsError
+    from eace_opt.cli.compare_coupled import run
+    from eace_opt.coupled.compare import methods_from_solvers
+    from eace_opt.errors import OutputExistsError
 
     assert methods_from_solvers("greedy") == ("utility+greedy", "joint")
     assert methods_from_solvers("joint,utility+greedy") == ("joint", "utility+greedy")
@@ -65,7 +66,7 @@ def test_cli_helper_writes_files_and_never_overwrites(tmp_path) -> None:
     args = argparse.Namespace(
         solvers="greedy", time_limit=None, seeds=1, output=tmp_path, force=False
     )
-    assert run_cli(args, [inst]) == 0
+    assert run(args, [inst]) == 0
     assert (tmp_path / "compare-coupled.csv").read_text().startswith("instance,optimum,proven")
     with pytest.raises(OutputExistsError):
-        run_cli(args, [inst])
+        run(args, [inst])

@@ -7,12 +7,12 @@ import math
 import pytest
 from coupled_cases import line_instance
 
-from eace_opt.coupled_result import CoupledResult
+from eace_opt.coupled import solve_coupled
+from eace_opt.coupled.fallback import Reach
+from eace_opt.coupled.result import CoupledResult
+from eace_opt.coupled.utility import select_collect
+from eace_opt.coupled.validation import validate_coupled
 from eace_opt.result import Status
-from eace_opt.solvers.coupled import solve_coupled
-from eace_opt.solvers.coupled.fallback import Reach
-from eace_opt.solvers.coupled.utility import select_collect
-from eace_opt.validation_coupled import validate_coupled
 
 GROUND = {0: 0, 4: 0, 10: 0, 18: 0, 25: 0}
 

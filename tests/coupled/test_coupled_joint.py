@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from eace_opt.coupled import solve_coupled
+from eace_opt.coupled.generate import generate_coupled
+from eace_opt.coupled.validation import validate_coupled
 from eace_opt.formulations.coupled_joint import LayerData, build_coupled_joint, decode_layer_path
-from eace_opt.generate_coupled import generate_coupled
 from eace_opt.result import Status
-from eace_opt.solvers.coupled import solve_coupled
-from eace_opt.validation_coupled import validate_coupled
 
 CASES = [(10, s) for s in range(4)] + [(16, s) for s in range(4)]
 

@@ -6,7 +6,8 @@ dummy edges ``(end, start)`` of value ``t_end`` (the standard path-to-cycle tran
 ``x(δ(S)) = 2·x(δ⁻(S))``, so the undirected GSEC ``x(δ(S)) >= 2 y_k`` is exactly the directed
 one). Root rounds solve the LP relaxation and add max-flow cuts until the bound stalls; MILP
 rounds then separate the subtours of integer solutions by connected components until a
-solution has none. On ``highs`` a round stops at the first incumbent with a subtour. Each
+solution has none (the engine of :mod:`eace_opt.solvers.cutengine`, root stall limit three
+rounds). On ``highs`` a round stops at the first incumbent with a subtour. Each
 round's dual bound is a valid upper bound, and each integer point yields a feasible tour (both
 layers' start-to-end paths, cycles dropped), so a time-limited run returns a feasible tour,
 its bound and status ``time_limit``.
@@ -22,8 +23,11 @@ from typing import Any
 
 import numpy as np
 
-from eace_opt.coupled_instance import CoupledInstance
-from eace_opt.coupled_result import CoupledResult
+from eace_opt.coupled.fallback import Reach, feasible_candidates
+from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.coupled.layers import MultiEndClosure
+from eace_opt.coupled.result import CoupledResult
+from eace_opt.coupled.utility import fallback_result
 from eace_opt.formulations.coupled_joint import (
     JointLayer,
     LayerData,
@@ -31,19 +35,22 @@ from eace_opt.formulations.coupled_joint import (
     decode_layer_path,
     gsec_rows,
 )
-from eace_opt.formulations.model import MILPModel, RowBuilder
+from eace_opt.formulations.model import RowBuilder
 from eace_opt.formulations.separation import component_gsecs, separate_gsecs
 from eace_opt.instance import OPInstance
+from eace_opt.pair import Pair
 from eace_opt.result import Status
-from eace_opt.solvers.coupled.fallback import Reach, feasible_candidates
-from eace_opt.solvers.coupled.layers import MultiEndClosure
-from eace_opt.solvers.coupled.utility import fallback_result
+from eace_opt.solvers.cutengine import CutLoop, CutLoopSettings, integer_valued
 from eace_opt.solvers.greedy import greedy_route
 from eace_opt.solvers.milp.base import get_backend
 from eace_opt.solvers.registry import available_solvers
 from eace_opt.solvers.registry import solve as solve_op
+from eace_opt.tolerance import fits_budget
 
-__all__ = ["JointSeparator", "encode", "solve_joint"]
+__all__ = ["JOINT_STALL_ROUNDS", "JointSeparator", "encode", "solve_joint"]
+
+JOINT_STALL_ROUNDS = 3
+"""Root LP rounds of the joint model end after this many rounds without bound progress."""
 
 
 class JointSeparator:
@@ -121,7 +128,8 @@ def encode(
 
 
 class _Incumbent:
-    """Best feasible tour so far, from integer points (start-to-end paths, cycles dropped)."""
+    """Best feasible tour so far, from integer points (start-to-end paths, cycles dropped);
+    the cut engine's ``Incumbent``."""
 
     def __init__(self, layers: list[LayerData], maps: list[JointLayer], z: np.ndarray) -> None:
         self.layers, self.maps, self.z = layers, maps, z
@@ -130,7 +138,8 @@ class _Incumbent:
         self.choice = -1
         self.x: np.ndarray | None = None
 
-    def offer(self, x: np.ndarray) -> None:
+    def offer_point(self, x: np.ndarray) -> None:
+        """Keep the tour of integer point ``x`` when both paths fit and it improves."""
         x = np.rint(np.asarray(x))
         routes = [decode_layer_path(jl, x) for jl in self.maps]
         choice = int(np.argmax(x[self.z]))
@@ -140,7 +149,7 @@ class _Incumbent:
             if route[-1] != end:
                 return
             length = float(sum(data.dist[a, b] for a, b in itertools.pairwise(route)))
-            if length > data.budget + max(1e-7, 1e-9 * data.budget):
+            if not fits_budget(length, data.budget):
                 return
             obj += float(np.asarray(data.rewards)[np.unique(route)].sum())
         if obj > self.objective + 1e-9:
@@ -198,55 +207,11 @@ def _screen(
     return ubs, lbs, routes
 
 
-def _safe(bound: float, integer_rewards: bool) -> float:
-    raised = bound + 1e-6 * max(1.0, abs(bound))
-    return float(math.floor(raised)) if integer_rewards else raised
-
-
-def _add(model: MILPModel, rows: RowBuilder, sessions: list[Any]) -> None:
-    A, lb, ub = rows.matrix(), np.asarray(rows.lb), np.asarray(rows.ub)
-    model.add_rows(A, lb, ub)
-    for s in sessions:
-        s.add_rows(A, lb, ub)
-
-
-def solve_joint(
-    instance: CoupledInstance,
-    *,
-    time_limit: float | None = None,
-    backend: str = "highs",
-    mip_rel_gap: float = 1e-6,
-    root_rounds: int = 50,
-    **options: Any,
-) -> CoupledResult:
-    """Solve the joint coupled MILP to proven optimality (or until ``time_limit``).
-
-    ``backend`` names a MILP backend (``highs`` keeps a live model between rounds and stops a
-    round at the first subtour incumbent; others re-solve the grown model). ``solver`` and
-    ``seed`` given by :func:`solve_coupled` are ignored: the model is solved exactly.
-    """
-    options.pop("solver_options", None)
-    t0 = time.perf_counter()
-    deadline = math.inf if time_limit is None else t0 + float(time_limit)
-    reach = Reach.compute(instance)
-    feas = feasible_candidates(instance, reach)
-    name = f"joint/{backend}"
-    stats: dict[str, Any] = {
-        "candidates": len(instance.candidates),
-        "feasible_candidates": len(feas),
-    }
-    if not feas:
-        return fallback_result(instance, reach, coupling="joint", solver=name, t0=t0, stats=stats)
+def _closures(
+    instance: CoupledInstance, reach: Reach, air: list[Hashable]
+) -> tuple[list[MultiEndClosure], list[LayerData]]:
+    """Both layers' multi-end closures for the kept candidates ``air`` and their model data."""
     v_rel, va_rel = instance.release
-    air = [a for a, _, _ in feas]
-    # GRASP start routes only within the first 20 % of the time limit (greedy afterwards)
-    grasp_until = math.inf if time_limit is None else t0 + 0.2 * float(time_limit)
-    ubs, lbs, id_routes = _screen(instance, reach, air, grasp_until)
-    best = int(np.argmax(lbs))
-    keep = [c for c in range(len(air)) if c == best or ubs[c] > lbs[best] + 1e-9]
-    stats["screened_out"] = len(air) - len(keep)
-    air = [air[c] for c in keep]
-    start_choice, start_routes = keep.index(best), id_routes[best]
     closures = [
         MultiEndClosure.build(
             reach.uav,
@@ -278,6 +243,47 @@ def solve_joint(
                 [cl.position(lg.index[e]) for e in ends],
             )
         )
+    return closures, layers
+
+
+def solve_joint(
+    instance: CoupledInstance,
+    *,
+    solver: str = "",
+    time_limit: float | None = None,
+    seed: int | None = None,
+    backend: str = "highs",
+    mip_rel_gap: float = 1e-6,
+    root_rounds: int = 50,
+    **options: Any,
+) -> CoupledResult:
+    """Solve the joint coupled MILP to proven optimality (or until ``time_limit``).
+
+    ``backend`` names a MILP backend (one with live sessions, ``highs``, keeps its model
+    between rounds and stops a round at the first subtour incumbent; others re-solve the
+    grown model). ``solver`` and ``seed`` are ignored: the model is solved exactly.
+    """
+    options.pop("solver_options", None)
+    t0 = time.perf_counter()
+    deadline = math.inf if time_limit is None else t0 + float(time_limit)
+    reach = Reach.compute(instance)
+    feas = feasible_candidates(instance, reach)
+    name = f"joint/{backend}"
+    stats: dict[str, Any] = {
+        "candidates": len(instance.candidates),
+        "feasible_candidates": len(feas),
+    }
+    if not feas:
+        return fallback_result(instance, reach, coupling="joint", solver=name, t0=t0, stats=stats)
+    air = [a for a, _, _ in feas]
+    # GRASP start routes only within the first 20 % of the time limit (greedy afterwards)
+    grasp_until = math.inf if time_limit is None else t0 + 0.2 * float(time_limit)
+    ubs, lbs, id_routes = _screen(instance, reach, air, grasp_until)
+    best = int(np.argmax(lbs))
+    keep = [c for c in range(len(air)) if c == best or ubs[c] > lbs[best] + 1e-9]
+    stats["screened_out"] = len(air) - len(keep)
+    air = [air[c] for c in keep]
+    closures, layers = _closures(instance, reach, air)
     model, maps, z = build_coupled_joint(layers, len(air))
     stats.update(
         uav_closure=len(closures[0].closure),
@@ -285,7 +291,6 @@ def solve_joint(
         vars=model.num_vars,
         rows=model.num_rows,
     )
-    integer_rewards = all(np.all(np.abs(d.rewards - np.rint(d.rewards)) < 1e-12) for d in layers)
     sep = JointSeparator(maps, z, model.num_vars)
     inc = _Incumbent(layers, maps, z)
     start = encode(
@@ -294,25 +299,73 @@ def solve_joint(
         model.num_vars,
         [
             [cl.position(cl.layer.index[u]) for u in r]
-            for cl, r in zip(closures, start_routes, strict=True)
+            for cl, r in zip(closures, id_routes[best], strict=True)
         ],
-        start_choice,
+        keep.index(best),
     )
     if start is not None:
-        inc.offer(start)
+        inc.offer_point(start)
     stats["start_objective"] = inc.objective
-    bound, proven = _cut_loop(
-        model, sep, inc, backend, deadline, stats, integer_rewards,
-        mip_rel_gap=mip_rel_gap, root_rounds=root_rounds, options=options,
+    integer = all(integer_valued(d.rewards) for d in layers)
+    loop = CutLoop(
+        model, sep, inc, deadline=deadline, stats=stats,
+        settings=CutLoopSettings(
+            stall_rounds=JOINT_STALL_ROUNDS, integer=integer, root_rel=1e-6, pad=0.0,
+            min_round_s=0.01,
+        ),
     )  # fmt: skip
+    proven = _run_loop(loop, backend, mip_rel_gap=mip_rel_gap, root_rounds=root_rounds, **options)
     stats.update(cuts=model.num_cuts, separations=sep.calls)
+    return _joint_result(instance, reach, closures, air, inc, loop.bound, proven, name, t0, stats)
+
+
+def _run_loop(
+    loop: CutLoop, backend: str, *, mip_rel_gap: float, root_rounds: int, **options: Any
+) -> bool:
+    """Root LP rounds, then MILP rounds (``scip``: one branch-and-cut solve); True if proven."""
+    loop.root(root_rounds)
+    if loop.closed():
+        return True
+    if backend != "scip":
+        return loop.milp(backend, mip_rel_gap=mip_rel_gap, options=options)
+    inc = loop.inc
+    assert isinstance(inc, _Incumbent)
+    sol = get_backend("scip")(
+        loop.model,
+        time_limit=None if not math.isfinite(loop.left()) else max(loop.left(), 1e-3),
+        mip_rel_gap=mip_rel_gap,
+        lazy=loop.lazy,
+        initial=inc.x,
+        **options,
+    )
+    loop.stats.update(rounds=1, nodes=sol.stats.get("nodes"))
+    if sol.bound is not None and sol.status is not Status.ERROR:
+        loop.tighten(sol.bound, loop.settings.milp_rel)
+    if sol.x is not None and not len(loop.lazy(sol.x, integral=True)):
+        inc.offer_point(sol.x)
+    return sol.status is Status.OPTIMAL and inc.routes is not None
+
+
+def _joint_result(
+    instance: CoupledInstance,
+    reach: Reach,
+    closures: list[MultiEndClosure],
+    air: list[Hashable],
+    inc: _Incumbent,
+    bound: float,
+    proven: bool,
+    name: str,
+    t0: float,
+    stats: dict[str, Any],
+) -> CoupledResult:
+    """The coupled result of the best tour found (shortest paths when there is none)."""
     if inc.routes is None:
         a = air[0]
         return CoupledResult.from_walks(
             instance,
             reach.uav_walk_to(instance, a),
             reach.ugv_walk_to(instance, instance.projection[a]),
-            collect=(instance.projection[a], a),
+            collect=Pair(instance.projection[a], a),
             status=Status.TIME_LIMIT,
             coupling="joint",
             solver=name,
@@ -330,7 +383,7 @@ def solve_joint(
         instance,
         walks[0],
         walks[1],
-        collect=(instance.projection[a], a),
+        collect=Pair(instance.projection[a], a),
         status=Status.OPTIMAL if proven else Status.TIME_LIMIT,
         coupling="joint",
         solver=name,
@@ -338,96 +391,3 @@ def solve_joint(
         bound=inc.objective if proven else bound,
         stats=stats,
     )
-
-
-def _cut_loop(
-    model: MILPModel,
-    sep: JointSeparator,
-    inc: _Incumbent,
-    backend: str,
-    deadline: float,
-    stats: dict[str, Any],
-    integer_rewards: bool,
-    *,
-    mip_rel_gap: float,
-    root_rounds: int,
-    options: dict[str, Any],
-) -> tuple[float, bool]:
-    """Root LP rounds then MILP rounds; returns (best bound, proven)."""
-    from eace_opt.solvers.milp.highs_backend import HighsSession
-
-    def left() -> float:
-        return deadline - time.perf_counter()
-
-    bound = math.inf
-    n_root = 0
-    if root_rounds > 0:
-        lp = HighsSession(model, relax=True)
-        prev, stall = math.inf, 0
-        while n_root < root_rounds and left() > 0:
-            sol = lp.run(time_limit=max(min(left(), 1e6), 1e-3))
-            if sol.status is not Status.OPTIMAL or sol.x is None:
-                break
-            n_root += 1
-            bound = min(bound, _safe(sol.objective, integer_rewards))
-            if inc.objective >= bound - 1e-9:
-                break
-            rows = sep(sol.x, integral=False)
-            if not len(rows):
-                break
-            _add(model, rows, [lp])
-            stall = stall + 1 if prev - sol.objective < 1e-4 * max(1.0, abs(sol.objective)) else 0
-            if stall >= 3:
-                break
-            prev = sol.objective
-    stats.update(root_rounds=n_root, root_cuts=model.num_cuts, root_bound=bound)
-    if backend == "scip":
-        tl = None if not math.isfinite(left()) else max(left(), 1e-3)
-        sol = get_backend("scip")(
-            model, time_limit=tl, mip_rel_gap=mip_rel_gap, lazy=sep, initial=inc.x, **options
-        )
-        stats.update(rounds=1, nodes=sol.stats.get("nodes"))
-        if sol.bound is not None and sol.status is not Status.ERROR:
-            bound = min(bound, _safe(sol.bound, integer_rewards))
-        if sol.x is not None and not len(sep(sol.x, integral=True)):
-            inc.offer(sol.x)
-        return bound, sol.status is Status.OPTIMAL and inc.routes is not None
-    session = HighsSession(model) if backend == "highs" else None
-    solve_fn = None if session is not None else get_backend(backend)
-    rounds = 0
-    proven = False
-    while left() > 0.01:
-        rounds += 1
-        tl = None if not math.isfinite(left()) else max(left(), 1e-3)
-        if session is not None:
-            sol = session.run(
-                time_limit=tl, mip_rel_gap=mip_rel_gap, lazy=sep, initial=inc.x, options=options
-            )
-        else:
-            sol = solve_fn(model, time_limit=tl, mip_rel_gap=mip_rel_gap, initial=inc.x, **options)
-        if sol.bound is not None and sol.status is not Status.ERROR:
-            bound = min(bound, _safe(sol.bound, integer_rewards))
-        feasible_x = sol.stats.get("feasible_x")
-        if feasible_x is not None:
-            inc.offer(feasible_x)
-        if sol.status is Status.INFEASIBLE or sol.x is None:
-            break
-        rows = sep(sol.x, integral=True)
-        inc.offer(sol.x)
-        if not len(rows):
-            if sol.status is Status.OPTIMAL and not sol.stats.get("stopped"):
-                proven = True
-                bound = min(
-                    bound,
-                    _safe(sol.objective if sol.objective is not None else bound, integer_rewards),
-                )
-                break
-            if not sol.stats.get("stopped"):
-                break
-            continue
-        _add(model, rows, [session] if session is not None else [])
-        if inc.objective >= bound - 1e-9:
-            proven = True
-            break
-    stats.update(rounds=rounds)
-    return bound, proven

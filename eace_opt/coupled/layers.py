@@ -21,16 +21,12 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
 from eace_opt.instance import OPInstance, Roadmap
+from eace_opt.tolerance import budget_slack
 
-__all__ = ["LayerGraph", "MultiEndClosure", "budget_slack"]
+__all__ = ["LayerGraph", "MultiEndClosure"]
 
 LENGTH = "length"
 REWARD = "reward"
-
-
-def budget_slack(budget: float) -> float:
-    """``budget`` plus the OP tolerance (rel 1e-9, abs 1e-7), as in ``OPInstance.fits``."""
-    return budget + max(1e-7, 1e-9 * abs(budget))
 
 
 @dataclass(frozen=True, eq=False)

@@ -13,24 +13,21 @@ import statistics
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
-from eace_opt.coupled_instance import CoupledInstance
-from eace_opt.coupled_result import CoupledResult
+from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.coupled.registry import COUPLINGS, available_couplings, solve_coupled
+from eace_opt.coupled.result import CoupledResult
+from eace_opt.coupled.validation import validate_coupled
 from eace_opt.solvers.registry import available_solvers
-from eace_opt.validation_coupled import validate_coupled
 
 __all__ = [
     "CoupledComparison",
     "CoupledRecord",
     "compare_coupled",
-    "coupled_table",
     "default_methods",
     "methods_from_solvers",
     "parse_method",
-    "run_cli",
-    "write_comparison",
 ]
 
 
@@ -43,7 +40,7 @@ def default_methods() -> tuple[str, ...]:
 def parse_method(method: str) -> tuple[str, str]:
     """``"utility+grasp"`` -> ``("utility", "grasp")``; ``"joint"`` -> ``("joint", "")``."""
     coupling, _, solver = method.partition("+")
-    if coupling not in ("utility", "joint", "exhaustive"):
+    if coupling not in COUPLINGS:
         raise ValueError(
             f"unknown coupled method {method!r}: use utility+SOLVER, joint, exhaustive"
         )
@@ -123,8 +120,6 @@ def compare_coupled(
 
     ``options`` maps a method name to keyword options of :func:`solve_coupled`.
     """
-    from eace_opt.solvers.coupled import solve_coupled
-
     methods = tuple(methods or default_methods())
     parsed = {m: parse_method(m) for m in methods}
     solvers = available_solvers()
@@ -169,30 +164,6 @@ def compare_coupled(
     return CoupledComparison(methods, records, optimum, proven)
 
 
-def coupled_table(cmp: CoupledComparison) -> Any:
-    """A rich Table: instance, optimum (``*`` = not proven), per method objective/loss/seconds."""
-    from rich.table import Table
-
-    table = Table(title="coupled methods (loss vs the joint optimum)")
-    table.add_column("instance")
-    table.add_column("optimum", justify="right")
-    for m in cmp.methods:
-        table.add_column(f"{m} obj", justify="right")
-        table.add_column("loss %", justify="right")
-        table.add_column("s", justify="right")
-    for row in cmp.rows():
-        cells = [row["instance"], f"{row['optimum']:g}{'' if row['proven'] else '*'}"]
-        for m in cmp.methods:
-            obj, loss, sec = row[f"{m}:objective"], row[f"{m}:loss_pct"], row[f"{m}:seconds"]
-            cells += [
-                "-" if obj is None else f"{obj:g}",
-                "-" if loss is None else f"{loss:.2f}",
-                "-" if sec is None else f"{sec:.3f}",
-            ]
-        table.add_row(*cells)
-    return table
-
-
 def methods_from_solvers(spec: str | None) -> tuple[str, ...]:
     """``eace compare --solvers`` for coupled files: ``grasp,milp-gsec`` -> ``utility+grasp``,
     ``utility+milp-gsec`` (+ ``joint``, the reference, always); names with ``+``, ``joint``
@@ -200,64 +171,14 @@ def methods_from_solvers(spec: str | None) -> tuple[str, ...]:
     gives :func:`default_methods`."""
     if spec is None or spec.replace(" ", "") in ("milp-gsec,grasp", "grasp,milp-gsec"):
         return default_methods()
+    exact = {name for name, info in available_couplings().items() if info.exact}
     out = []
     for name in (s.strip() for s in spec.split(",")):
         if not name:
             continue
-        out.append(name if "+" in name or name in ("joint", "exhaustive") else f"utility+{name}")
+        out.append(name if "+" in name or name in exact else f"utility+{name}")
     if "joint" not in out:
         out.append("joint")
     for m in out:
         parse_method(m)
     return tuple(dict.fromkeys(out))
-
-
-def write_comparison(cmp: CoupledComparison, folder: Path, *, force: bool = False) -> list[Path]:
-    """``compare-coupled.csv`` (one row per instance) and ``compare-coupled.json`` (every run)."""
-    import csv
-    import json
-
-    from eace_opt.io.coupled_json import OutputExistsError
-
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = [folder / "compare-coupled.csv", folder / "compare-coupled.json"]
-    for p in paths:
-        if p.exists() and not force:
-            raise OutputExistsError(f"{p} exists; pass --force to overwrite")
-    rows = cmp.rows()
-    with paths[0].open("w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    runs = [
-        {
-            "instance": r.instance,
-            "method": r.method,
-            "seed": r.seed,
-            "valid": r.valid,
-            **r.result.to_dict(),
-        }
-        for r in cmp.records
-    ]
-    paths[1].write_text(json.dumps({"rows": rows, "runs": runs}, indent=1) + "\n", "utf-8")
-    return paths
-
-
-def run_cli(args: Any, instances: Sequence[CoupledInstance]) -> int:
-    """``eace compare`` on coupled files: table, optional ``--output`` files; 1 if invalid."""
-    from rich.console import Console
-
-    console = Console()
-    methods = methods_from_solvers(getattr(args, "solvers", None))
-    cmp = compare_coupled(
-        instances,
-        methods,
-        time_limit=getattr(args, "time_limit", None),
-        seeds=max(1, int(getattr(args, "seeds", 1) or 1)),
-    )
-    console.print(coupled_table(cmp))
-    out = getattr(args, "output", None)
-    if out is not None:
-        for p in write_comparison(cmp, Path(out), force=bool(getattr(args, "force", False))):
-            console.print(f"wrote {p}")
-    return 1 if any(not r.valid for r in cmp.records) else 0

@@ -16,11 +16,12 @@ import time
 from collections.abc import Hashable, Mapping
 from typing import Any
 
-from eace_opt.coupled_instance import CoupledInstance
-from eace_opt.coupled_result import CoupledResult
+from eace_opt.coupled.fallback import Reach, fallback_target, feasible_candidates
+from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.coupled.layers import LayerGraph
+from eace_opt.coupled.result import CoupledResult
+from eace_opt.pair import Pair
 from eace_opt.result import Result, Status
-from eace_opt.solvers.coupled.fallback import Reach, fallback_target, feasible_candidates
-from eace_opt.solvers.coupled.layers import LayerGraph
 from eace_opt.solvers.registry import solve as solve_op
 
 __all__ = [
@@ -38,8 +39,8 @@ online budget of one tour (GRASP's own default of 200 is meant for offline solvi
 
 def select_collect(
     instance: CoupledInstance, reach: Reach
-) -> tuple[tuple[Hashable, Hashable] | None, list[dict[str, Any]]]:
-    """Algorithm 2 lines 1-11: the best collect pair ``(ground, air)`` or None, and the list L."""
+) -> tuple[Pair | None, list[dict[str, Any]]]:
+    """Algorithm 2 lines 1-11: the best collect ``Pair(ground, air)`` or None, and the list L."""
     scored = []
     best: tuple[float, Hashable] | None = None
     for a, da, dg in feasible_candidates(instance, reach):
@@ -51,7 +52,7 @@ def select_collect(
             best = (u, a)
     if best is None:
         return None, scored
-    return (instance.projection[best[1]], best[1]), scored
+    return Pair(instance.projection[best[1]], best[1]), scored
 
 
 def solve_layer_op(
@@ -131,11 +132,12 @@ def solve_utility(
     time_limit: float | None = None,
     seed: int | None = None,
     solver_options: Mapping[str, Any] | None = None,
+    **options: Any,
 ) -> CoupledResult:
     """Algorithm 2 with ``solver`` for both OPs; ``time_limit`` is shared by the two OPs.
 
-    With ``solver="grasp"`` and no time limit or iteration budget, each OP gets
-    :data:`ONLINE_GRASP_ITERATIONS` iterations.
+    ``solver_options`` and any other keyword go to both OP solves. With ``solver="grasp"`` and
+    no time limit or iteration budget, each OP gets :data:`ONLINE_GRASP_ITERATIONS` iterations.
     """
     t0 = time.perf_counter()
     reach = Reach.compute(instance)
@@ -149,16 +151,16 @@ def solve_utility(
         return fallback_result(
             instance, reach, coupling="utility", solver=solver, t0=t0, stats=stats
         )
-    stats["utility"] = next(c["U"] for c in scored if c["air"] == collect[1])
-    options = dict(solver_options or {})
+    stats["utility"] = next(c["U"] for c in scored if c["air"] == collect.air)
+    options = {**(solver_options or {}), **options}
     if solver == "grasp" and time_limit is None and not {"iterations", "stop"} & set(options):
         options["iterations"] = ONLINE_GRASP_ITERATIONS
     half = None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 0.0) / 2
     ugv_walk, _, s_g = solve_layer_op(
-        instance, "ugv", reach, collect[0], solver, time_limit=half, seed=seed, options=options
+        instance, "ugv", reach, collect.ground, solver, time_limit=half, seed=seed, options=options
     )
     uav_walk, uav_res, s_a = solve_layer_op(
-        instance, "uav", reach, collect[1], solver, time_limit=half, seed=seed, options=options
+        instance, "uav", reach, collect.air, solver, time_limit=half, seed=seed, options=options
     )
     stats.update(s_g)
     stats.update(s_a)

@@ -3,18 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
-import sys
-from pathlib import Path
 
 import pytest
-
-from eace_opt.coupled_result import CoupledResult
-from eace_opt.result import Status
-from eace_opt.solvers.coupled import solve_coupled
-from eace_opt.validation_coupled import validate_coupled
-
-sys.path.insert(0, str(Path(__file__).parent / "solvers"))
 from coupled_cases import line_instance
+
+from eace_opt.coupled import solve_coupled
+from eace_opt.coupled.result import CoupledResult
+from eace_opt.coupled.validation import validate_coupled
+from eace_opt.result import Status
 
 AIR = {0: 0, 4: 10, 10: 7, 18: 50}
 GROUND = {0: 0, 4: 3, 10: 9, 18: 0, 25: 0}

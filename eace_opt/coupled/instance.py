@@ -20,6 +20,7 @@ import networkx as nx
 
 from eace_opt.errors import InvalidInstanceError
 from eace_opt.instance import OPInstance
+from eace_opt.pair import Pair
 
 __all__ = ["CoupledInstance"]
 
@@ -40,6 +41,7 @@ class CoupledInstance:
         Air node -> ground node for every rendezvous edge.
     release
         ``(v_rel, v'_rel)``: ground node and air node of the release; ``π(v'_rel) = v_rel``.
+        Any pair is accepted and stored as a :class:`~eace_opt.pair.Pair`.
     candidates
         Air nodes considered as collect points; default: every air node with a positive
         reward that has a projection.
@@ -118,7 +120,7 @@ class CoupledInstance:
                         f"candidate {a!r} has no ground projection", field="candidates"
                     )
         object.__setattr__(self, "projection", proj)
-        object.__setattr__(self, "release", (v_rel, va_rel))
+        object.__setattr__(self, "release", Pair(v_rel, va_rel))
         object.__setattr__(self, "candidates", cands)
         object.__setattr__(self, "metadata", dict(self.metadata))
 
@@ -140,6 +142,11 @@ class CoupledInstance:
     def ugv_reward(self, node: Hashable) -> float:
         """S^ugv of a ground node."""
         return float(self.ugv_graph.nodes[node].get(REWARD, 0.0))
+
+    @property
+    def release_pair(self) -> Pair:
+        """The release pair as ``Pair(ground, air)``."""
+        return Pair(*self.release)
 
     def uav_op(self, collect_air: Hashable) -> OPInstance:
         """The UAV-OP: v'_rel -> ``collect_air`` on the UAV layer, budget τ̄·v_uav."""

@@ -1,7 +1,7 @@
 """Validation of coupled results: everything re-derived from the instance, never the solver.
 
-:func:`validate_coupled` checks a :class:`~eace_opt.coupled_result.CoupledResult` against its
-:class:`~eace_opt.coupled_instance.CoupledInstance`:
+:func:`validate_coupled` checks a :class:`~eace_opt.coupled.result.CoupledResult` against its
+:class:`~eace_opt.coupled.instance.CoupledInstance`:
 
 - σ_uav uses only UAV-layer edges and σ_ugv only UGV-layer edges (nodes of the right layer);
 - both walks start at the release pair and σ_ugv starts at π(start of σ_uav) and ends at
@@ -11,29 +11,27 @@
 - rewards (each distinct node once per layer), objective, lengths and times recounted;
 - a fallback has σ_uav = ∅, no collect pair, really has no feasible candidate, and its UGV
   walk drives to the target the fallback rule of Algorithm 2 names (no budget applies).
+
+Reachability and the fallback target are recomputed here with networkx shortest paths on
+the instance's layers; nothing is shared with the solvers' code, so a bug in their fallback
+rule is not mirrored in its check.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Hashable, Sequence
+import math
+from collections.abc import Hashable, Iterable, Mapping, Sequence
 
 import networkx as nx
 
-from eace_opt.coupled_instance import CoupledInstance
-from eace_opt.coupled_result import CoupledResult, walk_reward
+from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.coupled.result import CoupledResult, walk_reward
 from eace_opt.result import Status
+from eace_opt.tolerance import close, fits_budget
 from eace_opt.validation import OBJECTIVE_TOL, ValidationReport
 
-__all__ = ["validate_coupled"]
-
-
-def _fits(length: float, budget: float) -> bool:
-    return length <= budget + max(1e-7, 1e-9 * abs(budget))
-
-
-def _close(a: float, b: float) -> bool:
-    return abs(a - b) <= max(1e-7, 1e-9 * abs(b))
+__all__ = ["fallback_target", "first_feasible_candidate", "validate_coupled"]
 
 
 def _walk_length(graph: nx.Graph, walk: Sequence[Hashable], layer: str, v: list[str]) -> float:
@@ -89,14 +87,14 @@ def validate_coupled(instance: CoupledInstance, result: CoupledResult) -> Valida
         ("uav_length_m", result.uav_length_m, uav_len),
         ("ugv_length_m", result.ugv_length_m, ugv_len),
     ):
-        if not _close(reported, actual):
+        if not close(reported, actual):
             v.append(f"reported {label} {reported:.9g} != recomputed {actual:.9g}")
     for label, reported, length, speed in (
         ("uav_time_s", result.uav_time_s, uav_len, instance.v_uav),
         ("ugv_time_s", result.ugv_time_s, ugv_len, instance.v_ugv),
     ):
         expected = 0.0 if length == 0 else (length / speed if speed > 0 else float("inf"))
-        if not (reported == expected or _close(reported, expected)):
+        if not (reported == expected or close(reported, expected)):
             v.append(f"reported {label} {reported:.9g} != length/speed {expected:.9g}")
     if result.bound is not None and result.bound < objective - tol:
         v.append(f"bound {result.bound:g} is below the objective {objective:g}")
@@ -134,12 +132,12 @@ def _check_tour(
         v.append(f"collect pair ({col_g!r}, {col_a!r}) has no rendezvous edge")
     if col_a not in instance.candidates:
         v.append(f"collect air node {col_a!r} is not a candidate")
-    if not _fits(uav_len, instance.uav_budget_m):
+    if not fits_budget(uav_len, instance.uav_budget_m):
         v.append(
             f"UAV flight time {uav_len / instance.v_uav:.6g} s exceeds τ̄ = "
             f"{instance.max_flight_time_s:g} s (length {uav_len:.9g} > {instance.uav_budget_m:.9g})"
         )
-    if not _fits(ugv_len, instance.ugv_budget_m):
+    if not fits_budget(ugv_len, instance.ugv_budget_m):
         v.append(
             f"UGV drive time {ugv_len / instance.v_ugv:.6g} s exceeds τ̄ = "
             f"{instance.max_flight_time_s:g} s (length {ugv_len:.9g} > {instance.ugv_budget_m:.9g})"
@@ -149,24 +147,90 @@ def _check_tour(
 def _check_fallback(
     instance: CoupledInstance, result: CoupledResult, ugv_walk: list[Hashable], v: list[str]
 ) -> None:
-    from eace_opt.solvers.coupled.fallback import Reach, fallback_target, feasible_candidates
-
     if result.uav_walk:
         v.append("fallback result has a UAV walk; the UAV must stay on the UGV (σ_uav = ∅)")
     if result.collect is not None or not result.fallback:
         v.append("fallback must have collect = None and fallback = True")
     if any(u not in instance.ugv_graph for u in ugv_walk):
         return
-    reach = Reach.compute(instance)
-    feas = feasible_candidates(instance, reach)
-    if feas:
+    d_uav = _distances(instance.uav_graph, instance.release[1])
+    d_ugv = _distances(instance.ugv_graph, instance.release[0])
+    feasible = first_feasible_candidate(instance, d_uav, d_ugv)
+    if feasible is not None:
         v.append(
-            f"fallback taken but candidate {feas[0][0]!r} is reachable by both robots "
+            f"fallback taken but candidate {feasible!r} is reachable by both robots "
             "within the flight time"
         )
-    target, reason, node = fallback_target(instance, reach)
+    target, reason, node = fallback_target(instance, d_ugv)
     if ugv_walk[-1] != target:
         v.append(
             f"fallback UGV walk ends at {ugv_walk[-1]!r}, not at {target!r} "
             f"({reason}{'' if node is None else f' node {node!r}'})"
         )
+
+
+def _distances(graph: nx.Graph, source: Hashable) -> dict[Hashable, float]:
+    """Shortest-path length (edge attribute ``length``) from ``source`` to every reachable node."""
+    return dict(nx.single_source_dijkstra_path_length(graph, source, weight="length"))
+
+
+def first_feasible_candidate(
+    instance: CoupledInstance, d_uav: Mapping[Hashable, float], d_ugv: Mapping[Hashable, float]
+) -> Hashable | None:
+    """The first candidate both robots reach within their budgets (Algorithm 2, line 6).
+
+    ``d_uav`` / ``d_ugv`` are the distances from v'_rel / v_rel on their layers.
+    """
+    for a in instance.candidates:
+        da = d_uav.get(a, math.inf)
+        dg = d_ugv.get(instance.projection[a], math.inf)
+        if fits_budget(da, instance.uav_budget_m) and fits_budget(dg, instance.ugv_budget_m):
+            return a
+    return None
+
+
+def fallback_target(
+    instance: CoupledInstance, d_ugv: Mapping[Hashable, float]
+) -> tuple[Hashable, str, Hashable | None]:
+    """Where the fallback of Algorithm 2 sends the UGV: ``(target, reason, node)``.
+
+    The node of maximum gain over V_uav ∪ V_ugv, counting only ground nodes the UGV reaches
+    (``d_ugv``: distances from v_rel); ties prefer ground nodes, then layer order. A ground
+    node is the target itself (``"ground"``); an air node sends the UGV to its projection
+    when reachable, else to the reachable ground node horizontally nearest to it (ties: the
+    nearer by path length, then layer order) (``"air"``). No positive gain: stay at v_rel
+    (``"stay"``).
+    """
+    v_rel = instance.release[0]
+    best_g, g_val = _first_max(
+        (g, instance.ugv_reward(g)) for g in instance.ugv_graph.nodes if g in d_ugv
+    )
+    best_a, a_val = _first_max((a, instance.uav_reward(a)) for a in instance.uav_graph.nodes)
+    if max(g_val, a_val) <= 0:
+        return v_rel, "stay", None
+    if g_val >= a_val:
+        return best_g, "ground", best_g
+    proj = instance.projection.get(best_a)
+    if proj is not None and proj in d_ugv:
+        return proj, "air", best_a
+    pos = instance.uav_graph.nodes[best_a].get("pos", (0.0, 0.0, 0.0))
+    ax, ay = float(pos[0]), float(pos[1])
+
+    def key(item: tuple[int, Hashable]) -> tuple[float, float, int]:
+        order, g = item
+        gp = instance.ugv_graph.nodes[g].get("pos")
+        horiz = math.inf if gp is None else math.hypot(float(gp[0]) - ax, float(gp[1]) - ay)
+        return horiz, d_ugv[g], order
+
+    reachable = [(i, g) for i, g in enumerate(instance.ugv_graph.nodes) if g in d_ugv]
+    return min(reachable, key=key)[1], "air", best_a
+
+
+def _first_max(items: Iterable[tuple[Hashable, float]]) -> tuple[Hashable | None, float]:
+    """The first item of largest value (``(None, -inf)`` when there is none)."""
+    best: Hashable | None = None
+    val = -math.inf
+    for node, value in items:
+        if value > val:
+            best, val = node, value
+    return best, val

@@ -19,17 +19,25 @@ flight floor block only the UGV. Construction:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 
 import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
 
 from eace_opt.boxes import Box, points_in_boxes, segments_hit_boxes
-from eace_opt.coupled_instance import CoupledInstance
+from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.coupled.result import CoupledResult
 from eace_opt.errors import InvalidInstanceError
+from eace_opt.pair import Pair
 
-__all__ = ["Box", "generate_coupled", "main", "segments_hit_boxes", "write_instance_set"]
+__all__ = ["GENERATOR", "OPTIMA_FIELDS", "generate_coupled", "optima_row"]
+
+GENERATOR = "eace_opt.generate_coupled"
+"""The ``metadata.generator`` tag of generated instances. It names the generator's first home
+and is kept so instances made from the same seed stay identical to the saved ones."""
+
+MARGIN_M = 0.2
+"""Clearance (m) kept between sampled nodes and the obstacle boxes."""
 
 
 def _sample(
@@ -112,57 +120,15 @@ def generate_coupled(
     the paper's Table I. Node ids: air nodes ``0..n_air-1``, ground nodes
     ``n_air..n_air+n_ground-1``; the release pair is ``(n_air, 0)``.
     """
-    if n_air < 1:
-        raise InvalidInstanceError(f"need at least one air node, got {n_air}", field="n_air")
-    n_ground = n_air if n_ground is None else n_ground
-    if n_ground < 1:
-        raise InvalidInstanceError(
-            f"need at least one ground node, got {n_ground}", field="n_ground"
-        )
-    if not 0 <= reward_fraction <= 1:
-        raise InvalidInstanceError(f"{reward_fraction} is not in [0, 1]", field="reward_fraction")
+    n_ground = _check_sizes(n_air, n_ground, reward_fraction)
     rng = np.random.default_rng(seed)
     side = float(np.sqrt(n_air * area_per_node_m2))
     centre = np.array([side / 2, side / 2])
     z_lo, z_hi = flight_z_m
     n_obs = max(1, n_air // 25) if n_obstacles is None else n_obstacles
     boxes = _obstacles(rng, n_obs, side, centre, z_lo, z_hi)
-    margin = 0.2
-    release_air = np.array([centre[0], centre[1], (z_lo + z_hi) / 2])
-    air = np.vstack(
-        [
-            release_air,
-            _sample(
-                rng,
-                n_air - 1,
-                np.array([0.0, 0.0, z_lo]),
-                np.array([side, side, z_hi]),
-                spacing_m,
-                boxes,
-                margin,
-                release_air[None, :],
-            ),
-        ]
-    )
-    proj_ok = ~points_in_boxes(np.c_[air[:, :2], np.zeros(n_air)], boxes, margin)
-    proj_ok[0] = True
-    proj_idx = np.flatnonzero(proj_ok)[:n_ground]
-    ground_xy = air[proj_idx, :2]
-    extra = n_ground - proj_idx.size
-    if extra > 0:
-        ground_pts = np.c_[ground_xy, np.zeros(proj_idx.size)]
-        more = _sample(
-            rng,
-            extra,
-            np.array([0.0, 0.0, 0.0]),
-            np.array([side, side, 0.0]),
-            spacing_m / 2,
-            boxes,
-            margin,
-            ground_pts,
-        )
-        ground_xy = np.vstack([ground_xy, more[:, :2]])
-    ground = np.c_[ground_xy, np.zeros(len(ground_xy))]
+    air = _air_nodes(rng, n_air, side, centre, flight_z_m, spacing_m, boxes)
+    ground, proj_idx = _ground_nodes(rng, air, n_ground, side, spacing_m, boxes)
     uav_g, ugv_g = nx.Graph(), nx.Graph()
     air_ids = list(range(n_air))
     ground_ids = list(range(n_air, n_air + n_ground))
@@ -181,7 +147,7 @@ def generate_coupled(
         uav_g,
         ugv_g,
         projection,
-        (ground_ids[0], air_ids[0]),
+        Pair(ground_ids[0], air_ids[0]),
         max_flight_time_s=max_flight_time_s,
         v_uav=v_uav,
         v_ugv=v_ugv,
@@ -189,7 +155,7 @@ def generate_coupled(
         charge_time_s=charge_time_s,
         name=name or f"coupled-n{n_air}-s{seed}",
         metadata={
-            "generator": "eace_opt.generate_coupled",
+            "generator": GENERATOR,
             "seed": seed,
             "n_air": n_air,
             "n_ground": n_ground,
@@ -201,6 +167,80 @@ def generate_coupled(
             "obstacles": [{"lo": list(b.lo), "hi": list(b.hi)} for b in boxes],
         },
     )
+
+
+def _check_sizes(n_air: int, n_ground: int | None, reward_fraction: float) -> int:
+    """Validate the sizes and the reward fraction; returns ``n_ground`` (default ``n_air``)."""
+    if n_air < 1:
+        raise InvalidInstanceError(f"need at least one air node, got {n_air}", field="n_air")
+    n_ground = n_air if n_ground is None else n_ground
+    if n_ground < 1:
+        raise InvalidInstanceError(
+            f"need at least one ground node, got {n_ground}", field="n_ground"
+        )
+    if not 0 <= reward_fraction <= 1:
+        raise InvalidInstanceError(f"{reward_fraction} is not in [0, 1]", field="reward_fraction")
+    return n_ground
+
+
+def _air_nodes(
+    rng: np.random.Generator,
+    n_air: int,
+    side: float,
+    centre: np.ndarray,
+    flight_z_m: tuple[float, float],
+    spacing_m: float,
+    boxes: Sequence[Box],
+) -> np.ndarray:
+    """Air node positions: the release above the centre, then ``n_air - 1`` sampled ones."""
+    z_lo, z_hi = flight_z_m
+    release_air = np.array([centre[0], centre[1], (z_lo + z_hi) / 2])
+    sampled = _sample(
+        rng,
+        n_air - 1,
+        np.array([0.0, 0.0, z_lo]),
+        np.array([side, side, z_hi]),
+        spacing_m,
+        boxes,
+        MARGIN_M,
+        release_air[None, :],
+    )
+    return np.vstack([release_air, sampled])
+
+
+def _ground_nodes(
+    rng: np.random.Generator,
+    air: np.ndarray,
+    n_ground: int,
+    side: float,
+    spacing_m: float,
+    boxes: Sequence[Box],
+) -> tuple[np.ndarray, np.ndarray]:
+    """Ground node positions and the air nodes they project (rendezvous edges).
+
+    The first ground nodes lie under the air nodes outside every obstacle footprint (the
+    release always); extra ones are sampled until there are ``n_ground``.
+    """
+    n_air = len(air)
+    proj_ok = ~points_in_boxes(np.c_[air[:, :2], np.zeros(n_air)], boxes, MARGIN_M)
+    proj_ok[0] = True
+    proj_idx = np.flatnonzero(proj_ok)[:n_ground]
+    ground_xy = air[proj_idx, :2]
+    extra = n_ground - proj_idx.size
+    if extra > 0:
+        ground_pts = np.c_[ground_xy, np.zeros(proj_idx.size)]
+        more = _sample(
+            rng,
+            extra,
+            np.array([0.0, 0.0, 0.0]),
+            np.array([side, side, 0.0]),
+            spacing_m / 2,
+            boxes,
+            MARGIN_M,
+            ground_pts,
+        )
+        ground_xy = np.vstack([ground_xy, more[:, :2]])
+    return np.c_[ground_xy, np.zeros(len(ground_xy))], proj_idx
 
 
 def _rewards(rng: np.random.Generator, n: int, fraction: float) -> np.ndarray:
@@ -252,90 +292,27 @@ OPTIMA_FIELDS = (
 """Columns of ``optima.csv``: the joint exact solver's answer for every saved instance."""
 
 
-def write_instance_set(
-    out: str | Path,
-    sizes: Sequence[int],
-    seeds: Sequence[int],
-    *,
-    time_limit: float = 600.0,
-    force: bool = False,
-) -> list[dict[str, object]]:
-    """Generate, save and solve (joint exact) one instance per size and seed.
-
-    Writes ``coupled-n<size>-s<seed>.json`` files and ``optima.csv`` into ``out``; each joint
-    result is checked by the coupled validator first (a failure raises). Returns the rows.
-    """
-    import csv
-
-    from rich.progress import Progress
-
-    from eace_opt.io.coupled_json import OutputExistsError, write_coupled_json
-    from eace_opt.solvers.coupled import solve_coupled
-    from eace_opt.validation_coupled import validate_coupled
-
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    csv_path = folder / "optima.csv"
-    if csv_path.exists() and not force:
-        raise OutputExistsError(f"{csv_path} exists; pass force=True to overwrite")
-    rows: list[dict[str, object]] = []
-    jobs = [(n, s) for n in sizes for s in seeds]
-    with Progress() as progress:
-        task = progress.add_task("coupled instances", total=len(jobs))
-        for n, s in jobs:
-            inst = generate_coupled(n, seed=s)
-            path = write_coupled_json(inst, folder / f"{inst.name}.json", force=force)
-            res = solve_coupled(inst, coupling="joint", time_limit=time_limit)
-            report = validate_coupled(inst, res)
-            if not report.ok:
-                raise RuntimeError(f"{inst.name}: joint result invalid: {report.violations}")
-            rows.append(
-                {
-                    "instance_file": path.name,
-                    "name": inst.name,
-                    "n_air": inst.uav_graph.number_of_nodes(),
-                    "n_ground": inst.ugv_graph.number_of_nodes(),
-                    "seed": s,
-                    "uav_reward_nodes": sum(1 for a in inst.uav_graph if inst.uav_reward(a) > 0),
-                    "ugv_reward_nodes": sum(1 for g in inst.ugv_graph if inst.ugv_reward(g) > 0),
-                    "candidates": len(inst.candidates),
-                    "feasible_candidates": res.stats.get("feasible_candidates", 0),
-                    "uav_closure": res.stats.get("uav_closure", ""),
-                    "ugv_closure": res.stats.get("ugv_closure", ""),
-                    "optimum": res.objective,
-                    "bound": "" if res.bound is None else res.bound,
-                    "status": "fallback" if res.fallback else res.status.value,
-                    "collect_ground": "" if res.collect is None else res.collect[0],
-                    "collect_air": "" if res.collect is None else res.collect[1],
-                    "runtime_s": round(res.runtime_s, 3),
-                }
-            )
-            progress.advance(task)
-    with csv_path.open("w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, fieldnames=OPTIMA_FIELDS)
-        writer.writeheader()
-        writer.writerows(rows)
-    return rows
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m eace_opt.generate_coupled --out instances/coupled``: the saved set."""
-    import argparse
-
-    p = argparse.ArgumentParser(description=main.__doc__)
-    p.add_argument("--out", default="instances/coupled")
-    p.add_argument("--sizes", type=int, nargs="+", default=[20, 50, 100, 200, 500])
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
-    p.add_argument("--time-limit", type=float, default=600.0)
-    p.add_argument("--force", action="store_true")
-    args = p.parse_args(argv)
-    rows = write_instance_set(
-        args.out, args.sizes, args.seeds, time_limit=args.time_limit, force=args.force
-    )
-    for r in rows:
-        print(f"{r['name']:<18} {r['status']:<10} optimum {r['optimum']:<8g} {r['runtime_s']:>8} s")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+def optima_row(
+    instance: CoupledInstance, result: CoupledResult, instance_file: str, seed: int
+) -> dict[str, object]:
+    """The ``optima.csv`` row (:data:`OPTIMA_FIELDS`) of one saved instance and its joint result."""
+    res = result
+    return {
+        "instance_file": instance_file,
+        "name": instance.name,
+        "n_air": instance.uav_graph.number_of_nodes(),
+        "n_ground": instance.ugv_graph.number_of_nodes(),
+        "seed": seed,
+        "uav_reward_nodes": sum(1 for a in instance.uav_graph if instance.uav_reward(a) > 0),
+        "ugv_reward_nodes": sum(1 for g in instance.ugv_graph if instance.ugv_reward(g) > 0),
+        "candidates": len(instance.candidates),
+        "feasible_candidates": res.stats.get("feasible_candidates", 0),
+        "uav_closure": res.stats.get("uav_closure", ""),
+        "ugv_closure": res.stats.get("ugv_closure", ""),
+        "optimum": res.objective,
+        "bound": "" if res.bound is None else res.bound,
+        "status": "fallback" if res.fallback else res.status.value,
+        "collect_ground": "" if res.collect is None else res.collect.ground,
+        "collect_air": "" if res.collect is None else res.collect.air,
+        "runtime_s": round(res.runtime_s, 3),
+    }

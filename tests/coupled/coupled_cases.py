@@ -12,7 +12,7 @@ from collections.abc import Mapping
 import networkx as nx
 import numpy as np
 
-from eace_opt.coupled_instance import CoupledInstance
+from eace_opt.coupled.instance import CoupledInstance
 
 
 def line_instance(

@@ -12,7 +12,8 @@ towards the node of maximum information gain over V_uav ∪ V_ugv:
 
 Ground nodes the UGV cannot reach from v_rel are skipped (it cannot drive there). Ties on
 the gain prefer ground nodes, then layer order. When no node has positive gain the UGV
-stays at v_rel. The validator checks fallbacks against the same rule.
+stays at v_rel. The validator re-derives the same rule on its own
+(:func:`eace_opt.coupled.validation.fallback_target`).
 """
 
 from __future__ import annotations
@@ -22,8 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from eace_opt.coupled_instance import CoupledInstance
-from eace_opt.solvers.coupled.layers import LayerGraph, budget_slack
+from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.coupled.layers import LayerGraph
+from eace_opt.tolerance import budget_slack
 
 __all__ = ["Reach", "fallback_target", "feasible_candidates"]
 

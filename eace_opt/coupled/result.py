@@ -2,7 +2,7 @@
 
 A :class:`CoupledResult` describes one exploration tour (paper §III-C): the UAV walk
 σ_uav on the UAV layer from v'_rel to v'_col, the UGV walk σ_ugv on the UGV layer from
-v_rel to v_col, and the collect pair ``(v_col, v'_col)``. In the fallback of Algorithm 2
+v_rel to v_col, and the collect pair ``Pair(v_col, v'_col)``. In the fallback of Algorithm 2
 the UAV stays on the UGV (``uav_walk == ()``, ``collect is None``) and the UGV walk is a
 free repositioning move. Always build results with :meth:`CoupledResult.from_walks`, which
 recounts rewards, lengths and times from the instance.
@@ -12,17 +12,14 @@ from __future__ import annotations
 
 from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from eace_opt.result import Status, _jsonable
+from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.jsonable import to_jsonable
+from eace_opt.pair import Pair
+from eace_opt.result import Status, relative_gap
 
-if TYPE_CHECKING:
-    from eace_opt.coupled_instance import CoupledInstance
-
-__all__ = ["COUPLINGS", "CoupledResult", "walk_reward"]
-
-COUPLINGS = ("utility", "joint", "exhaustive")
-"""How the collect pair is chosen: Algorithm 2's utility, the joint MILP, or every candidate."""
+__all__ = ["CoupledResult", "walk_reward"]
 
 
 def walk_reward(graph: Any, walk: Sequence[Hashable]) -> float:
@@ -33,11 +30,11 @@ def walk_reward(graph: Any, walk: Sequence[Hashable]) -> float:
 
 @dataclass(frozen=True)
 class CoupledResult:
-    """A coupled solver's answer for one :class:`~eace_opt.coupled_instance.CoupledInstance`.
+    """A coupled solver's answer for one :class:`~eace_opt.coupled.instance.CoupledInstance`.
 
     ``uav_walk`` lists air node ids (``()`` when the UAV stays on the UGV), ``ugv_walk`` ground
     node ids (at least the release node); both follow their layer's edges. ``collect`` is
-    ``(ground, air)`` or None on fallback. Rewards count each distinct node once per layer;
+    ``Pair(ground, air)`` or None on fallback. Rewards count each distinct node once per layer;
     ``objective = uav_reward + ugv_reward``. Times are lengths divided by the average speeds.
     ``bound`` is an upper bound on the coupled optimum when the solver proves one (joint,
     exhaustive), else None.
@@ -45,7 +42,7 @@ class CoupledResult:
 
     uav_walk: tuple[Hashable, ...]
     ugv_walk: tuple[Hashable, ...]
-    collect: tuple[Hashable, Hashable] | None
+    collect: Pair | None
     fallback: bool
     uav_reward: float
     ugv_reward: float
@@ -65,7 +62,7 @@ class CoupledResult:
         object.__setattr__(self, "uav_walk", tuple(self.uav_walk))
         object.__setattr__(self, "ugv_walk", tuple(self.ugv_walk))
         if self.collect is not None:
-            object.__setattr__(self, "collect", (self.collect[0], self.collect[1]))
+            object.__setattr__(self, "collect", Pair(self.collect[0], self.collect[1]))
         object.__setattr__(self, "status", Status(self.status))
         for name in (
             "uav_reward",
@@ -90,7 +87,7 @@ class CoupledResult:
         uav_walk: Sequence[Hashable],
         ugv_walk: Sequence[Hashable],
         *,
-        collect: tuple[Hashable, Hashable] | None,
+        collect: Pair | tuple[Hashable, Hashable] | None,
         status: Status,
         coupling: str,
         solver: str,
@@ -116,7 +113,7 @@ class CoupledResult:
         return cls(
             uav_walk=uav_walk,
             ugv_walk=ugv_walk,
-            collect=collect,
+            collect=None if collect is None else Pair(collect[0], collect[1]),
             fallback=fallback,
             uav_reward=uav_rew,
             ugv_reward=ugv_rew,
@@ -137,8 +134,6 @@ class CoupledResult:
     @property
     def gap(self) -> float | None:
         """Relative gap between ``bound`` and ``objective``; None without a bound."""
-        from eace_opt.result import relative_gap
-
         return relative_gap(self.objective, self.bound)
 
     @property
@@ -149,7 +144,9 @@ class CoupledResult:
     def summary(self) -> str:
         """A few human-readable lines describing the result."""
         collect = (
-            "-" if self.collect is None else f"ground {self.collect[0]!r} / air {self.collect[1]!r}"
+            "-"
+            if self.collect is None
+            else f"ground {self.collect.ground!r} / air {self.collect.air!r}"
         )
         lines = [
             f"coupling  {self.coupling} ({self.solver})",
@@ -189,10 +186,10 @@ class CoupledResult:
             "runtime_s": self.runtime_s,
             "collect": None
             if self.collect is None
-            else {"ground": _jsonable(self.collect[0]), "air": _jsonable(self.collect[1])},
-            "uav_walk": [_jsonable(u) for u in self.uav_walk],
-            "ugv_walk": [_jsonable(u) for u in self.ugv_walk],
-            "stats": {k: _jsonable(v) for k, v in self.stats.items()},
+            else {"ground": to_jsonable(self.collect.ground), "air": to_jsonable(self.collect.air)},
+            "uav_walk": [to_jsonable(u) for u in self.uav_walk],
+            "ugv_walk": [to_jsonable(u) for u in self.ugv_walk],
+            "stats": {k: to_jsonable(v) for k, v in self.stats.items()},
         }
 
     @classmethod
@@ -200,7 +197,7 @@ class CoupledResult:
         """Inverse of :meth:`to_dict`; ``KeyError``/``ValueError`` name a missing or bad field."""
         try:
             collect_d = d["collect"]
-            collect = None if collect_d is None else (collect_d["ground"], collect_d["air"])
+            collect = None if collect_d is None else Pair(collect_d["ground"], collect_d["air"])
             return cls(
                 uav_walk=tuple(d["uav_walk"]),
                 ugv_walk=tuple(d["ugv_walk"]),
