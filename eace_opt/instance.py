@@ -157,6 +157,14 @@ class OPInstance:
             object.__setattr__(self, "node_ids", ids)
         object.__setattr__(self, "metadata", dict(self.metadata))
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Restore a pickled instance with its arrays read-only again (pickle drops the flag)."""
+        self.__dict__.update(state)
+        for name in ("rewards", "dist", "coords"):
+            arr = state.get(name)
+            if isinstance(arr, np.ndarray):
+                arr.setflags(write=False)
+
     # ------------------------------------------------------------------ constructors
     @classmethod
     def from_coords(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pickle
 
 import networkx as nx
 import numpy as np
@@ -155,3 +156,27 @@ def test_roadmap_errors(roadmap_graph: nx.Graph, change: str, field: str) -> Non
     with pytest.raises(InvalidInstanceError) as err:
         OPInstance.from_roadmap(g, start=start, end=end, budget=5)
     assert err.value.field == field
+
+
+@pytest.mark.parametrize("kind", ["coords", "matrix", "roadmap"])
+def test_instances_pickle(
+    kind: str, line_path: OPInstance, matrix_path: OPInstance, roadmap_instance: OPInstance
+) -> None:
+    inst = {"coords": line_path, "matrix": matrix_path, "roadmap": roadmap_instance}[kind]
+    back = pickle.loads(pickle.dumps(inst))
+    assert (back.name, back.start, back.end, back.budget) == (
+        inst.name, inst.start, inst.end, inst.budget
+    )  # fmt: skip
+    np.testing.assert_array_equal(back.rewards, inst.rewards)
+    np.testing.assert_array_equal(back.dist, inst.dist)
+    assert (back.coords is None) == (inst.coords is None)
+    if inst.coords is not None:
+        np.testing.assert_array_equal(back.coords, inst.coords)
+    assert back.node_ids == inst.node_ids and dict(back.metadata) == dict(inst.metadata)
+    assert not back.dist.flags.writeable
+    route = [inst.start, inst.end]
+    assert back.expand(route) == inst.expand(route)
+    if inst.roadmap is not None:
+        assert back.roadmap is not None
+        assert set(back.roadmap.graph.edges) == set(inst.roadmap.graph.edges)
+        assert back.walk_objective(back.expand(route)) == inst.walk_objective(inst.expand(route))

@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
+from hypothesis import assume, given, settings
+from oracles import op_instances
 
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
@@ -119,3 +121,62 @@ def test_roadmap_walk_over_budget(roadmap_instance: OPInstance) -> None:
     x = inst.node_ids.index("x")
     report = validate(inst, [0, x, 1])
     assert any("exceeds the budget" in v for v in report.violations)
+
+
+def _corrupt(inst: OPInstance, res: Result, rule: str) -> Result:
+    """``res`` with one claim made false; ``rule`` names the validation rule it breaks."""
+    s, t, k = (
+        inst.start,
+        inst.end,
+        next(v for v in range(inst.num_nodes) if v not in (inst.start, inst.end)),
+    )
+    routes = {
+        "start": (k, t),
+        "end": (s, k),
+        "repeat": (s, k, k, t),
+        "range": (s, inst.num_nodes, t),
+    }
+    if rule in routes:
+        return dataclasses.replace(res, route=routes[rule])
+    changes = {
+        "objective": {"objective": res.objective + 1.0},
+        "length": {"length": res.length + 1e-3},
+        "bound": {"bound": res.objective - 1.0},
+        "infeasible": {"status": Status.INFEASIBLE},
+        "error": {"status": Status.ERROR},
+    }[rule]
+    return dataclasses.replace(res, **changes)
+
+
+FRAGMENTS = {
+    "start": "route starts at",
+    "end": "route ends at",
+    "repeat": "more than once",
+    "range": "out of range",
+    "objective": "reported objective",
+    "length": "reported length",
+    "bound": "is below the objective",
+    "infeasible": "a route is given",
+    "error": "solver reported an error",
+}
+
+
+@pytest.mark.parametrize("rule", sorted(FRAGMENTS))
+@settings(max_examples=8, deadline=None)
+@given(inst=op_instances(max_n=7, min_n=3))
+def test_each_corruption_of_a_valid_result_is_rejected(rule: str, inst: OPInstance) -> None:
+    res = _claim(inst, [inst.start, inst.end])
+    assert validate(inst, res).ok
+    report = validate(inst, _corrupt(inst, res, rule))
+    assert any(FRAGMENTS[rule] in v for v in report.violations), (rule, report.violations)
+
+
+@settings(max_examples=8, deadline=None)
+@given(inst=op_instances(max_n=7, min_n=3))
+def test_a_route_over_the_budget_is_rejected(inst: OPInstance) -> None:
+    inner = [k for k in range(inst.num_nodes) if k not in (inst.start, inst.end)]
+    route = [inst.start, *inner, inst.end]
+    tight = inst.replace(budget=0.5 * inst.route_length(route))
+    assume(not tight.fits(tight.route_length(route)))
+    report = validate(tight, _claim(tight, route))
+    assert any("exceeds the budget" in v for v in report.violations), report.violations
