@@ -26,12 +26,11 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from eace_opt.exploration.experiment import (
     markdown_table,
     read_runs_csv,
-    run_experiment,
     table2_rows,
     table3_rows,
-    write_tables_and_figure,
 )
 from eace_opt.exploration.metrics import mean_sd
+from eace_opt.plotting.runs import run_experiment, write_tables_and_figure
 from eace_opt.robots import MissionParams
 
 RESULTS = Path(__file__).resolve().parent / "results"

@@ -48,7 +48,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the grid with a progress bar, then print the two tables."""
-    from eace_opt.exploration.experiment import run_experiment
+    from eace_opt.plotting.runs import run_experiment
 
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     bad = [m for m in methods if m not in METHODS]
@@ -69,14 +69,21 @@ def run(args: argparse.Namespace) -> int:
     con = console()
     total = len(args.envs) * len(methods) * args.seeds
     with Progress(
-        TextColumn("[bold]missions"),
+        TextColumn("[bold]{task.description}"),
         BarColumn(),
         MofNCompleteColumn(),
         TextColumn("{task.fields[last]}"),
         TimeElapsedColumn(),
         console=con,
     ) as bar:
-        task = bar.add_task("grid", total=total, last="")
+        task = bar.add_task("missions", total=total, last="")
+        world_task: list = []
+
+        def progress(done: int, n: int) -> None:
+            """The explorable set of a world not in the cache yet, on its own bar row."""
+            if not world_task:
+                world_task.append(bar.add_task("explorable set", total=n, last=""))
+            bar.update(world_task[0], completed=done, total=n)
 
         def done(row: dict, k: int, n: int) -> None:
             last = (
@@ -94,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
             jobs=args.jobs,
             overrides=overrides,
             on_done=done,
+            progress=progress,
         )
     for key in ("table2_md", "table3_md"):
         con.print(res.files[key].read_text())

@@ -9,6 +9,9 @@ for our method, ``instances/tour-NNN.json`` (every tour's coupled instance, read
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -17,7 +20,31 @@ from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
 from eace_opt.cli._common import console, parse_assignments
 from eace_opt.exploration.config import METHODS, MissionConfig
 
-__all__ = ["add_parser", "config_from_args", "run"]
+__all__ = ["add_parser", "config_from_args", "explorable_progress", "run"]
+
+
+@contextmanager
+def explorable_progress() -> Iterator[Callable[[int, int], None] | None]:
+    """A transient progress bar for a world's explorable set on an interactive stderr.
+
+    Yields the callback to hand to ``make_world``/``run_experiment`` (None when stderr is not
+    a terminal); the bar only shows when the set is computed, not read from the cache.
+    """
+    if not sys.stderr.isatty():
+        yield None
+        return
+    bar = Progress(transient=True)
+    task = bar.add_task("explorable set", total=None)
+
+    def update(done: int, total: int) -> None:
+        if not bar.live.is_started:
+            bar.start()
+        bar.update(task, completed=done, total=total)
+
+    try:
+        yield update
+    finally:
+        bar.stop()
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -83,12 +110,13 @@ def config_from_args(args: argparse.Namespace) -> MissionConfig:
 def run(args: argparse.Namespace) -> int:
     """Run the mission with a live progress display, then write its files."""
     from eace_opt.exploration.mission import Mission
-    from eace_opt.exploration.outputs import write_mission_outputs
     from eace_opt.exploration.worlds import make_world
+    from eace_opt.plotting.runs import write_mission_files
 
     cfg = config_from_args(args)
     con = console()
-    world = make_world(args.env)
+    with explorable_progress() as progress:
+        world = make_world(args.env, progress=progress)
     out: Path = args.out
     inst_dir = None if args.no_instances or cfg.method != "ours" else out / "instances"
     limit_min = cfg.mission.max_mission_time_s / 60.0
@@ -114,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
 
         mission = Mission(world, cfg, instance_dir=inst_dir, progress=on_tour)
         result = mission.run()
-    files = write_mission_outputs(result, out, occ=mission.map, world=world)
+    files = write_mission_files(result, out, occ=mission.map, world=world)
     m = result.metrics()
 
     def fmt(x: float | None, unit: str) -> str:

@@ -4,13 +4,15 @@
 :mod:`eace_opt.exploration.outputs`); :func:`run_experiment` runs a grid on a process pool and
 writes ``runs.csv`` (one row per mission), ``table2.{md,csv}`` (our method per environment,
 shaped like the paper's Table II), ``table3.{md,csv}`` (the three methods, Table III) and
-``coverage.png`` (explored % over mission time, mean and ±1 sd band, one panel per
-environment) and ``experiment.json`` (grid, jobs, wall time).
+``experiment.json`` (grid, jobs, wall time). Figures are not drawn here: the runners take
+writers (defaults write data only), and :mod:`eace_opt.plotting.runs` passes ones that add
+each mission's top view and the coverage figure.
 """
 
 from __future__ import annotations
 
 import csv
+import importlib
 import itertools
 import json
 import os
@@ -25,6 +27,11 @@ import numpy as np
 
 from eace_opt.exploration.config import METHODS, MissionConfig
 from eace_opt.exploration.metrics import mean_sd, read_trace_csv, trace_on_grid
+from eace_opt.exploration.mission import Mission
+from eace_opt.exploration.outputs import write_mission_outputs
+from eace_opt.exploration.records import MissionResult
+from eace_opt.exploration.worlds import make_world
+from eace_opt.solvers.registry import available_solvers
 
 __all__ = [
     "ExperimentResult",
@@ -35,7 +42,15 @@ __all__ = [
     "run_one",
     "table2_rows",
     "table3_rows",
+    "write_tables",
 ]
+
+MissionWriter = Callable[..., dict[str, Path]]
+"""``writer(result, folder, occ=final_map, world=world)`` writes one mission's folder."""
+SummaryWriter = Callable[
+    [str | Path, Sequence[Mapping[str, Any]], Sequence[int], Sequence[str]], dict[str, Path]
+]
+"""``writer(out, runs, envs, methods)`` writes the grid's tables (and figures)."""
 
 RUN_FIELDS = [
     "env",
@@ -72,19 +87,23 @@ def run_one(
     overrides: Mapping[str, Any] | None = None,
     *,
     save_instances: bool = True,
+    writer: MissionWriter = write_mission_outputs,
 ) -> dict[str, Any]:
-    """Run one mission and write its folder; returns the row of ``runs.csv``."""
-    from eace_opt.exploration.mission import Mission
-    from eace_opt.exploration.outputs import write_mission_outputs
-    from eace_opt.exploration.worlds import make_world
-
+    """Run one mission and write its folder with ``writer``; returns the row of ``runs.csv``."""
     world = make_world(int(env))
     cfg = MissionConfig(method=method, seed=int(seed), **dict(overrides or {}))
     folder = run_dir(out, env, method, seed)
     inst_dir = folder / "instances" if save_instances and method == "ours" else None
     mission = Mission(world, cfg, instance_dir=inst_dir)
     result = mission.run()
-    write_mission_outputs(result, folder, occ=mission.map, world=world)
+    writer(result, folder, occ=mission.map, world=world)
+    return run_row(result, env, method, seed, folder.relative_to(Path(out)))
+
+
+def run_row(
+    result: MissionResult, env: int, method: str, seed: int, folder: Path
+) -> dict[str, Any]:
+    """The ``runs.csv`` row of one finished mission (``folder`` relative to the grid's)."""
     m = result.metrics()
     return {
         "env": int(env),
@@ -104,17 +123,13 @@ def run_one(
         "stop_reason": result.stop_reason,
         "wall_s": result.wall_s,
         "cpu_s": result.cpu_s,
-        "dir": str(folder.relative_to(Path(out))),
+        "dir": str(folder),
     }
 
 
 def _preload() -> None:
     """Import the whole pipeline (and register the solvers) before workers are forked, so
     every mission of a grid runs the same code."""
-    import importlib
-
-    from eace_opt.solvers.registry import available_solvers
-
     for name in (
         "eace_opt.exploration.mission",
         "eace_opt.exploration.outputs",
@@ -122,12 +137,11 @@ def _preload() -> None:
         "eace_opt.mapping.gain",
         "eace_opt.mapping.sensors",
         "eace_opt.roadmap.prm",
-        "eace_opt.solvers.coupled",
-        "eace_opt.solvers.coupled.utility",
-        "eace_opt.solvers.coupled.fallback",
-        "eace_opt.validation_coupled",
+        "eace_opt.coupled",
+        "eace_opt.coupled.utility",
+        "eace_opt.coupled.fallback",
+        "eace_opt.coupled.validation",
         "eace_opt.io.coupled_json",
-        "eace_opt.plotting.exploration",
     ):
         importlib.import_module(name)
     available_solvers()
@@ -153,7 +167,8 @@ def read_runs_csv(path: str | Path) -> list[dict[str, Any]]:
 
 
 def _run_task(args: tuple) -> dict[str, Any]:
-    return run_one(*args)
+    env, method, seed, out, overrides, writer = args
+    return run_one(env, method, seed, out, overrides, writer=writer)
 
 
 @dataclass
@@ -264,18 +279,13 @@ def coverage_curves(
     return curves
 
 
-def write_tables_and_figure(
+def write_tables(
     out: str | Path,
     runs: Sequence[Mapping[str, Any]],
     envs: Sequence[int],
     methods: Sequence[str],
-    horizon_s: float = 1800.0,
 ) -> dict[str, Path]:
-    """Write ``runs.csv``, Table II/III (Markdown + CSV) and ``coverage.png``."""
-    import matplotlib.pyplot as plt
-
-    from eace_opt.plotting.exploration import plot_coverage_panels
-
+    """Write ``runs.csv`` and Table II/III (Markdown + CSV)."""
     out = Path(out)
     files: dict[str, Path] = {}
     runs = sorted(runs, key=lambda r: (int(r["env"]), str(r["method"]), int(r["seed"])))
@@ -293,11 +303,6 @@ def write_tables_and_figure(
         files[f"{name}_md"].write_text(markdown_table(rows))
         files[f"{name}_csv"] = out / f"{name}.csv"
         _write_csv(rows, files[f"{name}_csv"])
-    panels = {f"Env {e}": coverage_curves(out, runs, e, methods, horizon_s=horizon_s) for e in envs}
-    fig = plot_coverage_panels(panels)
-    files["coverage"] = out / "coverage.png"
-    fig.savefig(files["coverage"], dpi=130)
-    plt.close(fig)
     return files
 
 
@@ -310,20 +315,25 @@ def run_experiment(
     jobs: int = 1,
     overrides: Mapping[str, Any] | None = None,
     on_done: Callable[[dict[str, Any], int, int], None] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    mission_writer: MissionWriter = write_mission_outputs,
+    summary_writer: SummaryWriter = write_tables,
 ) -> ExperimentResult:
-    """Run every (env, method, seed) mission, ``jobs`` at a time, and write the summaries."""
+    """Run every (env, method, seed) mission, ``jobs`` at a time, and write the summaries.
+
+    ``progress`` follows the computation of a world's explorable set (when not cached);
+    ``mission_writer`` writes each mission's folder, ``summary_writer`` the grid's tables.
+    """
     for m in methods:
         if m not in METHODS:
             raise ValueError(f"unknown method {m!r}; expected one of {', '.join(METHODS)}")
-    from eace_opt.exploration.worlds import make_world
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     _preload()
     for e in envs:  # build and cache each world once before the workers need it
-        make_world(int(e))
+        make_world(int(e), progress=progress)
     tasks = [
-        (int(e), m, int(s), str(out), dict(overrides or {}))
+        (int(e), m, int(s), str(out), dict(overrides or {}), mission_writer)
         for e, m, s in itertools.product(envs, methods, seeds)
     ]
     t0 = time.perf_counter()
@@ -341,7 +351,7 @@ def run_experiment(
                 if on_done:
                     on_done(runs[-1], len(runs), len(tasks))
     wall = time.perf_counter() - t0
-    files = write_tables_and_figure(out, runs, list(envs), list(methods))
+    files = summary_writer(out, runs, list(envs), list(methods))
     files["experiment"] = out / "experiment.json"
     files["experiment"].write_text(
         json.dumps(

@@ -24,24 +24,22 @@ import hashlib
 import json
 import math
 import os
-import sys
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
 from eace_opt.errors import InvalidInstanceError
+from eace_opt.mapping.occupancy import OccupancyMap
 from eace_opt.mapping.sensors import LidarModel, cast, thinning_starts
 from eace_opt.robots import UAVParams, UGVParams
 
-if TYPE_CHECKING:
-    from eace_opt.exploration.worlds import World
-
 __all__ = [
+    "GroundTruth",
     "cache_path",
     "cached_explorable",
     "explorable_set",
@@ -52,6 +50,44 @@ __all__ = [
 
 _VERSION = 1
 ProgressFn = Callable[[int, int], None]
+"""Called with (work done, total work) while the explorable set is computed."""
+
+
+class GroundTruth(Protocol):
+    """What the explorable-set computation reads of a world (``worlds.World`` is one)."""
+
+    @property
+    def name(self) -> str:
+        """Identifier of the world."""
+
+    @property
+    def resolution(self) -> float:
+        """Voxel edge (m)."""
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Voxel grid shape."""
+
+    @property
+    def start_xy(self) -> np.ndarray:
+        """Where both robots start (x, y in m)."""
+
+    @property
+    def bounds_min(self) -> np.ndarray:
+        """Lower corner of the world box (m)."""
+
+    @property
+    def bounds_max(self) -> np.ndarray:
+        """Upper corner of the world box (m)."""
+
+    def ground_truth_map(self) -> OccupancyMap:
+        """The ground-truth voxels as a fully known occupancy map."""
+
+    def scene(self) -> Any:
+        """Open3D ray-casting scene of the world mesh."""
+
+    def key(self) -> str:
+        """Stable identifier of the world's geometry (part of the cache key)."""
 
 
 def default_cache_dir() -> Path:
@@ -86,7 +122,7 @@ def _start_component(free: NDArray[np.bool_], seed: tuple[int, ...]) -> NDArray[
     return labels == labels[seed]
 
 
-def feasible_uav_poses(world: World, uav: UAVParams) -> NDArray[np.bool_]:
+def feasible_uav_poses(world: GroundTruth, uav: UAVParams) -> NDArray[np.bool_]:
     """Voxel centres where the UAV body fits, between its flight heights, reachable from start.
 
     Returns a boolean grid of the world's shape. The UAV takes off from the UGV at
@@ -112,7 +148,7 @@ def feasible_uav_poses(world: World, uav: UAVParams) -> NDArray[np.bool_]:
     return _start_component(feas, (int(sx), int(sy), int(column[0])))
 
 
-def feasible_ugv_poses(world: World, ugv: UGVParams) -> NDArray[np.bool_]:
+def feasible_ugv_poses(world: GroundTruth, ugv: UGVParams) -> NDArray[np.bool_]:
     """2-D ``(nx, ny)`` grid: the UGV body fits on the floor there and is reachable from start.
 
     The body spans the footprint from half a voxel above the floor to ``height_m``.
@@ -141,7 +177,7 @@ def _lattice(
     return idx[keep]
 
 
-def _levels(lo: float, hi: float, stride: float, world: World) -> NDArray[np.int64]:
+def _levels(lo: float, hi: float, stride: float, world: GroundTruth) -> NDArray[np.int64]:
     """Voxel z indices of evenly spaced heights from ``lo`` to ``hi`` (both included)."""
     n = max(1, math.ceil((hi - lo) / stride - 1e-9) + 1)
     z = np.linspace(lo, hi, n) if n > 1 else np.array([lo])
@@ -150,7 +186,7 @@ def _levels(lo: float, hi: float, stride: float, world: World) -> NDArray[np.int
 
 
 def _observe(
-    world: World,
+    world: GroundTruth,
     seen: NDArray[np.bool_],
     origins: NDArray[np.float64],
     dirs: NDArray[np.float64],
@@ -194,7 +230,7 @@ def _observe(
 
 
 def explorable_set(
-    world: World,
+    world: GroundTruth,
     uav: UAVParams | None = None,
     ugv: UGVParams | None = None,
     *,
@@ -292,7 +328,9 @@ def explorable_set(
     return seen
 
 
-def _options_key(world: World, uav: UAVParams, ugv: UGVParams, options: dict[str, Any]) -> str:
+def _options_key(
+    world: GroundTruth, uav: UAVParams, ugv: UGVParams, options: dict[str, Any]
+) -> str:
     opts = {k: (asdict(v) if hasattr(v, "__dataclass_fields__") else v) for k, v in options.items()}
     blob = {
         "version": _VERSION,
@@ -306,7 +344,7 @@ def _options_key(world: World, uav: UAVParams, ugv: UGVParams, options: dict[str
 
 
 def cache_path(
-    world: World,
+    world: GroundTruth,
     uav: UAVParams | None = None,
     ugv: UGVParams | None = None,
     cache_dir: str | Path | None = None,
@@ -318,24 +356,8 @@ def cache_path(
     return base / "explorable" / f"{world.name}-{key}.npz"
 
 
-def _rich_progress() -> tuple[ProgressFn | None, Callable[[], None]]:
-    """A rich progress bar on an interactive stderr, else nothing."""
-    if not sys.stderr.isatty():
-        return None, lambda: None
-    from rich.progress import Progress
-
-    bar = Progress(transient=True)
-    task = bar.add_task("explorable set", total=None)
-    bar.start()
-
-    def update(done: int, total: int) -> None:
-        bar.update(task, completed=done, total=total)
-
-    return update, bar.stop
-
-
 def cached_explorable(
-    world: World,
+    world: GroundTruth,
     uav: UAVParams | None = None,
     ugv: UGVParams | None = None,
     *,
@@ -344,7 +366,10 @@ def cached_explorable(
     progress: ProgressFn | None = None,
     **options: Any,
 ) -> NDArray[np.bool_]:
-    """:func:`explorable_set`, read from / written to the disk cache when ``use_cache``."""
+    """:func:`explorable_set`, read from / written to the disk cache when ``use_cache``.
+
+    ``progress`` (if given) is called as the computation advances; nothing is drawn here.
+    """
     uav = uav or UAVParams()
     ugv = ugv or UGVParams()
     path = cache_path(world, uav, ugv, cache_dir, **options)
@@ -357,13 +382,7 @@ def cached_explorable(
                 return bits.astype(bool).reshape(world.shape)
         except (OSError, KeyError, ValueError):
             pass  # unreadable cache entry: recompute and overwrite it
-    stop: Callable[[], None] = lambda: None  # noqa: E731
-    if progress is None:
-        progress, stop = _rich_progress()
-    try:
-        seen = explorable_set(world, uav, ugv, progress=progress, **options)
-    finally:
-        stop()
+    seen = explorable_set(world, uav, ugv, progress=progress, **options)
     if use_cache:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.stem + f".{os.getpid()}.tmp.npz")

@@ -32,14 +32,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from eace_opt.boxes import Box
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError
-from eace_opt.exploration.world_builder import Box, boxes_to_mesh, voxelise_boxes
+from eace_opt.exploration.explorable import cached_explorable
+from eace_opt.exploration.world_builder import boxes_to_mesh, voxelise_boxes
 from eace_opt.mapping.occupancy import FREE, OCCUPIED, OccupancyMap
+from eace_opt.robots import UAVParams, UGVParams
 
 if TYPE_CHECKING:
     import open3d as o3d
-
-    from eace_opt.robots import UAVParams, UGVParams
 
 __all__ = ["ENVIRONMENTS", "World", "make_world", "world_boxes"]
 
@@ -161,8 +162,6 @@ class World:
 
         See :func:`eace_opt.exploration.explorable.explorable_set` for ``options``.
         """
-        from eace_opt.exploration.explorable import cached_explorable
-
         self._explorable = cached_explorable(
             self,
             uav,

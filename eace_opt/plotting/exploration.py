@@ -1,12 +1,14 @@
 """Exploration figures: top view of a final map with the tours, and coverage over time.
 
 Functions take data (a state grid with its origin and resolution, tour paths, curves) and an
-optional matplotlib Axes; they never run a mission.
+optional matplotlib Axes; they never run a mission. :func:`write_topview` and
+:func:`write_coverage_figure` save the two figures an exploration run leaves on disk.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import matplotlib
@@ -19,7 +21,18 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-__all__ = ["METHOD_STYLE", "plot_coverage", "plot_coverage_panels", "plot_topview", "topview_image"]
+from eace_opt.exploration.counters import map_grid
+from eace_opt.exploration.records import MissionResult
+
+__all__ = [
+    "METHOD_STYLE",
+    "plot_coverage",
+    "plot_coverage_panels",
+    "plot_topview",
+    "topview_image",
+    "write_coverage_figure",
+    "write_topview",
+]
 
 METHOD_STYLE: dict[str, dict[str, Any]] = {
     "ours": {"color": "#1b6ac9", "label": "Ours"},
@@ -134,3 +147,39 @@ def plot_coverage_panels(
         plot_coverage(curves, ax=ax, title=label)
     fig.tight_layout()
     return fig
+
+
+def write_topview(
+    result: MissionResult, occ: Any, path: str | Path, *, start_xy: Any = None
+) -> Path:
+    """Save the final map ``occ`` seen from above with every tour of ``result`` (PNG)."""
+    fig, ax = plt.subplots(figsize=(7, 7))
+    m = result.metrics()
+    title = (
+        f"{result.world} · {result.config['method']} · seed {result.config['seed']} · "
+        f"{m.final_explored_pct:.1f} % in {m.mission_min:.1f} min, {result.n_tours} tours"
+    )
+    plot_topview(
+        map_grid(occ),
+        occ.origin,
+        occ.resolution,
+        [t.to_dict() for t in result.tours],
+        ax=ax,
+        title=title,
+        start_xy=start_xy,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return Path(path)
+
+
+def write_coverage_figure(
+    panels: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarray]]],
+    path: str | Path,
+) -> Path:
+    """Save :func:`plot_coverage_panels` of ``panels`` (PNG)."""
+    fig = plot_coverage_panels(panels)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return Path(path)

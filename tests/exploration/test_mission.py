@@ -8,7 +8,7 @@ pytest.importorskip("open3d")
 
 from eace_opt.exploration.config import MissionConfig
 from eace_opt.exploration.mission import Mission
-from eace_opt.exploration.outputs import write_mission_outputs
+from eace_opt.plotting.runs import write_mission_files
 from eace_opt.robots import MissionParams, UAVParams
 
 UAV = UAVParams(max_flight_time_s=60.0)
@@ -31,7 +31,7 @@ def ours(world, tmp_path_factory):
     out = tmp_path_factory.mktemp("ours")
     m = Mission(world, _config("ours"), instance_dir=out / "instances")
     res = m.run()
-    files = write_mission_outputs(res, out, occ=m.map, world=world)
+    files = write_mission_files(res, out, occ=m.map, world=world)
     return m, res, files, out
 
 
@@ -57,8 +57,8 @@ def test_ours_runs_and_keeps_every_invariant(ours):
 
 
 def test_outputs_and_saved_instances(ours):
+    from eace_opt.coupled import solve_coupled
     from eace_opt.io.coupled_json import read_coupled_json
-    from eace_opt.solvers.coupled import solve_coupled
 
     _, res, files, out = ours
     log = json.loads(files["tours"].read_text())

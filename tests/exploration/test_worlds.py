@@ -9,6 +9,7 @@ import pytest
 
 pytest.importorskip("open3d")
 
+from eace_opt.boxes import Box
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError
 from eace_opt.exploration.explorable import (
     cache_path,
@@ -16,7 +17,6 @@ from eace_opt.exploration.explorable import (
     feasible_uav_poses,
     feasible_ugv_poses,
 )
-from eace_opt.exploration.world_builder import Box
 from eace_opt.exploration.worlds import World, make_world, world_boxes
 from eace_opt.robots import UAVParams, UGVParams
 

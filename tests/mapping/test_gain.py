@@ -76,7 +76,7 @@ def test_outside_or_empty_input(model: GainModel) -> None:
 
 def test_gain_drops_to_zero_once_the_view_is_mapped(model: GainModel) -> None:
     pytest.importorskip("open3d")
-    from eace_opt.exploration.world_builder import Box
+    from eace_opt.boxes import Box
     from eace_opt.exploration.worlds import World
     from eace_opt.mapping.sensors import Sensors
 

@@ -9,8 +9,8 @@ import pytest
 
 pytest.importorskip("open3d")
 
+from eace_opt.boxes import Box
 from eace_opt.errors import InvalidInstanceError
-from eace_opt.exploration.world_builder import Box
 from eace_opt.exploration.worlds import World
 from eace_opt.mapping.occupancy import FREE, OCCUPIED, UNKNOWN
 from eace_opt.mapping.sensors import CameraModel, LidarModel, Sensors, thinning_starts
