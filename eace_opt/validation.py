@@ -58,8 +58,11 @@ def validate(instance: OPInstance, solution: Result | Sequence[int]) -> Validati
     instance really has ``d(start, end) > budget``. For any other result the route must be
     a feasible route and ``objective`` and ``length`` must match the recomputed values.
     """
-    result = solution if isinstance(solution, Result) else None
-    route = list(result.route) if result is not None else [int(i) for i in solution]
+    if isinstance(solution, Result):
+        result: Result | None = solution
+        route = list(solution.route)
+    else:
+        result, route = None, [int(i) for i in solution]
     v: list[str] = []
     if result is not None and result.status is Status.INFEASIBLE:
         if route:

@@ -156,10 +156,10 @@ class GSECModel:
         if self.dummy >= 0:
             rem[self.dummy] = 0
         adj: dict[int, list[tuple[int, int]]] = {}
-        for e in np.flatnonzero(rem > 0):
-            a, b = int(self.tails[e]), int(self.heads[e])
-            adj.setdefault(a, []).append((b, int(e)))
-            adj.setdefault(b, []).append((a, int(e)))
+        for edge in np.flatnonzero(rem > 0).tolist():
+            a, b = int(self.tails[edge]), int(self.heads[edge])
+            adj.setdefault(a, []).append((b, edge))
+            adj.setdefault(b, []).append((a, edge))
         s = self.root
         t = s if self.dummy < 0 else 1
         if s not in adj:

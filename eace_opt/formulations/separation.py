@@ -279,7 +279,7 @@ def gsec_row(
     in_c = np.flatnonzero(~inside[tails] & ~inside[heads])
     options = {"cut": crossing.size, "inside": min(in_s.size, in_c.size)}
     if form == "auto":
-        form = min(options, key=options.get)
+        form = min(options, key=lambda f: options[f])
     if form == "cut":
         return GSECRow(
             crossing, np.ones(crossing.size), np.array([cut.k]), np.array([-2.0]), 0.0, np.inf

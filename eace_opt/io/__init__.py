@@ -99,7 +99,7 @@ def read_instance(path: PathLike) -> OPInstance | CoupledInstance:
     if fmt == "coupled":
         from eace_opt.io.coupled_json import read_coupled_json
 
-        return read_coupled_json(path)
+        return read_coupled_json(Path(path))
     return read_json_instance(path)
 
 
@@ -115,7 +115,7 @@ def write_instance(
     if not isinstance(instance, OPInstance):
         from eace_opt.io.coupled_json import write_coupled_json
 
-        return write_coupled_json(instance, path, force=force)
+        return write_coupled_json(instance, Path(path), force=force)
     fmt = format or _SUFFIXES.get(Path(path).suffix.lower(), "json")
     if fmt == "classic":
         return write_classic(instance, path, force=force)

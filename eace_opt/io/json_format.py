@@ -177,8 +177,9 @@ def _table_from_dict(
             metadata.setdefault("edge_weight_type", distance)
         metadata["distance"] = distance
     else:
-        dist = f.array("dist", 2)
-        assert dist is not None
+        table = f.array("dist", 2)
+        assert table is not None
+        dist = table
         if dist.shape != (n, n):
             raise f.error(
                 "dist", f"expected shape ({n}, {n}) to match {n} rewards, got {dist.shape}"

@@ -345,10 +345,8 @@ def write_oplib(
             field="end",
         )
     n = instance.num_nodes
-    ids = instance.node_ids
-    if ids is None or not all(isinstance(i, int | np.integer) and int(i) > 0 for i in ids):
-        ids = tuple(range(1, n + 1))
-    ids = tuple(int(i) for i in ids)
+    given = [i for i in instance.node_ids or () if isinstance(i, int | np.integer) and i > 0]
+    ids = tuple(int(i) for i in given) if len(given) == n else tuple(range(1, n + 1))
     ewt = str(instance.metadata.get("edge_weight_type", "EUC_2D")).upper()
     coords = instance.coords
     use_coords = (

@@ -29,13 +29,17 @@ def plot_gap_time(
 
     ``rows`` are per instance and solver mappings with keys ``solver``, ``n``, ``seconds``
     and ``gap_key`` (rows whose gap is ``None`` are left out of the gap panel). ``axes`` are
-    two Axes (gap, time); a new figure is made when omitted.
+    two Axes (gap, time) and the figure returned is theirs (the root one); a new figure is made
+    when omitted.
     """
     if axes is None:
         fig, (ax_gap, ax_time) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
     else:
         ax_gap, ax_time = axes
-        fig = ax_gap.figure
+        root = ax_gap.get_figure(root=True)
+        if root is None:
+            raise ValueError("the axes belong to no figure")
+        fig = root
     for k, s in enumerate(solvers):
         rs = [r for r in rows if r["solver"] == s]
         marker = _MARKERS[k % len(_MARKERS)]

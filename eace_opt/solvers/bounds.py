@@ -24,6 +24,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from typing import Any
 
 import numpy as np
 
@@ -86,7 +87,7 @@ def solve_lp(model: MILPModel, solver: str = "CLARABEL") -> tuple[np.ndarray, fl
     return x, _bound_from_cvxpy(model, prob)
 
 
-def _bound_from_cvxpy(model: MILPModel, prob: object) -> float:
+def _bound_from_cvxpy(model: MILPModel, prob: Any) -> float:
     """Certified bound from the duals of the row constraints ``build_problem`` created."""
     lb, ub = model.row_lb, model.row_ub
     blocks = [
