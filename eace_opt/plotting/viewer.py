@@ -221,7 +221,8 @@ def _roadmap_traces(rm: Roadmap) -> list[Any]:
                 mode="lines",
                 name=f"{name}: {len(nodes)} nodes, {len(edges)} edges{label}",
                 legendgroup=group,
-                line={"color": color, "width": 2},
+                line={"color": color, "width": 1},
+                opacity=0.7,
                 hoverinfo="skip",
             )
         )
@@ -291,15 +292,15 @@ def _tour_traces(tour: Mapping[str, Any], k: int) -> list[Any]:
     for name, group, color, mode in PATH_LAYERS:
         if group in paths:
             xyz = paths[group]
-            width = 5 if group == "ugv-paths" else 3
+            width = 9 if group == "ugv-paths" else 6
             extra: dict[str, Any] = {"line": {"color": color, "width": width}}
         else:
             pair = pairs[group]
             xyz = np.vstack(pair) if pair is not None else np.empty((0, 3))
             symbol = "diamond" if group == "release" else "x"
             extra = {
-                "line": {"color": color, "width": 2, "dash": "dash"},
-                "marker": {"size": 5, "color": color, "symbol": symbol},
+                "line": {"color": color, "width": 3, "dash": "dash"},
+                "marker": {"size": 6, "color": color, "symbol": symbol},
             }
         out.append(
             _line(
