@@ -20,17 +20,13 @@ mission the whole unknown space touches the border (set ``drop_border=True`` to 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
 from eace_opt.errors import InvalidInstanceError
-from eace_opt.mapping.occupancy import UNKNOWN
-
-if TYPE_CHECKING:
-    from eace_opt.mapping.occupancy import OccupancyMap
+from eace_opt.mapping.occupancy import UNKNOWN, OccupancyMap
 
 __all__ = ["Frontier", "default_heights", "frontier_slice", "heuristic_frontiers"]
 

@@ -35,19 +35,16 @@ import itertools
 import math
 from collections.abc import Hashable, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from eace_opt.errors import InvalidInstanceError
-from eace_opt.mapping.occupancy import OCCUPIED, UNKNOWN
+from eace_opt.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyMap
 from eace_opt.mapping.sensors import CameraModel, LidarModel, Sensors
 from eace_opt.robots import UAVParams, UGVParams
-
-if TYPE_CHECKING:
-    from eace_opt.mapping.occupancy import OccupancyMap
 
 __all__ = ["GainCache", "GainModel", "GainUpdate", "VisibilityTree", "build_tree"]
 

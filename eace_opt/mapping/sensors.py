@@ -17,16 +17,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from eace_opt.errors import InvalidInstanceError
+from eace_opt.mapping.occupancy import OccupancyMap
 from eace_opt.robots import UAVParams, UGVParams
-
-if TYPE_CHECKING:
-    from eace_opt.mapping.occupancy import OccupancyMap
 
 __all__ = ["CameraModel", "LidarModel", "Scan", "Sensors", "cast", "thinning_starts"]
 

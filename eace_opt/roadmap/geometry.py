@@ -18,14 +18,11 @@ validates many candidate configurations or edges at once.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from eace_opt.mapping.occupancy import FREE, OccupancyMap
 from eace_opt.robots import UAVParams, UGVParams
-
-if TYPE_CHECKING:
-    from eace_opt.mapping.occupancy import OccupancyMap
 
 __all__ = ["RobotGeometry"]
 
@@ -153,8 +150,6 @@ class RobotGeometry:
         Probes z = -r/2 and z = +r/2 under the centre (and the footprint corners): a map that
         starts at z = 0 answers OCCUPIED below it, a mapped floor answers OCCUPIED in its layer.
         """
-        from eace_opt.mapping.occupancy import FREE
-
         offsets = [(0.0, 0.0)]
         if corners:
             h = self.ugv_half[0]

@@ -12,18 +12,20 @@ Node ids are integers, unique across both layers. Node attributes: ``pos`` (np (
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
 
 from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.errors import InstanceFormatError
+from eace_opt.mapping.occupancy import FREE, OCCUPIED, OccupancyMap
 from eace_opt.roadmap.changes import ChangeIndex
 from eace_opt.roadmap.geometry import RobotGeometry
 from eace_opt.roadmap.params import PRMParams
@@ -37,9 +39,6 @@ from eace_opt.roadmap.sampling import (
     region_sampling,
 )
 from eace_opt.robots import MissionParams, UAVParams, UGVParams
-
-if TYPE_CHECKING:
-    from eace_opt.mapping.occupancy import OccupancyMap
 
 __all__ = ["DualLayerPRM", "PRMStats"]
 
@@ -384,21 +383,78 @@ class DualLayerPRM:
             metadata=meta,
         )
 
-    # ------------------------------------------------------------------ persistence
-    def save(self, path: str | Path) -> Path:
-        """Write the roadmap (graphs, π, parameters, generator state) as JSON."""
-        from eace_opt.roadmap.persist import save_prm
+    # ------------------------------------------------------------------ state
+    def to_state(self) -> dict[str, Any]:
+        """JSON-able state: parameters, both layers (id, position, reward, best yaw; edges
+        with their length), π, the next node id and the generator state, so a roadmap
+        rebuilt by :meth:`from_state` continues exactly as this one would. The map snapshot
+        is left out: the first update after a rebuild re-checks every node and edge."""
 
-        return save_prm(self, path)
+        def nodes(g: nx.Graph) -> list[list[float]]:
+            return [
+                [int(u), *(float(x) for x in d["pos"]), float(d["reward"]), float(d["best_yaw"])]
+                for u, d in g.nodes(data=True)
+            ]
+
+        def edges(g: nx.Graph) -> list[list[float]]:
+            return [[int(u), int(v), float(d["length"])] for u, v, d in g.edges(data=True)]
+
+        return {
+            "uav": dataclasses.asdict(self.uav),
+            "ugv": dataclasses.asdict(self.ugv),
+            "mission": dataclasses.asdict(self.mission),
+            "params": dataclasses.asdict(self.params),
+            "seed": self.seed,
+            "next_id": self._next_id,
+            "rng_state": self._rng.bit_generator.state,
+            "air_nodes": nodes(self.uav_graph),
+            "ground_nodes": nodes(self.ugv_graph),
+            "air_edges": edges(self.uav_graph),
+            "ground_edges": edges(self.ugv_graph),
+            "projection": [[int(a), int(g)] for a, g in self.projection.items()],
+        }
 
     @classmethod
-    def load(cls, path: str | Path) -> DualLayerPRM:
-        """Read a roadmap written by :meth:`save`."""
-        from eace_opt.roadmap.persist import load_prm
+    def from_state(cls, state: Mapping[str, Any], *, source: str | None = None) -> DualLayerPRM:
+        """Rebuild a roadmap from :meth:`to_state` output.
 
-        return load_prm(path)
+        Malformed content raises :class:`InstanceFormatError` naming ``source`` (a file).
+        """
+        d = state
+        try:
+            prm = cls(
+                UAVParams(**d["uav"]),
+                UGVParams(**d["ugv"]),
+                MissionParams(**d["mission"]),
+                seed=int(d["seed"]),
+                params=PRMParams(**d["params"]),
+            )
+            for g, key in ((prm.uav_graph, "air_nodes"), (prm.ugv_graph, "ground_nodes")):
+                for u, x, y, z, reward, yaw in d[key]:
+                    g.add_node(
+                        int(u), pos=np.array([x, y, z], dtype=float), reward=reward, best_yaw=yaw
+                    )
+            for g, key in ((prm.uav_graph, "air_edges"), (prm.ugv_graph, "ground_edges")):
+                for u, v, length in d[key]:
+                    if int(u) not in g or int(v) not in g:
+                        raise InstanceFormatError(
+                            f"{key}: edge ({u}, {v}) has a missing node", path=source
+                        )
+                    g.add_edge(int(u), int(v), length=float(length))
+            for a, gid in d["projection"]:
+                if int(a) not in prm.uav_graph or int(gid) not in prm.ugv_graph:
+                    raise InstanceFormatError(
+                        f"projection: ({a}, {gid}) has a missing node", path=source
+                    )
+                prm.projection[int(a)] = int(gid)
+            prm._next_id = int(d["next_id"])
+            prm._rng.bit_generator.state = d["rng_state"]
+        except InstanceFormatError:
+            raise
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InstanceFormatError(f"malformed roadmap file: {exc!r}", path=source) from exc
+        return prm
 
-    # ------------------------------------------------------------------ internals
     def _geometry_for(self, occ: OccupancyMap) -> RobotGeometry:
         r = float(occ.resolution)
         if not math.isclose(r, self.geometry.resolution):
@@ -612,8 +668,6 @@ class DualLayerPRM:
         after a load). Returns the index of newly free voxels (None when there is no earlier
         snapshot), the removed node ids and the number of removed edges.
         """
-        from eace_opt.mapping.occupancy import FREE, OCCUPIED
-
         grid = _grid(occ)
         prev = self._free_prev
         newly_free: ChangeIndex | None = None
@@ -664,8 +718,6 @@ class DualLayerPRM:
         return newly_free, removed, removed_edges
 
     def _snapshot(self, occ: OccupancyMap) -> None:
-        from eace_opt.mapping.occupancy import FREE
-
         self._free_prev = _grid(occ) == FREE
 
 

@@ -10,14 +10,10 @@ projected with two vectorised map queries.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
+from eace_opt.mapping.occupancy import OccupancyMap
 from eace_opt.roadmap.geometry import RobotGeometry
-
-if TYPE_CHECKING:
-    from eace_opt.mapping.occupancy import OccupancyMap
 
 __all__ = ["project_to_ground", "ring_offsets"]
 

@@ -9,6 +9,7 @@ import pytest
 
 from eace_opt.errors import InstanceFormatError
 from eace_opt.roadmap.params import PRMParams
+from eace_opt.roadmap.persist import load_prm, save_prm
 from eace_opt.roadmap.prm import DualLayerPRM
 from eace_opt.robots import MissionParams
 
@@ -34,8 +35,8 @@ def test_round_trip_and_continuation(tmp_path, truth, frontiers):
     prm.update(part, (0.0, -3.0, 1.5), (0.0, -3.0, 0.4), frontiers)
     a = next(iter(prm.uav_graph.nodes))
     prm.set_rewards(uav={a: 3.5}, best_yaws={a: 1.25})
-    path = prm.save(tmp_path / "prm.json")
-    back = DualLayerPRM.load(path)
+    path = save_prm(prm, tmp_path / "prm.json")
+    back = load_prm(path)
     _same(prm, back)
     assert back.mission.d_min_m == 1.0 and back.params.k_connect == 10 and back.seed == 7
     # Both continue identically on the next update.
@@ -49,13 +50,13 @@ def test_bad_files_raise_with_the_path(tmp_path):
     p = tmp_path / "bad.json"
     p.write_text("{not json")
     with pytest.raises(InstanceFormatError, match=r"bad\.json"):
-        DualLayerPRM.load(p)
+        load_prm(p)
     p.write_text(json.dumps({"format": "something-else", "version": 1}))
     with pytest.raises(InstanceFormatError, match="not an eace-dual-prm"):
-        DualLayerPRM.load(p)
-    good = DualLayerPRM().save(tmp_path / "ok.json")
+        load_prm(p)
+    good = save_prm(DualLayerPRM(), tmp_path / "ok.json")
     d = json.loads(good.read_text())
     d["air_edges"] = [[0, 1, 1.0]]
     p.write_text(json.dumps(d))
     with pytest.raises(InstanceFormatError, match="missing node"):
-        DualLayerPRM.load(p)
+        load_prm(p)
