@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
-from eace_opt.errors import InvalidInstanceError
+from eace_opt.errors import InvalidParameterError
 from eace_opt.mapping.occupancy import UNKNOWN, OccupancyMap
 
 __all__ = ["Frontier", "default_heights", "frontier_slice", "heuristic_frontiers"]
@@ -62,7 +62,7 @@ def frontier_slice(occ: OccupancyMap, z: float, border_px: int = 3) -> NDArray[n
     """Binary image (x rows, y columns) of the unknown cells of the slice at height ``z``."""
     k = int(occ.world_to_index([occ.origin[0], occ.origin[1], z])[2])
     if not 0 <= k < occ.shape[2]:
-        raise InvalidInstanceError(f"height {z} is outside the map", field="heights")
+        raise InvalidParameterError(f"height {z} is outside the map", field="heights")
     img = occ.grid_view[:, :, k] == UNKNOWN
     if border_px > 0:
         img = img.copy()
@@ -95,9 +95,9 @@ def heuristic_frontiers(
         Drop regions that reach the cleared frame instead of clipping them.
     """
     if min_area_m2 < 0:
-        raise InvalidInstanceError("must be >= 0", field="min_area_m2")
+        raise InvalidParameterError("must be >= 0", field="min_area_m2")
     if border_px < 0:
-        raise InvalidInstanceError("must be >= 0", field="border_px")
+        raise InvalidParameterError("must be >= 0", field="border_px")
     zs = default_heights(occ) if heights is None else np.atleast_1d(np.asarray(heights, float))
     r = occ.resolution
     min_px = max(1, int(np.ceil(min_area_m2 / (r * r) - 1e-9)))

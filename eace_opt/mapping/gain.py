@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-from eace_opt.errors import InvalidInstanceError
+from eace_opt.errors import InvalidParameterError
 from eace_opt.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyMap
 from eace_opt.mapping.sensors import CameraModel, LidarModel, Sensors
 from eace_opt.robots import UAVParams, UGVParams
@@ -208,7 +208,7 @@ class GainModel:
         ugv_coarsen: int = 2,
     ) -> None:
         if int(ugv_coarsen) not in (1, 2):
-            raise InvalidInstanceError("must be 1 or 2", field="ugv_coarsen")
+            raise InvalidParameterError("must be 1 or 2", field="ugv_coarsen")
         self.ugv_coarsen = int(ugv_coarsen)
         self.uav = uav or UAVParams()
         self.ugv = ugv or UGVParams()
@@ -216,7 +216,7 @@ class GainModel:
         self.lidar = lidar or LidarModel.from_params(self.ugv)
         self.num_yaw_bins = int(self.uav.num_yaw_bins)
         if self.num_yaw_bins < 1:
-            raise InvalidInstanceError("must be >= 1", field="num_yaw_bins")
+            raise InvalidParameterError("must be >= 1", field="num_yaw_bins")
         self._padded: dict[int, tuple[int, int, _Grid]] = {}
 
     @property
@@ -231,7 +231,7 @@ class GainModel:
         elif sensor == "lidar":
             key = ("lidar", self.lidar, float(resolution))
         else:
-            raise InvalidInstanceError(f"unknown sensor {sensor!r}", field="sensor")
+            raise InvalidParameterError(f"unknown sensor {sensor!r}", field="sensor")
         tree = _TREES.get(key)
         if tree is None:
             cam_start, lid_start = _ray_starts(self.camera, self.lidar, resolution)
@@ -345,14 +345,14 @@ class GainModel:
         """Visible unknown voxel counts per group: ``(N, groups)``."""
         p = np.atleast_2d(np.asarray(positions, dtype=np.float64))
         if p.ndim != 2 or p.shape[1] != 3:
-            raise InvalidInstanceError(f"expected (N, 3), got {p.shape}", field="positions")
+            raise InvalidParameterError(f"expected (N, 3), got {p.shape}", field="positions")
         G = tree.members.shape[1]
         out = np.zeros((len(p), G), dtype=np.float64)
         if len(p) == 0:
             return out
         grid = self._grid(occ, factor)
         if tree.radius > grid.pad:
-            raise InvalidInstanceError("sensor range exceeds the padding", field="range_m")
+            raise InvalidParameterError("sensor range exceeds the padding", field="range_m")
         idx = np.floor((p - occ.origin) / grid.resolution + 1e-9).astype(np.int64)
         shape = np.asarray(grid.shape) - 2 * grid.pad
         inside = np.all((idx >= 0) & (idx < shape), axis=1)
@@ -398,7 +398,7 @@ def _coarsen(grid: NDArray[np.int8], c: int) -> tuple[NDArray[np.int8], NDArray[
     ``4 dx + 2 dy + dz``), 0 elsewhere. The map is padded with OCCUPIED to even sizes.
     """
     if c != 2:
-        raise InvalidInstanceError("only 2 x 2 x 2 cells are supported", field="ugv_coarsen")
+        raise InvalidParameterError("only 2 x 2 x 2 cells are supported", field="ugv_coarsen")
     ext = [(0, (-n) % c) for n in grid.shape]
     g = np.pad(grid, ext, mode="constant", constant_values=OCCUPIED)
     nx, ny, nz = (n // c for n in g.shape)
@@ -513,7 +513,7 @@ class GainCache:
 
     def __init__(self, model: GainModel, layer: Literal["uav", "ugv"]) -> None:
         if layer not in ("uav", "ugv"):
-            raise InvalidInstanceError(f"must be 'uav' or 'ugv', got {layer!r}", field="layer")
+            raise InvalidParameterError(f"must be 'uav' or 'ugv', got {layer!r}", field="layer")
         self.model = model
         self.layer = layer
         self._gain: dict[Hashable, float] = {}

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from eace_opt.errors import InvalidInstanceError
+from eace_opt.errors import InvalidParameterError
 from eace_opt.mapping.occupancy import OccupancyMap
 from eace_opt.robots import UAVParams, UGVParams
 
@@ -43,12 +43,12 @@ class CameraModel:
 
     def __post_init__(self) -> None:
         if self.range_m <= 0:
-            raise InvalidInstanceError("must be > 0", field="range_m")
+            raise InvalidParameterError("must be > 0", field="range_m")
         for name in ("hfov_deg", "vfov_deg"):
             if not 0 < getattr(self, name) < 180:
-                raise InvalidInstanceError("must be in (0, 180)", field=name)
+                raise InvalidParameterError("must be in (0, 180)", field=name)
         if self.width < 1 or self.height < 1:
-            raise InvalidInstanceError("need at least one pixel", field="width")
+            raise InvalidParameterError("need at least one pixel", field="width")
 
     @classmethod
     def from_params(cls, uav: UAVParams, **kwargs: Any) -> CameraModel:
@@ -103,11 +103,11 @@ class LidarModel:
 
     def __post_init__(self) -> None:
         if self.range_m <= 0:
-            raise InvalidInstanceError("must be > 0", field="range_m")
+            raise InvalidParameterError("must be > 0", field="range_m")
         if not 0 <= self.vfov_deg < 180:
-            raise InvalidInstanceError("must be in [0, 180)", field="vfov_deg")
+            raise InvalidParameterError("must be in [0, 180)", field="vfov_deg")
         if self.n_azimuth < 1 or self.n_channels < 1:
-            raise InvalidInstanceError("need at least one ray", field="n_azimuth")
+            raise InvalidParameterError("need at least one ray", field="n_azimuth")
 
     @classmethod
     def from_params(cls, ugv: UGVParams, **kwargs: Any) -> LidarModel:
@@ -154,7 +154,7 @@ def thinning_starts(
 def _position(p: ArrayLike) -> NDArray[np.float64]:
     a = np.asarray(p, dtype=np.float64).reshape(-1)
     if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise InvalidInstanceError(f"need a finite (3,) position, got {a.shape}", field="position")
+        raise InvalidParameterError(f"need a finite (3,) position, got {a.shape}", field="position")
     return a
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eace_opt.errors import InvalidInstanceError
+from eace_opt.errors import InvalidParameterError
 from eace_opt.mapping.frontiers import default_heights, heuristic_frontiers
 from eace_opt.mapping.occupancy import FREE, OCCUPIED, OccupancyMap
 
@@ -54,7 +54,7 @@ def test_default_heights_and_errors() -> None:
     m = known_map()
     np.testing.assert_allclose(default_heights(m), [0.3, 0.6, 0.9, 1.2, 1.5, 1.8])
     assert heuristic_frontiers(m) == []
-    with pytest.raises(InvalidInstanceError, match="heights"):
+    with pytest.raises(InvalidParameterError, match="heights"):
         heuristic_frontiers(m, heights=[5.0])
-    with pytest.raises(InvalidInstanceError, match="min_area_m2"):
+    with pytest.raises(InvalidParameterError, match="min_area_m2"):
         heuristic_frontiers(m, min_area_m2=-1)

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from eace_opt.errors import InvalidInstanceError
+from eace_opt.errors import InvalidParameterError
 from eace_opt.mapping.gain import GainCache, GainModel
 from eace_opt.mapping.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
 
@@ -70,7 +70,7 @@ def test_outside_or_empty_input(model: GainModel) -> None:
     assert model.ugv_gain(m, [[50.0, 0.0, 0.4]])[0] == 0
     g, y = model.uav_gain(m, np.zeros((0, 3)))
     assert g.shape == (0,) and y.shape == (0,)
-    with pytest.raises(InvalidInstanceError, match="positions"):
+    with pytest.raises(InvalidParameterError, match="positions"):
         model.ugv_gain(m, [[0.0, 0.0]])
 
 
@@ -136,5 +136,5 @@ def test_cache_recomputes_only_near_changes(model: GainModel) -> None:
     ugv = GainCache(model, "ugv")
     ugv.update(m, {7: LID})
     assert ugv.gain(7) > 0 and ugv.best_yaw(7) == 0.0
-    with pytest.raises(InvalidInstanceError, match="layer"):
+    with pytest.raises(InvalidParameterError, match="layer"):
         GainCache(model, "air")  # type: ignore[arg-type]

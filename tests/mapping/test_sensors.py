@@ -10,7 +10,7 @@ import pytest
 pytest.importorskip("open3d")
 
 from eace_opt.boxes import Box
-from eace_opt.errors import InvalidInstanceError
+from eace_opt.errors import InvalidParameterError
 from eace_opt.exploration.worlds import World
 from eace_opt.mapping.occupancy import FREE, OCCUPIED, UNKNOWN
 from eace_opt.mapping.sensors import CameraModel, LidarModel, Sensors, thinning_starts
@@ -40,7 +40,7 @@ def test_models_from_table_one() -> None:
     assert np.degrees(np.abs(np.arctan2(d[:, 0], d[:, 1]))).max() < 45.0 + 1e-9
     el = np.degrees(np.arcsin(lid.directions()[:, 2]))
     assert el.min() == pytest.approx(-15.0) and el.max() == pytest.approx(15.0)
-    with pytest.raises(InvalidInstanceError, match="hfov_deg"):
+    with pytest.raises(InvalidParameterError, match="hfov_deg"):
         CameraModel(hfov_deg=180.0)
 
 
@@ -95,5 +95,5 @@ def test_lidar_sees_within_its_vertical_field_of_view() -> None:
 
 def test_scan_positions_are_validated() -> None:
     s = Sensors(wall_world())
-    with pytest.raises(InvalidInstanceError, match="position"):
+    with pytest.raises(InvalidParameterError, match="position"):
         s.scan_lidar([0.0, 0.0])
