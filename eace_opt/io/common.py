@@ -48,14 +48,19 @@ def read_lines(path: PathLike) -> list[str]:
     return lines
 
 
-def parse_float(token: str, *, path: PathLike, line: int, what: str) -> float:
-    """``float(token)`` or an :class:`InstanceFormatError` naming ``what``, file and line."""
+def _number(token: str, *, path: PathLike, line: int, what: str) -> float:
+    """``float(token)``, or an :class:`InstanceFormatError` when it is not a number at all."""
     try:
-        value = float(token)
+        return float(token)
     except ValueError:
         raise InstanceFormatError(
             f"{what}: {token!r} is not a number", path=str(path), line=line
         ) from None
+
+
+def parse_float(token: str, *, path: PathLike, line: int, what: str) -> float:
+    """``float(token)`` or an :class:`InstanceFormatError` naming ``what``, file and line."""
+    value = _number(token, path=path, line=line, what=what)
     if not math.isfinite(value):
         raise InstanceFormatError(
             f"{what}: {token!r} is not a finite number", path=str(path), line=line
@@ -74,12 +79,7 @@ def is_number(token: str) -> bool:
 
 def parse_score(token: str, *, path: PathLike, line: int, node: int | None = None) -> float:
     """A node score: a finite number ``>= 0``, else an :class:`InstanceFormatError`."""
-    try:
-        value = float(token)
-    except ValueError:
-        raise InstanceFormatError(
-            f"score: {token!r} is not a number", path=str(path), line=line
-        ) from None
+    value = _number(token, path=path, line=line, what="score")
     if not math.isfinite(value) or value < 0:
         of = "" if node is None else f" of node {node}"
         raise InstanceFormatError(
