@@ -13,7 +13,7 @@ from __future__ import annotations
 import csv
 import json
 from collections.abc import Hashable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -63,8 +63,6 @@ class RunFiles:
     explored: NDArray[np.float64]
     occupancy: OccupancyMap
     roadmap: Roadmap | None = None
-    missing: tuple[str, ...] = field(default=())
-    """Optional files that were absent (shown in the viewer's title)."""
 
 
 def read_run(folder: str | Path) -> RunFiles:
@@ -86,15 +84,13 @@ def read_run(folder: str | Path) -> RunFiles:
             "not a tour log: field 'tours' missing", path=str(root / "tours.json")
         )
     mission_s, explored = read_coverage(root / "coverage.csv")
-    roadmap = read_roadmap(root)
     return RunFiles(
         folder=root,
         log=log,
         mission_s=mission_s,
         explored=explored,
         occupancy=OccupancyMap.load(root / "map.npz"),
-        roadmap=roadmap,
-        missing=() if roadmap is not None and roadmap.source == ROADMAP_FILE else (ROADMAP_FILE,),
+        roadmap=read_roadmap(root),
     )
 
 

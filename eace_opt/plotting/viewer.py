@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from eace_opt.errors import InvalidParameterError, OutputExistsError
 from eace_opt.mapping.occupancy import OCCUPIED
-from eace_opt.plotting.run_files import Roadmap, RunFiles, read_run
+from eace_opt.plotting.run_files import ROADMAP_FILE, Roadmap, RunFiles, read_run
 
 if TYPE_CHECKING:
     import plotly.graph_objects as go
@@ -108,7 +108,8 @@ def build_viewer(run: RunFiles | str | Path, *, max_points: int = MAX_MAP_POINTS
         highlights.append(len(fig.data))
         fig.add_trace(_tour_coverage_trace(files, tours, k), row=2, col=1)
     _layout(fig, files, tours)
-    _slider(fig, per_tour, highlights)
+    if per_tour:
+        _slider(fig, per_tour, highlights)
     return fig
 
 
@@ -209,7 +210,7 @@ def _line(xyz: NDArray[np.float64], **kw: Any) -> Any:
 
 def _roadmap_traces(rm: Roadmap) -> list[Any]:
     """Both PRM layers (edges and nodes) and the rendezvous edges."""
-    label = f" ({rm.source})" if rm.source != "roadmap.json" else ""
+    label = f" ({rm.source})" if rm.source != ROADMAP_FILE else ""
     out = []
     for name, group, nodes, edges, color in (
         ("UAV roadmap", "uav-prm", rm.air, rm.air_edges, AIR_PRM_COLOR),

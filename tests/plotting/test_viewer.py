@@ -140,6 +140,15 @@ def test_final_roadmap_is_preferred_when_the_run_folder_has_it(run_dir: Path, tm
         build_viewer(folder)
 
 
+def test_run_without_roadmap_says_so(run_dir: Path, tmp_path) -> None:
+    folder = tmp_path / "run"
+    shutil.copytree(run_dir, folder)
+    shutil.rmtree(folder / "instances")  # as a baseline run leaves it
+    fig = build_viewer(folder)
+    assert "no roadmap in the run folder" in fig.layout.title.text
+    assert not [t for t in fig.data if "roadmap" in (t.name or "")]
+
+
 def test_overwrite_needs_force_and_leaves_no_temp_file(run_dir: Path, tmp_path) -> None:
     out = tmp_path / "page.html"
     out.write_text("old")
