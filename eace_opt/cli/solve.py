@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from rich.console import Console
+from rich.console import Console, JustifyMethod
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -206,7 +206,7 @@ def _fmt(x: float | None, spec: str = "g") -> str:
 
 def _print_table(records: list[dict[str, Any]]) -> None:
     table = Table(show_edge=False, header_style="bold")
-    for col, justify in (
+    columns: tuple[tuple[str, JustifyMethod], ...] = (
         ("instance", "left"),
         ("solver", "left"),
         ("status", "left"),
@@ -215,7 +215,8 @@ def _print_table(records: list[dict[str, Any]]) -> None:
         ("gap %", "right"),
         ("length / budget", "right"),
         ("time s", "right"),
-    ):
+    )
+    for col, justify in columns:
         table.add_column(col, justify=justify, no_wrap=col == "instance")
     for r in records:
         gap = None if r["gap"] is None else 100 * r["gap"]

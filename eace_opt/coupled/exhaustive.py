@@ -107,7 +107,7 @@ def solve_exhaustive(
     reach = Reach.compute(instance)
     feas = feasible_candidates(instance, reach)
     stats: dict[str, Any] = {
-        "candidates": len(instance.candidates),
+        "candidates": len(instance.candidates or ()),
         "feasible_candidates": len(feas),
         "op_solver": op_solver,
     }

@@ -77,7 +77,7 @@ def feasible_candidates(
     b_uav = budget_slack(instance.uav_budget_m)
     b_ugv = budget_slack(instance.ugv_budget_m)
     out = []
-    for a in instance.candidates:
+    for a in instance.candidates or ():
         da = float(reach.d_uav[reach.uav.index[a]])
         dg = float(reach.d_ugv[reach.ugv.index[instance.projection[a]]])
         if da <= b_uav and dg <= b_ugv:

@@ -18,7 +18,7 @@ flight floor block only the UGV. Construction:
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 
 import networkx as nx
 import numpy as np
@@ -142,7 +142,9 @@ def generate_coupled(
     flat = ground.copy()
     flat[:, 2] = 0.05
     _knn_edges(ugv_g, flat, ground_ids, k, d_max_m, boxes)
-    projection = {air_ids[int(a)]: ground_ids[i] for i, a in enumerate(proj_idx)}
+    projection: dict[Hashable, Hashable] = {
+        air_ids[int(a)]: ground_ids[i] for i, a in enumerate(proj_idx)
+    }
     return CoupledInstance(
         uav_g,
         ugv_g,
@@ -266,7 +268,8 @@ def _obstacles(
         if np.linalg.norm(nearest - centre) < 2.0:
             continue
         height = z_hi + 0.6 if rng.random() < 0.5 else max(z_lo - 0.3, 0.1)
-        boxes.append(Box((*map(float, lo_xy), 0.0), (*map(float, hi_xy), float(height))))
+        lo = (float(lo_xy[0]), float(lo_xy[1]), 0.0)
+        boxes.append(Box(lo, (float(hi_xy[0]), float(hi_xy[1]), float(height))))
     return boxes
 
 
@@ -305,7 +308,7 @@ def optima_row(
         "seed": seed,
         "uav_reward_nodes": sum(1 for a in instance.uav_graph if instance.uav_reward(a) > 0),
         "ugv_reward_nodes": sum(1 for g in instance.ugv_graph if instance.ugv_reward(g) > 0),
-        "candidates": len(instance.candidates),
+        "candidates": len(instance.candidates or ()),
         "feasible_candidates": res.stats.get("feasible_candidates", 0),
         "uav_closure": res.stats.get("uav_closure", ""),
         "ugv_closure": res.stats.get("ugv_closure", ""),

@@ -193,10 +193,11 @@ def _screen(
                     d_start=reach.d_uav if li == 0 else reach.d_ugv,
                 )
                 route = _start_route(op, time.perf_counter() < grasp_until)
+                ids = op.node_ids or ()
                 cache[(li, end)] = (
                     float(op.rewards.sum()),
                     op.route_objective(route),
-                    tuple(op.node_ids[i] for i in route),
+                    tuple(ids[i] for i in route),
                 )
             u, g, r = cache[(li, end)]
             ub, lb = ub + u, lb + g
@@ -270,7 +271,7 @@ def solve_joint(
     feas = feasible_candidates(instance, reach)
     name = f"joint/{backend}"
     stats: dict[str, Any] = {
-        "candidates": len(instance.candidates),
+        "candidates": len(instance.candidates or ()),
         "feasible_candidates": len(feas),
     }
     if not feas:

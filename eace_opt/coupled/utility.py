@@ -143,7 +143,7 @@ def solve_utility(
     reach = Reach.compute(instance)
     collect, scored = select_collect(instance, reach)
     stats: dict[str, Any] = {
-        "candidates": len(instance.candidates),
+        "candidates": len(instance.candidates or ()),
         "feasible_candidates": len(scored),
         "select_s": time.perf_counter() - t0,
     }

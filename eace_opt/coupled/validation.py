@@ -130,7 +130,7 @@ def _check_tour(
         v.append(f"UGV walk ends at {ugv_walk[-1]!r}, not at the collect ground node {col_g!r}")
     if proj.get(col_a) != col_g:
         v.append(f"collect pair ({col_g!r}, {col_a!r}) has no rendezvous edge")
-    if col_a not in instance.candidates:
+    if col_a not in (instance.candidates or ()):
         v.append(f"collect air node {col_a!r} is not a candidate")
     if not fits_budget(uav_len, instance.uav_budget_m):
         v.append(
@@ -181,7 +181,7 @@ def first_feasible_candidate(
 
     ``d_uav`` / ``d_ugv`` are the distances from v'_rel / v_rel on their layers.
     """
-    for a in instance.candidates:
+    for a in instance.candidates or ():
         da = d_uav.get(a, math.inf)
         dg = d_ugv.get(instance.projection[a], math.inf)
         if fits_budget(da, instance.uav_budget_m) and fits_budget(dg, instance.ugv_budget_m):

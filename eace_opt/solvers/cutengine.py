@@ -78,10 +78,10 @@ def time_limit_from(left: float) -> float | None:
 
 def add_rows(model: MILPModel, rows: RowBuilder, session: Session | None = None) -> None:
     """Append ``rows`` to ``model`` and, when given, to the live ``session``."""
-    A, lb, ub = rows.matrix(), np.asarray(rows.lb), np.asarray(rows.ub)
-    model.add_rows(A, lb, ub)
+    A = rows.matrix()
+    model.add_rows(A, rows.lb, rows.ub)
     if session is not None:
-        session.add_rows(A, lb, ub)
+        session.add_rows(A, np.asarray(rows.lb), np.asarray(rows.ub))
 
 
 class Incumbent(Protocol):

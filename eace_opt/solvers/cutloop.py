@@ -27,12 +27,12 @@ from typing import Any
 import numpy as np
 
 from eace_opt.formulations.gsec import GSECModel, build_gsec
-from eace_opt.formulations.model import RowBuilder
+from eace_opt.formulations.model import MILPModel, RowBuilder
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.cutengine import CutLoop, CutLoopSettings, integer_valued, safe_bound
 from eace_opt.solvers.greedy import greedy_route, insert_greedily
-from eace_opt.solvers.milp.base import get_backend
+from eace_opt.solvers.milp.base import MILPSolution, get_backend
 from eace_opt.solvers.registry import available_solvers
 
 __all__ = ["GSEC_STALL_ROUNDS", "GSECLazy", "improve_route", "solve_gsec", "start_route"]
@@ -201,17 +201,7 @@ def solve_gsec(
         return deadline - time.perf_counter()
 
     if backend == "scip":
-        options["params"] = {**SCIP_GSEC_PARAMS, **options.get("params", {})}
-        sol = get_backend("scip")(
-            model,
-            time_limit=None if time_limit is None else max(left(), 0.01),
-            mip_rel_gap=mip_rel_gap,
-            initial=inc.x,
-            lazy=lazy,
-            **options,
-        )
-        if sol.x is not None and not len(lazy(sol.x, integral=True)):
-            inc.offer(gm.decode(np.rint(sol.x)))
+        sol = _branch_and_cut(model, lazy, inc, time_limit, left(), mip_rel_gap, options)
         if sol.bound is not None:
             bound = min(bound, safe_bound(sol.bound, integer=integer, rel=1e-6))
         proven = sol.status is Status.OPTIMAL
@@ -239,3 +229,27 @@ def solve_gsec(
         bound=inc.objective if proven else bound,
         stats=stats,
     )
+
+
+def _branch_and_cut(
+    model: MILPModel,
+    lazy: GSECLazy,
+    inc: _Incumbent,
+    time_limit: float | None,
+    left: float,
+    mip_rel_gap: float,
+    options: dict[str, Any],
+) -> MILPSolution:
+    """One SCIP solve separating the GSECs in its tree; a subtour-free point is offered."""
+    options["params"] = {**SCIP_GSEC_PARAMS, **options.get("params", {})}
+    sol = get_backend("scip")(
+        model,
+        time_limit=None if time_limit is None else max(left, 0.01),
+        mip_rel_gap=mip_rel_gap,
+        initial=inc.x,
+        lazy=lazy,
+        **options,
+    )
+    if sol.x is not None and not len(lazy(sol.x, integral=True)):
+        inc.offer(inc.gm.decode(np.rint(sol.x)))
+    return sol

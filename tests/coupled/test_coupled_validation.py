@@ -4,12 +4,19 @@ from __future__ import annotations
 
 import dataclasses
 
+import networkx as nx
+import numpy as np
 import pytest
 from coupled_cases import line_instance
 
 from eace_opt.coupled import solve_coupled
 from eace_opt.coupled.result import CoupledResult
-from eace_opt.coupled.validation import validate_coupled
+from eace_opt.coupled.validation import (
+    fallback_target,
+    first_feasible_candidate,
+    validate_coupled,
+)
+from eace_opt.pair import Pair
 from eace_opt.result import Status
 
 AIR = {0: 0, 4: 10, 10: 7, 18: 50}
@@ -118,3 +125,61 @@ def test_fallback_must_keep_the_uav_on_the_ugv_and_follow_the_rule() -> None:
 def test_error_status_is_invalid(case) -> None:
     inst, res = case
     assert "error" in _violations(inst, dataclasses.replace(res, status=Status.ERROR))
+
+
+# --- the validator's own reachability and fallback rule, on hand-computed answers ---------
+
+
+def _dists(inst):
+    d_uav = dict(nx.single_source_dijkstra_path_length(inst.uav_graph, "a0", weight="length"))
+    d_ugv = dict(nx.single_source_dijkstra_path_length(inst.ugv_graph, "g0", weight="length"))
+    return d_uav, d_ugv
+
+
+def test_first_feasible_candidate_follows_the_candidate_order() -> None:
+    inst = line_instance(AIR, GROUND)  # a4, a10, a18 all within 30 m / 20.4 m
+    assert first_feasible_candidate(inst, *_dists(inst)) == "a4"
+    inst = line_instance(AIR, GROUND, candidates=("a18", "a4"))
+    assert first_feasible_candidate(inst, *_dists(inst)) == "a18"
+    far = line_instance({0: 0, 25: 400}, {0: 0, 25: 0})  # g25 is 25 m > 20.4 m away
+    assert first_feasible_candidate(far, *_dists(far)) is None
+
+
+@pytest.mark.parametrize(
+    ("air", "ground", "unprojected", "expected"),
+    [
+        ({0: 0, 25: 400}, {0: 0, 4: 0, 25: 0, 30: 200}, None, ("g25", "air", "a25")),
+        ({0: 0, 25: 100}, {0: 0, 25: 0, 30: 200}, None, ("g30", "ground", "g30")),
+        ({0: 0, 25: 200}, {0: 0, 25: 0, 30: 200}, None, ("g30", "ground", "g30")),  # tie
+        ({0: 0, 25: 0}, {0: 0, 25: 0}, None, ("g0", "stay", None)),
+        # u12 at (12, 0.5): g10 and g14 are equally near horizontally, g10 nearer by path
+        ({0: 0, 25: 50}, {0: 0, 10: 0, 14: 0, 25: 0}, {12: 500}, ("g10", "air", "u12")),
+    ],
+)
+def test_fallback_target_by_hand(air, ground, unprojected, expected) -> None:
+    inst = line_instance(air, ground, unprojected=unprojected)
+    _, d_ugv = _dists(inst)
+    assert fallback_target(inst, d_ugv) == expected
+    res = solve_coupled(inst, solver="greedy")
+    assert res.fallback and res.ugv_walk[-1] == expected[0]
+    assert validate_coupled(inst, res).ok
+
+
+def test_fallback_ignores_ground_nodes_the_ugv_cannot_reach() -> None:
+    inst = line_instance({0: 0, 25: 100}, {0: 0, 25: 0, 30: 50})
+    ugv = inst.ugv_graph.copy()
+    ugv.add_node("g99", pos=np.array([99.0, 0.0, 0.0]), reward=1000.0)  # no edge to it
+    inst = inst.replace(ugv_graph=ugv)
+    _, d_ugv = _dists(inst)
+    assert fallback_target(inst, d_ugv) == ("g25", "air", "a25")
+
+
+def test_collect_must_be_a_candidate_and_uav_must_start_at_release() -> None:
+    inst = line_instance(AIR, GROUND, candidates=("a4",))
+    res = solve_coupled(inst, solver="greedy")
+    assert validate_coupled(inst, res).ok and res.collect == ("g4", "a4")
+    bad = _rebuild(inst, res, uav_walk=("a0", "a4", "a10"), ugv_walk=("g0", "g4", "g10"))
+    bad = dataclasses.replace(bad, collect=Pair("g10", "a10"))
+    assert "is not a candidate" in _violations(inst, bad)
+    moved = _rebuild(inst, res, uav_walk=("a4",), ugv_walk=("g0", "g4"))
+    assert "not at the release air node" in _violations(inst, moved)

@@ -107,6 +107,8 @@ def _extra(prob: cp.Problem, key: str) -> float | None:
     if extra is None:
         return None
     val = extra.get(key) if isinstance(extra, dict) else getattr(extra, key, None)
+    if val is None:
+        return None
     try:
         val = float(val)
     except (TypeError, ValueError):

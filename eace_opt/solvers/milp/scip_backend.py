@@ -164,19 +164,7 @@ def solve(
     m.setParam("parallel/maxnthreads", int(threads))
     for key, val in (params or {}).items():
         m.setParam(key, val)
-    vars_ = []
-    for j in range(model.num_vars):
-        lo, hi = float(model.lb[j]), float(model.ub[j])
-        vtype = ("B" if lo >= 0 and hi <= 1 else "I") if model.integrality[j] else "C"
-        vars_.append(
-            m.addVar(
-                name=model.var_names[j],
-                vtype=vtype,
-                lb=lo if np.isfinite(lo) else None,
-                ub=hi if np.isfinite(hi) else None,
-                obj=float(model.c[j]),
-            )
-        )
+    vars_ = _add_vars(m, model)
     m.setMaximize()
     for expr, lb, ub in _row_exprs(vars_, model):
         _add_cons(m, expr, lb, ub)
@@ -202,6 +190,31 @@ def solve(
         elapsed = time.perf_counter() - t0
         m.setParam("limits/time", max(float(time_limit) - elapsed, 0.01))
     m.optimize()
+    return _read_solution(m, model, vars_, stats, t0)
+
+
+def _add_vars(m: Any, model: MILPModel) -> list[Any]:
+    """One SCIP variable per model column (binary when an integer column lies in [0, 1])."""
+    vars_ = []
+    for j in range(model.num_vars):
+        lo, hi = float(model.lb[j]), float(model.ub[j])
+        vtype = ("B" if lo >= 0 and hi <= 1 else "I") if model.integrality[j] else "C"
+        vars_.append(
+            m.addVar(
+                name=model.var_names[j],
+                vtype=vtype,
+                lb=lo if np.isfinite(lo) else None,
+                ub=hi if np.isfinite(hi) else None,
+                obj=float(model.c[j]),
+            )
+        )
+    return vars_
+
+
+def _read_solution(
+    m: Any, model: MILPModel, vars_: list[Any], stats: dict[str, Any], t0: float
+) -> MILPSolution:
+    """Status, best point, objective and dual bound of a finished SCIP solve."""
     runtime = time.perf_counter() - t0
     scip_status = m.getStatus()
     status = _STATUS.get(scip_status, Status.FEASIBLE)
