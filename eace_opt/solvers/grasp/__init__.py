@@ -48,10 +48,14 @@ Design
   construction, the elite partner and arrays of uniforms handed to the compiled kernels.
 * **Speed.** Distances are one contiguous matrix (plus its transpose when asymmetric, so
   every insertion scan reads rows); candidate insertion costs are updated in O(1) per
-  insertion; the inner loops (:mod:`.kernels`) are compiled with numba, about 120 times
-  faster than the same code in plain Python with identical routes
-  (``benchmarks/results/heuristic_numba.md``). The kernels are loaded once per process
-  before the clock starts (the first compilation, cached on disk, takes tens of seconds).
+  insertion; the inner loops are compiled with numba, about 120 times faster than the same
+  code in plain Python with identical routes (``benchmarks/results/heuristic_numba.md``).
+  The kernels are loaded once per process before the clock starts (the first compilation,
+  cached on disk, takes tens of seconds).
+* **Modules.** :mod:`.arrays` (the bundled read-only inputs, random stream, route measures),
+  :mod:`.moves` (insertion, removal, 2-opt, or-opt), :mod:`.construct`, :mod:`.improve`
+  (local search), :mod:`.relink` are the compiled kernels; :mod:`.workspace` feeds them,
+  :mod:`.pool` is the elite pool and :mod:`.stop` the stopping criteria.
 * **Time.** ``time_limit`` is wall-clock; ``stop=MaxRuntime(s, clock="cpu")`` limits process
   CPU time instead (used by the benchmarks on a shared machine).
 """
@@ -60,13 +64,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
+from eace_opt.errors import InvalidParameterError
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
-from eace_opt.solvers.grasp import kernels as K
+from eace_opt.solvers.grasp.pool import ElitePool
 from eace_opt.solvers.grasp.stop import (
     MaxIterations,
     MaxRuntime,
@@ -76,7 +81,8 @@ from eace_opt.solvers.grasp.stop import (
     StoppingCriterion,
     TargetObjective,
 )
-from eace_opt.solvers.registry import register
+from eace_opt.solvers.grasp.workspace import Problem, Solution, Workspace
+from eace_opt.solvers.registry import SolverFunction, register
 
 __all__ = [
     "CONSTRUCTIONS",
@@ -98,180 +104,98 @@ DEFAULT_ITERATIONS = 200
 """Iterations run when no time limit, iteration count or stopping criterion is given."""
 
 
+@dataclass(frozen=True)
+class _Options:
+    """The options that shape each iteration."""
+
+    alpha: float | None
+    construction: str
+    relink: bool
+    perturb: float
+    time_limit: float | None
+
+
 @dataclass
-class _Problem:
-    """Kernel-ready arrays of one instance."""
+class _Run:
+    """Clocks, counters and the best solution of one run."""
 
-    dist: np.ndarray
-    dist_t: np.ndarray
-    rewards: np.ndarray
-    allowed: np.ndarray
-    limit: float
-    symmetric: bool
-    is_tour: bool
-    start: int
-    end: int
+    t0: float = field(default_factory=time.perf_counter)
+    c0: float = field(default_factory=time.process_time)
+    best: Solution | None = None
+    best_iter: int = 0
+    time_to_best: float = 0.0
+    iterations: int = 0
+    relinks: int = 0
+    perturbations: int = 0
+    constructions: dict[str, int] = field(default_factory=lambda: dict.fromkeys(CONSTRUCTIONS, 0))
 
-    @classmethod
-    def of(cls, instance: OPInstance) -> _Problem:
-        dist = np.ascontiguousarray(instance.dist, dtype=np.float64)
-        rewards = np.ascontiguousarray(instance.rewards, dtype=np.float64)
-        allowed = rewards > 0
-        allowed[[instance.start, instance.end]] = False
-        tol = max(1e-7, 1e-9 * abs(instance.budget))
-        symmetric = bool(np.array_equal(dist, dist.T))
-        return cls(
-            dist=dist,
-            dist_t=dist if symmetric else np.ascontiguousarray(dist.T),
-            rewards=rewards,
-            allowed=allowed,
-            limit=instance.budget + 0.5 * tol,
-            symmetric=symmetric,
-            is_tour=instance.is_tour,
-            start=instance.start,
-            end=instance.end,
+    def elapsed(self) -> float:
+        """Wall-clock seconds since the start."""
+        return time.perf_counter() - self.t0
+
+    def state(self) -> SearchState:
+        """What the stopping criteria see before the next iteration."""
+        return SearchState(
+            iteration=self.iterations,
+            elapsed_s=self.elapsed(),
+            best_objective=-np.inf if self.best is None else self.best.reward,
+            last_improvement=self.best_iter,
+            cpu_s=time.process_time() - self.c0,
         )
 
-    @property
-    def n(self) -> int:
-        return int(self.rewards.size)
+    def offer(self, sol: Solution) -> None:
+        """Keep ``sol`` if it is the best so far (an improvement counts when reward rises)."""
+        if self.best is None or sol.key() > self.best.key():
+            if self.best is None or sol.reward > self.best.reward:
+                self.best_iter = self.iterations
+                self.time_to_best = self.elapsed()
+            self.best = sol
+
+    def stats(self, seed: int | None) -> dict[str, Any]:
+        """The ``Result.stats`` of the run."""
+        return {
+            "iterations": self.iterations,
+            "best_iteration": self.best_iter,
+            "time_to_best_s": self.time_to_best,
+            "relinks": self.relinks,
+            "perturbations": self.perturbations,
+            "constructions": self.constructions,
+            "seed": seed,
+            "cpu_s": time.process_time() - self.c0,
+        }
 
 
-@dataclass
-class _Solution:
-    """A route with its reward, length and node set."""
-
-    route: np.ndarray
-    reward: float
-    length: float
-    nodes: np.ndarray = field(repr=False)
-
-    def key(self) -> tuple[float, float]:
-        """Lexicographic quality: more reward, then shorter."""
-        return (self.reward, -self.length)
+def _rule(run: _Run, rng: np.random.Generator, opts: _Options) -> tuple[str, float]:
+    """The construction and ``alpha`` of this iteration (pure greedy first)."""
+    if run.iterations == 0:
+        return "greedy-random", 0.0
+    names = list(CONSTRUCTIONS)
+    mixed = opts.construction == "mixed"
+    name = names[int(rng.integers(len(names)))] if mixed else opts.construction
+    return name, float(rng.random()) if opts.alpha is None else float(opts.alpha)
 
 
-class _Workspace:
-    """Buffers shared by the kernel calls of one run."""
-
-    def __init__(self, prob: _Problem, rng: np.random.Generator) -> None:
-        self.prob = prob
-        self.rng = rng
-        cap = prob.n + 2
-        self.route = np.empty(cap, np.int64)
-        self.buf = np.empty(cap, np.int64)
-        self.work = np.empty(cap, np.int64)
-        self.best_route = np.empty(cap, np.int64)
-        self.visited = np.zeros(prob.n, dtype=np.bool_)
-
-    def _random(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.rng.random(4 * self.prob.n + 64), np.zeros(1, np.int64)
-
-    def _load(self, route: np.ndarray) -> int:
-        m = route.size
-        self.route[:m] = route
-        self.visited[:] = False
-        self.visited[route] = True
-        return m
-
-    def _solution(self, m: int, length: float) -> _Solution:
-        p = self.prob
-        route = self.route[:m].copy()
-        reward = K.route_reward(route, m, p.rewards, p.is_tour)
-        return _Solution(route, float(reward), float(length), self.visited.copy())
-
-    def construct(self, mode: int, alpha: float) -> _Solution:
-        """A randomised construction from the empty route."""
-        p = self.prob
-        m = self._load(np.array([p.start, p.end], np.int64))
-        rnd, state = self._random()
-        m, length = K.construct(
-            self.route, m, p.dist, p.dist_t, p.rewards, self.visited, p.allowed, p.limit,
-            p.symmetric, mode, alpha, rnd, state, self.buf,
-        )  # fmt: skip
-        return self._solution(m, length)
-
-    def perturb(self, sol: _Solution, mode: int, alpha: float) -> _Solution:
-        """``sol`` with a random segment removed and refilled without its nodes."""
-        p = self.prob
-        m = self._load(sol.route)
-        if m <= 2:
-            return sol
-        inner = m - 2
-        seg = 1 + int(self.rng.integers(max(1, int(np.ceil(0.3 * inner)))))
-        i = 1 + int(self.rng.integers(max(1, inner - seg + 1)))
-        rnd, state = self._random()
-        m, length = K.perturb(
-            self.route, m, p.dist, p.dist_t, p.rewards, self.visited, p.allowed, p.limit,
-            p.symmetric, i, seg, mode, alpha, rnd, state, self.buf,
-        )  # fmt: skip
-        return self._solution(m, length)
-
-    def local_search(self, sol: _Solution) -> _Solution:
-        """The local search of :mod:`.kernels` from ``sol``."""
-        p = self.prob
-        m = self._load(sol.route)
-        rnd, state = self._random()
-        order = self.rng.random(p.n)
-        m, length = K.local_search(
-            self.route, m, p.dist, p.dist_t, p.rewards, self.visited, p.allowed, p.limit,
-            p.symmetric, order, rnd, state, self.buf, self.work,
-        )  # fmt: skip
-        return self._solution(m, length)
-
-    def relink(self, initiating: _Solution, guiding: _Solution) -> _Solution | None:
-        """Best intermediate of the relinking path, after local search (None if none)."""
-        p = self.prob
-        m = self._load(initiating.route)
-        best_m, _ = K.relink(
-            self.route, m, p.dist, p.dist_t, p.rewards, self.visited, p.allowed, p.limit,
-            p.symmetric, guiding.nodes, self.buf, self.best_route,
-        )  # fmt: skip
-        if best_m == 0:
-            return None
-        route = self.best_route[:best_m].copy()
-        nodes = np.zeros(p.n, dtype=np.bool_)
-        nodes[route] = True
-        length = K.route_length(route, best_m, p.dist)
-        reward = K.route_reward(route, best_m, p.rewards, p.is_tour)
-        return self.local_search(_Solution(route, float(reward), float(length), nodes))
-
-
-class ElitePool:
-    """Elite solutions admitted by quality and diversity (symmetric difference of node sets)."""
-
-    def __init__(self, size: int, min_distance: int = 2) -> None:
-        self.size = size
-        self.min_distance = min_distance
-        self.members: list[_Solution] = []
-
-    def __len__(self) -> int:
-        return len(self.members)
-
-    def add(self, sol: _Solution) -> bool:
-        """Try to admit ``sol``; True when it entered the pool."""
-        if self.size <= 0:
-            return False
-        dists = [int(np.count_nonzero(sol.nodes != e.nodes)) for e in self.members]
-        for i, dd in enumerate(dists):
-            if dd == 0:
-                if sol.key() > self.members[i].key():
-                    self.members[i] = sol
-                    return True
-                return False
-        if len(self.members) < self.size:
-            self.members.append(sol)
-            return True
-        worst = min(self.members, key=_Solution.key)
-        if sol.key() <= worst.key():
-            return False
-        best = max(self.members, key=_Solution.key)
-        if sol.key() <= best.key() and min(dists) < self.min_distance:
-            return False
-        worse = [i for i, e in enumerate(self.members) if e.key() < sol.key()]
-        i = min(worse, key=lambda j: dists[j])
-        self.members[i] = sol
-        return True
+def _iteration(run: _Run, ws: Workspace, pool: ElitePool, opts: _Options) -> list[Solution]:
+    """One GRASP iteration: construct or perturb, local search, relink with an elite member."""
+    rng = ws.rng
+    name, a = _rule(run, rng, opts)
+    run.constructions[name] += 1
+    if opts.perturb > 0 and len(pool) and rng.random() < opts.perturb:
+        base = pool.members[int(rng.integers(len(pool)))]
+        start = ws.perturb(base, min(CONSTRUCTIONS[name], 2), a)
+        run.perturbations += 1
+    else:
+        start = ws.construct(CONSTRUCTIONS[name], a)
+    cands = [ws.local_search(start)]
+    timed_out = opts.time_limit is not None and run.elapsed() >= opts.time_limit
+    if opts.relink and len(pool) and not timed_out:
+        partner = pool.members[int(rng.integers(len(pool)))]
+        for x, y in ((cands[0], partner), (partner, cands[0])):
+            r = ws.relink(x, y)
+            run.relinks += 1
+            if r is not None:
+                cands.append(r)
+    return cands
 
 
 _warm = False
@@ -297,7 +221,8 @@ def _criteria(
     target: float | None,
     stop: StoppingCriterion | None,
 ) -> MultipleCriteria:
-    crit: list[StoppingCriterion] = [TargetObjective(float(_positive_total(instance)))]
+    """The run's stopping rule: the given criteria, the reward total, else the default count."""
+    crit: list[StoppingCriterion] = [TargetObjective(float(instance.rewards.sum()))]
     if time_limit is not None:
         crit.append(MaxRuntime(float(time_limit)))
     if iterations is not None:
@@ -306,43 +231,26 @@ def _criteria(
         crit.append(TargetObjective(float(target)))
     if stop is not None:
         if not isinstance(stop, StoppingCriterion):
-            raise ValueError(f"stop must be a StoppingCriterion, got {stop!r}")
+            raise InvalidParameterError(f"stop must be a StoppingCriterion, got {stop!r}")
         crit.append(stop)
     if time_limit is None and iterations is None and stop is None:
         crit.append(MaxIterations(DEFAULT_ITERATIONS))
     return MultipleCriteria(tuple(crit))
 
 
-def _positive_total(instance: OPInstance) -> float:
-    """Sum of all rewards: no route can collect more."""
-    return float(instance.rewards.sum())
-
-
-def _check_options(alpha: float | None, construction: str, elite_size: int) -> None:
+def _check_options(alpha: float | None, construction: str, elite_size: int, perturb: float) -> None:
+    """Raise :class:`InvalidParameterError` for an option out of range."""
     if alpha is not None and not (isinstance(alpha, int | float) and 0.0 <= alpha <= 1.0):
-        raise ValueError(f"alpha must be in [0, 1] or None, got {alpha!r}")
+        raise InvalidParameterError(f"alpha must be in [0, 1] or None, got {alpha!r}")
     if construction != "mixed" and construction not in CONSTRUCTIONS:
         known = ", ".join([*CONSTRUCTIONS, "mixed"])
-        raise ValueError(f"construction must be one of {known}, got {construction!r}")
+        raise InvalidParameterError(f"construction must be one of {known}, got {construction!r}")
     if isinstance(elite_size, bool) or not isinstance(elite_size, int) or elite_size < 0:
-        raise ValueError(f"elite_size must be an integer >= 0, got {elite_size!r}")
+        raise InvalidParameterError(f"elite_size must be an integer >= 0, got {elite_size!r}")
+    if not (isinstance(perturb, int | float) and 0.0 <= perturb <= 1.0):
+        raise InvalidParameterError(f"perturb must be in [0, 1], got {perturb!r}")
 
 
-@register(
-    "grasp",
-    exact=False,
-    description="GRASP with path relinking (Campos et al. 2014), numba local search",
-    options=(
-        "iterations",
-        "alpha",
-        "construction",
-        "elite_size",
-        "stop",
-        "target",
-        "relink",
-        "perturb",
-    ),
-)
 def solve_grasp(
     instance: OPInstance,
     *,
@@ -383,82 +291,42 @@ def solve_grasp(
         Probability in [0, 1] that an iteration starts from a perturbed elite route.
     """
     _warm_up()
-    t0 = time.perf_counter()
-    c0 = time.process_time()
-    _check_options(alpha, construction, elite_size)
-    if not (isinstance(perturb, int | float) and 0.0 <= perturb <= 1.0):
-        raise ValueError(f"perturb must be in [0, 1], got {perturb!r}")
+    run = _Run()
+    _check_options(alpha, construction, elite_size, perturb)
     criteria = _criteria(instance, time_limit, iterations, target, stop)
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver="grasp")
-    prob = _Problem.of(instance)
-    rng = np.random.default_rng(seed)
-    ws = _Workspace(prob, rng)
+    ws = Workspace(Problem.of(instance), np.random.default_rng(seed))
     pool = ElitePool(elite_size)
-    names = list(CONSTRUCTIONS)
-    best: _Solution | None = None
-    best_iter = 0
-    time_to_best = 0.0
-    it = 0
-    n_relinks = 0
-    n_perturb = 0
-    counts = dict.fromkeys(names, 0)
-    while True:
-        state = SearchState(
-            iteration=it,
-            elapsed_s=time.perf_counter() - t0,
-            best_objective=-np.inf if best is None else best.reward,
-            last_improvement=best_iter,
-            cpu_s=time.process_time() - c0,
-        )
-        if it > 0 and criteria.should_stop(state):
-            break
-        if it == 0:
-            name, a = "greedy-random", 0.0
-        else:
-            name = names[int(rng.integers(len(names)))] if construction == "mixed" else construction
-            a = float(rng.random()) if alpha is None else float(alpha)
-        counts[name] += 1
-        if perturb > 0 and len(pool) and rng.random() < perturb:
-            base = pool.members[int(rng.integers(len(pool)))]
-            start_sol = ws.perturb(base, min(CONSTRUCTIONS[name], 2), a)
-            n_perturb += 1
-        else:
-            start_sol = ws.construct(CONSTRUCTIONS[name], a)
-        cands = [ws.local_search(start_sol)]
-        timed_out = time_limit is not None and time.perf_counter() - t0 >= time_limit
-        if relink and len(pool) and not timed_out:
-            partner = pool.members[int(rng.integers(len(pool)))]
-            for x, y in ((cands[0], partner), (partner, cands[0])):
-                r = ws.relink(x, y)
-                n_relinks += 1
-                if r is not None:
-                    cands.append(r)
-        for c in cands:
-            pool.add(c)
-            if best is None or c.key() > best.key():
-                if best is None or c.reward > best.reward:
-                    best_iter = it
-                    time_to_best = time.perf_counter() - t0
-                best = c
-        it += 1
-    assert best is not None
-    route = [int(v) for v in best.route]
-    stats: dict[str, Any] = {
-        "iterations": it,
-        "best_iteration": best_iter,
-        "time_to_best_s": time_to_best,
-        "relinks": n_relinks,
-        "perturbations": n_perturb,
-        "constructions": counts,
-        "seed": seed,
-        "cpu_s": time.process_time() - c0,
-    }
+    opts = _Options(alpha, construction, relink, perturb, time_limit)
+    while run.iterations == 0 or not criteria.should_stop(run.state()):
+        for sol in _iteration(run, ws, pool, opts):
+            pool.add(sol)
+            run.offer(sol)
+        run.iterations += 1
+    assert run.best is not None
     return Result.from_route(
         instance,
-        route,
+        [int(v) for v in run.best.route],
         status=Status.FEASIBLE,
         solver="grasp",
-        runtime_s=time.perf_counter() - t0,
-        stats=stats,
+        runtime_s=run.elapsed(),
+        stats=run.stats(seed),
     )
+
+
+register(
+    "grasp",
+    exact=False,
+    description="GRASP with path relinking (Campos et al. 2014), numba local search",
+    options=(
+        "iterations",
+        "alpha",
+        "construction",
+        "elite_size",
+        "stop",
+        "target",
+        "relink",
+        "perturb",
+    ),
+)(cast(SolverFunction, solve_grasp))
