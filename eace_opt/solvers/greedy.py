@@ -16,6 +16,7 @@ import numpy as np
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.registry import register
+from eace_opt.tolerance import budget_slack
 
 __all__ = ["greedy_route", "insert_greedily", "solve_greedy", "two_opt"]
 
@@ -67,7 +68,7 @@ def insert_greedily(instance: OPInstance, route: Sequence[int]) -> list[int]:
         detour = dist[a][:, cand] + dist[cand][:, b].T - dist[a, b][:, None]
         pos = np.argmin(detour, axis=0)
         best = detour[pos, np.arange(cand.size)]
-        ok = length + best <= budget + max(1e-7, 1e-9 * budget)
+        ok = length + best <= budget_slack(budget)
         if not ok.any():
             shorter = two_opt(dist, route)
             new_len = instance.route_length(shorter)
