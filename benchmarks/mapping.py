@@ -82,7 +82,8 @@ class Explorer:
     """Greedy exploration of a world with the roadmap, the gain model and the sensors."""
 
     def __init__(self, world: Any, seed: int) -> None:
-        from eace_opt.mapping.gain import GainCache, GainModel
+        from eace_opt.mapping.gain import GainModel
+        from eace_opt.mapping.gain_cache import GainCache
         from eace_opt.mapping.sensors import Sensors
 
         self.world = world

@@ -135,6 +135,7 @@ def _preload() -> None:
         "eace_opt.exploration.outputs",
         "eace_opt.mapping.frontiers",
         "eace_opt.mapping.gain",
+        "eace_opt.mapping.gain_cache",
         "eace_opt.mapping.sensors",
         "eace_opt.roadmap.prm",
         "eace_opt.coupled",

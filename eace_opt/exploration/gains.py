@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from eace_opt.mapping.gain import GainCache, GainModel
+from eace_opt.mapping.gain import GainModel
+from eace_opt.mapping.gain_cache import GainCache
 from eace_opt.mapping.occupancy import OccupancyMap
 from eace_opt.roadmap.prm import DualLayerPRM
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from eace_opt.errors import InvalidParameterError
-from eace_opt.mapping.gain import GainCache, GainModel
+from eace_opt.mapping.gain import GainModel
+from eace_opt.mapping.gain_cache import GainCache
 from eace_opt.mapping.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
 
 CAM = np.array([0.05, 0.05, 1.05])  # a voxel centre
