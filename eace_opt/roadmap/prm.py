@@ -8,6 +8,11 @@ the roadmap are kept unless the map now shows them (or their edges) in collision
 Node ids are integers, unique across both layers. Node attributes: ``pos`` (np (3,)),
 ``reward`` and ``best_yaw`` (set by the pipeline from the gain model, see
 :meth:`set_rewards`); edge attribute ``length`` (m).
+
+The steps live in modules by role: :mod:`~eace_opt.roadmap.layers` (graphs, π, ids,
+queries), :mod:`~eace_opt.roadmap.sampling` (the three stages), :mod:`~eace_opt.roadmap.connect`
+(edges), :mod:`~eace_opt.roadmap.rendezvous` (projection and take-off nodes),
+:mod:`~eace_opt.roadmap.prune` (blocked nodes and edges) and :mod:`~eace_opt.roadmap.export`.
 """
 
 from __future__ import annotations
@@ -15,21 +20,24 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import networkx as nx
 import numpy as np
-from scipy.spatial import cKDTree
 
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.errors import InstanceFormatError
-from eace_opt.mapping.occupancy import FREE, OCCUPIED, OccupancyMap
+from eace_opt.mapping.occupancy import OccupancyMap
 from eace_opt.roadmap.changes import ChangeIndex
+from eace_opt.roadmap.connect import connect, to_connect
+from eace_opt.roadmap.export import edge_rows, export_graph, node_rows
 from eace_opt.roadmap.geometry import RobotGeometry
+from eace_opt.roadmap.layers import UAV, UGV, NodeId, RoadmapLayers, as_node_id, as_point
 from eace_opt.roadmap.params import PRMParams
-from eace_opt.roadmap.projection import project_to_ground, ring_offsets
+from eace_opt.roadmap.projection import ring_offsets
+from eace_opt.roadmap.prune import free_snapshot, prune_blocked
+from eace_opt.roadmap.rendezvous import air_above, air_nodes_to_project, project_air_nodes
 from eace_opt.roadmap.sampling import (
     FrontierLike,
     Layer,
@@ -42,9 +50,6 @@ from eace_opt.robots import MissionParams, UAVParams, UGVParams
 
 __all__ = ["DualLayerPRM", "PRMStats"]
 
-UAV = "uav"
-UGV = "ugv"
-
 
 @dataclass(frozen=True)
 class PRMStats:
@@ -56,12 +61,12 @@ class PRMStats:
     gives seconds per step.
     """
 
-    new_air: tuple[int, ...]
-    new_ground: tuple[int, ...]
-    new_rendezvous: tuple[tuple[int, int], ...]
+    new_air: tuple[NodeId, ...]
+    new_ground: tuple[NodeId, ...]
+    new_rendezvous: tuple[tuple[NodeId, NodeId], ...]
     new_air_edges: int
     new_ground_edges: int
-    removed: tuple[int, ...]
+    removed: tuple[NodeId, ...]
     removed_edges: int
     stages: Mapping[str, tuple[int, int, int]]
     runtime_s: float
@@ -76,7 +81,7 @@ class PRMStats:
         )
 
 
-class DualLayerPRM:
+class DualLayerPRM(RoadmapLayers):
     """Incremental air/ground roadmap with rendezvous edges (Algorithm 1).
 
     Parameters
@@ -120,71 +125,16 @@ class DualLayerPRM:
         *,
         params: PRMParams | None = None,
     ) -> None:
+        super().__init__()
         self.uav = uav if uav is not None else UAVParams()
         self.ugv = ugv if ugv is not None else UGVParams()
         self.mission = mission if mission is not None else MissionParams()
         self.params = params if params is not None else PRMParams()
         self.seed = int(seed)
         self.geometry = RobotGeometry.from_params(self.uav, self.ugv, self.mission.resolution_m)
-        self.uav_graph: nx.Graph = nx.Graph()
-        self.ugv_graph: nx.Graph = nx.Graph()
-        self.projection: dict[int, int] = {}
         self._rng = np.random.default_rng(self.seed)
-        self._next_id = 0
         self._rings = ring_offsets(self.params.projection_radius_m, self.params.projection_step_m)
         self._free_prev: np.ndarray | None = None
-        self._reproject: set[int] = set()
-        self._trees: dict[str, tuple[np.ndarray, cKDTree] | None] = {}
-
-    # ------------------------------------------------------------------ queries
-    def graph(self, layer: str) -> nx.Graph:
-        """The layer graph, ``"uav"`` or ``"ugv"``."""
-        if layer == UAV:
-            return self.uav_graph
-        if layer == UGV:
-            return self.ugv_graph
-        raise ValueError(f"layer must be 'uav' or 'ugv', got {layer!r}")
-
-    def positions(self, layer: str) -> tuple[np.ndarray, np.ndarray]:
-        """``(ids (N,), positions (N, 3))`` of a layer, in insertion order."""
-        g = self.graph(layer)
-        ids = np.fromiter(g.nodes, dtype=np.int64, count=g.number_of_nodes())
-        if len(ids) == 0:
-            return ids, np.zeros((0, 3))
-        return ids, np.array([g.nodes[int(u)]["pos"] for u in ids], dtype=float)
-
-    def nearest_air(self, pos: Sequence[float] | np.ndarray) -> int | None:
-        """The air node nearest to ``pos`` (None when the layer is empty)."""
-        return self._nearest(UAV, pos)
-
-    def nearest_ground(self, pos: Sequence[float] | np.ndarray) -> int | None:
-        """The ground node nearest to ``pos`` (None when the layer is empty)."""
-        return self._nearest(UGV, pos)
-
-    def ground_of(self, air: int) -> int | None:
-        """π(air) when the rendezvous edge exists."""
-        return self.projection.get(int(air))
-
-    def air_over(self, ground: int) -> list[int]:
-        """Air nodes whose projection is ``ground``."""
-        return [a for a, g in self.projection.items() if g == ground]
-
-    def nodes_near(
-        self, layer: str, occ: OccupancyMap, changed: np.ndarray, reach_m: float
-    ) -> np.ndarray:
-        """Ids of ``layer`` nodes within ``reach_m`` (box) of voxels ``changed`` (flat indices).
-
-        The nodes whose information gain a map update can have changed when ``reach_m`` is
-        the sensor range (UpdateInfoGain); conservative, it may return a few more.
-        """
-        ids, pos = self.positions(layer)
-        flat = np.asarray(changed, dtype=np.int64).reshape(-1)
-        if len(ids) == 0 or len(flat) == 0:
-            return ids[:0]
-        mask = np.zeros(tuple(occ.shape), dtype=bool)
-        mask.reshape(-1)[flat] = True
-        index = ChangeIndex(mask, np.asarray(occ.origin, dtype=float), float(occ.resolution))
-        return ids[index.near(pos, reach_m)]
 
     # ------------------------------------------------------------------ Algorithm 1
     def update(
@@ -209,69 +159,43 @@ class DualLayerPRM:
         timings: dict[str, float] = {}
         stages: dict[str, tuple[int, int, int]] = {}
         geom = self._geometry_for(occ)
-        uav_pos = _point(uav_position, "uav_position")
-        ugv_pos = _point(ugv_position, "ugv_position")
+        uav_pos = as_point(uav_position, "uav_position")
+        ugv_pos = as_point(ugv_position, "ugv_position")
 
         t = time.perf_counter()
-        newly_free, removed, removed_edges = self._prune(occ)
+        newly_free, removed, removed_edges = prune_blocked(
+            self, geom, occ, self._free_prev, self.mission.d_max_m
+        )
         timings["prune"] = time.perf_counter() - t
 
-        m = self.mission
-        p = self.params
-        # Lines 3-15: the three sampling stages of the UAV layer.
-        t = time.perf_counter()
-        air_layer = self._layer(UAV, occ)
-        air_nodes = NodeSet(self.positions(UAV)[1])
-        air_frontiers = list(frontiers)
-        self._run_stages(
-            UAV, air_layer, air_nodes, air_frontiers, uav_pos, m.max_failures_uav, stages
+        # Lines 3-16: the three sampling stages of the UAV layer, then its edges.
+        new_air, n_air_edges = self._grow_layer(
+            UAV, occ, list(frontiers), uav_pos, newly_free, stages, timings
         )
-        new_air = self._add_nodes(UAV, air_nodes.added)
-        timings["uav.sampling"] = time.perf_counter() - t
-
-        # Line 16: connect the new UAV configurations (and those near newly free space).
-        t = time.perf_counter()
-        n_air_edges = self._connect(UAV, occ, self._to_connect(UAV, new_air, newly_free))
-        timings["uav.connect"] = time.perf_counter() - t
 
         # Lines 17-21: project air nodes to the ground, add valid ones with rendezvous edges.
         t = time.perf_counter()
-        unprojected = [a for a in self.uav_graph.nodes if a not in self.projection]
-        if newly_free is not None:
-            fresh = set(new_air) | self._reproject
-            ids = np.array(unprojected, dtype=np.int64)
-            if len(ids):
-                pos = np.array([self.uav_graph.nodes[int(a)]["pos"] for a in ids])
-                reach = geom.air_z_max + p.projection_radius_m + geom.ugv_half[0]
-                near = newly_free.near(pos, reach)
-                unprojected = [int(a) for a, k in zip(ids, near, strict=True) if k or a in fresh]
-        self._reproject.clear()
-        rendezvous, projected_ground = self._project(occ, unprojected)
+        unprojected = air_nodes_to_project(
+            self, geom, newly_free, new_air, self.params.projection_radius_m
+        )
+        rendezvous, projected_ground = project_air_nodes(
+            self, geom, occ, unprojected, self._rings, self.params.merge_radius_m
+        )
         timings["projection"] = time.perf_counter() - t
 
-        # Lines 22-34: the three sampling stages of the UGV layer.
-        t = time.perf_counter()
-        ground_layer = self._layer(UGV, occ)
-        ground_nodes = NodeSet(self.positions(UGV)[1])
-        self._run_stages(
+        # Lines 22-35: the UGV layer's stages, then edges of projections and samples.
+        new_ground, n_ground_edges = self._grow_layer(
             UGV,
-            ground_layer,
-            ground_nodes,
+            occ,
             self._ground_frontiers(frontiers),
             ugv_pos,
-            m.max_failures_ugv,
+            newly_free,
             stages,
+            timings,
+            projected=projected_ground,
         )
-        sampled_ground = self._add_nodes(UGV, ground_nodes.added)
-        timings["ugv.sampling"] = time.perf_counter() - t
 
-        # Line 35: connect the new UGV configurations (projections and samples).
-        t = time.perf_counter()
-        new_ground = projected_ground + sampled_ground
-        n_ground_edges = self._connect(UGV, occ, self._to_connect(UGV, new_ground, newly_free))
-        timings["ugv.connect"] = time.perf_counter() - t
-
-        self._snapshot(occ)
+        self._free_prev = free_snapshot(occ)
         return PRMStats(
             new_air=tuple(new_air),
             new_ground=tuple(new_ground),
@@ -285,47 +209,60 @@ class DualLayerPRM:
             timings_s=timings,
         )
 
-    def air_above(self, ground_node: int, occ: OccupancyMap) -> int | None:
+    def _grow_layer(
+        self,
+        layer: str,
+        occ: OccupancyMap,
+        frontiers: Sequence[FrontierLike],
+        robot: np.ndarray,
+        newly_free: ChangeIndex | None,
+        stages: dict[str, tuple[int, int, int]],
+        timings: dict[str, float],
+        projected: Sequence[NodeId] = (),
+    ) -> tuple[list[NodeId], int]:
+        """Sampling stages and edges of one layer; ``(new nodes, edges added)``.
+
+        ``projected`` are ground nodes the projection step added; they come first among the
+        new nodes and are connected with the sampled ones.
+        """
+        t = time.perf_counter()
+        lay = self._layer(layer, occ)
+        nodes = NodeSet(self.positions(layer)[1])
+        n_max = self.mission.max_failures_uav if layer == UAV else self.mission.max_failures_ugv
+        self._run_stages(layer, lay, nodes, frontiers, robot, n_max, stages)
+        new = [*projected, *self.add_nodes(layer, nodes.added)]
+        timings[f"{layer}.sampling"] = time.perf_counter() - t
+        t = time.perf_counter()
+        edges = self._connect(
+            layer, occ, to_connect(self, layer, new, newly_free, self.mission.d_max_m)
+        )
+        timings[f"{layer}.connect"] = time.perf_counter() - t
+        return new, edges
+
+    def air_above(self, ground_node: NodeId, occ: OccupancyMap) -> NodeId | None:
         """Aerial projection of a ground node at take-off height (Algorithm 3, line 13).
 
         Returns an air node whose projection is ``ground_node``: an existing one, or a new
         node at take-off height straight above (added with its rendezvous edge and its UAV
         edges) when its body box and the take-off column are free; None otherwise.
         """
-        g = int(ground_node)
-        if g not in self.ugv_graph:
-            raise KeyError(f"ground node {g!r} is not in the UGV layer")
-        existing = self.air_over(g)
-        if existing:
-            gpos = self.ugv_graph.nodes[g]["pos"]
-            return min(existing, key=lambda a: abs(self.uav_graph.nodes[a]["pos"][2] - gpos[2]))
         geom = self._geometry_for(occ)
-        gpos = np.asarray(self.ugv_graph.nodes[g]["pos"], dtype=float)
-        target = np.array([gpos[0], gpos[1], geom.takeoff_z])
-        near = self.nearest_air(target)
-        if near is not None and near not in self.projection:
-            npos = np.asarray(self.uav_graph.nodes[near]["pos"], dtype=float)
-            if np.linalg.norm(npos - target) <= self.params.merge_radius_m and bool(
-                geom.column_free(occ, npos[None], gpos[None])[0]
-            ):
-                self.projection[near] = g
-                return near
-        if not (
-            geom.air_free(occ, target[None])[0]
-            and geom.column_free(occ, target[None], gpos[None])[0]
-        ):
-            return None
-        (a,) = self._add_nodes(UAV, target[None])
-        self.projection[a] = g
-        self._connect(UAV, occ, [a])
-        return a
+        return air_above(
+            self,
+            geom,
+            occ,
+            ground_node,
+            merge_radius_m=self.params.merge_radius_m,
+            k_connect=self.params.k_connect,
+            d_max_m=self.mission.d_max_m,
+        )
 
     # ------------------------------------------------------------------ rewards / export
     def set_rewards(
         self,
-        uav: Mapping[int, float] | None = None,
-        ugv: Mapping[int, float] | None = None,
-        best_yaws: Mapping[int, float] | None = None,
+        uav: Mapping[NodeId, float] | None = None,
+        ugv: Mapping[NodeId, float] | None = None,
+        best_yaws: Mapping[NodeId, float] | None = None,
     ) -> None:
         """Set node rewards (information gain) and the UAV's best yaw per air node.
 
@@ -350,20 +287,20 @@ class DualLayerPRM:
 
     def to_coupled_instance(
         self,
-        release: tuple[int, int],
+        release: tuple[Hashable, Hashable],
         *,
-        candidates: Iterable[int] | None = None,
+        candidates: Iterable[Hashable] | None = None,
         name: str = "tour",
         metadata: Mapping[str, Any] | None = None,
     ) -> CoupledInstance:
         """The coupled OP of one tour: both layers, π, the release pair and Table I limits.
 
-        ``release`` is ``(v_rel, v'_rel)`` (ground node, air node) with π(v'_rel) = v_rel;
+        ``release`` is ``Pair(v_rel, v'_rel)`` (ground node, air node) with π(v'_rel) = v_rel;
         ``candidates`` restricts the collect points (default: rewarded projected air nodes).
         Node ``pos`` becomes a tuple of floats; ``best_yaw`` goes into ``metadata``.
         """
-        uav_g = _export_graph(self.uav_graph)
-        ugv_g = _export_graph(self.ugv_graph)
+        uav_g = export_graph(self.uav_graph)
+        ugv_g = export_graph(self.ugv_graph)
         meta = {
             "best_yaw": {int(u): float(d.get("best_yaw", 0.0)) for u, d in uav_g.nodes(data=True)}
         }
@@ -372,8 +309,8 @@ class DualLayerPRM:
             uav_graph=uav_g,
             ugv_graph=ugv_g,
             projection=dict(self.projection),
-            release=(int(release[0]), int(release[1])),
-            candidates=None if candidates is None else tuple(int(c) for c in candidates),
+            release=(as_node_id(release[0]), as_node_id(release[1])),
+            candidates=None if candidates is None else tuple(as_node_id(c) for c in candidates),
             max_flight_time_s=self.uav.max_flight_time_s,
             v_uav=self.uav.speed_mps,
             v_ugv=self.ugv.speed_mps,
@@ -389,16 +326,6 @@ class DualLayerPRM:
         with their length), π, the next node id and the generator state, so a roadmap
         rebuilt by :meth:`from_state` continues exactly as this one would. The map snapshot
         is left out: the first update after a rebuild re-checks every node and edge."""
-
-        def nodes(g: nx.Graph) -> list[list[float]]:
-            return [
-                [int(u), *(float(x) for x in d["pos"]), float(d["reward"]), float(d["best_yaw"])]
-                for u, d in g.nodes(data=True)
-            ]
-
-        def edges(g: nx.Graph) -> list[list[float]]:
-            return [[int(u), int(v), float(d["length"])] for u, v, d in g.edges(data=True)]
-
         return {
             "uav": dataclasses.asdict(self.uav),
             "ugv": dataclasses.asdict(self.ugv),
@@ -407,10 +334,10 @@ class DualLayerPRM:
             "seed": self.seed,
             "next_id": self._next_id,
             "rng_state": self._rng.bit_generator.state,
-            "air_nodes": nodes(self.uav_graph),
-            "ground_nodes": nodes(self.ugv_graph),
-            "air_edges": edges(self.uav_graph),
-            "ground_edges": edges(self.ugv_graph),
+            "air_nodes": node_rows(self.uav_graph),
+            "ground_nodes": node_rows(self.ugv_graph),
+            "air_edges": edge_rows(self.uav_graph),
+            "ground_edges": edge_rows(self.ugv_graph),
             "projection": [[int(a), int(g)] for a, g in self.projection.items()],
         }
 
@@ -526,223 +453,14 @@ class DualLayerPRM:
             )
             stages[f"{layer}.{stage}"] = (s.added, s.failures, s.attempts)
 
-    def _add_nodes(self, layer: str, positions: np.ndarray) -> list[int]:
-        g = self.graph(layer)
-        ids = []
-        for pos in np.asarray(positions, dtype=float).reshape(-1, 3):
-            u = self._next_id
-            self._next_id += 1
-            g.add_node(u, pos=pos.copy(), reward=0.0, best_yaw=0.0)
-            ids.append(u)
-        if ids:
-            self._trees.pop(layer, None)
-        return ids
-
-    def _remove_nodes(self, layer: str, nodes: Iterable[int]) -> None:
-        g = self.graph(layer)
-        nodes = list(nodes)
-        g.remove_nodes_from(nodes)
-        gone = set(nodes)
-        if layer == UAV:
-            for a in gone & self.projection.keys():
-                del self.projection[a]
-        else:
-            for a in [a for a, gg in self.projection.items() if gg in gone]:
-                del self.projection[a]
-                self._reproject.add(a)
-        if nodes:
-            self._trees.pop(layer, None)
-
-    def _nearest(self, layer: str, pos: Sequence[float] | np.ndarray) -> int | None:
-        if layer not in self._trees:
-            ids, pts = self.positions(layer)
-            self._trees[layer] = (ids, cKDTree(pts)) if len(ids) else None
-        entry = self._trees[layer]
-        if entry is None:
-            return None
-        ids, tree = entry
-        _, i = tree.query(_point(pos, "pos"))
-        return int(ids[int(i)])
-
-    def _to_connect(
-        self, layer: str, new: Sequence[int], newly_free: ChangeIndex | None
-    ) -> list[int]:
-        """New nodes plus old nodes within ``d_max`` of newly free space (all on a fresh map)."""
-        ids, pos = self.positions(layer)
-        if newly_free is None:
-            return [int(u) for u in ids]
-        fresh = set(new)
-        near = newly_free.near(pos, self.mission.d_max_m)
-        return [int(u) for u, k in zip(ids, near, strict=True) if k or u in fresh]
-
-    def _connect(self, layer: str, occ: OccupancyMap, nodes: Sequence[int]) -> int:
+    def _connect(self, layer: str, occ: OccupancyMap, nodes: Sequence[NodeId]) -> int:
         """Lines 16/35: edges from ``nodes`` to their k nearest within ``d_max``, if free."""
-        g = self.graph(layer)
-        if not nodes or g.number_of_nodes() < 2:
-            return 0
-        ids, pos = self.positions(layer)
-        index = {int(u): i for i, u in enumerate(ids)}
-        tree = cKDTree(pos)
-        q = np.array([index[int(u)] for u in nodes])
-        k = min(self.params.k_connect + 1, len(ids))
-        dist, nb = tree.query(pos[q], k=k, distance_upper_bound=self.mission.d_max_m)
-        dist, nb = dist.reshape(len(q), k), nb.reshape(len(q), k)
-        src = np.repeat(q, k)
-        dst = nb.ravel()
-        ok = (dst < len(ids)) & (dst != src) & np.isfinite(dist.ravel())
-        a, b = np.minimum(src[ok], dst[ok]), np.maximum(src[ok], dst[ok])
-        pairs = np.unique(np.column_stack([a, b]), axis=0) if len(a) else np.zeros((0, 2), int)
-        pairs = np.array(
-            [(i, j) for i, j in pairs if not g.has_edge(int(ids[i]), int(ids[j]))], dtype=int
-        ).reshape(-1, 2)
-        if len(pairs) == 0:
-            return 0
-        check = (
-            self.geometry.air_segments_free if layer == UAV else self.geometry.ground_segments_free
+        return connect(
+            self,
+            layer,
+            occ,
+            nodes,
+            self.geometry,
+            k_connect=self.params.k_connect,
+            d_max_m=self.mission.d_max_m,
         )
-        free = check(occ, pos[pairs[:, 0]], pos[pairs[:, 1]])
-        added = 0
-        for (i, j), f in zip(pairs, free, strict=True):
-            if f:
-                length = float(np.linalg.norm(pos[i] - pos[j]))
-                g.add_edge(int(ids[i]), int(ids[j]), length=length)
-                added += 1
-        return added
-
-    def _project(
-        self, occ: OccupancyMap, air_nodes: Sequence[int]
-    ) -> tuple[list[tuple[int, int]], list[int]]:
-        """Lines 17-21: π of each air node, added with its rendezvous edge when valid.
-
-        A projection within ``merge_radius_m`` of a ground node reuses that node if the
-        column to it is free (stacked air nodes share one ground node).
-        """
-        if not air_nodes:
-            return [], []
-        geom = self.geometry
-        air = np.array([self.uav_graph.nodes[a]["pos"] for a in air_nodes], dtype=float)
-        ground, ok = project_to_ground(geom, occ, air, self._rings)
-        g_ids, g_pos = self.positions(UGV)
-        tree = cKDTree(g_pos) if len(g_ids) else None
-        r = self.params.merge_radius_m
-        rendezvous: list[tuple[int, int]] = []
-        new_ids: list[int] = []
-        new_pos: list[np.ndarray] = []
-        reuse: list[tuple[int, int, np.ndarray]] = []
-        for i in np.flatnonzero(ok):
-            a = int(air_nodes[i])
-            gid: int | None = None
-            if tree is not None:
-                d, j = tree.query(ground[i])
-                if d <= r:
-                    gid = int(g_ids[j])
-            if gid is None and new_pos:
-                d_new = np.linalg.norm(np.asarray(new_pos) - ground[i], axis=1)
-                if d_new.min() <= r:
-                    gid = new_ids[int(np.argmin(d_new))]
-            if gid is None:
-                (gid,) = self._add_nodes(UGV, ground[i][None])
-                new_ids.append(gid)
-                new_pos.append(ground[i])
-                self.projection[a] = gid
-                rendezvous.append((a, gid))
-            else:
-                reuse.append((a, gid, ground[i]))
-        if reuse:
-            a_pos = np.array([self.uav_graph.nodes[a]["pos"] for a, _, _ in reuse])
-            g_pos2 = np.array([self.ugv_graph.nodes[gid]["pos"] for _, gid, _ in reuse])
-            col = geom.column_free(occ, a_pos, g_pos2)
-            for (a, gid, own), c in zip(reuse, col, strict=True):
-                if not c:
-                    (gid,) = self._add_nodes(UGV, own[None])
-                    new_ids.append(gid)
-                self.projection[a] = gid
-                rendezvous.append((a, gid))
-        return rendezvous, new_ids
-
-    def _prune(self, occ: OccupancyMap) -> tuple[ChangeIndex | None, list[int], int]:
-        """Drop nodes, edges and rendezvous edges that the map now shows blocked.
-
-        Only a voxel that went from free to occupied can invalidate anything, so only nodes
-        and edges near such voxels are checked again (everything on the first update, or
-        after a load). Returns the index of newly free voxels (None when there is no earlier
-        snapshot), the removed node ids and the number of removed edges.
-        """
-        grid = _grid(occ)
-        prev = self._free_prev
-        newly_free: ChangeIndex | None = None
-        newly_occ: ChangeIndex | None = None
-        if prev is not None and prev.shape == grid.shape:
-            corner = np.asarray(occ.origin, dtype=float)
-            newly_free = ChangeIndex((grid == FREE) & ~prev, corner, occ.resolution)
-            newly_occ = ChangeIndex((grid == OCCUPIED) & prev, corner, occ.resolution)
-            if not newly_occ.any:
-                return newly_free, [], 0
-        geom = self.geometry
-        removed: list[int] = []
-        removed_edges = 0
-        for layer in (UAV, UGV):
-            g = self.graph(layer)
-            ids, pos = self.positions(layer)
-            if len(ids) == 0:
-                continue
-            half = max(geom.uav_half) if layer == UAV else max(geom.ugv_half) + geom.resolution
-            node_check = geom.air_free if layer == UAV else geom.ground_free
-            edge_check = geom.air_segments_free if layer == UAV else geom.ground_segments_free
-            if newly_occ is None:
-                touched = np.ones(len(ids), dtype=bool)
-                edge_touched = touched
-            else:
-                touched = newly_occ.near(pos, half)
-                edge_touched = newly_occ.near(pos, self.mission.d_max_m + half)
-            if touched.any():
-                bad = [int(u) for u in ids[touched][~node_check(occ, pos[touched])]]
-                self._remove_nodes(layer, bad)
-                removed += bad
-            near = {int(u) for u in ids[edge_touched]} - set(removed)
-            edges = [(u, v) for u, v in g.edges if u in near or v in near]
-            if edges:
-                a = np.array([g.nodes[u]["pos"] for u, _ in edges])
-                b = np.array([g.nodes[v]["pos"] for _, v in edges])
-                drop = [e for e, f in zip(edges, edge_check(occ, a, b), strict=True) if not f]
-                g.remove_edges_from(drop)
-                removed_edges += len(drop)
-        pairs = list(self.projection.items())
-        if pairs:
-            a_pos = np.array([self.uav_graph.nodes[a]["pos"] for a, _ in pairs])
-            g_pos = np.array([self.ugv_graph.nodes[gid]["pos"] for _, gid in pairs])
-            for (a, _), c in zip(pairs, geom.column_free(occ, a_pos, g_pos), strict=True):
-                if not c:
-                    del self.projection[a]
-                    self._reproject.add(a)
-        return newly_free, removed, removed_edges
-
-    def _snapshot(self, occ: OccupancyMap) -> None:
-        self._free_prev = _grid(occ) == FREE
-
-
-def _grid(occ: OccupancyMap) -> np.ndarray:
-    """The map's state array without invalidating its query caches."""
-    view = getattr(occ, "grid_view", None)
-    return np.asarray(view if view is not None else occ.grid)
-
-
-def _point(p: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
-    arr = np.asarray(p, dtype=float).reshape(-1)
-    if arr.shape != (3,) or not np.isfinite(arr).all():
-        raise ValueError(f"{name} must be a finite (x, y, z) point, got {p!r}")
-    return arr
-
-
-def _export_graph(g: nx.Graph) -> nx.Graph:
-    out = nx.Graph()
-    for u, d in g.nodes(data=True):
-        out.add_node(
-            int(u),
-            pos=tuple(float(x) for x in d["pos"]),
-            reward=float(d.get("reward", 0.0)),
-            best_yaw=float(d.get("best_yaw", 0.0)),
-        )
-    for u, v, d in g.edges(data=True):
-        out.add_edge(int(u), int(v), length=float(d["length"]))
-    return out
