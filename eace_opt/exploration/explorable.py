@@ -229,6 +229,35 @@ def _observe(
     return done
 
 
+class _PoseLattice:
+    """Feasible UAV and UGV poses of a world on lattices anchored at the start position."""
+
+    def __init__(self, world: GroundTruth, uav: UAVParams, ugv: UGVParams) -> None:
+        self.world, self.uav, self.ugv = world, uav, ugv
+        self.truth = world.ground_truth_map()
+        self.anchor = self.truth.world_to_index(
+            [world.start_xy[0], world.start_xy[1], uav.min_flight_z_m]
+        )
+        self.uav_ok = feasible_uav_poses(world, uav)
+        self.ugv_ok = feasible_ugv_poses(world, ugv)
+
+    def poses(self, sxy_m: float, sz_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(air positions, ground sensor positions)`` at spacing ``sxy_m`` / ``sz_m``."""
+        world, uav, truth, anchor = self.world, self.uav, self.truth, self.anchor
+        r = world.resolution
+        sxy = max(1, round(sxy_m / r))
+        a_idx = _lattice(self.uav_ok, (sxy, sxy), tuple(int(v) for v in anchor[:2]))
+        z_top = min(uav.max_flight_z_m, float(world.bounds_max[2]) - uav.body_half_m)
+        levels = _levels(uav.min_flight_z_m, z_top, sz_m, world)
+        a_idx = a_idx[np.isin(a_idx[:, 2], levels)]
+        g_idx = _lattice(self.ugv_ok, (sxy, sxy), tuple(int(v) for v in anchor[:2]))
+        g_xy = truth.origin[:2] + (g_idx + 0.5) * r
+        return (
+            truth.index_to_world(a_idx),
+            np.column_stack([g_xy, np.full(len(g_idx), self.ugv.sensor_z_m)]),
+        )
+
+
 def explorable_set(
     world: GroundTruth,
     uav: UAVParams | None = None,
@@ -264,10 +293,6 @@ def explorable_set(
     ugv = ugv or UGVParams()
     lidar = lidar or LidarModel.from_params(ugv)
     r = world.resolution
-    truth = world.ground_truth_map()
-    anchor = truth.world_to_index([world.start_xy[0], world.start_xy[1], uav.min_flight_z_m])
-    uav_ok = feasible_uav_poses(world, uav)
-    ugv_ok = feasible_ugv_poses(world, ugv)
     cam_dirs, rows, cols, spacing = panorama_directions(uav.sensor_range_m, uav.vfov_deg, r)
     cam_start = thinning_starts(rows, cols, spacing, r)
     lid_dirs = lidar.directions()
@@ -275,19 +300,7 @@ def explorable_set(
         2 * math.pi / lidar.n_azimuth, math.radians(lidar.vfov_deg) / max(lidar.n_channels - 1, 1)
     )
     lid_start = thinning_starts(lidar.n_channels, lidar.n_azimuth, lid_spacing, r)
-
-    def poses(sxy_m: float, sz_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        sxy = max(1, round(sxy_m / r))
-        a_idx = _lattice(uav_ok, (sxy, sxy), tuple(int(v) for v in anchor[:2]))
-        z_top = min(uav.max_flight_z_m, float(world.bounds_max[2]) - uav.body_half_m)
-        levels = _levels(uav.min_flight_z_m, z_top, sz_m, world)
-        a_idx = a_idx[np.isin(a_idx[:, 2], levels)]
-        g_idx = _lattice(ugv_ok, (sxy, sxy), tuple(int(v) for v in anchor[:2]))
-        g_xy = truth.origin[:2] + (g_idx + 0.5) * r
-        return (
-            truth.index_to_world(a_idx),
-            np.column_stack([g_xy, np.full(len(g_idx), ugv.sensor_z_m)]),
-        )
+    poses = _PoseLattice(world, uav, ugv).poses
 
     bad = set(robots) - {"uav", "ugv"}
     if bad or not robots:
@@ -301,30 +314,22 @@ def explorable_set(
     seen = np.zeros(world.shape, dtype=bool)
     done = 0
     for air, ground, mark_free in passes:
-        done = _observe(
-            world,
-            seen,
-            air,
-            cam_dirs,
-            cam_start,
-            uav.sensor_range_m,
-            progress,
-            done,
-            total,
-            mark_free=mark_free,
-        )
-        done = _observe(
-            world,
-            seen,
-            ground,
-            lid_dirs,
-            lid_start,
-            lidar.range_m,
-            progress,
-            done,
-            total,
-            mark_free=mark_free,
-        )
+        for origins, dirs, start, range_m in (
+            (air, cam_dirs, cam_start, uav.sensor_range_m),
+            (ground, lid_dirs, lid_start, lidar.range_m),
+        ):
+            done = _observe(
+                world,
+                seen,
+                origins,
+                dirs,
+                start,
+                range_m,
+                progress,
+                done,
+                total,
+                mark_free=mark_free,
+            )
     return seen
 
 

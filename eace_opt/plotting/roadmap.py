@@ -9,7 +9,7 @@ tunnel and scaffolding) are outlined and labelled.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Protocol
 
 import matplotlib
@@ -18,10 +18,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import networkx as nx
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
 from matplotlib.colors import ListedColormap
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Rectangle
+from mpl_toolkits.mplot3d import Axes3D
+from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 __all__ = ["plot_roadmap_3d", "plot_roadmap_top", "slice_image"]
 
@@ -95,8 +99,6 @@ def plot_roadmap_top(
     Air nodes with a rendezvous edge are filled, those without are hollow; a rendezvous
     edge whose ground node is offset from below the air node is drawn dashed.
     """
-    from matplotlib.collections import LineCollection
-
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 7))
     img = slice_image(occ, z)
@@ -112,6 +114,26 @@ def plot_roadmap_top(
         vmax=3,
         interpolation="nearest",
     )
+    _draw_layers_top(ax, roadmap, show_edges)
+    _draw_frontiers_and_regions(ax, frontiers, regions)
+    ax.legend(
+        handles=_top_legend(z, bool(frontiers)),
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        fontsize=7,
+    )
+    ax.set_xlim(extent[0], extent[1])
+    ax.set_ylim(extent[2], extent[3])
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def _draw_layers_top(ax: Axes, roadmap: RoadmapLike, show_edges: bool) -> None:
+    """Edges, nodes (air filled with a rendezvous edge, hollow without) and rendezvous edges."""
     if show_edges:
         for g, color, lw, alpha in (
             (roadmap.uav_graph, UAV_COLOR, 0.4, 0.25),
@@ -119,7 +141,9 @@ def plot_roadmap_top(
         ):
             seg = _segments(g)
             if len(seg):
-                ax.add_collection(LineCollection(seg[:, :, :2], colors=color, lw=lw, alpha=alpha))
+                ax.add_collection(
+                    LineCollection(list(seg[:, :, :2]), colors=color, lw=lw, alpha=alpha)
+                )
     _, gp = _pos(roadmap.ugv_graph)
     an, ap = _pos(roadmap.uav_graph)
     if len(gp):
@@ -136,7 +160,15 @@ def plot_roadmap_top(
     ]
     if rnd:
         seg = np.array([[p[:2], q[:2]] for p, q in rnd])
-        ax.add_collection(LineCollection(seg, colors=RND_COLOR, lw=0.8, linestyles="--", zorder=5))
+        ax.add_collection(
+            LineCollection(list(seg), colors=RND_COLOR, lw=0.8, linestyles="--", zorder=5)
+        )
+
+
+def _draw_frontiers_and_regions(
+    ax: Axes, frontiers: Sequence[Any], regions: Mapping[str, Box] | None
+) -> None:
+    """Frontier circles and labelled region outlines of the top view."""
     for f in frontiers:
         c = np.asarray(f.center, dtype=float)
         ax.add_patch(
@@ -151,7 +183,11 @@ def plot_roadmap_top(
             )
         )
         ax.annotate(name, (lo[0], hi[1]), color=REGION_COLOR, fontsize=8, va="bottom")
-    handles = [
+
+
+def _top_legend(z: float, with_frontiers: bool) -> list[Artist]:
+    """Legend entries of the top view: node kinds, rendezvous edges, frontiers, slice classes."""
+    handles: list[Artist] = [
         Line2D([], [], marker="o", ls="", color=UAV_COLOR, label="air node (with rendezvous)"),
         Line2D(
             [], [], marker="o", ls="", mfc="none", color=UAV_COLOR, label="air node (no landing)"
@@ -159,7 +195,7 @@ def plot_roadmap_top(
         Line2D([], [], marker="s", ls="", color=UGV_COLOR, label="ground node"),
         Line2D([], [], ls="--", color=RND_COLOR, label="rendezvous edge"),
     ]
-    if frontiers:
+    if with_frontiers:
         handles.append(
             Line2D([], [], marker="o", ls="", mfc="none", color=FRONTIER_COLOR, label="frontier")
         )
@@ -167,15 +203,7 @@ def plot_roadmap_top(
         Patch(fc=c, ec="#888888", label=f"slice z={z:g} m: {t}")
         for c, t in zip(_SLICE_COLORS, _SLICE_LABELS, strict=True)
     ]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
-    ax.set_xlim(extent[0], extent[1])
-    ax.set_ylim(extent[2], extent[3])
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_aspect("equal")
-    if title:
-        ax.set_title(title)
-    return ax
+    return handles
 
 
 def plot_roadmap_3d(
@@ -184,24 +212,24 @@ def plot_roadmap_3d(
     *,
     regions: Mapping[str, Box] | None = None,
     bounds: Box | None = None,
-    ax: Axes | None = None,
+    ax: Axes3D | None = None,
     title: str | None = None,
     max_voxels: int = 20000,
     crop_border_m: float = 0.25,
     elev: float = 28.0,
     azim: float = -60.0,
     seed: int = 0,
-) -> Axes:
+) -> Axes3D:
     """3-D view: occupied voxels (subsampled, grey), both layers and rendezvous edges.
 
     ``bounds`` restricts the view to a box (a close-up); ``crop_border_m`` hides occupied
     voxels that close to the map's side borders (the bounding walls) so the inside shows.
     """
-    from mpl_toolkits.mplot3d.art3d import Line3DCollection
-
     if ax is None:
         fig = plt.figure(figsize=(8, 6.5))
-        ax = fig.add_subplot(projection="3d")
+        new_ax = fig.add_subplot(projection="3d")
+        assert isinstance(new_ax, Axes3D)
+        ax = new_ax
     if bounds is not None:
         view_lo, view_hi = (np.asarray(v, dtype=float) for v in bounds)
     elif occ is not None:
@@ -224,32 +252,7 @@ def plot_roadmap_3d(
         if len(pts) > max_voxels:
             pts = pts[np.random.default_rng(seed).choice(len(pts), max_voxels, replace=False)]
         ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=1, c="#5d6d7e", alpha=0.25, depthshade=False)
-    for graph, color, lw in (
-        (roadmap.ugv_graph, UGV_COLOR, 0.8),
-        (roadmap.uav_graph, UAV_COLOR, 0.5),
-    ):
-        seg = _segments(graph)
-        seg = seg[inside(seg[:, 0]) & inside(seg[:, 1])] if len(seg) else seg
-        if len(seg):
-            ax.add_collection3d(Line3DCollection(seg, colors=color, lw=lw, alpha=0.5))
-    _, gp = _pos(roadmap.ugv_graph)
-    _, ap = _pos(roadmap.uav_graph)
-    gp, ap = gp[inside(gp)], ap[inside(ap)]
-    if len(gp):
-        ax.scatter(gp[:, 0], gp[:, 1], gp[:, 2], s=10, marker="s", c=UGV_COLOR, depthshade=False)
-    if len(ap):
-        ax.scatter(ap[:, 0], ap[:, 1], ap[:, 2], s=10, c=UAV_COLOR, depthshade=False)
-    rnd = np.array(
-        [
-            (roadmap.uav_graph.nodes[a]["pos"], roadmap.ugv_graph.nodes[g]["pos"])
-            for a, g in roadmap.projection.items()
-        ]
-    ).reshape(-1, 2, 3)
-    rnd = rnd[inside(rnd[:, 0])] if len(rnd) else rnd
-    if len(rnd):
-        ax.add_collection3d(
-            Line3DCollection(rnd, colors=RND_COLOR, lw=0.6, linestyles="--", alpha=0.7)
-        )
+    _draw_layers_3d(ax, roadmap, inside)
     for name, (lo, hi) in (regions or {}).items():
         lo_r, hi_r = np.maximum(lo, view_lo), np.minimum(hi, view_hi)
         if np.all(hi_r > lo_r):
@@ -276,6 +279,38 @@ def plot_roadmap_3d(
     return ax
 
 
+def _draw_layers_3d(
+    ax: Axes3D, roadmap: RoadmapLike, inside: Callable[[np.ndarray], np.ndarray]
+) -> None:
+    """Edges, nodes and rendezvous edges of both layers that lie ``inside`` the view."""
+    for graph, color, lw in (
+        (roadmap.ugv_graph, UGV_COLOR, 0.8),
+        (roadmap.uav_graph, UAV_COLOR, 0.5),
+    ):
+        seg = _segments(graph)
+        seg = seg[inside(seg[:, 0]) & inside(seg[:, 1])] if len(seg) else seg
+        if len(seg):
+            ax.add_collection3d(Line3DCollection(list(seg), colors=color, lw=lw, alpha=0.5))
+    _, gp = _pos(roadmap.ugv_graph)
+    _, ap = _pos(roadmap.uav_graph)
+    gp, ap = gp[inside(gp)], ap[inside(ap)]
+    if len(gp):
+        ax.scatter(gp[:, 0], gp[:, 1], gp[:, 2], s=10, marker="s", c=UGV_COLOR, depthshade=False)
+    if len(ap):
+        ax.scatter(ap[:, 0], ap[:, 1], ap[:, 2], s=10, c=UAV_COLOR, depthshade=False)
+    rnd = np.array(
+        [
+            (roadmap.uav_graph.nodes[a]["pos"], roadmap.ugv_graph.nodes[g]["pos"])
+            for a, g in roadmap.projection.items()
+        ]
+    ).reshape(-1, 2, 3)
+    rnd = rnd[inside(rnd[:, 0])] if len(rnd) else rnd
+    if len(rnd):
+        ax.add_collection3d(
+            Line3DCollection(list(rnd), colors=RND_COLOR, lw=0.6, linestyles="--", alpha=0.7)
+        )
+
+
 def _surface_voxels(grid: np.ndarray) -> np.ndarray:
     """Indices of occupied voxels above the floor layer with a non-occupied 6-neighbour."""
     occ = grid == 2
@@ -289,7 +324,7 @@ def _surface_voxels(grid: np.ndarray) -> np.ndarray:
     return np.argwhere(surface)
 
 
-def _box_wire(ax: Axes, lo: np.ndarray, hi: np.ndarray) -> None:
+def _box_wire(ax: Axes3D, lo: np.ndarray, hi: np.ndarray) -> None:
     """Draw the twelve edges of an axis-aligned box."""
     c = np.array(
         [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
