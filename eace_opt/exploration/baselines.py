@@ -96,8 +96,10 @@ def plan_terra(m: PlanningContext) -> TourPlan:
     release = Pair(m.ugv_node, m.uav_node)
     inst = coupled_instance(m, release)
     reach = Reach.compute(inst)
+    candidates = inst.candidates
+    assert candidates is not None  # CoupledInstance fills in the default candidate set
     best: tuple[float, Hashable] | None = None
-    for a in inst.candidates:
+    for a in candidates:
         g = inst.projection[a]
         if reach.d_ugv[reach.ugv.index[g]] < float("inf"):
             u = inst.uav_reward(a)  # U = S^uav · exp(-0 · Δ) = S^uav
@@ -119,7 +121,7 @@ def plan_terra(m: PlanningContext) -> TourPlan:
     ground = inst.projection[air]
     drive = reach.ugv_walk_to(inst, ground)
     walk, reward, info = closed_uav_tour(m, air)
-    info.update(release_gain=best[0], candidates=len(inst.candidates))
+    info.update(release_gain=best[0], candidates=len(candidates))
     return TourPlan(
         "terra",
         uav_walk=walk,

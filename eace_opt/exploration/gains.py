@@ -16,6 +16,7 @@ import numpy as np
 from eace_opt.mapping.gain import GainModel
 from eace_opt.mapping.gain_cache import GainCache
 from eace_opt.mapping.occupancy import OccupancyMap
+from eace_opt.roadmap.layers import NodeId
 from eace_opt.roadmap.prm import DualLayerPRM
 
 __all__ = ["GainState", "refresh_gains", "refresh_ground_gains"]
@@ -25,8 +26,8 @@ __all__ = ["GainState", "refresh_gains", "refresh_ground_gains"]
 class GainState:
     """The two layer caches and how many nodes the last update recomputed."""
 
-    uav: GainCache
-    ugv: GainCache
+    uav: GainCache[NodeId]
+    ugv: GainCache[NodeId]
     recomputed: dict[str, int] = field(default_factory=dict)
 
     @classmethod
@@ -35,7 +36,7 @@ class GainState:
         return cls(GainCache(model, "uav"), GainCache(model, "ugv"))
 
 
-def _nodes(prm: DualLayerPRM, layer: str) -> dict[int, np.ndarray]:
+def _nodes(prm: DualLayerPRM, layer: str) -> dict[NodeId, np.ndarray]:
     ids, pos = prm.positions(layer)
     return {int(u): p for u, p in zip(ids, pos, strict=True)}
 

@@ -163,6 +163,6 @@ def tour_checks(
         checks.append(check_closed_tour("rendezvous", uav_walk, air, ground, proj))
     if uav_walk and has_ugv and ugv_walk:
         below = ugv_walk[-1] if plan.sequential else ugv_walk[0]
-        ok = prm.projection.get(uav_walk[0]) == below
+        ok = prm.ground_of(uav_walk[0]) == below
         checks.append(Check("takeoff_from_ugv", ok, "" if ok else "UAV not above the UGV"))
     return checks

@@ -270,6 +270,8 @@ class Mission:
 
     def _place_charger(self) -> None:
         """UAV-only: keep the static charger (and the UAV on it) on the current roadmap."""
+        g: Hashable | None
+        a: Hashable | None
         if self.depot is None:
             g = self.prm.nearest_ground(self.start_ground)
             a = self.prm.air_above(g, self.map) if g is not None else None
@@ -298,7 +300,7 @@ class Mission:
             self.uav_node = None
         if self.uav_node is not None and (
             self.uav_node not in self.prm.uav_graph
-            or self.prm.projection.get(self.uav_node) != self.ugv_node
+            or self.prm.ground_of(self.uav_node) != self.ugv_node
         ):
             self.uav_node = None
         if self.uav_node is None and self.ugv_node is not None:

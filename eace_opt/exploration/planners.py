@@ -69,6 +69,8 @@ def plan_ours(m: PlanningContext) -> TourPlan:
         seed=m.next_seed(),
         solver_options=m.cfg.op_options(),
     )
+    candidates = inst.candidates
+    assert candidates is not None  # CoupledInstance fills in the default candidate set
     return TourPlan(
         kind="fallback" if res.fallback else "coupled",
         uav_walk=tuple(res.uav_walk),
@@ -82,7 +84,7 @@ def plan_ours(m: PlanningContext) -> TourPlan:
         info={
             "status": str(res.status),
             "solver_runtime_s": res.runtime_s,
-            "candidates": len(inst.candidates),
+            "candidates": len(candidates),
             "uav_nodes": inst.uav_graph.number_of_nodes(),
             "ugv_nodes": inst.ugv_graph.number_of_nodes(),
         },

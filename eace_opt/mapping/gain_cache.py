@@ -11,7 +11,7 @@ import math
 import time
 from collections.abc import Hashable, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Generic, Literal, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,17 +23,20 @@ from eace_opt.mapping.occupancy import OccupancyMap
 
 __all__ = ["GainCache", "GainUpdate"]
 
+Node = TypeVar("Node", bound=Hashable)
+"""A node id of the cached layer (the roadmap uses integers)."""
+
 
 @dataclass
-class GainUpdate:
+class GainUpdate(Generic[Node]):
     """What one :meth:`GainCache.update` did: ids recomputed, ids dropped, seconds."""
 
-    recomputed: list[Hashable] = field(default_factory=list)
-    dropped: list[Hashable] = field(default_factory=list)
+    recomputed: list[Node] = field(default_factory=list)
+    dropped: list[Node] = field(default_factory=list)
     seconds: float = 0.0
 
 
-class GainCache:
+class GainCache(Generic[Node]):
     """Gains of roadmap nodes of one layer, recomputed only near newly mapped space.
 
     Parameters
@@ -52,9 +55,9 @@ class GainCache:
             raise InvalidParameterError(f"must be 'uav' or 'ugv', got {layer!r}", field="layer")
         self.model = model
         self.layer = layer
-        self._gain: dict[Hashable, float] = {}
-        self._yaw: dict[Hashable, float] = {}
-        self._pos: dict[Hashable, NDArray[np.float64]] = {}
+        self._gain: dict[Node, float] = {}
+        self._yaw: dict[Node, float] = {}
+        self._pos: dict[Node, NDArray[np.float64]] = {}
         self._pending: list[NDArray[np.int64]] = []
 
     @property
@@ -68,19 +71,19 @@ class GainCache:
     def __contains__(self, node: object) -> bool:
         return node in self._gain
 
-    def gain(self, node: Hashable) -> float:
+    def gain(self, node: Node) -> float:
         """Cached gain of ``node`` (KeyError when never computed)."""
         return self._gain[node]
 
-    def best_yaw(self, node: Hashable) -> float:
+    def best_yaw(self, node: Node) -> float:
         """Cached best yaw of ``node`` (0 for the UGV layer)."""
         return self._yaw[node]
 
-    def gains(self) -> dict[Hashable, float]:
+    def gains(self) -> dict[Node, float]:
         """All cached gains."""
         return dict(self._gain)
 
-    def yaws(self) -> dict[Hashable, float]:
+    def yaws(self) -> dict[Node, float]:
         """All cached best yaws."""
         return dict(self._yaw)
 
@@ -90,14 +93,14 @@ class GainCache:
         if c.size:
             self._pending.append(c)
 
-    def invalidate(self, nodes: Iterable[Hashable] | None = None) -> None:
+    def invalidate(self, nodes: Iterable[Node] | None = None) -> None:
         """Forget cached gains (of ``nodes``, or all)."""
         for n in list(self._gain) if nodes is None else list(nodes):
             self._gain.pop(n, None)
             self._yaw.pop(n, None)
             self._pos.pop(n, None)
 
-    def _dirty(self, occ: OccupancyMap, changed: NDArray[np.int64]) -> set[Hashable]:
+    def _dirty(self, occ: OccupancyMap, changed: NDArray[np.int64]) -> set[Node]:
         """Cached nodes within sensor range (+ one cell) of any changed voxel."""
         if changed.size == 0 or not self._pos:
             return set()
@@ -116,9 +119,9 @@ class GainCache:
     def update(
         self,
         occ: OccupancyMap,
-        nodes: Mapping[Hashable, ArrayLike],
+        nodes: Mapping[Node, ArrayLike],
         changed: ArrayLike | None = None,
-    ) -> GainUpdate:
+    ) -> GainUpdate[Node]:
         """UpdateInfoGain: recompute new, moved and nearby-changed nodes; drop vanished ones.
 
         Valid while the map only gains information (voxels never return to UNKNOWN, occupied
@@ -140,7 +143,7 @@ class GainCache:
             self.mark_changed(changed)
         pending = np.concatenate(self._pending) if self._pending else np.zeros(0, np.int64)
         self._pending = []
-        res = GainUpdate()
+        res: GainUpdate[Node] = GainUpdate()
         for n in [n for n in self._gain if n not in nodes]:
             res.dropped.append(n)
             self.invalidate([n])

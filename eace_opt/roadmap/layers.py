@@ -78,9 +78,12 @@ class RoadmapLayers:
         """The ground node nearest to ``pos`` (None when the layer is empty)."""
         return self._nearest(UGV, pos)
 
-    def ground_of(self, air: NodeId) -> NodeId | None:
-        """π(air) when the rendezvous edge exists."""
-        return self.projection.get(int(air))
+    def ground_of(self, air: Hashable) -> NodeId | None:
+        """π(air) when the rendezvous edge exists (None too for an id that is no integer,
+        such as a node of another graph)."""
+        if isinstance(air, int | np.integer) and not isinstance(air, bool):
+            return self.projection.get(int(air))
+        return None
 
     def air_over(self, ground: NodeId) -> list[NodeId]:
         """Air nodes whose projection is ``ground``."""

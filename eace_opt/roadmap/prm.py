@@ -239,7 +239,7 @@ class DualLayerPRM(RoadmapLayers):
         timings[f"{layer}.connect"] = time.perf_counter() - t
         return new, edges
 
-    def air_above(self, ground_node: NodeId, occ: OccupancyMap) -> NodeId | None:
+    def air_above(self, ground_node: Hashable, occ: OccupancyMap) -> NodeId | None:
         """Aerial projection of a ground node at take-off height (Algorithm 3, line 13).
 
         Returns an air node whose projection is ``ground_node``: an existing one, or a new
@@ -251,7 +251,7 @@ class DualLayerPRM(RoadmapLayers):
             self,
             geom,
             occ,
-            ground_node,
+            as_node_id(ground_node),
             merge_radius_m=self.params.merge_radius_m,
             k_connect=self.params.k_connect,
             d_max_m=self.mission.d_max_m,
@@ -308,7 +308,7 @@ class DualLayerPRM(RoadmapLayers):
         return CoupledInstance(
             uav_graph=uav_g,
             ugv_graph=ugv_g,
-            projection=dict(self.projection),
+            projection={a: g for a, g in self.projection.items()},
             release=(as_node_id(release[0]), as_node_id(release[1])),
             candidates=None if candidates is None else tuple(as_node_id(c) for c in candidates),
             max_flight_time_s=self.uav.max_flight_time_s,

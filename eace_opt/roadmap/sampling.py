@@ -28,9 +28,17 @@ __all__ = ["Layer", "NodeSet", "StageStats", "frontier_guided", "region_sampling
 class FrontierLike(Protocol):
     """What sampling needs of a frontier: a centre, a radius and a weight."""
 
-    center: np.ndarray
-    radius_m: float
-    weight: float
+    @property
+    def center(self) -> np.ndarray:
+        """Centre of the frontier region (x, y, z)."""
+
+    @property
+    def radius_m(self) -> float:
+        """Radius of the region (m)."""
+
+    @property
+    def weight(self) -> float:
+        """Sampling weight of the frontier."""
 
 
 @dataclass(frozen=True)
