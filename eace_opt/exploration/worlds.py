@@ -182,7 +182,11 @@ class World:
             scene = o3d.t.geometry.RaycastingScene()
             V = np.asarray(self.mesh.vertices, dtype=np.float32)
             T = np.asarray(self.mesh.triangles, dtype=np.uint32)
-            scene.add_triangles(o3d.core.Tensor(V), o3d.core.Tensor(T))
+            # The stubs require dtype and device, which default to the array's and the CPU.
+            scene.add_triangles(
+                o3d.core.Tensor(V),  # type: ignore[call-overload]
+                o3d.core.Tensor(T),  # type: ignore[call-overload]
+            )
             self._scene = scene
         return self._scene
 
@@ -226,7 +230,7 @@ class World:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         (d / "world.json").write_text(json.dumps(self.definition(), indent=1) + "\n")
-        if not o3d.io.write_triangle_mesh(str(d / "mesh.ply"), self.mesh, write_ascii=False):
+        if not o3d.io.write_triangle_mesh(d / "mesh.ply", self.mesh, write_ascii=False):
             raise OSError(f"could not write {d / 'mesh.ply'}")
         if self._explorable is not None:
             np.savez_compressed(d / "explorable.npz", explorable=np.packbits(self._explorable))
@@ -250,7 +254,7 @@ class World:
             kwargs = {k: spec[k] for k in ("bounds_min", "bounds_max", "resolution", "start_xy")}
         except (KeyError, TypeError) as exc:
             raise InstanceFormatError(f"missing or bad field: {exc}", path=str(path)) from exc
-        mesh = o3d.io.read_triangle_mesh(str(d / "mesh.ply"))
+        mesh = o3d.io.read_triangle_mesh(d / "mesh.ply")
         if len(mesh.triangles) == 0:
             raise InstanceFormatError("mesh has no triangles", path=str(d / "mesh.ply"))
         world = cls(spec["name"], boxes, mesh=mesh, metadata=spec.get("metadata"), **kwargs)

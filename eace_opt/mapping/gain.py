@@ -107,7 +107,8 @@ class GainModel:
     @property
     def yaws(self) -> NDArray[np.float64]:
         """Yaw of every bin (radians), ``2π b / B``."""
-        return np.arange(self.num_yaw_bins) * (2 * math.pi / self.num_yaw_bins)
+        yaws = np.arange(self.num_yaw_bins) * (2 * math.pi / self.num_yaw_bins)
+        return np.asarray(yaws, dtype=np.float64)
 
     def tree(self, sensor: Literal["camera", "lidar"], resolution: float) -> VisibilityTree:
         """The (cached) visibility tree of a sensor at a map resolution."""

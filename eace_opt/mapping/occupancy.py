@@ -91,7 +91,7 @@ class OccupancyMap:
         self._grid = np.zeros(self.shape, dtype=np.int8)
         self._uid = next(_UIDS)
         self._version = 0
-        self._sat: NDArray[np.int32] | None = None
+        self._sat: NDArray[np.integer[Any]] | None = None
         self._sat_version = -1
 
     # ------------------------------------------------------------------ basic properties
@@ -236,12 +236,14 @@ class OccupancyMap:
             raise InvalidInstanceError(f"unknown state {state}", field="state")
 
     # ------------------------------------------------------------------ box / segment queries
-    def _not_free_sat(self) -> NDArray[np.int32]:
+    def _not_free_sat(self) -> NDArray[np.integer[Any]]:
         """Summed-area table of not-free voxels, shape ``shape + 1`` with a zero border."""
-        if self._sat is None or self._sat_version != self._version:
-            self._sat = summed_area_table(self._grid != FREE)
+        sat = self._sat
+        if sat is None or self._sat_version != self._version:
+            sat = summed_area_table(self._grid != FREE)
+            self._sat = sat
             self._sat_version = self._version
-        return self._sat
+        return sat
 
     def _aabb_not_free(self, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.bool_]:
         """For world boxes ``[lo, hi]`` (N, 3): does any voxel they touch fail to be FREE?"""
@@ -433,7 +435,7 @@ class OccupancyMap:
         t = ((np.arange(k0, max(K, k0), dtype=np.float64) + 0.5) * step).astype(np.float32)
         K = len(t)
         mult = (self.shape[1] * self.shape[2], self.shape[2], 1)
-        dtype = np.int32 if self.size < 2**31 else np.int64
+        dtype: type[np.signedinteger[Any]] = np.int32 if self.size < 2**31 else np.int64
         out = []
         chunk = max(1, (1 << 21) // max(K, 1))
         q0f = q0.astype(np.float32)
@@ -535,7 +537,7 @@ class OccupancyMap:
     # ------------------------------------------------------------------ display
     def to_voxel_grid(
         self,
-        state: int | Sequence[int] = OCCUPIED,
+        state: int | np.integer[Any] | Sequence[int] = OCCUPIED,
         colors: dict[int, tuple[float, float, float]] | None = None,
     ) -> o3d.geometry.VoxelGrid:
         """Open3D ``VoxelGrid`` holding the voxels in ``state`` (one state or several).
@@ -545,7 +547,7 @@ class OccupancyMap:
         """
         import open3d as o3d
 
-        wanted = [int(state)] if np.isscalar(state) else [int(s) for s in state]  # type: ignore[arg-type]
+        wanted = [int(state)] if isinstance(state, int | np.integer) else [int(s) for s in state]
         for s in wanted:
             self._check_state(s)
         palette = {**_STATE_COLORS, **(colors or {})}

@@ -148,7 +148,7 @@ def thinning_starts(
         level[(i % p == 0) & (j % p == 0)] = p
     start = resolution / (2.0 * level * spacing_rad)
     start[level == top] = 0.0
-    return start.reshape(-1)
+    return np.asarray(start.reshape(-1), dtype=np.float64)
 
 
 def _position(p: ArrayLike) -> NDArray[np.float64]:
@@ -169,7 +169,8 @@ def cast(scene: Any, origin: ArrayLike, directions: NDArray[np.float64], range_m
     rays = np.empty((len(directions), 6), dtype=np.float32)
     rays[:, :3] = o
     rays[:, 3:] = directions
-    t = scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy().astype(np.float64)
+    tensor = o3d.core.Tensor(rays)  # type: ignore[call-overload]  # stubs require dtype, device
+    t = scene.cast_rays(tensor)["t_hit"].numpy().astype(np.float64)
     hit = t <= range_m
     t = np.where(hit, t, range_m)
     return o, o + directions * t[:, None], hit

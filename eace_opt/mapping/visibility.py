@@ -16,6 +16,7 @@ import itertools
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -79,7 +80,7 @@ class _RaySamples:
 def _sample_rays(
     groups: list[NDArray[np.float64]],
     starts: list[NDArray[np.float64]],
-    t: NDArray[np.float64],
+    t: NDArray[np.floating[Any]],
     resolution: float,
     P: int,
 ) -> _RaySamples:
