@@ -21,6 +21,7 @@ from eace_opt.errors import InstanceFormatError, InvalidInstanceError
 from eace_opt.instance import OPInstance, euclidean_matrix
 from eace_opt.io.common import (
     PathLike,
+    check_node_count,
     format_number,
     parse_float,
     parse_int,
@@ -60,6 +61,7 @@ def read_classic(path: PathLike, *, name: str | None = None) -> OPInstance:
             path=str(path),
             line=points[-1][0] if points else head_line,
         )
+    check_node_count(len(points), path=path)
     coords = np.empty((len(points), 2))
     scores = np.empty(len(points))
     for k, (line, fields) in enumerate(points):
@@ -73,16 +75,29 @@ def read_classic(path: PathLike, *, name: str | None = None) -> OPInstance:
         coords[k, 1] = parse_float(fields[1], path=path, line=line, what="y")
         scores[k] = parse_score(fields[2], path=path, line=line)
     label = name or Path(path).stem
-    return OPInstance(
-        rewards=scores,
-        dist=euclidean_matrix(coords),
-        start=0,
-        end=1,
-        budget=budget,
-        name=label,
-        coords=coords,
-        metadata={"format": "classic", "distance": "euclidean"},
-    )
+    with np.errstate(all="ignore"):
+        dist = euclidean_matrix(coords)
+    too_far = np.argwhere(~np.isfinite(dist))
+    if too_far.size:
+        i, j = (int(x) for x in too_far[0])
+        raise InstanceFormatError(
+            f"coordinates too large: the distance of points {i} and {j} overflows",
+            path=str(path),
+            line=points[i][0],
+        )
+    try:
+        return OPInstance(
+            rewards=scores,
+            dist=dist,
+            start=0,
+            end=1,
+            budget=budget,
+            name=label,
+            coords=coords,
+            metadata={"format": "classic", "distance": "euclidean"},
+        )
+    except InvalidInstanceError as exc:
+        raise InstanceFormatError(str(exc), path=str(path)) from exc
 
 
 def write_classic(instance: OPInstance, path: PathLike, *, force: bool = False) -> Path:

@@ -19,10 +19,13 @@ import numpy as np
 
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError, OutputExistsError
+from eace_opt.io.common import check_node_count
+from eace_opt.io.json_format import load_json, unknown_key_error
 from eace_opt.pair import Pair
 
 __all__ = [
     "FORMAT",
+    "KEYS",
     "VERSION",
     "OutputExistsError",
     "coupled_from_dict",
@@ -36,6 +39,19 @@ __all__ = [
 FORMAT = "eace-coupled"
 VERSION = 1
 PARAMS = ("max_flight_time_s", "v_uav", "v_ugv", "lambda_", "charge_time_s")
+KEYS = (
+    "format",
+    "version",
+    "name",
+    "params",
+    "release",
+    "candidates",
+    "uav",
+    "ugv",
+    "projection",
+    "metadata",
+)
+"""The top-level keys of a coupled instance object; any other key is an error."""
 
 
 def is_coupled_dict(d: Any) -> bool:
@@ -133,8 +149,14 @@ class _Reader:
 
     def layer(self, d: Mapping[str, Any], label: str) -> nx.Graph:
         body = self.get(d, label, label, dict)
+        unknown = unknown_key_error(body, ("nodes", "edges"), self.path, f"{label}.")
+        if unknown is not None:
+            raise unknown
         g = nx.Graph()
-        for i, node in enumerate(self.get(body, "nodes", f"{label}.nodes", list)):
+        nodes = self.get(body, "nodes", f"{label}.nodes", list)
+        check_node_count(len(nodes), path=self.path)
+        first: dict[tuple[Hashable, Hashable], int] = {}
+        for i, node in enumerate(nodes):
             where = f"{label}.nodes[{i}]"
             if not isinstance(node, dict):
                 raise self.fail(where, "expected an object")
@@ -163,6 +185,11 @@ class _Reader:
             w = self.number(edge[2], f"{where}[2]")
             if w < 0:
                 raise self.fail(f"{where}[2]", f"length must be >= 0, got {w!r}")
+            if u == v:
+                raise self.fail(where, f"self-loop at node {u!r}")
+            if (u, v) in first:
+                raise self.fail(where, f"duplicate edge {u!r}-{v!r} ({label}.edges[{first[u, v]}])")
+            first[u, v] = first[v, u] = i
             g.add_edge(u, v, length=w)
         return g
 
@@ -178,12 +205,18 @@ def coupled_from_dict(d: Mapping[str, Any], path: str | Path | None = None) -> C
     version = r.get(d, "version", "version", int)
     if version != VERSION:
         raise r.fail("version", f"unsupported version {version} (this reader knows {VERSION})")
+    unknown = unknown_key_error(d, KEYS, r.path)
+    if unknown is not None:
+        raise unknown
     params = r.get(d, "params", "params", dict) if "params" in d else {}
     kwargs = {p: r.number(params[p], f"params.{p}") for p in PARAMS if p in params}
     unknown = sorted(set(params) - set(PARAMS))
     if unknown:
         raise r.fail(f"params.{unknown[0]}", "unknown parameter")
     rel = r.get(d, "release", "release", dict)
+    unknown = unknown_key_error(rel, ("ground", "air"), r.path, "release.")
+    if unknown is not None:
+        raise unknown
     release = Pair(
         r.node_id(rel.get("ground"), "release.ground"),
         r.node_id(rel.get("air"), "release.air"),
@@ -211,7 +244,7 @@ def coupled_from_dict(d: Mapping[str, Any], path: str | Path | None = None) -> C
     if not isinstance(metadata, dict):
         raise r.fail("metadata", "expected an object")
     try:
-        return CoupledInstance(
+        instance = CoupledInstance(
             uav,
             ugv,
             projection,
@@ -223,20 +256,22 @@ def coupled_from_dict(d: Mapping[str, Any], path: str | Path | None = None) -> C
         )
     except InvalidInstanceError as exc:
         raise InstanceFormatError(str(exc), path=r.path) from exc
+    for robot, budget in (("uav", instance.uav_budget_m), ("ugv", instance.ugv_budget_m)):
+        if not math.isfinite(budget):
+            raise r.fail(
+                f"params.v_{robot}",
+                f"the budget max_flight_time_s * v_{robot} = {budget} is not finite",
+            )
+    return instance
 
 
 def read_coupled_json(path: str | Path) -> CoupledInstance:
-    """Read a coupled instance file; :class:`InstanceFormatError` names file and field."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InstanceFormatError(f"cannot read: {exc.strerror or exc}", path=str(p)) from exc
-    try:
-        d = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InstanceFormatError(f"invalid JSON: {exc.msg}", path=str(p), line=exc.lineno) from exc
-    return coupled_from_dict(d, path=p)
+    """Read a coupled instance file; :class:`InstanceFormatError` names file and field.
+
+    The file is read like every JSON input (:func:`~eace_opt.io.json_format.load_json`): a
+    UTF-8 BOM is accepted, keys given twice and non-regular or oversized files are refused.
+    """
+    return coupled_from_dict(load_json(path), path=Path(path))
 
 
 def write_coupled_json(instance: CoupledInstance, path: str | Path, *, force: bool = False) -> Path:

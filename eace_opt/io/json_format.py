@@ -14,6 +14,7 @@ roadmap node ids and the instance is its metric closure).
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 from collections.abc import Mapping
@@ -25,18 +26,20 @@ import numpy as np
 
 from eace_opt.errors import InfeasibleInstanceError, InstanceFormatError, InvalidInstanceError
 from eace_opt.instance import OPInstance, euclidean_matrix
-from eace_opt.io.common import PathLike, write_text
+from eace_opt.io.common import PathLike, check_node_count, read_bytes, write_text
 from eace_opt.io.tsplib import COORD_TYPES, coord_distances
 from eace_opt.jsonable import to_jsonable
 
 __all__ = [
     "FORMAT",
+    "KEYS",
     "VERSION",
     "dumps_by_key",
     "instance_from_dict",
     "instance_to_dict",
     "load_json",
     "read_json_instance",
+    "unknown_key_error",
     "write_json_instance",
 ]
 
@@ -44,25 +47,73 @@ FORMAT = "eace-op"
 VERSION = 1
 KINDS = ("coordinates", "matrix", "roadmap")
 DISTANCES = ("euclidean", *COORD_TYPES)
+_COMMON_KEYS = ("format", "version", "name", "kind", "budget", "start", "end", "metadata")
+KEYS = {
+    "coordinates": (*_COMMON_KEYS, "coords", "distance", "rewards", "node_ids"),
+    "matrix": (*_COMMON_KEYS, "dist", "coords", "rewards", "node_ids"),
+    "roadmap": (*_COMMON_KEYS, "graph"),
+}
+"""The keys an ``eace-op`` object of each kind may hold; any other key is an error."""
+
+
+class _DuplicateKeyError(ValueError):
+    """A JSON object repeats a key (raised while parsing, turned into a format error)."""
+
+    def __init__(self, key: str) -> None:
+        self.key = key
+        super().__init__(key)
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKeyError(key)
+        out[key] = value
+    return out
 
 
 def load_json(path: PathLike) -> Any:
-    """Parse a JSON file; syntax errors become :class:`InstanceFormatError` with the line."""
-    p = Path(path)
+    """Parse a JSON file (UTF-8, a BOM accepted); every problem is an InstanceFormatError.
+
+    Syntax errors carry the line; a key given twice in one object, nesting too deep to parse
+    and files that :func:`~eace_opt.io.common.read_bytes` refuses are errors too.
+    """
+    data = read_bytes(path)
     try:
-        text = p.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InstanceFormatError("no such file", path=str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InstanceFormatError(f"cannot read: {exc}", path=str(path)) from None
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise InstanceFormatError("not UTF-8 text", path=str(path), line=line) from None
     if not text.strip():
         raise InstanceFormatError("empty file", path=str(path))
     try:
-        return json.loads(text)
+        return json.loads(text, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:
         raise InstanceFormatError(
             f"invalid JSON: {exc.msg}", path=str(path), line=exc.lineno
         ) from None
+    except _DuplicateKeyError as exc:
+        raise InstanceFormatError(
+            f"invalid JSON: key {exc.key!r} appears twice in one object", path=str(path)
+        ) from None
+    except RecursionError:
+        raise InstanceFormatError("invalid JSON: nested too deeply", path=str(path)) from None
+
+
+def unknown_key_error(
+    keys: Any, known: tuple[str, ...], path: PathLike | None, prefix: str = ""
+) -> InstanceFormatError | None:
+    """The error for the first key of ``keys`` not in ``known`` (with a close match), if any."""
+    unknown = [k for k in keys if k not in known]
+    if not unknown:
+        return None
+    key = unknown[0]
+    close = difflib.get_close_matches(str(key), known, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else f" (known: {', '.join(known)})"
+    return InstanceFormatError(
+        f"field '{prefix}{key}': unknown key{hint}", path=None if path is None else str(path)
+    )
 
 
 class _Fields:
@@ -93,6 +144,13 @@ class _Fields:
         v = self.get(field, default)
         if v is None:
             return None
+        bad_at = _non_number(v, ndim)
+        if bad_at is not None:
+            item = v
+            for i in bad_at:
+                item = item[i]
+            where = "".join(f"[{i}]" for i in bad_at)
+            raise self.error(f"{field}{where}", f"{item!r} is not a number")
         try:
             a = np.array(v, dtype=float)
         except (TypeError, ValueError):
@@ -104,6 +162,25 @@ class _Fields:
             where = "][".join(str(int(i)) for i in bad[0])
             raise self.error(f"{field}[{where}]", "is not a finite number")
         return a
+
+
+def _non_number(v: Any, ndim: int) -> tuple[int, ...] | None:
+    """The index of the first entry of a nested list that is not a JSON number, if any.
+
+    ``np.array(..., dtype=float)`` alone would accept strings such as ``"3"`` and booleans.
+    """
+    if ndim == 0:
+        return None if isinstance(v, int | float) and not isinstance(v, bool) else ()
+    if not isinstance(v, list):
+        return None
+    for i, item in enumerate(v):
+        if isinstance(item, list) and ndim > 1:
+            inner = _non_number(item, ndim - 1)
+            if inner is not None:
+                return (i, *inner)
+        elif not isinstance(item, list) and _non_number(item, 0) is not None:
+            return (i,)
+    return None
 
 
 def instance_from_dict(data: Any, path: PathLike | None = None) -> OPInstance:
@@ -121,6 +198,9 @@ def instance_from_dict(data: Any, path: PathLike | None = None) -> OPInstance:
     kind = f.get("kind")
     if kind not in KINDS:
         raise f.error("kind", f"{kind!r} is not one of {', '.join(KINDS)}")
+    unknown = unknown_key_error(data, KEYS[kind], path)
+    if unknown is not None:
+        raise unknown
     name = f.get("name", Path(path).stem if path is not None else "instance")
     if not isinstance(name, str):
         raise f.error("name", "must be a string")
@@ -160,6 +240,7 @@ def _table_from_dict(
     n = rewards.size
     if n == 0:
         raise f.error("rewards", "is empty")
+    check_node_count(n, path=f.path)
     coords = f.array("coords", 2, None if kind == "matrix" else ...)
     if coords is not None and (coords.shape[0] != n or coords.shape[1] not in (2, 3)):
         raise f.error("coords", f"expected shape ({n}, 2) or ({n}, 3), got {coords.shape}")
@@ -168,13 +249,16 @@ def _table_from_dict(
         distance = f.get("distance", "euclidean")
         if distance not in DISTANCES:
             raise f.error("distance", f"{distance!r} is not one of {', '.join(DISTANCES)}")
-        if distance == "euclidean":
-            dist = euclidean_matrix(coords)
-        else:
-            if coords.shape[1] != 2:
-                raise f.error("coords", f"{distance} needs 2-D coordinates")
-            dist = coord_distances(coords, distance)
+        if distance != "euclidean" and coords.shape[1] != 2:
+            raise f.error("coords", f"{distance} needs 2-D coordinates")
+        with np.errstate(all="ignore"):
+            if distance == "euclidean":
+                dist = euclidean_matrix(coords)
+            else:
+                dist = coord_distances(coords, distance)
+        if distance != "euclidean":
             metadata.setdefault("edge_weight_type", distance)
+        _check_finite_distances(f, dist)
         metadata["distance"] = distance
     else:
         table = f.array("dist", 2)
@@ -213,6 +297,16 @@ def _table_from_dict(
     )
 
 
+def _check_finite_distances(f: _Fields, dist: np.ndarray) -> None:
+    """Coordinates so large that a distance overflows are an error naming the pair."""
+    bad = np.argwhere(~np.isfinite(dist))
+    if bad.size:
+        i, j = (int(x) for x in bad[0])
+        raise f.error(
+            "coords", f"coordinates too large: the distance of nodes {i} and {j} overflows"
+        )
+
+
 def _roadmap_from_dict(
     f: _Fields, name: str, budget: float, metadata: dict[str, Any]
 ) -> OPInstance:
@@ -226,6 +320,9 @@ def _roadmap_from_dict(
         raise g.error("nodes", "must be a non-empty list")
     if not isinstance(edges, list):
         raise g.error("edges", "must be a list")
+    unknown = unknown_key_error(graph_data, ("nodes", "edges"), f.path, "graph.")
+    if unknown is not None:
+        raise unknown
     graph = nx.Graph()
     for k, node in enumerate(nodes):
         nf = _Fields(node, f.path, f"graph.nodes[{k}].") if isinstance(node, Mapping) else None
@@ -236,6 +333,9 @@ def _roadmap_from_dict(
             raise nf.error("id", f"{nid!r} must be an integer or a string")
         if nid in graph:
             raise nf.error("id", f"duplicate node id {nid!r}")
+        unknown = unknown_key_error(node, ("id", "reward", "pos"), f.path, f"graph.nodes[{k}].")
+        if unknown is not None:
+            raise unknown
         reward = nf.number("reward", 0.0)
         if reward < 0:
             raise nf.error("reward", f"{reward:g} is negative")
@@ -244,6 +344,7 @@ def _roadmap_from_dict(
         if pos is not None:
             attrs["pos"] = pos
         graph.add_node(nid, **attrs)
+    first: dict[tuple[Any, Any], int] = {}
     for k, edge in enumerate(edges):
         if not isinstance(edge, list) or len(edge) != 3:
             raise g.error(f"edges[{k}]", "must be [u, v, length]")
@@ -255,7 +356,14 @@ def _roadmap_from_dict(
             raise g.error(f"edges[{k}]", f"length {length!r} is not a number")
         if not math.isfinite(length) or length < 0:
             raise g.error(f"edges[{k}]", f"length {length!r} must be finite and >= 0")
+        if u == v:
+            raise g.error(f"edges[{k}]", f"self-loop at node {u!r}")
+        if graph.has_edge(u, v):
+            raise g.error(f"edges[{k}]", f"duplicate edge {u!r}-{v!r} (edges[{first[u, v]}])")
+        first[u, v] = first[v, u] = k
         graph.add_edge(u, v, length=float(length))
+    rewarded = sum(1 for _, r in graph.nodes(data="reward") if r > 0)
+    check_node_count(rewarded + 2, path=f.path)
     start = f.get("start")
     end = f.get("end", start)
     for label, node in (("start", start), ("end", end)):

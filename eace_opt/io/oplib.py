@@ -21,6 +21,7 @@ from eace_opt.errors import InstanceFormatError, InvalidInstanceError
 from eace_opt.instance import OPInstance
 from eace_opt.io.common import (
     PathLike,
+    check_node_count,
     format_number,
     is_number,
     parse_float,
@@ -143,6 +144,15 @@ def read_oplib(path: PathLike, *, name: str | None = None) -> OPInstance:
     n = parse_int(dim_text, path=path, line=dim_line, what="DIMENSION")
     if n < 1:
         raise InstanceFormatError(f"DIMENSION: {n} must be >= 1", path=str(path), line=dim_line)
+    check_node_count(n, path=path, line=dim_line)
+    if "TYPE" in p.header:
+        type_text, type_line = p.header["TYPE"]
+        if type_text.upper() != "OP":
+            raise InstanceFormatError(
+                f"TYPE: {type_text!r} is not an orienteering instance (expected 'OP')",
+                path=str(path),
+                line=type_line,
+            )
     cost_text, cost_line = _require(p, "COST_LIMIT", path)
     budget = parse_float(cost_text, path=path, line=cost_line, what="COST_LIMIT")
     if budget < 0:
@@ -154,7 +164,16 @@ def read_oplib(path: PathLike, *, name: str | None = None) -> OPInstance:
     coords: np.ndarray | None = None
     if ewt in COORD_TYPES:
         ids, coords = _node_rows(p, "NODE_COORD_SECTION", path, n, 2, ("x", "y"))
-        dist = coord_distances(coords, ewt)
+        with np.errstate(all="ignore"):
+            dist = coord_distances(coords, ewt)
+        too_far = np.argwhere(~np.isfinite(dist))
+        if too_far.size:
+            i, j = (int(x) for x in too_far[0])
+            raise InstanceFormatError(
+                f"coordinates too large: the distance of nodes {ids[i]} and {ids[j]} overflows",
+                path=str(path),
+                line=p.sections["NODE_COORD_SECTION"][1][i][0],
+            )
         ewf = None
     elif ewt == "EXPLICIT":
         ewf, dist = _explicit(p, path, n)
