@@ -13,6 +13,7 @@ from pathlib import Path
 
 from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
 from eace_opt.io import read_instance, read_solution, result_from_dict
+from eace_opt.io.solution import coupled_result_from_dict
 from eace_opt.result import Result, Status
 from eace_opt.validation import ValidationReport, validate
 
@@ -38,13 +39,9 @@ def run(args: argparse.Namespace) -> int:
     instance = read_instance(args.instance)
     data = read_solution(args.solution)
     if isinstance(instance, CoupledInstance):
-        from eace_opt.coupled import CoupledResult
         from eace_opt.coupled.validation import validate_coupled
 
-        try:
-            cres = CoupledResult.from_dict(data)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise CLIError(f"{args.solution}: not a coupled solution ({exc})") from None
+        cres = coupled_result_from_dict(data, instance, path=args.solution)
         report: ValidationReport = validate_coupled(instance, cres)
     else:
         if "route" not in data and "route_ids" not in data:

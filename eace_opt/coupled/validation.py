@@ -8,7 +8,8 @@
   π(end of σ_uav); the collect pair is a candidate joined by a rendezvous edge;
 - flight time length/v_uav <= τ̄ and drive time <= τ̄, with the OP validator's tolerance
   (relative 1e-9, absolute 1e-7 on the lengths);
-- rewards (each distinct node once per layer), objective, lengths and times recounted;
+- rewards (each distinct node once per layer), objective, lengths and times recounted; a
+  claimed number that is not finite (NaN, infinity) is a violation, never "close enough";
 - a fallback has σ_uav = ∅, no collect pair, really has no feasible candidate, and its UGV
   walk drives to the target the fallback rule of Algorithm 2 names (no budget applies).
 
@@ -81,7 +82,9 @@ def validate_coupled(instance: CoupledInstance, result: CoupledResult) -> Valida
         ("ugv_reward", result.ugv_reward, ugv_rew),
         ("objective", result.objective, objective),
     ):
-        if abs(reported - actual) > tol:
+        if not math.isfinite(reported):
+            v.append(f"reported {label} {reported} is not a finite number")
+        elif abs(reported - actual) > tol:
             v.append(f"reported {label} {reported:g} != recomputed {actual:g}")
     for label, reported, actual in (
         ("uav_length_m", result.uav_length_m, uav_len),
@@ -96,7 +99,9 @@ def validate_coupled(instance: CoupledInstance, result: CoupledResult) -> Valida
         expected = 0.0 if length == 0 else (length / speed if speed > 0 else float("inf"))
         if not (reported == expected or close(reported, expected)):
             v.append(f"reported {label} {reported:.9g} != length/speed {expected:.9g}")
-    if result.bound is not None and result.bound < objective - tol:
+    if result.bound is not None and not math.isfinite(result.bound):
+        v.append(f"reported bound {result.bound} is not a finite number")
+    elif result.bound is not None and result.bound < objective - tol:
         v.append(f"bound {result.bound:g} is below the objective {objective:g}")
     notes = (f"ugv length {ugv_len:.6g} (budget {instance.ugv_budget_m:g})",)
     return ValidationReport(tuple(v), objective, uav_len, instance.uav_budget_m, notes)

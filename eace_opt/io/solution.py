@@ -1,15 +1,21 @@
 """Solution files: a :class:`~eace_opt.result.Result` as JSON, plus EA4OP ``.sol`` reading.
 
 A solution file is ``Result.to_dict()`` with ``"format": "eace-solution"``, ``"version": 1``,
-the instance name and, for instances with external node ids (OPLib), ``route_ids``.
+the instance name and, for instances with external node ids (OPLib), ``route_ids``. A
+coupled solution is the record ``eace solve`` writes (``CoupledResult.to_dict()`` with the
+instance name). Readers refuse claims they cannot check: a wrong format, version or instance
+name, a non-finite or missing number, ``route_ids`` that contradict ``route``.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Hashable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.coupled.result import CoupledResult
 from eace_opt.errors import InstanceFormatError
 from eace_opt.instance import OPInstance
 from eace_opt.io.common import PathLike, write_text
@@ -19,6 +25,7 @@ from eace_opt.result import Result, Status
 
 __all__ = [
     "SOLUTION_FORMAT",
+    "coupled_result_from_dict",
     "read_solution",
     "result_from_dict",
     "route_from_ids",
@@ -27,11 +34,21 @@ __all__ = [
 ]
 
 SOLUTION_FORMAT = "eace-solution"
+SOLUTION_VERSION = 1
+_COUPLED_NUMBERS = (
+    "objective",
+    "uav_reward",
+    "ugv_reward",
+    "uav_length_m",
+    "ugv_length_m",
+    "uav_time_s",
+    "ugv_time_s",
+)
 
 
 def solution_to_dict(result: Result, instance: OPInstance | None = None) -> dict[str, Any]:
     """The solution file object of ``result`` (with ``instance`` name and ``route_ids``)."""
-    out: dict[str, Any] = {"format": SOLUTION_FORMAT, "version": 1}
+    out: dict[str, Any] = {"format": SOLUTION_FORMAT, "version": SOLUTION_VERSION}
     if instance is not None:
         out["instance"] = instance.name
     out.update(result.to_dict())
@@ -65,6 +82,20 @@ def read_solution(path: PathLike) -> dict[str, Any]:
         data = {"route": data}
     if not isinstance(data, Mapping):
         raise InstanceFormatError("expected a JSON object with a 'route'", path=str(path))
+    if "format" in data and data["format"] != SOLUTION_FORMAT:
+        raise InstanceFormatError(
+            f"field 'format': expected {SOLUTION_FORMAT!r}, got {data['format']!r}", path=str(path)
+        )
+    if "version" in data and (
+        isinstance(data["version"], bool) or data["version"] != SOLUTION_VERSION
+    ):
+        raise InstanceFormatError(
+            f"field 'version': unsupported version {data['version']!r} "
+            f"(this reader knows {SOLUTION_VERSION})",
+            path=str(path),
+        )
+    if "instance" in data and not isinstance(data["instance"], str):
+        raise InstanceFormatError("field 'instance': must be a string", path=str(path))
     if "route" not in data and "route_ids" not in data and "uav_walk" not in data:
         raise InstanceFormatError("field 'route': missing", path=str(path))
     for key in ("route", "route_ids"):
@@ -105,8 +136,13 @@ def result_from_dict(
     validator checks too.
     """
     where = None if path is None else str(path)
+    _check_instance_name(data, instance.name, where)
     if "route" in data:
         route = [int(i) for i in data["route"]]
+        if "route_ids" in data and route_from_ids(instance, data["route_ids"], path=path) != route:
+            raise InstanceFormatError(
+                "field 'route_ids': the ids name another route than 'route'", path=where
+            )
     else:
         route = route_from_ids(instance, data["route_ids"], path=path)
     if "objective" not in data:
@@ -117,11 +153,12 @@ def result_from_dict(
         raise InstanceFormatError(
             f"field 'status': unknown status {data.get('status')!r}", path=where
         ) from None
-    for key in ("objective", "length", "bound", "runtime_s"):
-        v = data.get(key)
-        if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)):
-            raise InstanceFormatError(f"field '{key}': {v!r} is not a number", path=where)
+    _finite(data, "objective", where, required=True)
+    for key in ("length", "bound", "runtime_s"):
+        _finite(data, key, where)
     walk = data.get("walk")
+    if walk is not None and not isinstance(walk, list):
+        raise InstanceFormatError("field 'walk': must be a list or null", path=where)
     return Result(
         route=tuple(route),
         objective=float(data["objective"]),
@@ -135,3 +172,71 @@ def result_from_dict(
         walk=None if walk is None else tuple(walk),
         stats=dict(data.get("stats") or {}),
     )
+
+
+def _check_instance_name(data: Mapping[str, Any], name: str, where: str | None) -> None:
+    """A JSON solution that names its instance must name this one."""
+    if not ("format" in data or "kind" in data) or "instance" not in data:
+        return
+    if data["instance"] != name:
+        raise InstanceFormatError(
+            f"field 'instance': the solution is for {data['instance']!r}, not {name!r}",
+            path=where,
+        )
+
+
+def _finite(
+    data: Mapping[str, Any], key: str, where: str | None, *, required: bool = False
+) -> None:
+    """``data[key]`` is a finite JSON number (or absent / null unless ``required``)."""
+    v = data.get(key)
+    if v is None:
+        if required:
+            what = "missing" if key not in data else "null; a claim needs a number"
+            raise InstanceFormatError(f"field '{key}': {what}", path=where)
+        return
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise InstanceFormatError(f"field '{key}': {v!r} is not a number", path=where)
+    if not math.isfinite(v):
+        raise InstanceFormatError(f"field '{key}': {v!r} is not a finite number", path=where)
+
+
+def coupled_result_from_dict(
+    data: Mapping[str, Any], instance: CoupledInstance, *, path: PathLike | None = None
+) -> CoupledResult:
+    """The :class:`CoupledResult` a coupled solution dict claims; bad fields name themselves.
+
+    Every claimed number must be finite, ``fallback`` a JSON boolean, the walks lists and
+    ``collect`` null or ``{"ground": .., "air": ..}``.
+    """
+    where = None if path is None else str(path)
+    _check_instance_name(data, instance.name, where)
+    for key in _COUPLED_NUMBERS:
+        _finite(data, key, where, required=True)
+    for key in ("bound", "runtime_s"):
+        _finite(data, key, where)
+    if "fallback" in data and not isinstance(data["fallback"], bool):
+        raise InstanceFormatError(
+            f"field 'fallback': {data['fallback']!r} is not a JSON boolean (true or false)",
+            path=where,
+        )
+    for key in ("uav_walk", "ugv_walk"):
+        if not isinstance(data.get(key), list):
+            raise InstanceFormatError(f"field '{key}': must be a list of node ids", path=where)
+    collect = data.get("collect", ...)
+    if collect is ...:
+        raise InstanceFormatError("field 'collect': missing", path=where)
+    if collect is not None and not (
+        isinstance(collect, Mapping) and set(collect) == {"ground", "air"}
+    ):
+        raise InstanceFormatError(
+            'field \'collect\': expected null or {"ground": id, "air": id}', path=where
+        )
+    if "stats" in data and not isinstance(data["stats"], Mapping | None):
+        raise InstanceFormatError("field 'stats': must be an object", path=where)
+    try:
+        return CoupledResult.from_dict(data)
+    except KeyError as exc:
+        raise InstanceFormatError(f"not a coupled solution: {exc.args[0]}", path=where) from None
+    except (TypeError, ValueError) as exc:
+        raise InstanceFormatError(f"not a coupled solution: {exc}", path=where) from None

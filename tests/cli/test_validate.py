@@ -106,5 +106,7 @@ def test_an_infeasible_claim_is_checked(
     capsys.readouterr()
     assert main(["validate", inst, sol]) == 0
     assert "infeasible claim confirmed" in capsys.readouterr().out
+    claim = json.loads(Path(sol).read_text())
+    Path(sol).write_text(json.dumps({**claim, "instance": "classic_tiny"}))
     assert main(["validate", str(io_data / "classic_tiny.txt"), sol]) == 1
     assert "fits the budget" in capsys.readouterr().out
