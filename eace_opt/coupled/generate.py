@@ -25,7 +25,12 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from eace_opt.boxes import Box, points_in_boxes, segments_hit_boxes
-from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.coupled.instance import (
+    TABLE_I_MISSION,
+    TABLE_I_UAV,
+    TABLE_I_UGV,
+    CoupledInstance,
+)
 from eace_opt.coupled.result import CoupledResult
 from eace_opt.errors import InvalidInstanceError
 from eace_opt.pair import Pair
@@ -106,12 +111,15 @@ def generate_coupled(
     k: int = 8,
     d_max_m: float = 3.0,
     spacing_m: float = 0.9,
-    flight_z_m: tuple[float, float] = (1.0, 3.4),
-    max_flight_time_s: float = 120.0,
-    v_uav: float = 0.25,
-    v_ugv: float = 0.17,
-    lambda_: float = 0.001,
-    charge_time_s: float = 5.0,
+    flight_z_m: tuple[float, float] = (
+        TABLE_I_UAV.min_flight_z_m,
+        TABLE_I_UAV.max_flight_z_m,
+    ),
+    max_flight_time_s: float = TABLE_I_UAV.max_flight_time_s,
+    v_uav: float = TABLE_I_UAV.speed_mps,
+    v_ugv: float = TABLE_I_UGV.speed_mps,
+    lambda_: float = TABLE_I_MISSION.lambda_,
+    charge_time_s: float = TABLE_I_MISSION.charge_time_s,
     name: str | None = None,
 ) -> CoupledInstance:
     """A seeded coupled instance with ``n_air`` air nodes and ``n_ground`` ground nodes.

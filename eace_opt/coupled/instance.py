@@ -21,6 +21,9 @@ import networkx as nx
 from eace_opt.errors import InvalidInstanceError
 from eace_opt.instance import OPInstance
 from eace_opt.pair import Pair
+from eace_opt.robots import MissionParams, UAVParams, UGVParams
+
+TABLE_I_UAV, TABLE_I_UGV, TABLE_I_MISSION = UAVParams(), UGVParams(), MissionParams()
 
 __all__ = ["CoupledInstance"]
 
@@ -54,11 +57,11 @@ class CoupledInstance:
     projection: Mapping[Hashable, Hashable]
     release: tuple[Hashable, Hashable]
     candidates: tuple[Hashable, ...] | None = None
-    max_flight_time_s: float = 120.0
-    v_uav: float = 0.25
-    v_ugv: float = 0.17
-    lambda_: float = 0.001
-    charge_time_s: float = 5.0
+    max_flight_time_s: float = TABLE_I_UAV.max_flight_time_s
+    v_uav: float = TABLE_I_UAV.speed_mps
+    v_ugv: float = TABLE_I_UGV.speed_mps
+    lambda_: float = TABLE_I_MISSION.lambda_
+    charge_time_s: float = TABLE_I_MISSION.charge_time_s
     name: str = "coupled"
     metadata: Mapping[str, Any] = field(default_factory=dict)
 
