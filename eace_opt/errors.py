@@ -16,6 +16,7 @@ __all__ = [
     "InvalidInstanceError",
     "InvalidParameterError",
     "OutputExistsError",
+    "UnknownSolverError",
 ]
 
 
@@ -61,3 +62,14 @@ class OutputExistsError(EaceError, FileExistsError):
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = str(path)
         super().__init__(f"{path}: file exists (use force=True / --force to overwrite)")
+
+
+class UnknownSolverError(EaceError, KeyError):
+    """No solver (or MILP backend) is registered under the requested name."""
+
+    def __init__(self, message: str, *, name: str | None = None) -> None:
+        self.name = name
+        super().__init__(message)
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""

@@ -2,9 +2,17 @@
 
 Each module ``eace_opt.cli.<name>`` listed in :data:`COMMANDS` exposes
 ``add_parser(subparsers)``; the parser it adds sets ``func=run`` where ``run(args) -> int``.
-Modules not present in an installation are skipped. Errors raised on purpose
-(:class:`~eace_opt.errors.EaceError`, e.g. a malformed file) print one line on stderr and
-exit with code 2; ``--debug`` shows the traceback instead.
+Modules not present in an installation are skipped.
+
+Every error is caught in :func:`main`, the one place that turns an exception into an exit
+code and one line on stderr (``--debug`` prints the traceback too):
+
+* a bad argument, file or request (:class:`~eace_opt.errors.EaceError`, :class:`OSError`,
+  an argparse error) — exit 2;
+* Ctrl-C — exit 130, nothing more is written;
+* anything else is a bug — exit 3, ``eace: internal error: <type>: <message>``.
+
+Exit 1 stays reserved for "ran, but found violations or solver errors".
 """
 
 from __future__ import annotations
@@ -13,26 +21,38 @@ import argparse
 import importlib
 import sys
 import traceback
+import warnings
 from collections.abc import Sequence
+from typing import NoReturn
 
 from eace_opt import __version__
 from eace_opt.errors import EaceError
 
-__all__ = ["COMMANDS", "CLIError", "build_parser", "main"]
+__all__ = ["COMMANDS", "CLIError", "Parser", "build_parser", "main"]
 
 COMMANDS = ("solve", "validate", "solvers", "compare", "explore", "experiment", "view")
 """Subcommand modules, in the order ``eace --help`` lists them."""
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 class CLIError(EaceError):
     """A bad command-line request (unknown solver, unknown option, clashing outputs)."""
 
 
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr, ``eace: error: ...``, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        command = self.prog.removeprefix("eace").strip()
+        where = f"{command}: " if command else ""
+        print(f"eace: error: {where}{_one_line_text(message)}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``eace`` parser with every available subcommand."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="eace",
         description="Orienteering solvers and energy-aware UAV-UGV collaborative exploration.",
     )
@@ -71,28 +91,49 @@ def main(argv: Sequence[str] | None = None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args_list
     args_list = [a for a in args_list if a != "--debug"]
-    parser = build_parser()
     try:
-        args = parser.parse_args(args_list)
+        with warnings.catch_warnings():
+            if not debug:
+                warnings.simplefilter("ignore", RuntimeWarning)
+            return _run(args_list)
     except SystemExit as exc:
         return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_BAD_INPUT
-    if not getattr(args, "func", None):
-        parser.print_help(sys.stderr)
-        return EXIT_BAD_INPUT
-    try:
-        return int(args.func(args))
+    except KeyboardInterrupt:
+        print("eace: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except (EaceError, OSError) as exc:
         if debug:
             traceback.print_exc()
         print(f"eace: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("eace: interrupted", file=sys.stderr)
-        return 130
+    except Exception as exc:
+        if debug:
+            traceback.print_exc()
+        print(
+            f"eace: internal error: {type(exc).__name__}: {_one_line(exc)} "
+            "(run with --debug for the traceback)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
+
+
+def _run(args_list: list[str]) -> int:
+    parser = build_parser()
+    args = parser.parse_args(args_list)
+    if not getattr(args, "func", None):
+        parser.print_help(sys.stderr)
+        return EXIT_BAD_INPUT
+    return int(args.func(args))
+
+
+def _one_line_text(text: str) -> str:
+    return " ".join(text.split())
 
 
 def _one_line(exc: BaseException) -> str:
     text = str(exc) or type(exc).__name__
-    if isinstance(exc, OSError) and exc.filename and str(exc.filename) not in text:
+    if isinstance(exc, OSError) and exc.strerror:
+        text = f"{exc.filename}: {exc.strerror}" if exc.filename else exc.strerror
+    elif isinstance(exc, OSError) and exc.filename and str(exc.filename) not in text:
         text = f"{exc.filename}: {text}"
-    return " ".join(text.split())
+    return _one_line_text(text)

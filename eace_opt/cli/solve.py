@@ -2,9 +2,12 @@
 
 Every instance is read (format detected) before any is solved, so a bad file fails fast.
 ``--format json`` prints one JSON object per instance per line; the default prints a rich
-table. ``--output DIR`` writes ``DIR/<instance name>.solution.json`` per instance and never
-overwrites an existing file without ``--force``. Coupled UAV/UGV instances are solved with
-:func:`eace_opt.coupled.solve_coupled` (``--coupling``, any registered coupling).
+table. ``--output DIR`` writes ``DIR/<instance name>.solution.json`` per instance (the name made
+safe as a file name, see :func:`~eace_opt.cli._common.safe_stem`) and never overwrites an
+existing file without ``--force``. Coupled UAV/UGV instances are solved with
+:func:`eace_opt.coupled.solve_coupled` (``--coupling``, any registered coupling); ``--set``
+options go to its OP solver (``utility``, ``exhaustive``) or to the joint model (``joint``).
+The arguments, the solver options and the output folder are all checked before any solving.
 """
 
 from __future__ import annotations
@@ -19,13 +22,22 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
-from eace_opt.cli._common import console, parse_assignments
+from eace_opt.cli._common import (
+    check_output_dir,
+    console,
+    non_negative_int,
+    parse_assignments,
+    safe_stem,
+    seconds,
+)
 from eace_opt.coupled import COUPLINGS, CoupledInstance, solve_coupled
+from eace_opt.errors import EaceError, UnknownSolverError
 from eace_opt.instance import OPInstance
 from eace_opt.io import read_instance, solution_to_dict, write_solution
 from eace_opt.io.common import write_text
 from eace_opt.result import Result, Status
-from eace_opt.solvers.registry import SolverInfo, available_solvers, solve
+from eace_opt.solvers.exact import check_exact_options
+from eace_opt.solvers.registry import SolverInfo, available_solvers, check_arguments, solve
 
 __all__ = ["add_parser", "result_line", "run"]
 
@@ -41,8 +53,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--solver", default=None, help="registered solver (see 'eace solvers'; default grasp)"
     )
-    p.add_argument("--time-limit", type=float, default=None, metavar="S", help="seconds")
-    p.add_argument("--seed", type=int, default=None, metavar="N", help="random seed")
+    p.add_argument("--time-limit", type=seconds, default=None, metavar="S", help="seconds")
+    p.add_argument("--seed", type=non_negative_int, default=None, metavar="N", help="random seed")
     p.add_argument("--backend", default=None, help="MILP backend of exact solvers")
     p.add_argument(
         "--coupling", choices=COUPLINGS, default="utility", help="coupled instances only"
@@ -68,18 +80,40 @@ def _solver(name: str | None) -> SolverInfo:
     return solvers[name]
 
 
-def _options(args: argparse.Namespace, info: SolverInfo, coupled: bool) -> dict[str, Any]:
+JOINT_OPTIONS = ("backend", "mip_rel_gap", "root_rounds")
+"""``--set`` keys of the ``joint`` coupling (the others go to the OP solver)."""
+
+
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``--set`` options plus ``--backend``."""
     options = parse_assignments(args.set)
     if args.backend is not None:
         options["backend"] = args.backend
-    if not coupled:
-        unknown = [k for k in options if k not in info.options]
-        if unknown:
-            known = ", ".join(info.options) or "none"
-            raise CLIError(
-                f"solver {info.name!r} has no option {unknown[0]!r} (its options: {known})"
-            )
     return options
+
+
+def _check_options(
+    args: argparse.Namespace, info: SolverInfo, options: dict[str, Any], coupled: bool
+) -> None:
+    """Raise a one-line error for an option the run would refuse, before any solving."""
+    try:
+        if coupled and args.coupling == "joint":
+            unknown = [k for k in options if k not in JOINT_OPTIONS]
+            if unknown:
+                raise CLIError(
+                    f"--set: the joint coupling has no option {unknown[0]!r} "
+                    f"(its options: {', '.join(JOINT_OPTIONS)})"
+                )
+            check_exact_options(options)
+            return
+        check_arguments(info, time_limit=args.time_limit, seed=args.seed, options=options)
+    except CLIError:
+        raise
+    except EaceError as exc:
+        flag = "--backend" if getattr(exc, "field", None) == "backend" else "--set"
+        if isinstance(exc, UnknownSolverError):
+            flag = "--backend"
+        raise CLIError(f"{flag}: {exc}") from None
 
 
 def result_line(instance: OPInstance, result: Result, path: str) -> dict[str, Any]:
@@ -110,19 +144,21 @@ def result_line(instance: OPInstance, result: Result, path: str) -> dict[str, An
 def run(args: argparse.Namespace) -> int:
     """Solve every instance; exit 1 when a solver reported an error, else 0."""
     info = _solver(args.solver)
-    if args.time_limit is not None and not args.time_limit > 0:
-        raise CLIError(f"--time-limit: {args.time_limit:g} must be a positive number of seconds")
-    if args.seed is not None and args.seed < 0:
-        raise CLIError(f"--seed: {args.seed} must be >= 0")
+    options = _options(args)
+    if args.output is not None:
+        check_output_dir(args.output)
     instances = [(str(p), read_instance(p)) for p in args.instances]
-    targets = _output_paths(args, [inst.name for _, inst in instances])
+    for coupled in {isinstance(inst, CoupledInstance) for _, inst in instances}:
+        _check_options(args, info, options, coupled)
+    targets = _output_paths(args, instances)
     records: list[dict[str, Any]] = []
     failed = False
     with _progress(len(instances)) as progress:
         task = progress.add_task("solving", total=len(instances))
         for k, (path, inst) in enumerate(instances):
             progress.update(task, description=f"{info.name} {inst.name}")
-            failed |= _solve_one(args, info, path, inst, targets[k] if targets else None, records)
+            target = targets[k] if targets else None
+            failed |= _solve_one(args, info, path, inst, target, records, dict(options))
             progress.advance(task)
     if args.format == "table" and records:
         _print_table(records)
@@ -136,11 +172,10 @@ def _solve_one(
     inst: Any,
     target: Path | None,
     records: list[dict[str, Any]],
+    options: dict[str, Any],
 ) -> bool:
     """Solve one instance, print or collect its record; True when the solver failed."""
-    coupled = isinstance(inst, CoupledInstance)
-    options = _options(args, info, coupled)
-    if coupled:
+    if isinstance(inst, CoupledInstance):
         cres = solve_coupled(
             inst,
             coupling=args.coupling,
@@ -185,13 +220,20 @@ def _emit(args: argparse.Namespace, record: dict[str, Any], summary: str) -> Non
         print(f"{record['instance']} ({record['file']})\n{summary}\n", flush=True)
 
 
-def _output_paths(args: argparse.Namespace, names: list[str]) -> list[Path]:
-    """One solution path per instance; checks clashes and existing files before solving."""
+def _output_paths(args: argparse.Namespace, instances: list[tuple[str, Any]]) -> list[Path]:
+    """One solution path per instance, inside ``--output``; checks clashes and existing files
+    before solving. A name that is not a safe file name falls back to the input file's stem."""
     if args.output is None:
         return []
-    paths = [args.output / f"{name}.solution.json" for name in names]
+    folder = Path(args.output)
+    paths = [
+        folder / f"{safe_stem(inst.name, Path(path).stem)}.solution.json"
+        for path, inst in instances
+    ]
     seen: set[Path] = set()
     for p in paths:
+        if p.resolve().parent != folder.resolve():
+            raise CLIError(f"--output: {p} would be written outside {folder}")
         if p in seen:
             raise CLIError(f"--output: two instances are named {p.stem!r}; solve them separately")
         seen.add(p)

@@ -8,7 +8,8 @@ import re
 import stat
 from pathlib import Path
 
-from eace_opt.errors import InstanceFormatError, OutputExistsError
+from eace_opt.atomic import atomic_write_text
+from eace_opt.errors import InstanceFormatError
 
 __all__ = [
     "MAX_FILE_BYTES",
@@ -162,10 +163,6 @@ def format_number(x: float) -> str:
 
 
 def write_text(path: PathLike, text: str, *, force: bool = False) -> Path:
-    """Write ``text`` to ``path`` (parents created); refuse to overwrite unless ``force``."""
-    p = Path(path)
-    if p.exists() and not force:
-        raise OutputExistsError(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(text, encoding="utf-8")
-    return p
+    """Write ``text`` to ``path`` atomically (parents created); refuse to overwrite unless
+    ``force``. A failed write keeps the previous file (see :mod:`eace_opt.atomic`)."""
+    return atomic_write_text(path, text, force=force)

@@ -17,6 +17,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
+from eace_opt.atomic import atomic_write_text
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError, OutputExistsError
 from eace_opt.io.common import check_node_count
@@ -275,13 +276,8 @@ def read_coupled_json(path: str | Path) -> CoupledInstance:
 
 
 def write_coupled_json(instance: CoupledInstance, path: str | Path, *, force: bool = False) -> Path:
-    """Write ``instance``; refuses to overwrite an existing file unless ``force``."""
-    p = Path(path)
-    if p.exists() and not force:
-        raise OutputExistsError(p)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(dumps_coupled(coupled_to_dict(instance)), encoding="utf-8")
-    return p
+    """Write ``instance`` atomically; refuses to overwrite an existing file unless ``force``."""
+    return atomic_write_text(path, dumps_coupled(coupled_to_dict(instance)), force=force)
 
 
 def dumps_coupled(d: Mapping[str, Any]) -> str:

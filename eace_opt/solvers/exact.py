@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import importlib.util
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
 
+from eace_opt.errors import InvalidParameterError, UnknownSolverError
 from eace_opt.formulations.arcs import ArcSet, decode_arc_path
 from eace_opt.formulations.flow import build_flow
 from eace_opt.formulations.model import MILPModel
@@ -30,10 +31,47 @@ from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.cutengine import integer_valued, safe_bound
 from eace_opt.solvers.cutloop import solve_gsec, start_route
-from eace_opt.solvers.milp.base import get_backend
+from eace_opt.solvers.milp.base import BACKENDS, get_backend
+from eace_opt.solvers.options import check_choice, check_flag, check_int, check_number
 from eace_opt.solvers.registry import SolverFunction, register
 
-__all__ = ["default_gsec_backend", "solve_flow", "solve_gsec_milp", "solve_mtz"]
+__all__ = [
+    "check_exact_options",
+    "default_gsec_backend",
+    "solve_flow",
+    "solve_gsec_milp",
+    "solve_mtz",
+]
+
+WARM_STARTS = ("auto", "greedy", "grasp")
+"""Start heuristics of the exact solvers (``warm_start=``)."""
+
+
+def check_exact_options(options: Mapping[str, Any]) -> None:
+    """Raise :class:`~eace_opt.errors.InvalidParameterError` naming the first option of an
+    exact solver out of range (unknown backend or start heuristic, negative gap, ...)."""
+    backend = options.get("backend")
+    if backend is not None and backend not in BACKENDS:
+        raise UnknownSolverError(
+            f"unknown MILP backend {backend!r}; known: {', '.join(sorted(BACKENDS))}",
+            name=str(backend),
+        )
+    if "mip_rel_gap" in options:
+        check_number(options["mip_rel_gap"], "mip_rel_gap", high=1.0)
+    if "warm_start" in options:
+        check_choice(options["warm_start"], "warm_start", WARM_STARTS)
+    if "root_rounds" in options:
+        check_int(options["root_rounds"], "root_rounds")
+    if "max_cuts" in options:
+        check_int(options["max_cuts"], "max_cuts", low=1)
+    if "frac_tol" in options:
+        check_number(options["frac_tol"], "frac_tol", high=1.0)
+    if "early_stop" in options:
+        check_flag(options["early_stop"], "early_stop")
+    if "cvxpy_solver" in options and not isinstance(options["cvxpy_solver"], str):
+        raise InvalidParameterError(
+            f"must be a cvxpy solver name, got {options['cvxpy_solver']!r}", field="cvxpy_solver"
+        )
 
 
 def default_gsec_backend() -> str:
@@ -131,6 +169,7 @@ solve_mtz = register(
     exact=True,
     description="MTZ model (Vansteenwegen et al. 2011) on a MILP backend; small instances only",
     options=_ARC_OPTIONS,
+    check=check_exact_options,
 )(_arc_solver(build_mtz, "mtz", "scipy", "Solve ``instance`` exactly with the MTZ formulation."))
 
 solve_flow = register(
@@ -138,6 +177,7 @@ solve_flow = register(
     exact=True,
     description="single-commodity flow model on a MILP backend",
     options=_ARC_OPTIONS,
+    check=check_exact_options,
 )(
     _arc_solver(
         build_flow,
@@ -163,6 +203,7 @@ solve_flow = register(
         "max_cuts",
         "cvxpy_solver",
     ),
+    check=check_exact_options,
 )
 def solve_gsec_milp(
     instance: OPInstance,

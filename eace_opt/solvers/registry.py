@@ -8,14 +8,28 @@ Result``. The CLI, the comparison harness and the coupled solvers only go throug
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+from eace_opt.errors import InvalidParameterError, UnknownSolverError
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result
+from eace_opt.solvers.options import check_seed, check_time
 
-__all__ = ["SolverFunction", "SolverInfo", "available_solvers", "get_solver", "register", "solve"]
+__all__ = [
+    "OptionCheck",
+    "SolverFunction",
+    "SolverInfo",
+    "available_solvers",
+    "check_arguments",
+    "get_solver",
+    "register",
+    "solve",
+]
+
+OptionCheck = Callable[[Mapping[str, Any]], None]
+"""A solver's check of its option values; raises ``InvalidParameterError`` naming the option."""
 
 
 class SolverFunction(Protocol):
@@ -40,6 +54,7 @@ class SolverInfo:
     exact: bool
     description: str
     options: tuple[str, ...] = ()
+    check: OptionCheck | None = None
 
 
 _REGISTRY: dict[str, SolverInfo] = {}
@@ -55,14 +70,19 @@ _loaded = False
 
 
 def register(
-    name: str, *, exact: bool, description: str, options: tuple[str, ...] = ()
+    name: str,
+    *,
+    exact: bool,
+    description: str,
+    options: tuple[str, ...] = (),
+    check: OptionCheck | None = None,
 ) -> Callable[[SolverFunction], SolverFunction]:
-    """Decorator registering ``function`` under ``name``."""
+    """Decorator registering ``function`` under ``name``; ``check`` validates option values."""
 
     def deco(function: SolverFunction) -> SolverFunction:
         if name in _REGISTRY and _REGISTRY[name].function is not function:
             raise ValueError(f"solver {name!r} is registered twice")
-        _REGISTRY[name] = SolverInfo(name, function, exact, description, options)
+        _REGISTRY[name] = SolverInfo(name, function, exact, description, options, check)
         return function
 
     return deco
@@ -88,11 +108,42 @@ def available_solvers() -> dict[str, SolverInfo]:
 
 
 def get_solver(name: str) -> SolverInfo:
-    """The registry entry for ``name``; ``KeyError`` listing the known names otherwise."""
+    """The registry entry for ``name``; :class:`UnknownSolverError` (a ``KeyError``) listing
+    the known names otherwise."""
     solvers = available_solvers()
-    if name not in solvers:
-        raise KeyError(f"unknown solver {name!r}; known: {', '.join(solvers)}")
+    if not isinstance(name, str) or name not in solvers:
+        raise UnknownSolverError(
+            f"unknown solver {name!r}; known: {', '.join(solvers)}", name=str(name)
+        )
     return solvers[name]
+
+
+def check_arguments(
+    solver: str | SolverInfo,
+    *,
+    time_limit: Any = None,
+    seed: Any = None,
+    options: Mapping[str, Any] | None = None,
+) -> SolverInfo:
+    """Check a solve request before any work: the solver exists, ``time_limit`` is ``None`` or
+    a finite number ``>= 0``, ``seed`` is ``None`` or an integer ``>= 0``, every option is one
+    of the solver's and its value is in range. Returns the registry entry; raises
+    :class:`UnknownSolverError` or :class:`InvalidParameterError` naming the culprit."""
+    info = solver if isinstance(solver, SolverInfo) else get_solver(solver)
+    check_time(time_limit)
+    check_seed(seed)
+    opts = dict(options or {})
+    for key in opts:
+        if key not in info.options:
+            known = ", ".join(info.options) or "none"
+            error = InvalidParameterError(
+                f"solver {info.name!r} has no option {key!r} (its options: {known})"
+            )
+            error.field = key
+            raise error
+    if info.check is not None:
+        info.check(opts)
+    return info
 
 
 def solve(
@@ -105,10 +156,11 @@ def solve(
 ) -> Result:
     """Solve ``instance`` with the solver registered as ``solver``.
 
-    An instance whose direct start→end move already exceeds the budget gets an
-    ``infeasible`` result without calling the solver.
+    The arguments are checked first (:func:`check_arguments`). An instance whose direct
+    start→end move already exceeds the budget gets an ``infeasible`` result without calling
+    the solver.
     """
-    info = get_solver(solver)
+    info = check_arguments(solver, time_limit=time_limit, seed=seed, options=options)
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver=solver)
     return info.function(instance, time_limit=time_limit, seed=seed, **options)

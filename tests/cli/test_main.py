@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import csv
+import json
 import sys
 import types
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from eace_opt.cli import COMMANDS, build_parser, main
+from eace_opt.errors import InvalidInstanceError, OutputExistsError
 
 DATA = Path(__file__).parents[1] / "data" / "io"
 CASES = list(csv.DictReader((DATA / "bad_inputs.csv").open(encoding="utf-8")))
@@ -76,3 +79,77 @@ def test_a_command_with_a_missing_optional_dependency_is_reported(
     assert main(["explore", "--env", "1"]) == 2
     err = capsys.readouterr().err
     assert "needs the optional package 'open3d'" in err and err.count("\n") == 1
+
+
+def _tiny(tmp_path: Path, **change: object) -> Path:
+    inst = {
+        "format": "eace-op",
+        "version": 1,
+        "kind": "coordinates",
+        "name": "tiny",
+        "coords": [[0, 0], [1, 0], [1, 1], [0, 1]],
+        "rewards": [0, 3, 4, 5],
+        "start": 0,
+        "end": 0,
+        "budget": 4,
+        **change,
+    }
+    path = tmp_path / "tiny.json"
+    path.write_text(json.dumps(inst))
+    return path
+
+
+def test_usage_errors_are_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["solve", "x", "--format", "xml"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("eace: error: solve: argument --format") and err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    ("exc", "code", "start"),
+    [
+        (RuntimeError("boom"), 3, "eace: internal error: RuntimeError: boom (run with --debug"),
+        (KeyboardInterrupt(), 130, "eace: interrupted"),
+        (OSError(28, "No space left on device", "/x/y"), 2, "eace: error: /x/y: "),
+        (OutputExistsError("/x/y"), 2, "eace: error: /x/y: file exists"),
+    ],
+)
+def test_every_error_is_caught_in_main(
+    exc: BaseException,
+    code: int,
+    start: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    def fail(*args: object, **kwargs: object) -> None:
+        raise exc
+
+    monkeypatch.setattr("eace_opt.cli.solve.solve", fail)
+    assert main(["solve", str(_tiny(tmp_path)), "--solver", "greedy"]) == code
+    err = capsys.readouterr().err
+    assert err.startswith(start) and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_internal_error_with_debug_shows_the_traceback(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def fail(*args: object, **kwargs: object) -> None:
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr("eace_opt.cli.solve.solve", fail)
+    assert main(["--debug", "solve", str(_tiny(tmp_path)), "--solver", "greedy"]) == 3
+    assert "Traceback" in capsys.readouterr().err
+
+
+def test_runtime_warnings_are_not_printed_before_the_error_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def fail(*args: object, **kwargs: object) -> None:
+        np.array([1e308]) * 10
+        raise InvalidInstanceError("too large", field="coords")
+
+    monkeypatch.setattr("eace_opt.cli.solve.solve", fail)
+    assert main(["solve", str(_tiny(tmp_path)), "--solver", "greedy"]) == 2
+    err = capsys.readouterr().err
+    assert err == "eace: error: coords: too large\n"

@@ -92,8 +92,19 @@ def test_same_seed_same_output(io_data: Path, capsys: pytest.CaptureFixture[str]
         (["--solver", "greedy", "--backend", "scipy"], "has no option 'backend'"),
         (["--solver", "milp-mtz", "--set", "colour=red"], "has no option 'colour'"),
         (["--solver", "milp-mtz", "--set", "junk"], "expected KEY=VALUE"),
-        (["--solver", "greedy", "--time-limit", "0"], "--time-limit: 0 must be a positive"),
-        (["--solver", "greedy", "--seed", "-3"], "--seed: -3 must be >= 0"),
+        (["--solver", "greedy", "--time-limit", "0"], "--time-limit: 0 must be a finite number"),
+        (["--solver", "greedy", "--time-limit", "inf"], "--time-limit: inf must be a finite"),
+        (["--solver", "greedy", "--time-limit", "nan"], "--time-limit: nan must be a finite"),
+        (["--solver", "greedy", "--time-limit", "-1"], "--time-limit: -1 must be a finite"),
+        (["--solver", "greedy", "--time-limit", "abc"], "--time-limit: 'abc' is not a number"),
+        (["--solver", "greedy", "--seed", "-3"], "--seed: -3 must be an integer >= 0"),
+        (["--solver", "grasp", "--set", "iterations=-5"], "iterations: must be an integer >= 0"),
+        (["--solver", "grasp", "--set", "iterations=abc"], "iterations: must be an integer"),
+        (["--solver", "grasp", "--set", "alpha=2"], "alpha must be in [0, 1]"),
+        (["--solver", "grasp", "--set", "stop=xyz"], "stop: must be a StoppingCriterion"),
+        (["--solver", "milp-gsec", "--set", "mip_rel_gap=-1"], "mip_rel_gap: must be a finite"),
+        (["--solver", "milp-gsec", "--backend", "nope"], "--backend: unknown MILP backend 'nope'"),
+        (["--solver", "milp-mtz", "--set", "warm_start=x"], "warm_start: must be one of auto"),
     ],
 )
 def test_bad_options_exit_2_with_one_line(
@@ -134,3 +145,62 @@ def test_clashing_instance_names_are_refused(
     assert main(["solve", path, path, "--solver", "greedy", "--output", str(tmp_path)]) == 2
     assert "two instances are named" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    ("name", "written"),
+    [
+        ("../../x", "_.._x.solution.json"),
+        ("/tmp/eace-escape", "_tmp_eace-escape.solution.json"),
+        ("a\u0000b", "a_b.solution.json"),
+        ("a\nb", "a_b.solution.json"),
+        ("", "case.solution.json"),
+        ("...", "case.solution.json"),
+        (".hidden", "hidden.solution.json"),
+    ],
+)
+def test_output_file_names_stay_inside_the_output_folder(
+    name: str, written: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    work = tmp_path / "a" / "b"
+    work.mkdir(parents=True)
+    inst = {
+        "format": "eace-op", "version": 1, "kind": "coordinates", "name": name,
+        "coords": [[0, 0], [1, 0], [1, 1], [0, 1]], "rewards": [0, 3, 4, 5],
+        "start": 0, "end": 0, "budget": 4,
+    }  # fmt: skip
+    path = work / "case.json"
+    path.write_text(json.dumps(inst))
+    out = work / "out"
+    assert main(["solve", str(path), "--solver", "greedy", "--output", str(out)]) == 0
+    files = [p for p in tmp_path.rglob("*") if p.is_file() and p != path]
+    assert files == [out / written]
+
+
+def test_output_that_is_a_file_is_refused_before_solving(
+    io_data: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    def never(*args: object, **kwargs: object) -> None:
+        raise AssertionError("solved although the output folder is a file")
+
+    monkeypatch.setattr("eace_opt.cli.solve.solve", never)
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    argv = ["solve", str(io_data / "classic_tiny.txt"), "--output", str(afile)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "is a file, not a folder" in err and err.count("\n") == 1
+    assert main([*argv[:2], "--output", str(afile / "sub")]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err
+
+
+def test_bad_options_are_refused_before_any_instance_is_solved(
+    io_data: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    argv = ["solve", str(io_data / "classic_tiny.txt"), str(io_data / "tiny_euc.oplib")]
+    assert main([*argv, "--solver", "grasp", "--set", "alpha=2", "--output", str(out)]) == 2
+    assert not out.exists()

@@ -62,7 +62,9 @@ Design
 
 from __future__ import annotations
 
+import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, cast
 
@@ -82,6 +84,7 @@ from eace_opt.solvers.grasp.stop import (
     TargetObjective,
 )
 from eace_opt.solvers.grasp.workspace import Problem, Solution, Workspace
+from eace_opt.solvers.options import check_flag, check_int, check_number
 from eace_opt.solvers.registry import SolverFunction, register
 
 __all__ = [
@@ -94,6 +97,7 @@ __all__ = [
     "SearchState",
     "StoppingCriterion",
     "TargetObjective",
+    "check_grasp_options",
     "solve_grasp",
 ]
 
@@ -315,9 +319,29 @@ def solve_grasp(
     )
 
 
+def check_grasp_options(options: Mapping[str, Any]) -> None:
+    """Raise :class:`InvalidParameterError` naming the first option of ``options`` out of range."""
+    if options.get("iterations") is not None:
+        check_int(options["iterations"], "iterations")
+    if options.get("target") is not None:
+        check_number(options["target"], "target", low=-math.inf)
+    if "relink" in options:
+        check_flag(options["relink"], "relink")
+    stop = options.get("stop")
+    if stop is not None and not isinstance(stop, StoppingCriterion):
+        raise InvalidParameterError(f"must be a StoppingCriterion, got {stop!r}", field="stop")
+    _check_options(
+        options.get("alpha"),
+        options.get("construction", "mixed"),
+        options.get("elite_size", 10),
+        options.get("perturb", 0.9),
+    )
+
+
 register(
     "grasp",
     exact=False,
+    check=check_grasp_options,
     description="GRASP with path relinking (Campos et al. 2014), numba local search",
     options=(
         "iterations",

@@ -125,6 +125,9 @@ class _LazyHandler(Conshdlr):
             self.model.addVarLocks(v, nlockspos + nlocksneg, nlockspos + nlocksneg)
 
 
+SCIP_MAX_TIME = 1e20
+"""The largest ``limits/time`` SCIP accepts; longer limits are this one."""
+
 _STATUS = {
     "optimal": Status.OPTIMAL,
     "gaplimit": Status.OPTIMAL,
@@ -149,7 +152,8 @@ def solve(
     """Solve ``model`` with SCIP; ``lazy`` rows are separated by branch-and-cut.
 
     ``gaplimit`` (the relative gap reached ``mip_rel_gap``) maps to ``optimal``, ``timelimit``
-    to ``time_limit``, any other limit to ``feasible`` when SCIP holds a solution. ``params``
+    to ``time_limit``, any other limit to ``feasible`` when SCIP holds a solution; Ctrl-C
+    (SCIP catches it and stops with ``userinterrupt``) raises :class:`KeyboardInterrupt`. ``params``
     are raw SCIP parameters; ``sepa_freq`` is how often (in depth) the lazy separator runs
     on fractional points (0 = root only).
     """
@@ -188,7 +192,7 @@ def solve(
         stats["start_accepted"] = bool(m.addSol(sol, free=True))
     if time_limit is not None:
         elapsed = time.perf_counter() - t0
-        m.setParam("limits/time", max(float(time_limit) - elapsed, 0.01))
+        m.setParam("limits/time", min(max(float(time_limit) - elapsed, 0.01), SCIP_MAX_TIME))
     m.optimize()
     return _read_solution(m, model, vars_, stats, t0)
 
@@ -217,6 +221,8 @@ def _read_solution(
     """Status, best point, objective and dual bound of a finished SCIP solve."""
     runtime = time.perf_counter() - t0
     scip_status = m.getStatus()
+    if scip_status == "userinterrupt":
+        raise KeyboardInterrupt("SCIP was interrupted (Ctrl-C)")
     status = _STATUS.get(scip_status, Status.FEASIBLE)
     x = None
     objective = None
