@@ -66,7 +66,8 @@ def detect_format(path: PathLike) -> str:
 
     The content decides (the suffix is not trusted): JSON starts with ``{``; a TSPLIB-like
     header starts with ``KEY :`` or a section name; a first line of two numbers is the
-    classic format. JSON objects with ``"format": "eace-coupled"`` are coupled instances.
+    classic format (so is a first line starting with a digit, whose numbers the classic reader
+    then checks). JSON objects with ``"format": "eace-coupled"`` are coupled instances.
     """
     lines = read_lines(path)
     first_line, first = next((i + 1, s.strip()) for i, s in enumerate(lines) if s.strip())
@@ -79,7 +80,7 @@ def detect_format(path: PathLike) -> str:
     if ":" in first or (head.isupper() and head.isidentifier()):
         return "oplib"
     fields = first.split()
-    if all(is_number(t) for t in fields):
+    if all(is_number(t) for t in fields) or fields[0][:1].isdigit() or fields[0][:1] in "+-.":
         return "classic"
     raise InstanceFormatError(
         f"unknown instance format (first line {first[:40]!r} is neither JSON, an OPLib "
