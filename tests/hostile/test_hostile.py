@@ -16,8 +16,8 @@ import pytest
 
 from eace_opt.cli import main
 from eace_opt.errors import InstanceFormatError
-from eace_opt.io import read_instance
 from eace_opt.io import common as io_common
+from eace_opt.io import read_instance
 from eace_opt.io.common import MAX_NODES
 
 HERE = Path(__file__).parent
