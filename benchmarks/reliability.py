@@ -764,8 +764,12 @@ def cases() -> list[Case]:
             lambda d: ["solve", _tiny(d), "--solver", "milp-gsec", "--backend", "nope"],
         ),
         (
-            "--set on a coupled instance",
-            lambda d: ["solve", _coupled(d), "--coupling", "utility", "--set", "iterations=5"],
+            "--set unknown key on a coupled instance",
+            lambda d: ["solve", _coupled(d), "--coupling", "utility", "--set", "iteratons=5"],
+        ),
+        (
+            "--set on a joint coupled instance",
+            lambda d: ["solve", _coupled(d), "--coupling", "joint", "--set", "iterations=5"],
         ),
         (
             "explore --seed -1",
@@ -789,6 +793,22 @@ def cases() -> list[Case]:
     ]
     for label, fn in errs:
         out.append(Case("8", label, _err(fn, timeout=120)))
+    out.append(
+        Case(
+            "8",
+            "--set on a coupled instance: applied to the OP solver",
+            _clean(
+                lambda d: [
+                    "solve",
+                    _coupled(d),
+                    "--coupling",
+                    "utility",
+                    "--set",
+                    "iterations=5",
+                ]
+            ),
+        )
+    )
     for value in ("inf", "1e308"):
         for solver in ("grasp", "milp-gsec"):
             out.append(

@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from eace_opt.atomic import atomic_open, atomic_write_text
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError
 from eace_opt.instance import OPInstance
 from eace_opt.result import Status
@@ -251,7 +252,7 @@ class Comparison:
 
     def write_json(self, path: Path) -> Path:
         """Write :meth:`to_json_dict` to ``path``."""
-        path.write_text(json.dumps(self.to_json_dict(), indent=2) + "\n", encoding="utf-8")
+        atomic_write_text(path, json.dumps(self.to_json_dict(), indent=2) + "\n")
         return path
 
     def write_csv(self, path: Path) -> Path:
@@ -261,7 +262,7 @@ class Comparison:
             "runs", "median", "best", "gap_best_known_pct", "gap_bound_pct", "seconds",
             "valid", "optimal",
         ]  # fmt: skip
-        with path.open("w", newline="", encoding="utf-8") as fh:
+        with atomic_open(path, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(fields)
             for i in self.instances:

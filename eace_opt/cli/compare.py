@@ -11,20 +11,30 @@ summary row per solver. ``--output DIR`` writes ``compare.csv``, ``compare.json`
 from __future__ import annotations
 
 import argparse
+import csv
 from pathlib import Path
 from typing import Any
 
 from rich.progress import Progress
 from rich.table import Table
 
+from eace_opt.atomic import atomic_call
 from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError, compare_coupled
-from eace_opt.cli._common import console, parse_assignments
+from eace_opt.cli._common import (
+    check_output_dir,
+    clamp_jobs,
+    console,
+    parse_assignments,
+    positive_int,
+    seconds,
+)
 from eace_opt.compare import Comparison, Reference, compare, load_reference_csv, reference_for
 from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.errors import EaceError, InstanceFormatError
 from eace_opt.instance import OPInstance
 from eace_opt.io import read_instance
 from eace_opt.io.benchmarks import benchmark_dir, load_best_known
-from eace_opt.solvers.registry import available_solvers
+from eace_opt.solvers.registry import available_solvers, check_arguments
 
 __all__ = ["add_parser", "print_comparison", "run"]
 
@@ -41,9 +51,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--solvers", default="milp-gsec,grasp", help="comma-separated registered solvers"
     )
-    p.add_argument("--time-limit", type=float, default=None, metavar="S", help="seconds per run")
-    p.add_argument("--seeds", type=int, default=1, metavar="K", help="seeds per heuristic")
-    p.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes")
+    p.add_argument("--time-limit", type=seconds, default=None, metavar="S", help="seconds per run")
+    p.add_argument("--seeds", type=positive_int, default=1, metavar="K", help="seeds per heuristic")
+    p.add_argument(
+        "--jobs", type=positive_int, default=1, metavar="N", help="worker processes (capped)"
+    )
     p.add_argument("--output", type=Path, default=None, metavar="DIR", help="output folder")
     p.add_argument("--reference", type=Path, default=None, metavar="CSV", help="best known values")
     p.add_argument("--backend", default=None, help="MILP backend of the exact solvers")
@@ -75,6 +87,11 @@ def _solver_options(args: argparse.Namespace, solvers: list[str]) -> dict[str, d
         for s in solvers:
             if "backend" in infos[s].options:
                 out[s]["backend"] = args.backend
+    for s in solvers:
+        try:
+            check_arguments(infos[s], time_limit=args.time_limit, options=out[s])
+        except EaceError as exc:
+            raise CLIError(f"--set: {exc}") from None
     return out
 
 
@@ -130,14 +147,24 @@ def print_comparison(result: Comparison) -> None:
     console().print(table)
 
 
-def _write_outputs(result: Comparison, out: Path, force: bool) -> list[Path]:
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / "compare.csv", out / "compare.json", out / "compare.png"]
-    existing = [p for p in paths if p.exists()]
+OUTPUT_FILES = ("compare.csv", "compare.json", "compare.png")
+"""The files ``--output`` receives."""
+
+
+def _check_outputs(out: Path, force: bool, names: tuple[str, ...] = OUTPUT_FILES) -> None:
+    """Refuse, before any solving, an output folder that is a file or holds our files."""
+    check_output_dir(out)
+    existing = [out / n for n in names if (out / n).exists()]
     if existing and not force:
-        raise CLIError(f"{existing[0]} exists (use --force to overwrite)")
-    result.write_csv(paths[0])
-    result.write_json(paths[1])
+        raise CLIError(f"{existing[0]}: file exists (use --force to overwrite)")
+
+
+def _write_outputs(result: Comparison, out: Path, force: bool) -> list[Path]:
+    _check_outputs(out, force)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / name for name in OUTPUT_FILES]
+    atomic_call(paths[0], result.write_csv)
+    atomic_call(paths[1], result.write_json)
     from eace_opt.plotting.compare import plot_gap_time
 
     rows = [
@@ -146,17 +173,31 @@ def _write_outputs(result: Comparison, out: Path, force: bool) -> list[Path]:
         for s, x in i.solvers.items()
     ]
     fig = plot_gap_time(rows, result.solvers, title="gap and time against n")
-    fig.savefig(paths[2], dpi=120)
+    atomic_call(paths[2], lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
     import matplotlib.pyplot as plt
 
     plt.close(fig)
     return paths
 
 
+def _reference(path: Path) -> dict[str, Reference]:
+    """The ``--reference`` CSV; a file that is not UTF-8 text is one error naming it."""
+    try:
+        return load_reference_csv(path)
+    except UnicodeDecodeError:
+        raise InstanceFormatError("not UTF-8 text", path=str(path)) from None
+    except (csv.Error, RecursionError) as exc:
+        raise InstanceFormatError(f"not a readable CSV ({exc})", path=str(path)) from None
+
+
 def run(args: argparse.Namespace) -> int:
-    """Run ``eace compare``."""
+    """Run ``eace compare``; every argument, option and output is checked before solving."""
+    if args.output is not None:
+        check_output_dir(args.output)
     loaded = [read_instance(p) for p in args.instances]
     if loaded and all(isinstance(i, CoupledInstance) for i in loaded):
+        if args.output is not None:
+            _check_outputs(args.output, args.force, compare_coupled.OUTPUT_FILES)
         return compare_coupled.run(args, [i for i in loaded if isinstance(i, CoupledInstance)])
     solvers = [s.strip() for s in args.solvers.split(",") if s.strip()]
     known = available_solvers()
@@ -165,21 +206,18 @@ def run(args: argparse.Namespace) -> int:
             raise CLIError(f"--solvers: unknown solver {s!r}; known: {', '.join(known)}")
     if not solvers:
         raise CLIError("--solvers: give at least one solver")
-    if args.seeds < 1:
-        raise CLIError(f"--seeds must be >= 1, got {args.seeds}")
-    if args.jobs < 1:
-        raise CLIError(f"--jobs must be >= 1, got {args.jobs}")
     options = _solver_options(args, solvers)
+    if args.output is not None:
+        _check_outputs(args.output, args.force)
     paths = [Path(p) for p in args.instances]
     instances: list[OPInstance] = []
-    for p in paths:
-        inst = read_instance(p)
+    for p, inst in zip(paths, loaded, strict=True):
         if not isinstance(inst, OPInstance):
             raise CLIError(f"{p}: give either OP instances or coupled instances, not a mix")
         instances.append(inst)
     references: dict[str, Reference] = {}
     if args.reference is not None:
-        references = load_reference_csv(args.reference)
+        references = _reference(args.reference)
     root = benchmark_dir()
     best_known = load_best_known(root) if root is not None else {}
     refs = [
@@ -188,6 +226,7 @@ def run(args: argparse.Namespace) -> int:
     ]
     heuristics = sum(not known[s].exact for s in solvers)
     total = len(instances) * (len(solvers) - heuristics + heuristics * args.seeds)
+    jobs = clamp_jobs(args.jobs, total)
     with Progress(console=console(), transient=True) as progress:
         task = progress.add_task("solving", total=total)
         result = compare(
@@ -195,7 +234,7 @@ def run(args: argparse.Namespace) -> int:
             solvers,
             time_limit=args.time_limit,
             seeds=args.seeds,
-            jobs=args.jobs,
+            jobs=jobs,
             references=refs,
             lp_bounds=not args.no_lp_bound,
             options=options,

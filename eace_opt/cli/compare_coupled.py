@@ -15,13 +15,17 @@ from pathlib import Path
 
 from rich.table import Table
 
+from eace_opt.atomic import atomic_open, atomic_write_text
 from eace_opt.cli import EXIT_FAILED, EXIT_OK
 from eace_opt.cli._common import console
 from eace_opt.coupled.compare import CoupledComparison, compare_coupled, methods_from_solvers
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.errors import OutputExistsError
 
-__all__ = ["coupled_table", "run", "write_comparison"]
+__all__ = ["OUTPUT_FILES", "coupled_table", "run", "write_comparison"]
+
+OUTPUT_FILES = ("compare-coupled.csv", "compare-coupled.json")
+"""The files ``--output`` receives for coupled instances."""
 
 
 def coupled_table(cmp: CoupledComparison) -> Table:
@@ -49,12 +53,12 @@ def coupled_table(cmp: CoupledComparison) -> Table:
 def write_comparison(cmp: CoupledComparison, folder: Path, *, force: bool = False) -> list[Path]:
     """``compare-coupled.csv`` (one row per instance) and ``compare-coupled.json`` (every run)."""
     folder.mkdir(parents=True, exist_ok=True)
-    paths = [folder / "compare-coupled.csv", folder / "compare-coupled.json"]
+    paths = [folder / name for name in OUTPUT_FILES]
     for p in paths:
         if p.exists() and not force:
             raise OutputExistsError(p)
     rows = cmp.rows()
-    with paths[0].open("w", newline="", encoding="utf-8") as fh:
+    with atomic_open(paths[0], "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
@@ -68,7 +72,7 @@ def write_comparison(cmp: CoupledComparison, folder: Path, *, force: bool = Fals
         }
         for r in cmp.records
     ]
-    paths[1].write_text(json.dumps({"rows": rows, "runs": runs}, indent=1) + "\n", "utf-8")
+    atomic_write_text(paths[1], json.dumps({"rows": rows, "runs": runs}, indent=1) + "\n")
     return paths
 
 

@@ -3,7 +3,9 @@
 Writes into ``--out`` one folder per mission (as ``eace explore`` does) plus ``runs.csv``,
 ``table2.md/.csv`` (our method, shaped like the paper's Table II), ``table3.md/.csv`` (the
 three methods, Table III) and ``coverage.png`` (mean and ±1 sd band of explored % over
-mission time, one panel per environment). Exit code 1 when any invariant was violated.
+mission time, one panel per environment). A folder that already holds files is refused before
+any work unless ``--force``; ``--jobs`` is capped by the missions and the CPUs. Exit code 1
+when any invariant was violated.
 """
 
 from __future__ import annotations
@@ -13,36 +15,50 @@ from pathlib import Path
 
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
-from eace_opt.cli._common import console
+from eace_opt.cli import EXIT_FAILED, EXIT_OK
+from eace_opt.cli._common import (
+    check_empty_dir,
+    clamp_jobs,
+    console,
+    name_list,
+    positive_float,
+    positive_int,
+    seconds,
+)
 from eace_opt.cli.explore import config_from_args
 from eace_opt.exploration.config import METHODS
 
 __all__ = ["add_parser", "run"]
 
 
-def _int_list(text: str) -> list[int]:
-    try:
-        return [int(x) for x in text.split(",") if x.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected comma-separated integers, got {text!r}"
-        ) from None
+ENVS = ("1", "2", "3")
+"""The test worlds ``--envs`` may list."""
+
+
+def _env_list(text: str) -> list[int]:
+    """A non-empty comma-separated list of test worlds (1, 2, 3)."""
+    return [int(e) for e in name_list(ENVS, "environment")(text)]
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``eace experiment``."""
     p = subparsers.add_parser("experiment", help="run the paper's exploration experiments")
-    p.add_argument("--envs", type=_int_list, default=[1, 2, 3], help="e.g. 1,2,3")
-    p.add_argument("--methods", default="ours,terra,uav-only", help="comma-separated methods")
-    p.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 per (env, method)")
-    p.add_argument("--jobs", type=int, default=1, help="missions run in parallel")
+    p.add_argument("--envs", type=_env_list, default=[1, 2, 3], help="e.g. 1,2,3")
+    p.add_argument(
+        "--methods",
+        type=name_list(METHODS, "method"),
+        default=list(METHODS),
+        help="comma-separated methods",
+    )
+    p.add_argument("--seeds", type=positive_int, default=5, help="seeds 0..N-1 per (env, method)")
+    p.add_argument("--jobs", type=positive_int, default=1, help="missions run in parallel (capped)")
     p.add_argument("--solver", default="grasp", help="OP solver (registry name, or 'exact')")
     p.add_argument("--coupling", choices=("utility", "joint", "exhaustive"), default="utility")
-    p.add_argument("--time-limit", type=float, default=None, help="seconds per planning call")
-    p.add_argument("--max-minutes", type=float, default=None, help="mission-time limit")
+    p.add_argument("--time-limit", type=seconds, default=None, help="seconds per planning call")
+    p.add_argument("--max-minutes", type=positive_float, default=None, help="mission-time limit")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="solver option")
     p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--force", action="store_true", help="write into a folder that has files")
     p.set_defaults(func=run)
 
 
@@ -50,15 +66,9 @@ def run(args: argparse.Namespace) -> int:
     """Run the grid with a progress bar, then print the two tables."""
     from eace_opt.plotting.runs import run_experiment
 
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    bad = [m for m in methods if m not in METHODS]
-    if bad:
-        raise CLIError(f"unknown method(s) {', '.join(bad)}; expected {', '.join(METHODS)}")
-    if any(e not in (1, 2, 3) for e in args.envs):
-        raise CLIError(f"--envs must list 1, 2 or 3, got {args.envs}")
-    if args.seeds < 1 or args.jobs < 1:
-        raise CLIError("--seeds and --jobs must be >= 1")
+    methods: list[str] = list(args.methods)
     cfg = config_from_args(args)
+    check_empty_dir(args.out, args.force)
     overrides = {
         "solver": cfg.solver,
         "coupling": cfg.coupling,
@@ -68,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
     }
     con = console()
     total = len(args.envs) * len(methods) * args.seeds
+    jobs = clamp_jobs(args.jobs, total)
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -98,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
             methods,
             list(range(args.seeds)),
             args.out,
-            jobs=args.jobs,
+            jobs=jobs,
             overrides=overrides,
             on_done=done,
             progress=progress,

@@ -3,7 +3,8 @@
 Writes into ``--out``: ``coverage.csv`` (coverage trace), ``tours.json`` (per-tour log with
 both routes, times, gains and invariant checks), ``topview.png`` (final map and tours) and,
 for our method, ``instances/tour-NNN.json`` (every tour's coupled instance, readable by
-``eace solve``). Exit code 1 when any invariant was violated.
+``eace solve``). A folder that already holds files is refused before any work unless
+``--force``. Exit code 1 when any invariant was violated.
 """
 
 from __future__ import annotations
@@ -17,7 +18,16 @@ from pathlib import Path
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
-from eace_opt.cli._common import console, parse_assignments
+from eace_opt.cli._common import (
+    check_empty_dir,
+    console,
+    non_negative_int,
+    parse_assignments,
+    positive_float,
+    positive_int,
+    seconds,
+)
+from eace_opt.errors import EaceError
 from eace_opt.exploration.config import METHODS, MissionConfig
 
 __all__ = ["add_parser", "config_from_args", "explorable_progress", "run"]
@@ -52,9 +62,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "explore", help="run one exploration mission (Algorithm 3 or a baseline)"
     )
-    p.add_argument("--env", type=int, choices=(1, 2, 3), required=True, help="test world")
+    from eace_opt.exploration.layouts import ENVIRONMENTS
+
+    envs = ("1", "2", "3", *ENVIRONMENTS)
+    p.add_argument("--env", choices=envs, required=True, help="test world (1, 2, 3 or a name)")
     p.add_argument("--method", choices=METHODS, default="ours", help="planner")
-    p.add_argument("--seed", type=int, default=0, help="roadmap and solver seed")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="roadmap and solver seed")
     p.add_argument("--solver", default="grasp", help="OP solver (registry name, or 'exact')")
     p.add_argument(
         "--coupling",
@@ -62,10 +75,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default="utility",
         help="how our method couples the two OPs",
     )
-    p.add_argument("--time-limit", type=float, default=None, help="seconds per planning call")
-    p.add_argument("--max-tours", type=int, default=None, help="stop after this many tours")
+    p.add_argument("--time-limit", type=seconds, default=None, help="seconds per planning call")
     p.add_argument(
-        "--max-minutes", type=float, default=None, help="mission-time limit (default 30)"
+        "--max-tours", type=positive_int, default=None, help="stop after this many tours"
+    )
+    p.add_argument(
+        "--max-minutes", type=positive_float, default=None, help="mission-time limit (default 30)"
     )
     p.add_argument(
         "--set",
@@ -75,22 +90,27 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--no-instances", action="store_true", help="do not save coupled instances")
+    p.add_argument("--force", action="store_true", help="write into a folder that has files")
     p.set_defaults(func=run)
 
 
 def config_from_args(args: argparse.Namespace) -> MissionConfig:
     """The mission configuration an ``explore``/``experiment`` command line asks for."""
+    from eace_opt.exploration.planners import resolve_solver
     from eace_opt.robots import MissionParams
-    from eace_opt.solvers.registry import available_solvers
+    from eace_opt.solvers.registry import available_solvers, check_arguments
 
     if args.solver != "exact" and args.solver not in available_solvers():
         raise CLIError(
             f"unknown solver {args.solver!r}; available: {', '.join(available_solvers())}"
         )
+    options = parse_assignments(args.set)
+    try:
+        check_arguments(resolve_solver(args.solver), time_limit=args.time_limit, options=options)
+    except EaceError as exc:
+        raise CLIError(f"--set: {exc}") from None
     mission = MissionParams()
     if getattr(args, "max_minutes", None) is not None:
-        if args.max_minutes <= 0:
-            raise CLIError("--max-minutes must be > 0")
         mission = MissionParams(max_mission_time_s=60.0 * args.max_minutes)
     kw = {}
     if getattr(args, "max_tours", None) is not None:
@@ -101,7 +121,7 @@ def config_from_args(args: argparse.Namespace) -> MissionConfig:
         solver=args.solver,
         coupling=args.coupling,
         solver_time_limit=args.time_limit,
-        solver_options=parse_assignments(args.set),
+        solver_options=options,
         mission=mission,
         **kw,
     )
@@ -110,10 +130,11 @@ def config_from_args(args: argparse.Namespace) -> MissionConfig:
 def run(args: argparse.Namespace) -> int:
     """Run the mission with a live progress display, then write its files."""
     from eace_opt.exploration.mission import Mission
-    from eace_opt.exploration.worlds import make_world
+    from eace_opt.exploration.worlds import env_scenario, make_world
     from eace_opt.plotting.runs import write_mission_files
 
-    cfg = config_from_args(args)
+    cfg = config_from_args(args).with_scenario(env_scenario(args.env))
+    check_empty_dir(args.out, args.force)
     con = console()
     with explorable_progress() as progress:
         world = make_world(args.env, progress=progress)

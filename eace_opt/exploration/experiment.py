@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from eace_opt.atomic import atomic_open, atomic_write_text
 from eace_opt.exploration.config import METHODS, MissionConfig
 from eace_opt.exploration.metrics import mean_sd, read_trace_csv, trace_on_grid
 from eace_opt.exploration.mission import Mission
@@ -249,7 +250,7 @@ def markdown_table(rows: Sequence[Sequence[str]]) -> str:
 
 
 def _write_csv(rows: Sequence[Sequence[str]], path: Path) -> None:
-    with open(path, "w", newline="") as fh:
+    with atomic_open(path, "w", newline="") as fh:
         csv.writer(fh).writerows(rows)
 
 
@@ -291,7 +292,7 @@ def write_tables(
     files: dict[str, Path] = {}
     runs = sorted(runs, key=lambda r: (int(r["env"]), str(r["method"]), int(r["seed"])))
     files["runs"] = out / "runs.csv"
-    with open(files["runs"], "w", newline="") as fh:
+    with atomic_open(files["runs"], "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=RUN_FIELDS)
         w.writeheader()
         for r in runs:
@@ -301,7 +302,7 @@ def write_tables(
         ("table3", table3_rows(runs, envs, methods)),
     ):
         files[f"{name}_md"] = out / f"{name}.md"
-        files[f"{name}_md"].write_text(markdown_table(rows))
+        atomic_write_text(files[f"{name}_md"], markdown_table(rows))
         files[f"{name}_csv"] = out / f"{name}.csv"
         _write_csv(rows, files[f"{name}_csv"])
     return files
@@ -354,7 +355,8 @@ def run_experiment(
     wall = time.perf_counter() - t0
     files = summary_writer(out, runs, list(envs), list(methods))
     files["experiment"] = out / "experiment.json"
-    files["experiment"].write_text(
+    atomic_write_text(
+        files["experiment"],
         json.dumps(
             {
                 "envs": [int(e) for e in envs],
@@ -365,6 +367,6 @@ def run_experiment(
                 "load_avg_at_end": list(os.getloadavg()),
             },
             indent=1,
-        )
+        ),
     )
     return ExperimentResult(runs=runs, files=files, wall_s=wall)

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from eace_opt.atomic import atomic_open
 from eace_opt.errors import InstanceFormatError
 
 __all__ = [
@@ -171,8 +172,8 @@ _TRACE_FIELDS = [f.name for f in fields(TracePoint)]
 
 
 def write_trace_csv(trace: Sequence[TracePoint], path: str | Path) -> None:
-    """Write the coverage trace as CSV (one row per map update)."""
-    with open(path, "w", newline="") as fh:
+    """Write the coverage trace as CSV (one row per map update), atomically."""
+    with atomic_open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=_TRACE_FIELDS)
         w.writeheader()
         for p in trace:

@@ -17,6 +17,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from eace_opt.atomic import atomic_open
 from eace_opt.exploration.metrics import write_trace_csv
 from eace_opt.exploration.records import MissionResult
 
@@ -34,7 +35,7 @@ def write_mission_outputs(
     out.mkdir(parents=True, exist_ok=True)
     paths = {"coverage": out / "coverage.csv", "tours": out / "tours.json"}
     write_trace_csv(result.trace, paths["coverage"])
-    with open(paths["tours"], "w") as fh:
+    with atomic_open(paths["tours"]) as fh:
         json.dump(result.to_dict(), fh, indent=1)
     if occ is not None:
         paths["map"] = Path(occ.save(out / "map.npz"))

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from eace_opt.atomic import atomic_call
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError
 from eace_opt.mapping.summed_area import box_counts, summed_area_table
 
@@ -501,15 +502,16 @@ class OccupancyMap:
         p = Path(path)
         if p.suffix != ".npz":
             p = p.with_suffix(p.suffix + ".npz") if p.suffix else p.with_suffix(".npz")
-        p.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(
+        return atomic_call(
             p,
-            grid=self._grid,
-            origin=self.origin,
-            resolution=np.float64(self.resolution),
-            format=np.array("eace-occupancy-1"),
+            lambda tmp: np.savez_compressed(
+                tmp,
+                grid=self._grid,
+                origin=self.origin,
+                resolution=np.float64(self.resolution),
+                format=np.array("eace-occupancy-1"),
+            ),
         )
-        return p
 
     @classmethod
     def load(cls, path: str | Path) -> OccupancyMap:

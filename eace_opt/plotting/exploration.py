@@ -21,6 +21,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from eace_opt.atomic import atomic_call
 from eace_opt.exploration.counters import map_grid
 from eace_opt.exploration.records import MissionResult
 
@@ -169,7 +170,7 @@ def write_topview(
         start_xy=start_xy,
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    atomic_call(path, lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
     plt.close(fig)
     return Path(path)
 
@@ -180,6 +181,6 @@ def write_coverage_figure(
 ) -> Path:
     """Save :func:`plot_coverage_panels` of ``panels`` (PNG)."""
     fig = plot_coverage_panels(panels)
-    fig.savefig(path, dpi=130)
+    atomic_call(path, lambda tmp: fig.savefig(tmp, dpi=130, format="png"))
     plt.close(fig)
     return Path(path)

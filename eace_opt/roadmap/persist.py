@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from eace_opt.atomic import atomic_write_text
 from eace_opt.errors import InstanceFormatError
 from eace_opt.roadmap.prm import DualLayerPRM
 
@@ -36,10 +37,7 @@ def prm_from_dict(d: dict[str, Any], path: str | None = None) -> DualLayerPRM:
 
 def save_prm(prm: DualLayerPRM, path: str | Path) -> Path:
     """Write ``prm`` to ``path`` (JSON); returns the path."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(json.dumps(prm_to_dict(prm)))
-    return p
+    return atomic_write_text(path, json.dumps(prm_to_dict(prm)))
 
 
 def load_prm(path: str | Path) -> DualLayerPRM:

@@ -44,3 +44,38 @@ def test_a_tampered_coupled_solution_fails(
     capsys.readouterr()
     assert main(["validate", str(coupled_file), str(sol)]) == 1
     assert "objective" in capsys.readouterr().out
+
+
+def test_set_options_reach_the_op_solver_of_a_coupled_instance(
+    coupled_file: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from eace_opt.coupled import utility
+
+    seen: list[dict[str, object]] = []
+    real = utility.solve_op
+
+    def spy(op: object, solver: str, **kwargs: object) -> object:
+        seen.append(dict(kwargs))
+        return real(op, solver, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(utility, "solve_op", spy)
+    argv = ["solve", str(coupled_file), "--coupling", "utility", "--set", "iterations=3"]
+    assert main([*argv, "--format", "json"]) == 0
+    assert seen and all(kw["iterations"] == 3 for kw in seen)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--coupling", "utility", "--set", "iteratons=3"], "has no option 'iteratons'"),
+        (["--coupling", "utility", "--set", "alpha=2"], "alpha must be in [0, 1]"),
+        (["--coupling", "joint", "--set", "iterations=3"], "joint coupling has no option"),
+        (["--coupling", "joint", "--backend", "nope"], "unknown MILP backend 'nope'"),
+    ],
+)
+def test_bad_set_on_a_coupled_instance_is_one_line(
+    coupled_file: Path, extra: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["solve", str(coupled_file), *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
