@@ -22,6 +22,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from eace_opt.atomic import atomic_open
 from eace_opt.cli import main as eace
 
 __all__ = ["main"]
@@ -42,7 +43,7 @@ def _fresh_dir(path: Path) -> Path:
 def _reference_csv(optima: Path, out: Path) -> Path:
     """Turn ``optima.csv`` (file, optimum) into the compare harness's reference format."""
     ref = out / "reference.csv"
-    with optima.open(newline="", encoding="utf-8") as fh, ref.open("w", newline="") as dst:
+    with optima.open(newline="", encoding="utf-8") as fh, atomic_open(ref, newline="") as dst:
         writer = csv.writer(dst)
         writer.writerow(["instance", "best_known", "proven_optimal", "source"])
         for row in csv.DictReader(fh):

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from rich.progress import Progress
 
+from eace_opt.atomic import atomic_open
 from eace_opt.coupled.generate import OPTIMA_FIELDS, generate_coupled, optima_row
 from eace_opt.coupled.registry import solve_coupled
 from eace_opt.coupled.validation import validate_coupled
@@ -54,7 +55,7 @@ def write_instance_set(
                 raise RuntimeError(f"{inst.name}: joint result invalid: {report.violations}")
             rows.append(optima_row(inst, res, path.name, s))
             progress.advance(task)
-    with csv_path.open("w", newline="", encoding="utf-8") as fh:
+    with atomic_open(csv_path, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=OPTIMA_FIELDS)
         writer.writeheader()
         writer.writerows(rows)

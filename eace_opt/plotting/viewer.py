@@ -14,8 +14,6 @@ the voxel size) until the count fits, and the markers grow accordingly. The floo
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Hashable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -23,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from eace_opt.atomic import atomic_write_text
 from eace_opt.errors import InvalidParameterError, OutputExistsError
 from eace_opt.mapping.occupancy import OCCUPIED
 from eace_opt.plotting.run_files import ROADMAP_FILE, Roadmap, RunFiles, read_run
@@ -141,20 +140,8 @@ def write_viewer(
     if path.exists() and not force:
         raise OutputExistsError(path)
     html = viewer_html(build_viewer(run_dir, max_points=max_points))
-    _write_atomic(path, html)
+    atomic_write_text(path, html, force=force)
     return path
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _map_traces(files: RunFiles, max_points: int) -> list[Any]:
