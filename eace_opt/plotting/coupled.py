@@ -74,7 +74,7 @@ def plot_coupled_tour(
     _rewards(ax, instance.ugv_graph, UGV_COLOR, "s", "S^ugv > 0", 60.0)
     _rewards(ax, instance.uav_graph, UAV_COLOR, "o", "S^uav > 0", 60.0)
     rel = _xy(instance.ugv_graph, [instance.release[0]])[0]
-    ax.scatter(*rel, s=90, marker="*", c="k", zorder=5, label="release")
+    ax.scatter(rel[0], rel[1], s=90, marker="*", c="k", zorder=5, label="release")
     if result is not None:
         if len(result.ugv_walk) > 1:
             w = _xy(instance.ugv_graph, result.ugv_walk)
@@ -84,7 +84,7 @@ def plot_coupled_tour(
             ax.plot(w[:, 0], w[:, 1], color=UAV_COLOR, lw=1.6, ls="--", label="σ_uav", zorder=4)
         if result.collect is not None:
             col = _xy(instance.ugv_graph, [result.collect[0]])[0]
-            ax.scatter(*col, s=90, marker="X", c="k", zorder=5, label="collect")
+            ax.scatter(col[0], col[1], s=90, marker="X", c="k", zorder=5, label="collect")
         summary = (
             f"{result.coupling}: objective {result.objective:g} "
             f"(uav {result.uav_reward:g} + ugv {result.ugv_reward:g})"
