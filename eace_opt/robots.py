@@ -5,18 +5,31 @@ Geometry the paper leaves open is fixed here and documented: the UAV flies betwe
 UGV is a box footprint of half-extent ``footprint_half_m`` and ``height_m`` tall, its LiDAR
 at ``sensor_z_m`` above the floor. A tunnel lower than ``min_flight_z_m + body_half_m`` is
 closed to the UAV; anything above ``UGVParams.max_reach_z_m`` is out of the UGV's reach.
+
+A :class:`Scenario` bundles the three parameter sets of one experiment: :data:`SIMULATION`
+(Table I, the simulated Env 1-3) and :data:`LAB` (the paper's hardware experiment: a
+Crazyflie with a multi-ranger deck used as a planar LiDAR, a TurtleBot 4 with an RPLIDAR A1,
+τ̄ = 45 s, budgets 3.6 m / 3.3 m, τ_c = 15 s).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
-__all__ = ["MissionParams", "UAVParams", "UGVParams"]
+__all__ = ["LAB", "SCENARIOS", "SIMULATION", "MissionParams", "Scenario", "UAVParams", "UGVParams"]
+
+UAV_SENSORS = ("camera", "planar")
+"""The UAV's sensor: Table I's RGB-D camera, or a 360° planar range scanner (multi-ranger)."""
 
 
 @dataclass(frozen=True)
 class UAVParams:
-    """UAV: RGB-D camera, flight-time limit, average speed."""
+    """UAV: RGB-D camera (or a planar scanner, ``sensor="planar"``), flight-time limit, speed.
+
+    With ``sensor="planar"`` the UAV scans ``planar_rays`` horizontal rays over 360° at its
+    own height up to ``sensor_range_m``; the FOV fields are then unused.
+    """
 
     max_flight_time_s: float = 120.0
     speed_mps: float = 0.25
@@ -27,12 +40,18 @@ class UAVParams:
     max_flight_z_m: float = 3.4
     body_half_m: float = 0.2
     num_yaw_bins: int = 16
+    sensor: str = "camera"
+    planar_rays: int = 360
 
     def __post_init__(self) -> None:
         if self.max_flight_time_s <= 0 or self.speed_mps <= 0:
             raise ValueError("max_flight_time_s and speed_mps must be > 0")
         if not 0 <= self.min_flight_z_m < self.max_flight_z_m:
             raise ValueError("need 0 <= min_flight_z_m < max_flight_z_m")
+        if self.sensor not in UAV_SENSORS:
+            raise ValueError(f"sensor must be one of {', '.join(UAV_SENSORS)}, got {self.sensor!r}")
+        if self.planar_rays < 1:
+            raise ValueError("planar_rays must be >= 1")
 
     @property
     def budget_m(self) -> float:
@@ -42,7 +61,8 @@ class UAVParams:
 
 @dataclass(frozen=True)
 class UGVParams:
-    """UGV: 3-D LiDAR, footprint, average speed."""
+    """UGV: spinning LiDAR (``lidar_channels`` rings over ``vfov_deg``; one ring at 0° is a
+    planar scanner), footprint, average speed."""
 
     speed_mps: float = 0.17
     sensor_range_m: float = 5.0
@@ -51,10 +71,23 @@ class UGVParams:
     footprint_half_m: float = 0.3
     height_m: float = 0.5
     max_reach_z_m: float = 0.6
+    lidar_channels: int = 32
+    lidar_azimuths: int = 360
 
     def __post_init__(self) -> None:
         if self.speed_mps <= 0:
             raise ValueError("speed_mps must be > 0")
+        if self.lidar_channels < 1 or self.lidar_azimuths < 1:
+            raise ValueError("lidar_channels and lidar_azimuths must be >= 1")
+
+    @property
+    def top_seen_z_m(self) -> float:
+        """Highest point the LiDAR sees, ``sensor_z + range · tan(vfov / 2)`` (Table I: 1.74 m)."""
+        return self.sensor_z_m + self.sensor_range_m * math.tan(math.radians(self.vfov_deg / 2))
+
+    def budget_m(self, time_s: float) -> float:
+        """Distance the UGV covers in ``time_s`` (its OP budget for ``time_s = τ̄``)."""
+        return time_s * self.speed_mps
 
 
 @dataclass(frozen=True)
@@ -70,3 +103,55 @@ class MissionParams:
     max_failures_ugv: int = 100
     target_explored: float = 0.95
     max_mission_time_s: float = 1800.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """The robot and mission parameters of one experiment, under a name."""
+
+    name: str
+    uav: UAVParams = field(default_factory=UAVParams)
+    ugv: UGVParams = field(default_factory=UGVParams)
+    mission: MissionParams = field(default_factory=MissionParams)
+
+    @property
+    def budgets_m(self) -> tuple[float, float]:
+        """``(UAV, UGV)`` distance budgets ``τ̄ · v``."""
+        return self.uav.budget_m, self.ugv.budget_m(self.uav.max_flight_time_s)
+
+
+SIMULATION = Scenario("simulation")
+"""Table I: the simulated environments 1-3."""
+
+LAB = Scenario(
+    "lab",
+    uav=UAVParams(
+        max_flight_time_s=45.0,
+        speed_mps=0.08,
+        sensor="planar",
+        sensor_range_m=4.0,
+        min_flight_z_m=1.01,
+        max_flight_z_m=1.09,
+        body_half_m=0.1,
+        num_yaw_bins=1,
+    ),
+    ugv=UGVParams(
+        speed_mps=3.3 / 45.0,
+        sensor_range_m=6.0,
+        vfov_deg=0.0,
+        sensor_z_m=0.25,
+        footprint_half_m=0.2,
+        height_m=0.3,
+        max_reach_z_m=0.3,
+        lidar_channels=1,
+    ),
+    mission=MissionParams(charge_time_s=15.0, d_min_m=0.5, d_max_m=1.5),
+)
+"""The paper's hardware experiment (§V): τ̄ = 45 s, v_uav = 0.08 m/s, v_ugv = 3.3 m / 45 s,
+τ_c = 15 s, both robots with planar range sensors. The UAV flies in one voxel layer
+(1.0-1.1 m) and the UGV's RPLIDAR scans at 0.25 m, so the map is 2.5-D: two sensed height
+layers. Ranges: multi-ranger 4 m, RPLIDAR A1 6 m. The roadmap spacing (0.5-1.5 m) is ours,
+scaled to the 6 m room and the 3.6 m budget (the paper does not state it)."""
+
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in (SIMULATION, LAB)}
+"""Scenario name -> parameters."""

@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
-from eace_opt.robots import MissionParams, UAVParams, UGVParams
+from eace_opt.robots import MissionParams, Scenario, UAVParams, UGVParams
 
 __all__ = ["METHODS", "MissionConfig"]
 
@@ -69,6 +69,12 @@ class MissionConfig:
         if self.max_tours < 1 or self.max_idle_tours < 1:
             raise ValueError("max_tours and max_idle_tours must be >= 1")
         object.__setattr__(self, "solver_options", dict(self.solver_options))
+
+    def with_scenario(self, scenario: Scenario) -> MissionConfig:
+        """A copy with a scenario's robot and mission parameters; the mission-time limit
+        stays this configuration's (the command line sets it)."""
+        mission = replace(scenario.mission, max_mission_time_s=self.mission.max_mission_time_s)
+        return replace(self, uav=scenario.uav, ugv=scenario.ugv, mission=mission)
 
     def op_options(self) -> dict[str, Any]:
         """Options handed to every OP solve of the mission."""

@@ -8,14 +8,21 @@ flies). It is computed by brute force on the ground truth:
 1. Feasible configurations: UAV body boxes free between the flight heights; UGV bodies
    free on the floor. Only the connected component containing the start counts (a closed
    room is not reachable).
-2. Poses on a lattice (``stride_xy``, ``stride_z``) of those configurations. The UAV camera
-   is taken as a panorama (every yaw: the union of the 90° × 90° frusta over yaw is the band
-   of elevations within ±45°, rays 0.05 rad apart); the UGV LiDAR as it is.
+2. Poses on a lattice (``stride_xy``, ``stride_z``) of those configurations; the UAV levels
+   run from the lowest to the highest feasible voxel layer (both included), the top bounded
+   by the world's own height. The UAV camera is taken as a panorama (every yaw: the union of
+   the 90° × 90° frusta over yaw is the band of elevations within ±45°, rays 0.05 rad
+   apart); a planar UAV scanner and the UGV LiDAR as they are.
 3. Every voxel a ray ends in (from the dense lattice) or crosses (marched at one-voxel steps
    from a coarser lattice: free space is seen from afar) is explorable.
 
-The result depends on the world, the robot parameters and the options, all of which enter
-the on-disk cache key (``~/.cache/eace-opt`` or ``$EACE_CACHE``).
+What each robot alone observes is kept apart (:class:`ExplorableParts`): the union is the
+denominator, the differences are what only one robot can map (the paper's claim (d)).
+
+The result depends on the world's content (boxes, bounds, resolution, start), the robot and
+sensor parameters, the options and :data:`ALGORITHM_VERSION`; the on-disk cache
+(``~/.cache/eace-opt`` or ``$EACE_CACHE``) is keyed by a SHA-256 of all of them, and the key
+is stored in the file and checked on reading, so a stale or foreign file is never used.
 """
 
 from __future__ import annotations
@@ -25,7 +32,7 @@ import json
 import math
 import os
 from collections.abc import Callable
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -39,16 +46,23 @@ from eace_opt.mapping.sensors import LidarModel, cast, thinning_starts
 from eace_opt.robots import UAVParams, UGVParams
 
 __all__ = [
+    "ALGORITHM_VERSION",
+    "ExplorableParts",
     "GroundTruth",
+    "cache_key",
     "cache_path",
     "cached_explorable",
+    "cached_explorable_parts",
+    "explorable_parts",
     "explorable_set",
     "feasible_uav_poses",
     "feasible_ugv_poses",
     "panorama_directions",
 ]
 
-_VERSION = 1
+ALGORITHM_VERSION = 2
+"""Version of the construction below; part of the cache key (2: top UAV level counted,
+planar UAV scanner, per-robot parts)."""
 ProgressFn = Callable[[int, int], None]
 """Called with (work done, total work) while the explorable set is computed."""
 
@@ -122,6 +136,14 @@ def _start_component(free: NDArray[np.bool_], seed: tuple[int, ...]) -> NDArray[
     return labels == labels[seed]
 
 
+def _flight_layers(world: GroundTruth, uav: UAVParams) -> NDArray[np.int64]:
+    """Voxel z indices whose centres lie between the flight heights and below the world's
+    top minus the body (the world's own height bounds the poses, not only the robot's)."""
+    zc = world.bounds_min[2] + (np.arange(world.shape[2]) + 0.5) * world.resolution
+    top = min(uav.max_flight_z_m, float(world.bounds_max[2]) - uav.body_half_m)
+    return np.flatnonzero((zc >= uav.min_flight_z_m - 1e-9) & (zc <= top + 1e-9))
+
+
 def feasible_uav_poses(world: GroundTruth, uav: UAVParams) -> NDArray[np.bool_]:
     """Voxel centres where the UAV body fits, between its flight heights, reachable from start.
 
@@ -129,9 +151,7 @@ def feasible_uav_poses(world: GroundTruth, uav: UAVParams) -> NDArray[np.bool_]:
     ``start_xy``; the seed is the lowest feasible voxel in that column.
     """
     truth = world.ground_truth_map()
-    r = world.resolution
-    zc = world.bounds_min[2] + (np.arange(world.shape[2]) + 0.5) * r
-    kz = np.flatnonzero((zc >= uav.min_flight_z_m - 1e-9) & (zc <= uav.max_flight_z_m + 1e-9))
+    kz = _flight_layers(world, uav)
     feas = np.zeros(world.shape, dtype=bool)
     if len(kz) == 0:
         return feas
@@ -177,12 +197,13 @@ def _lattice(
     return idx[keep]
 
 
-def _levels(lo: float, hi: float, stride: float, world: GroundTruth) -> NDArray[np.int64]:
-    """Voxel z indices of evenly spaced heights from ``lo`` to ``hi`` (both included)."""
-    n = max(1, math.ceil((hi - lo) / stride - 1e-9) + 1)
-    z = np.linspace(lo, hi, n) if n > 1 else np.array([lo])
-    k = np.floor((z - world.bounds_min[2]) / world.resolution + 1e-9).astype(np.int64)
-    return np.unique(np.clip(k, 0, world.shape[2] - 1))
+def _levels(layers: NDArray[np.int64], stride: float, resolution: float) -> NDArray[np.int64]:
+    """Evenly spaced voxel layers from the lowest to the highest of ``layers`` (both kept)."""
+    if len(layers) == 0:
+        return layers
+    lo, hi = int(layers[0]), int(layers[-1])
+    n = max(1, math.ceil((hi - lo) * resolution / stride - 1e-9) + 1)
+    return np.unique(np.rint(np.linspace(lo, hi, n)).astype(np.int64))
 
 
 def _observe(
@@ -247,8 +268,7 @@ class _PoseLattice:
         r = world.resolution
         sxy = max(1, round(sxy_m / r))
         a_idx = _lattice(self.uav_ok, (sxy, sxy), tuple(int(v) for v in anchor[:2]))
-        z_top = min(uav.max_flight_z_m, float(world.bounds_max[2]) - uav.body_half_m)
-        levels = _levels(uav.min_flight_z_m, z_top, sz_m, world)
+        levels = _levels(_flight_layers(world, uav), sz_m, r)
         a_idx = a_idx[np.isin(a_idx[:, 2], levels)]
         g_idx = _lattice(self.ugv_ok, (sxy, sxy), tuple(int(v) for v in anchor[:2]))
         g_xy = truth.origin[:2] + (g_idx + 0.5) * r
@@ -258,7 +278,45 @@ class _PoseLattice:
         )
 
 
-def explorable_set(
+@dataclass(frozen=True)
+class ExplorableParts:
+    """What the UAV's poses and the UGV's poses observe, apart (boolean grids)."""
+
+    air: NDArray[np.bool_]
+    ground: NDArray[np.bool_]
+
+    @property
+    def union(self) -> NDArray[np.bool_]:
+        """The explorable set: observed by some pose of either robot."""
+        return np.asarray(self.air | self.ground, dtype=bool)
+
+    @property
+    def only_air(self) -> NDArray[np.bool_]:
+        """Voxels only UAV poses observe."""
+        return np.asarray(self.air & ~self.ground, dtype=bool)
+
+    @property
+    def only_ground(self) -> NDArray[np.bool_]:
+        """Voxels only UGV poses observe."""
+        return np.asarray(self.ground & ~self.air, dtype=bool)
+
+
+def _sensor_rays(
+    uav: UAVParams, lidar: LidarModel, r: float
+) -> tuple[tuple[NDArray[np.float64], NDArray[np.float64]], ...]:
+    """``((uav dirs, uav starts), (lidar dirs, lidar starts))``: the UAV's panorama (camera
+    turned through every yaw) or its planar scanner, and the UGV's LiDAR."""
+    if uav.sensor == "planar":
+        planar = LidarModel.planar(uav.sensor_range_m, uav.planar_rays)
+        air = (planar.directions(), thinning_starts(*planar.grid, planar.spacing_rad, r))
+    else:
+        dirs, rows, cols, spacing = panorama_directions(uav.sensor_range_m, uav.vfov_deg, r)
+        air = (dirs, thinning_starts(rows, cols, spacing, r))
+    ground = (lidar.directions(), thinning_starts(*lidar.grid, lidar.spacing_rad, r))
+    return air, ground
+
+
+def explorable_parts(
     world: GroundTruth,
     uav: UAVParams | None = None,
     ugv: UGVParams | None = None,
@@ -268,10 +326,9 @@ def explorable_set(
     free_stride_xy: float = 1.0,
     free_stride_z: float = 1.2,
     lidar: LidarModel | None = None,
-    robots: tuple[str, ...] = ("uav", "ugv"),
     progress: ProgressFn | None = None,
-) -> NDArray[np.bool_]:
-    """Boolean grid of voxels observed from some feasible UAV or UGV pose (see module doc).
+) -> ExplorableParts:
+    """What feasible UAV poses and feasible UGV poses observe (see the module doc).
 
     Parameters
     ----------
@@ -283,69 +340,75 @@ def explorable_set(
         Free space is seen from afar, so a coarse lattice finds nearly all of it.
     lidar
         LiDAR model (default: :meth:`LidarModel.from_params` of ``ugv``).
-    robots
-        Which robots' poses count: both (default), or ``("uav",)`` / ``("ugv",)`` for what
-        one robot alone could observe.
     progress
         Called with ``(poses done, poses total)``.
     """
     uav = uav or UAVParams()
     ugv = ugv or UGVParams()
     lidar = lidar or LidarModel.from_params(ugv)
-    r = world.resolution
-    cam_dirs, rows, cols, spacing = panorama_directions(uav.sensor_range_m, uav.vfov_deg, r)
-    cam_start = thinning_starts(rows, cols, spacing, r)
-    lid_dirs = lidar.directions()
-    lid_spacing = max(
-        2 * math.pi / lidar.n_azimuth, math.radians(lidar.vfov_deg) / max(lidar.n_channels - 1, 1)
-    )
-    lid_start = thinning_starts(lidar.n_channels, lidar.n_azimuth, lid_spacing, r)
+    (cam_dirs, cam_start), (lid_dirs, lid_start) = _sensor_rays(uav, lidar, world.resolution)
     poses = _PoseLattice(world, uav, ugv).poses
+    passes = [(*poses(stride_xy, stride_z), False), (*poses(free_stride_xy, free_stride_z), True)]
+    total = sum(len(a) + len(g) for a, g, _ in passes)
+    air = np.zeros(world.shape, dtype=bool)
+    ground = np.zeros(world.shape, dtype=bool)
+    done = 0
+    for air_poses, ground_poses, mark_free in passes:
+        for seen, origins, dirs, start, range_m in (
+            (air, air_poses, cam_dirs, cam_start, uav.sensor_range_m),
+            (ground, ground_poses, lid_dirs, lid_start, lidar.range_m),
+        ):
+            done = _observe(
+                world, seen, origins, dirs, start, range_m, progress, done, total,
+                mark_free=mark_free,
+            )  # fmt: skip
+    return ExplorableParts(air, ground)
 
+
+def explorable_set(
+    world: GroundTruth,
+    uav: UAVParams | None = None,
+    ugv: UGVParams | None = None,
+    *,
+    robots: tuple[str, ...] = ("uav", "ugv"),
+    **options: Any,
+) -> NDArray[np.bool_]:
+    """Boolean grid of voxels observed from some feasible UAV or UGV pose.
+
+    ``robots`` selects whose poses count: both (default), or ``("uav",)`` / ``("ugv",)`` for
+    what one robot alone could observe. ``options`` go to :func:`explorable_parts`.
+    """
     bad = set(robots) - {"uav", "ugv"}
     if bad or not robots:
         raise InvalidInstanceError(f"unknown robots {sorted(bad)}", field="robots")
-    passes = [(*poses(stride_xy, stride_z), False), (*poses(free_stride_xy, free_stride_z), True)]
-    if "uav" not in robots:
-        passes = [(np.zeros((0, 3)), g, f) for _, g, f in passes]
-    if "ugv" not in robots:
-        passes = [(a, np.zeros((0, 3)), f) for a, _, f in passes]
-    total = sum(len(a) + len(g) for a, g, _ in passes)
+    parts = explorable_parts(world, uav, ugv, **options)
     seen = np.zeros(world.shape, dtype=bool)
-    done = 0
-    for air, ground, mark_free in passes:
-        for origins, dirs, start, range_m in (
-            (air, cam_dirs, cam_start, uav.sensor_range_m),
-            (ground, lid_dirs, lid_start, lidar.range_m),
-        ):
-            done = _observe(
-                world,
-                seen,
-                origins,
-                dirs,
-                start,
-                range_m,
-                progress,
-                done,
-                total,
-                mark_free=mark_free,
-            )
+    if "uav" in robots:
+        seen |= parts.air
+    if "ugv" in robots:
+        seen |= parts.ground
     return seen
 
 
-def _options_key(
-    world: GroundTruth, uav: UAVParams, ugv: UGVParams, options: dict[str, Any]
+def cache_key(
+    world: GroundTruth,
+    uav: UAVParams | None = None,
+    ugv: UGVParams | None = None,
+    **options: Any,
 ) -> str:
+    """SHA-256 of everything the explorable set depends on (see the module doc)."""
     opts = {k: (asdict(v) if hasattr(v, "__dataclass_fields__") else v) for k, v in options.items()}
+    opts.pop("progress", None)
     blob = {
-        "version": _VERSION,
+        "version": ALGORITHM_VERSION,
         "world": world.key(),
-        "uav": asdict(uav),
-        "ugv": asdict(ugv),
+        "shape": list(world.shape),
+        "uav": asdict(uav or UAVParams()),
+        "ugv": asdict(ugv or UGVParams()),
         "options": opts,
     }
     text = json.dumps(blob, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def cache_path(
@@ -356,12 +419,28 @@ def cache_path(
     **options: Any,
 ) -> Path:
     """Where :func:`cached_explorable` stores the explorable set of these inputs."""
-    key = _options_key(world, uav or UAVParams(), ugv or UGVParams(), options)
+    key = cache_key(world, uav, ugv, **options)
     base = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    return base / "explorable" / f"{world.name}-{key}.npz"
+    return base / "explorable" / f"{world.name}-{key[:20]}.npz"
 
 
-def cached_explorable(
+def _read_cache(path: Path, key: str, shape: tuple[int, ...]) -> ExplorableParts | None:
+    """The parts stored at ``path`` if the file is readable and was written for ``key``."""
+    n = int(np.prod(shape))
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if str(data["key"]) != key:
+                return None
+            grids = [np.unpackbits(data[name]) for name in ("air", "ground")]
+    except (OSError, KeyError, ValueError, EOFError):
+        return None
+    if any(g.size < n or g[n:].any() for g in grids):
+        return None
+    air, ground = (g[:n].astype(bool).reshape(shape) for g in grids)
+    return ExplorableParts(air, ground)
+
+
+def cached_explorable_parts(
     world: GroundTruth,
     uav: UAVParams | None = None,
     ugv: UGVParams | None = None,
@@ -370,27 +449,40 @@ def cached_explorable(
     use_cache: bool = True,
     progress: ProgressFn | None = None,
     **options: Any,
-) -> NDArray[np.bool_]:
-    """:func:`explorable_set`, read from / written to the disk cache when ``use_cache``.
+) -> ExplorableParts:
+    """:func:`explorable_parts`, read from / written to the disk cache when ``use_cache``.
 
-    ``progress`` (if given) is called as the computation advances; nothing is drawn here.
+    A cache file is used only when it holds the key of these inputs and grids of the world's
+    size; anything else (stale, foreign, truncated) is recomputed and overwritten.
     """
     uav = uav or UAVParams()
     ugv = ugv or UGVParams()
+    key = cache_key(world, uav, ugv, **options)
     path = cache_path(world, uav, ugv, cache_dir, **options)
-    n = int(np.prod(world.shape))
+    shape = tuple(int(v) for v in world.shape)
     if use_cache and path.exists():
-        try:
-            with np.load(path) as data:
-                bits = np.unpackbits(data["explorable"])[:n]
-            if bits.size == n:
-                return bits.astype(bool).reshape(world.shape)
-        except (OSError, KeyError, ValueError):
-            pass  # unreadable cache entry: recompute and overwrite it
-    seen = explorable_set(world, uav, ugv, progress=progress, **options)
+        parts = _read_cache(path, key, shape)
+        if parts is not None:
+            return parts
+    parts = explorable_parts(world, uav, ugv, progress=progress, **options)
     if use_cache:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.stem + f".{os.getpid()}.tmp.npz")
-        np.savez_compressed(tmp, explorable=np.packbits(seen.reshape(-1)))
+        np.savez_compressed(
+            tmp,
+            key=np.array(key),
+            air=np.packbits(parts.air.reshape(-1)),
+            ground=np.packbits(parts.ground.reshape(-1)),
+        )
         os.replace(tmp, path)
-    return seen
+    return parts
+
+
+def cached_explorable(
+    world: GroundTruth,
+    uav: UAVParams | None = None,
+    ugv: UGVParams | None = None,
+    **kwargs: Any,
+) -> NDArray[np.bool_]:
+    """The explorable set (union of :func:`cached_explorable_parts`)."""
+    return cached_explorable_parts(world, uav, ugv, **kwargs).union

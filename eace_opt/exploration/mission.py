@@ -77,7 +77,7 @@ class Mission:
         self.cfg = config
         self.rng = np.random.default_rng(config.seed)
         self.map = world.new_map()
-        self.sensors = Sensors(world)
+        self.sensors = Sensors(world, config.uav, config.ugv)
         self.gain_model = GainModel(config.uav, config.ugv)
         self.prm = DualLayerPRM(
             uav=config.uav, ugv=config.ugv, mission=config.mission, seed=config.seed
@@ -85,7 +85,9 @@ class Mission:
         self.geometry = RobotGeometry.from_params(
             config.uav, config.ugv, float(self.map.resolution)
         )
-        self.counter = ExploredCounter(world.explorable, map_grid(self.map))
+        self.counter = ExploredCounter(
+            world.explorable_for(config.uav, config.ugv), map_grid(self.map)
+        )
         self.clocks = Clocks()
         self.trace: list[TracePoint] = []
         self.tours: list[TourRecord] = []

@@ -1,4 +1,4 @@
-"""Ground-truth worlds for simulated exploration: three environments built from boxes.
+"""Ground-truth worlds for simulated exploration, built from boxes (layouts in ``layouts``).
 
 A :class:`World` holds the Open3D triangle mesh the sensors ray cast against, the analytic
 ground-truth occupancy (same shape as an :class:`~eace_opt.mapping.occupancy.OccupancyMap`
@@ -12,13 +12,10 @@ like any other surface; bounding walls occupy the outermost voxels; there is no 
 (rays leaving through the top of the map end there). Both robots start at ``start_xy``,
 which is the origin and free in every environment.
 
-- **Env 1** (20 × 20 × 4 m): a 7.4 m tunnel 0.8 m high (the UAV needs
-  ``min_flight_z_m + body_half_m = 1.2 m``; the 0.5 m UGV passes), scaffolding platforms at
-  2.2 m and 2.6 m with objects on top (above the UGV LiDAR's view: 0.4 m + 5 m · tan 15°
-  = 1.74 m), shelves, crates, pillars, an occluding wall with a door and an open centre.
-- **Env 2** (30 × 25 × 4 m): six rooms around a corridor with doors (lintels at 2.2 m), a
-  mezzanine, an aisle of shelves, pillars, a table the UGV can drive under.
-- **Env 3** (12 × 12 × 3 m): one small cluttered room.
+Environments are named (``env1``, ``env2``, ``env3``, ``env1-large``, ``env2-large``,
+``lab``; ``1``/``2``/``3`` stand for the first three); each names the scenario whose robot
+parameters it is explored with (:data:`eace_opt.robots.SCENARIOS`). The layouts are
+described in :mod:`eace_opt.exploration.layouts`.
 """
 
 from __future__ import annotations
@@ -34,15 +31,27 @@ from numpy.typing import ArrayLike, NDArray
 
 from eace_opt.boxes import Box
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError
-from eace_opt.exploration.explorable import cached_explorable
+from eace_opt.exploration.explorable import ExplorableParts, cache_key, cached_explorable_parts
+from eace_opt.exploration.layouts import ENVIRONMENTS
 from eace_opt.exploration.world_builder import boxes_to_mesh, voxelise_boxes
 from eace_opt.mapping.occupancy import FREE, OCCUPIED, OccupancyMap
-from eace_opt.robots import UAVParams, UGVParams
+from eace_opt.robots import SCENARIOS, Scenario, UAVParams, UGVParams
 
 if TYPE_CHECKING:
     import open3d as o3d
 
-__all__ = ["ENVIRONMENTS", "World", "make_world", "world_boxes"]
+__all__ = [
+    "ENVIRONMENTS",
+    "ENV_NAMES",
+    "World",
+    "env_name",
+    "env_scenario",
+    "make_world",
+    "world_boxes",
+]
+
+ENV_NAMES = tuple(ENVIRONMENTS)
+"""Every environment name, in order (``env1`` ... ``lab``)."""
 
 _FORMAT = "eace-world-1"
 
@@ -66,7 +75,9 @@ class World:
         Triangle mesh; built from ``boxes`` when omitted.
     explorable
         Explorable voxels, when already known (e.g. loaded); otherwise computed on first
-        access of :attr:`explorable` with default robot parameters.
+        access of :attr:`explorable` with the parameters of the world's scenario
+        (``metadata["scenario"]``, default ``"simulation"``). A mission asks for the set of
+        its own robots with :meth:`explorable_for`.
     """
 
     def __init__(
@@ -104,6 +115,8 @@ class World:
                     f"shape {explorable.shape} != world grid {self.shape}", field="explorable"
                 )
         self._explorable = explorable
+        self._parts: ExplorableParts | None = None
+        self._explorable_key: str | None = None
         self._scene: Any = None
         self._truth: OccupancyMap | None = None
         start = np.array([self.start_xy[0], self.start_xy[1], 0.5 * self.resolution])
@@ -137,6 +150,14 @@ class World:
 
     # ------------------------------------------------------------------ explorable set
     @property
+    def scenario(self) -> Scenario:
+        """The scenario whose robots explore this world (``metadata["scenario"]``)."""
+        name = str(self.metadata.get("scenario", "simulation"))
+        if name not in SCENARIOS:
+            raise InvalidInstanceError(f"unknown scenario {name!r}", field="scenario")
+        return SCENARIOS[name]
+
+    @property
     def explorable(self) -> NDArray[np.bool_]:
         """Voxels some feasible pose of either robot observes (computed and cached lazily)."""
         if self._explorable is None:
@@ -144,9 +165,22 @@ class World:
         assert self._explorable is not None
         return self._explorable
 
+    @property
+    def explorable_parts(self) -> ExplorableParts | None:
+        """What each robot alone observes, when the set was computed here (not loaded)."""
+        return self._parts
+
     def has_explorable(self) -> bool:
         """Whether the explorable set is already available (no computation needed)."""
         return self._explorable is not None
+
+    def explorable_for(self, uav: UAVParams, ugv: UGVParams, **kwargs: Any) -> NDArray[np.bool_]:
+        """The explorable set of these robots: the one held if it was computed for them,
+        else computed (or read from the disk cache) now."""
+        if self._explorable is None or self._explorable_key != cache_key(self, uav, ugv):
+            self.compute_explorable(uav, ugv, **kwargs)
+        assert self._explorable is not None
+        return self._explorable
 
     def compute_explorable(
         self,
@@ -160,9 +194,12 @@ class World:
     ) -> NDArray[np.bool_]:
         """Compute (or load from the disk cache) and store the explorable set.
 
-        See :func:`eace_opt.exploration.explorable.explorable_set` for ``options``.
+        Robot parameters default to the world's scenario. See
+        :func:`eace_opt.exploration.explorable.explorable_parts` for ``options``.
         """
-        self._explorable = cached_explorable(
+        uav = uav or self.scenario.uav
+        ugv = ugv or self.scenario.ugv
+        self._parts = cached_explorable_parts(
             self,
             uav,
             ugv,
@@ -171,6 +208,8 @@ class World:
             progress=progress,
             **options,
         )
+        self._explorable = self._parts.union
+        self._explorable_key = cache_key(self, uav, ugv, **options)
         return self._explorable
 
     # ------------------------------------------------------------------ ray casting / collisions
@@ -266,192 +305,30 @@ class World:
         return world
 
 
-# ---------------------------------------------------------------------- environment layouts
-def _frame(x0: float, y0: float, x1: float, y1: float, h: float, r: float) -> list[Box]:
-    """Floor slab (one voxel thick, below z = 0) and 0.2 m bounding walls of height ``h``."""
-    t = 0.2
-    return [
-        Box((x0, y0, -r), (x1, y1, 0.0), "floor"),
-        Box((x0, y0, 0.0), (x1, y0 + t, h), "wall"),
-        Box((x0, y1 - t, 0.0), (x1, y1, h), "wall"),
-        Box((x0, y0 + t, 0.0), (x0 + t, y1 - t, h), "wall"),
-        Box((x1 - t, y0 + t, 0.0), (x1, y1 - t, h), "wall"),
-    ]
+def env_name(env: int | str) -> str:
+    """Canonical name of an environment: ``1``/``"1"``/``"env1"`` -> ``"env1"``, etc."""
+    text = str(env).strip().lower()
+    name = f"env{text}" if text.isdigit() else text
+    if name not in ENVIRONMENTS:
+        raise InvalidInstanceError(
+            f"unknown environment {env!r}; choose one of 1, 2, 3, {', '.join(ENV_NAMES)}",
+            field="env",
+        )
+    return name
 
 
-def _platform(
-    x0: float, y0: float, x1: float, y1: float, z: float, kind: str = "scaffold"
-) -> list[Box]:
-    """Slab ``[x0, x1] × [y0, y1]`` of 0.1 m at height ``z`` on four 0.2 m posts."""
-    p = 0.2
-    posts = [
-        Box((x0, y0, 0.0), (x0 + p, y0 + p, z), kind),
-        Box((x1 - p, y0, 0.0), (x1, y0 + p, z), kind),
-        Box((x0, y1 - p, 0.0), (x0 + p, y1, z), kind),
-        Box((x1 - p, y1 - p, 0.0), (x1, y1, z), kind),
-    ]
-    return [*posts, Box((x0, y0, z), (x1, y1, z + 0.1), kind)]
+def env_scenario(env: int | str) -> Scenario:
+    """The robot and mission parameters environment ``env`` is explored with."""
+    return SCENARIOS[ENVIRONMENTS[env_name(env)].scenario]
 
 
-def _table(x0: float, y0: float, x1: float, y1: float, z: float) -> list[Box]:
-    """Table top at height ``z`` on 0.1 m legs (free space underneath)."""
-    return _platform(x0, y0, x1, y1, z, kind="clutter")
-
-
-def _wall_x(
-    y: float, x0: float, x1: float, h: float, doors: Sequence[tuple[float, float]], lintel: float
-) -> list[Box]:
-    """Wall along x at ``y`` (0.2 m thick) with door gaps ``[a, b]`` up to ``lintel``."""
-    out, cur = [], x0
-    for a, b in sorted(doors):
-        if a > cur:
-            out.append(Box((cur, y - 0.1, 0.0), (a, y + 0.1, h), "wall"))
-        if lintel < h:
-            out.append(Box((a, y - 0.1, lintel), (b, y + 0.1, h), "wall"))
-        cur = b
-    if x1 > cur:
-        out.append(Box((cur, y - 0.1, 0.0), (x1, y + 0.1, h), "wall"))
-    return out
-
-
-def _wall_y(
-    x: float, y0: float, y1: float, h: float, doors: Sequence[tuple[float, float]], lintel: float
-) -> list[Box]:
-    """Wall along y at ``x`` (0.2 m thick) with door gaps ``[a, b]`` up to ``lintel``."""
-    out, cur = [], y0
-    for a, b in sorted(doors):
-        if a > cur:
-            out.append(Box((x - 0.1, cur, 0.0), (x + 0.1, a, h), "wall"))
-        if lintel < h:
-            out.append(Box((x - 0.1, a, lintel), (x + 0.1, b, h), "wall"))
-        cur = b
-    if y1 > cur:
-        out.append(Box((x - 0.1, cur, 0.0), (x + 0.1, y1, h), "wall"))
-    return out
-
-
-def _env1(r: float) -> dict[str, Any]:
-    H = 4.0
-    boxes = _frame(-10.0, -10.0, 10.0, 10.0, H, r)
-    # Tunnel block x in [1, 8.4]: passage y in [-6.6, -5.4], 0.8 m high, roof up to 2 m.
-    boxes += [
-        Box((1.0, -7.6, 0.0), (8.4, -6.6, 2.0), "tunnel"),
-        Box((1.0, -5.4, 0.0), (8.4, -4.4, 2.0), "tunnel"),
-        Box((1.0, -6.6, 0.8), (8.4, -5.4, 2.0), "tunnel"),
-        Box((3.5, -6.6, 0.0), (3.9, -6.3, 0.4), "object"),
-        Box((6.0, -5.7, 0.0), (6.4, -5.4, 0.5), "object"),
-    ]
-    # Scaffolding: platforms at 2.2 m and 2.6 m with objects on top, a crate underneath.
-    boxes += _platform(-8.5, 4.5, -5.5, 7.5, 2.2)
-    boxes += _platform(-4.5, 5.5, -2.5, 8.5, 2.6)
-    boxes += [
-        Box.at(-7.6, 5.4, 0.6, 0.6, 0.5, "object", z=2.3),
-        Box.at(-6.3, 6.6, 0.8, 0.4, 0.3, "object", z=2.3),
-        Box.at(-3.5, 7.0, 0.6, 0.6, 0.4, "object", z=2.7),
-        Box.at(-7.0, 6.0, 0.8, 0.8, 0.6, "clutter"),
-    ]
-    # Cluttered north-east: shelves, crates, a low obstacle the UAV flies over.
-    boxes += [
-        Box((3.0, 3.0, 0.0), (3.4, 6.0, 2.4), "clutter"),
-        Box((5.6, 4.0, 0.0), (6.0, 8.0, 2.4), "clutter"),
-        Box.at(7.6, 3.0, 1.0, 1.0, 0.8),
-        Box.at(7.8, 6.6, 0.8, 0.8, 1.2),
-        Box.at(4.4, 7.8, 0.8, 0.8, 0.5),
-        Box.at(7.2, 8.8, 1.6, 1.0, 0.4),
-    ]
-    # Occluding wall in the west with a 1.2 m door, pillars and crates in the south-west.
-    boxes += [
-        Box((-9.8, -2.1, 0.0), (-7.0, -1.9, 2.6), "wall"),
-        Box((-5.8, -2.1, 0.0), (-3.0, -1.9, 2.6), "wall"),
-        Box.at(-6.0, -6.0, 0.4, 0.4, H),
-        Box.at(-3.6, -7.6, 0.4, 0.4, H),
-        Box.at(-7.6, -4.6, 1.2, 0.8, 1.0),
-        Box.at(-4.6, -4.6, 1.0, 1.0, 0.9),
-    ]
-    # A few objects in the open centre.
-    boxes += [Box.at(2.0, -2.0, 0.6, 0.6, 0.6), Box.at(-2.0, 2.6, 0.6, 1.2, 1.5)]
-    return {"boxes": boxes, "bounds_min": (-10.0, -10.0, -r), "bounds_max": (10.0, 10.0, H)}
-
-
-def _env2(r: float) -> dict[str, Any]:
-    H = 4.0
-    x0, y0, x1, y1 = -5.0, -5.0, 25.0, 20.0
-    boxes = _frame(x0, y0, x1, y1, H, r)
-    inner = (x0 + 0.2, x1 - 0.2)
-    # Corridor y in [6.6, 8.4] with doors to every room (lintels at 2.2 m).
-    boxes += _wall_x(6.5, *inner, H, [(1.0, 2.4), (9.0, 10.4), (19.0, 20.4)], 2.2)
-    boxes += _wall_x(8.5, *inner, H, [(-1.0, 0.4), (11.0, 12.4), (17.0, 18.4)], 2.2)
-    # Room dividers: low (2.4 m) in the south block, full height in the north block.
-    boxes += _wall_y(5.0, y0 + 0.2, 6.4, 2.4, [(1.0, 2.4)], 2.2)
-    boxes += _wall_y(15.0, y0 + 0.2, 6.4, 2.4, [], 2.2)
-    boxes += _wall_y(5.0, 8.6, y1 - 0.2, H, [], 2.2)
-    boxes += _wall_y(15.0, 8.6, y1 - 0.2, H, [(13.0, 14.4)], 2.2)
-    # Room 1 (start): crate, table, shelf.
-    boxes += [Box.at(-3.0, -3.0, 1.0, 1.0, 1.0), Box((-4.6, 1.0, 0.0), (-4.2, 5.0, 2.0))]
-    boxes += _table(1.8, 3.0, 3.4, 3.8, 0.8)
-    # Room 2: pillars, crate, pallet.
-    boxes += [Box.at(px, py, 0.4, 0.4, H) for px in (8.0, 12.0) for py in (-2.0, 3.0)]
-    boxes += [Box.at(10.0, 0.6, 1.0, 1.0, 1.0), Box.at(13.4, 4.6, 1.2, 1.2, 0.3)]
-    # Room 3: aisle of shelves.
-    boxes += [Box((17.0, yy - 0.2, 0.0), (21.0, yy + 0.2, 2.2)) for yy in (-2.0, 1.6, 4.4)]
-    boxes += [Box.at(23.0, -3.0, 1.0, 1.0, 1.4)]
-    # Room 4: L-shaped partition, crates, table.
-    boxes += [
-        Box((-2.0, 12.0, 0.0), (3.0, 12.2, 2.5), "wall"),
-        Box((2.8, 12.2, 0.0), (3.0, 16.0, 2.5), "wall"),
-        Box.at(-3.0, 17.0, 0.8, 0.8, 0.8),
-        Box.at(1.0, 18.6, 1.2, 0.8, 1.6),
-    ]
-    boxes += _table(-0.8, 10.0, 0.8, 10.8, 0.8)
-    # Room 5: central stack and a mezzanine at 2.4 m with an object on top.
-    boxes += [Box.at(10.0, 14.0, 2.0, 2.0, 3.0)]
-    boxes += _platform(11.0, 17.0, 14.6, 19.6, 2.4)
-    boxes += [Box.at(12.6, 18.4, 0.8, 0.8, 0.5, "object", z=2.5)]
-    # Room 6: crates of mixed heights and a table the UGV can pass under.
-    boxes += [
-        Box.at(17.0, 11.0, 0.8, 0.8, 0.6),
-        Box.at(19.6, 11.6, 1.0, 0.8, 1.8),
-        Box.at(22.0, 10.6, 0.8, 0.8, 1.0),
-        Box.at(18.0, 16.0, 1.2, 1.2, 1.2),
-        Box.at(21.0, 17.6, 0.8, 1.6, 0.8),
-        Box.at(23.4, 14.0, 0.8, 0.8, 1.6),
-    ]
-    boxes += _table(20.0, 13.0, 22.4, 14.2, 0.7)
-    # Corridor obstacle.
-    boxes += [Box.at(12.0, 7.5, 0.6, 0.6, 0.9)]
-    return {"boxes": boxes, "bounds_min": (x0, y0, -r), "bounds_max": (x1, y1, H)}
-
-
-def _env3(r: float) -> dict[str, Any]:
-    H = 3.0
-    boxes = _frame(-6.0, -6.0, 6.0, 6.0, H, r)
-    boxes += [
-        Box((-5.8, 2.0, 0.0), (-1.6, 2.2, 2.2), "wall"),
-        Box.at(2.6, 2.6, 1.0, 1.0, 1.0),
-        Box.at(4.0, -1.0, 0.8, 1.6, 1.4),
-        Box.at(-3.6, -3.6, 1.2, 0.8, 0.6),
-        Box.at(1.6, -4.0, 0.6, 0.6, 2.0),
-        Box((3.8, 3.0, 0.0), (4.2, 5.6, 2.0)),
-        Box.at(-1.0, -2.0, 0.4, 0.4, H),
-    ]
-    boxes += _table(-4.6, 3.4, -2.4, 4.6, 0.7)
-    boxes += _platform(-1.0, 4.6, 1.0, 5.8, 1.9)
-    boxes += [Box.at(0.0, 5.2, 0.6, 0.6, 0.4, "object", z=2.0)]
-    return {"boxes": boxes, "bounds_min": (-6.0, -6.0, -r), "bounds_max": (6.0, 6.0, H)}
-
-
-ENVIRONMENTS: dict[int, Callable[[float], dict[str, Any]]] = {1: _env1, 2: _env2, 3: _env3}
-
-
-def world_boxes(env: int, resolution: float = 0.1) -> dict[str, Any]:
-    """Boxes and bounds of environment ``env`` (1, 2 or 3)."""
-    if env not in ENVIRONMENTS:
-        raise InvalidInstanceError(f"unknown environment {env}; choose 1, 2 or 3", field="env")
-    return ENVIRONMENTS[env](float(resolution))
+def world_boxes(env: int | str, resolution: float = 0.1) -> dict[str, Any]:
+    """Boxes and bounds of environment ``env`` (a name or 1, 2, 3)."""
+    return ENVIRONMENTS[env_name(env)].build(float(resolution))
 
 
 def make_world(
-    env: int,
+    env: int | str,
     *,
     resolution: float = 0.1,
     explorable: bool = True,
@@ -460,14 +337,17 @@ def make_world(
     ugv: UGVParams | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> World:
-    """Build environment ``env`` (1, 2, 3) deterministically.
+    """Build environment ``env`` (a name or 1, 2, 3) deterministically.
 
-    With ``explorable=True`` (default) the explorable set is loaded from the disk cache
-    (``cache_dir``, else ``$EACE_CACHE``, else ``~/.cache/eace-opt``) or computed and cached;
-    otherwise it is computed on first access of :attr:`World.explorable`.
+    With ``explorable=True`` (default) the explorable set of ``uav``/``ugv`` (default: the
+    environment's scenario) is loaded from the disk cache (``cache_dir``, else
+    ``$EACE_CACHE``, else ``~/.cache/eace-opt``) or computed and cached; otherwise it is
+    computed on first access of :attr:`World.explorable` or :meth:`World.explorable_for`.
     """
-    spec = world_boxes(env, resolution)
-    world = World(f"env{env}", resolution=resolution, start_xy=(0.0, 0.0), **spec)
+    name = env_name(env)
+    spec = world_boxes(name, resolution)
+    meta = {"scenario": ENVIRONMENTS[name].scenario}
+    world = World(name, resolution=resolution, start_xy=(0.0, 0.0), metadata=meta, **spec)
     if explorable:
         world.compute_explorable(uav, ugv, cache_dir=cache_dir, progress=progress)
     return world

@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from eace_opt.errors import InvalidParameterError
 from eace_opt.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyMap
-from eace_opt.mapping.sensors import CameraModel, LidarModel, Sensors
+from eace_opt.mapping.sensors import LidarModel, Sensors, UAVSensorModel, uav_sensor_model
 from eace_opt.mapping.visibility import (
     PaddedGrid,
     VisibilityTree,
@@ -57,7 +57,7 @@ _TREES: dict[tuple, VisibilityTree] = {}
 
 
 def _ray_starts(
-    camera: CameraModel, lidar: LidarModel, resolution: float
+    camera: UAVSensorModel, lidar: LidarModel, resolution: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The thinning distances :class:`Sensors` uses for these models."""
     return Sensors(None, camera=camera, lidar=lidar).ray_starts(resolution)
@@ -88,7 +88,7 @@ class GainModel:
         uav: UAVParams | None = None,
         ugv: UGVParams | None = None,
         *,
-        camera: CameraModel | None = None,
+        camera: UAVSensorModel | None = None,
         lidar: LidarModel | None = None,
         ugv_coarsen: int = 2,
     ) -> None:
@@ -97,7 +97,7 @@ class GainModel:
         self.ugv_coarsen = int(ugv_coarsen)
         self.uav = uav or UAVParams()
         self.ugv = ugv or UGVParams()
-        self.camera = camera or CameraModel.from_params(self.uav)
+        self.camera = camera or uav_sensor_model(self.uav)
         self.lidar = lidar or LidarModel.from_params(self.ugv)
         self.num_yaw_bins = int(self.uav.num_yaw_bins)
         if self.num_yaw_bins < 1:

@@ -11,6 +11,10 @@ neighbouring rays are at most 0.031 rad apart, 6 cm at the 2 m range; the LiDAR 
 azimuths × 32 channels over 30° (1° apart, 8.7 cm at 5 m). Both resolve 0.1 m voxels at
 maximum range. One integration of either scan takes a few milliseconds (see
 ``benchmarks/mapping.py``).
+
+Planar range sensors (the lab scenario) are :class:`LidarModel` with one channel at 0°: the
+UGV's RPLIDAR, and the UAV's multi-ranger deck when ``UAVParams.sensor == "planar"``
+(:func:`uav_sensor_model`).
 """
 
 from __future__ import annotations
@@ -26,7 +30,16 @@ from eace_opt.errors import InvalidParameterError
 from eace_opt.mapping.occupancy import OccupancyMap
 from eace_opt.robots import UAVParams, UGVParams
 
-__all__ = ["CameraModel", "LidarModel", "Scan", "Sensors", "cast", "thinning_starts"]
+__all__ = [
+    "CameraModel",
+    "LidarModel",
+    "Scan",
+    "Sensors",
+    "UAVSensorModel",
+    "cast",
+    "thinning_starts",
+    "uav_sensor_model",
+]
 
 Scan = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]
 
@@ -61,6 +74,17 @@ class CameraModel:
     def num_rays(self) -> int:
         """Rays per scan."""
         return self.width * self.height
+
+    @property
+    def grid(self) -> tuple[int, int]:
+        """``(rows, cols)`` of the ray grid, in the order of :meth:`directions`."""
+        return self.height, self.width
+
+    @property
+    def spacing_rad(self) -> float:
+        """Largest angle between neighbouring rays (at the image centre)."""
+        du = 2 * math.tan(math.radians(self.hfov_deg) / 2) / self.width
+        return max(du, 2 * math.tan(math.radians(self.vfov_deg) / 2) / self.height)
 
     def directions(self, yaw: float = 0.0) -> NDArray[np.float64]:
         """Unit ray directions ``(width*height, 3)`` in the world frame for heading ``yaw``."""
@@ -111,22 +135,51 @@ class LidarModel:
 
     @classmethod
     def from_params(cls, ugv: UGVParams, **kwargs: Any) -> LidarModel:
-        """LiDAR of Table I from the UGV parameters (range, vertical FOV)."""
+        """The UGV's LiDAR from its parameters (range, vertical FOV, channels, azimuths)."""
+        kwargs.setdefault("n_channels", ugv.lidar_channels)
+        kwargs.setdefault("n_azimuth", ugv.lidar_azimuths)
         return cls(range_m=ugv.sensor_range_m, vfov_deg=ugv.vfov_deg, **kwargs)
+
+    @classmethod
+    def planar(cls, range_m: float, n_azimuth: int = 360) -> LidarModel:
+        """A 360° planar range scanner: one horizontal ring of ``n_azimuth`` rays."""
+        return cls(range_m=range_m, vfov_deg=0.0, n_azimuth=n_azimuth, n_channels=1)
 
     @property
     def num_rays(self) -> int:
         """Rays per scan."""
         return self.n_azimuth * self.n_channels
 
-    def directions(self) -> NDArray[np.float64]:
-        """Unit ray directions ``(n_azimuth*n_channels, 3)``."""
-        az = np.arange(self.n_azimuth) * (2 * math.pi / self.n_azimuth)
+    @property
+    def grid(self) -> tuple[int, int]:
+        """``(rows, cols)`` of the ray grid, in the order of :meth:`directions`."""
+        return self.n_channels, self.n_azimuth
+
+    @property
+    def spacing_rad(self) -> float:
+        """Largest angle between neighbouring rays."""
+        ring = math.radians(self.vfov_deg) / max(self.n_channels - 1, 1)
+        return max(2 * math.pi / self.n_azimuth, ring)
+
+    def directions(self, yaw: float = 0.0) -> NDArray[np.float64]:
+        """Unit ray directions ``(n_azimuth*n_channels, 3)``, azimuths turned by ``yaw``."""
+        az = float(yaw) + np.arange(self.n_azimuth) * (2 * math.pi / self.n_azimuth)
         half = math.radians(self.vfov_deg) / 2
         el = np.linspace(-half, half, self.n_channels) if self.n_channels > 1 else np.zeros(1)
         A, E = np.meshgrid(az, el)
         d = np.stack([np.cos(E) * np.cos(A), np.cos(E) * np.sin(A), np.sin(E)], axis=-1)
         return d.reshape(-1, 3)
+
+
+UAVSensorModel = CameraModel | LidarModel
+"""What the UAV carries: the depth camera, or a planar scanner (a one-channel LiDAR)."""
+
+
+def uav_sensor_model(uav: UAVParams) -> UAVSensorModel:
+    """The UAV's sensor from its parameters: the camera, or a planar scanner at its height."""
+    if uav.sensor == "planar":
+        return LidarModel.planar(uav.sensor_range_m, uav.planar_rays)
+    return CameraModel.from_params(uav)
 
 
 def thinning_starts(
@@ -187,7 +240,8 @@ class Sensors:
     uav, ugv
         Robot parameters (Table I defaults) giving ranges and fields of view.
     camera, lidar
-        Explicit sensor models (override ``uav`` / ``ugv``).
+        Explicit sensor models (override ``uav`` / ``ugv``); ``camera`` is whatever the UAV
+        carries (:func:`uav_sensor_model`).
     """
 
     def __init__(
@@ -196,11 +250,11 @@ class Sensors:
         uav: UAVParams | None = None,
         ugv: UGVParams | None = None,
         *,
-        camera: CameraModel | None = None,
+        camera: UAVSensorModel | None = None,
         lidar: LidarModel | None = None,
     ) -> None:
         self.world = world
-        self.camera = camera or CameraModel.from_params(uav or UAVParams())
+        self.camera = camera or uav_sensor_model(uav or UAVParams())
         self.lidar = lidar or LidarModel.from_params(ugv or UGVParams())
         self._lidar_dirs = self.lidar.directions()
         self._cam_dirs: dict[float, NDArray[np.float64]] = {}
@@ -214,17 +268,9 @@ class Sensors:
         key = float(resolution)
         if key not in self._starts:
             cam, lid = self.camera, self.lidar
-            cam_spacing = 2 * math.tan(math.radians(cam.hfov_deg) / 2) / cam.width
-            cam_spacing = max(
-                cam_spacing, 2 * math.tan(math.radians(cam.vfov_deg) / 2) / cam.height
-            )
-            lid_spacing = max(
-                2 * math.pi / lid.n_azimuth,
-                math.radians(lid.vfov_deg) / max(lid.n_channels - 1, 1),
-            )
             self._starts[key] = (
-                thinning_starts(cam.height, cam.width, cam_spacing, key),
-                thinning_starts(lid.n_channels, lid.n_azimuth, lid_spacing, key),
+                thinning_starts(*cam.grid, cam.spacing_rad, key),
+                thinning_starts(*lid.grid, lid.spacing_rad, key),
             )
         return self._starts[key]
 
@@ -238,7 +284,7 @@ class Sensors:
         return dirs
 
     def scan_camera(self, position: ArrayLike, yaw: float) -> Scan:
-        """Depth-camera rays from ``position`` looking along ``yaw`` (radians, from +x)."""
+        """UAV sensor rays from ``position`` looking along ``yaw`` (radians, from +x)."""
         p = _position(position)
         return cast(self.world.scene(), p, self._camera_dirs(yaw), self.camera.range_m)
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -17,7 +15,7 @@ from eace_opt.exploration.explorable import (
     feasible_uav_poses,
     feasible_ugv_poses,
 )
-from eace_opt.exploration.worlds import World, make_world, world_boxes
+from eace_opt.exploration.worlds import ENV_NAMES, World, env_name, make_world, world_boxes
 from eace_opt.robots import UAVParams, UGVParams
 
 
@@ -42,18 +40,39 @@ def tiny_world() -> World:
 
 
 def test_worlds_are_deterministic_and_start_free() -> None:
-    for env in (1, 2, 3):
+    for env in ENV_NAMES:
         a = make_world(env, explorable=False)
         b = make_world(env, explorable=False)
         assert a.key() == b.key()
         np.testing.assert_array_equal(a.occupied, b.occupied)
         assert len(a.mesh.triangles) == 12 * len(a.boxes)
         assert not a.boxes_collide([0.0, 0.0, 0.05], (0.3, 0.3, 0.0))[0]
-    sizes = {env: make_world(env, explorable=False).bounds_max for env in (1, 2, 3)}
-    np.testing.assert_allclose(sizes[1], [10, 10, 4])
-    np.testing.assert_allclose(sizes[3], [6, 6, 3])
+    sizes = {env: make_world(env, explorable=False) for env in ENV_NAMES}
+    extent = {k: (w.bounds_max - w.bounds_min)[:2].tolist() for k, w in sizes.items()}
+    assert extent == {
+        "env1": [16, 16],
+        "env2": [18.5, 15],
+        "env3": [12, 12],
+        "env1-large": [20, 20],
+        "env2-large": [30, 25],
+        "lab": [6, 6],
+    }
+    assert all(sizes[k].bounds_max[2] == 3.0 for k in ("env1", "env2", "env3", "lab"))
+    assert sizes["lab"].scenario.name == "lab" and sizes["env1"].scenario.name == "simulation"
     with pytest.raises(InvalidInstanceError, match="env"):
         world_boxes(4)
+
+
+def test_env_names_accept_numbers_and_names() -> None:
+    assert [env_name(e) for e in (1, "2", "env3", "ENV1-large", " lab")] == [
+        "env1",
+        "env2",
+        "env3",
+        "env1-large",
+        "lab",
+    ]
+    with pytest.raises(InvalidInstanceError, match="env"):
+        env_name("env4")
 
 
 def test_ground_truth_voxels_match_boxes_and_floor_layer() -> None:
@@ -67,28 +86,39 @@ def test_ground_truth_voxels_match_boxes_and_floor_layer() -> None:
     assert not w.occupied[tuple(j[0])] and not w.occupied[tuple(j[1])]
 
 
+def _tunnel_interior(w: World) -> tuple[float, float, float, float]:
+    """``(x0, x1, y0, y1)`` of the inside of Env 1's tunnel hall (between its walls)."""
+    roof = next(b for b in w.boxes if b.kind == "tunnel" and b.lo[2] > 0)
+    return roof.lo[0] + 0.2, roof.hi[0] - 0.2, roof.lo[1], roof.hi[1] - 0.2
+
+
 def test_env1_tunnel_is_for_the_ugv_only() -> None:
     w = make_world(1, explorable=False)
     uav, ugv = UAVParams(), UGVParams()
     roof = min(b.lo[2] for b in w.boxes if b.kind == "tunnel" and b.lo[2] > 0)
     assert ugv.height_m < roof < uav.min_flight_z_m + uav.body_half_m
+    x0, x1, y0, y1 = _tunnel_interior(w)
+    assert 5.0 <= x1 - x0 <= 7.0 and roof == pytest.approx(0.8)
+    roof_top = max(b.hi[2] for b in w.boxes if b.kind == "tunnel")
     air = feasible_uav_poses(w, uav)
     ground = feasible_ugv_poses(w, ugv)
     m = w.ground_truth_map()
-    # Middle of the tunnel passage (x = 5, y = -6): the UGV can be there, the UAV cannot.
-    gi = m.world_to_index([5.05, -5.95, 0.05])
-    assert ground[gi[0], gi[1]]
-    ti = m.world_to_index([[5.0, -6.0, 0.5]])
-    i0 = m.world_to_index([1.0, -6.6, 0.0])
-    i1 = m.world_to_index([8.4, -5.4, 2.0])
-    assert not air[i0[0] : i1[0], i0[1] : i1[1], : i1[2]].any()
-    assert w.occupied[ti[0, 0], ti[0, 1], m.world_to_index([5.0, -6.0, 1.0])[2]]
+    i0 = m.world_to_index([x0, y0, 0.0])
+    i1 = m.world_to_index([x1, y1, roof_top])
+    assert not air[i0[0] : i1[0], i0[1] : i1[1], : i1[2]].any()  # none in or on the hall
+    # The UGV reaches both halves of the hall (either side of the baffle).
+    for x in (x0 + 0.8, x1 - 0.8):
+        gi = m.world_to_index([x, (y0 + y1) / 2, 0.05])
+        assert ground[gi[0], gi[1]], x
 
 
 def test_env1_scaffolding_is_for_the_uav_only() -> None:
     w = make_world(1, explorable=False)
     uav, ugv = UAVParams(), UGVParams()
-    lidar_top = ugv.sensor_z_m + ugv.sensor_range_m * math.tan(math.radians(ugv.vfov_deg / 2))
+    lidar_top = ugv.top_seen_z_m
+    assert lidar_top == pytest.approx(1.74, abs=0.01)
+    decks = [b for b in w.boxes if b.kind == "scaffold" and b.hi[2] - b.lo[2] <= 0.1 + 1e-9]
+    assert sorted(round(b.lo[2], 1) for b in decks) == [1.9, 2.2]
     tops = [b for b in w.boxes if b.kind == "object" and b.lo[2] > 1.0]
     assert len(tops) >= 3
     for b in tops:
@@ -96,11 +126,53 @@ def test_env1_scaffolding_is_for_the_uav_only() -> None:
         assert b.lo[2] > max(lidar_top, ugv.max_reach_z_m)
     air = feasible_uav_poses(w, uav)
     m = w.ground_truth_map()
-    for b in tops:  # the UAV can hover right above every object
-        c = np.array([(b.lo[0] + b.hi[0]) / 2, (b.lo[1] + b.hi[1]) / 2, b.hi[2] + 0.35])
-        c[2] = min(c[2], uav.max_flight_z_m - 0.05)
+    ceiling = float(w.bounds_max[2]) - uav.body_half_m
+    for b in tops:  # the UAV can hover right above every object, below the world's top
+        c = np.array([(b.lo[0] + b.hi[0]) / 2, (b.lo[1] + b.hi[1]) / 2, b.hi[2] + 0.25])
+        assert c[2] <= ceiling, b
         i = m.world_to_index(c)
         assert air[i[0], i[1], i[2]], b
+
+
+def test_env1_each_robot_alone_misses_a_real_share() -> None:
+    """Claim (d): the tunnel is for the UGV only, the high air and scaffolding for the UAV."""
+    w = make_world(1)
+    parts = w.explorable_parts
+    assert parts is not None
+    n = w.explorable.sum()
+    assert parts.only_ground.sum() / n > 0.02
+    assert parts.only_air.sum() / n > 0.3
+    x0, x1, y0, y1 = _tunnel_interior(w)
+    m = w.ground_truth_map()
+    mid = m.world_to_index([(x0 + x1) / 2 + 0.6, (y0 + y1) / 2, 0.4])
+    assert parts.only_ground[tuple(mid)]
+    deck = next(b for b in w.boxes if b.kind == "object" and b.lo[2] > 2.2)
+    top = m.world_to_index(
+        [(deck.lo[0] + deck.hi[0]) / 2, (deck.lo[1] + deck.hi[1]) / 2, deck.hi[2] - 0.05]
+    )
+    assert parts.only_air[tuple(top)]
+
+
+def test_explorable_counts_the_top_uav_level() -> None:
+    """The top of a 1.1 m block is seen only from the highest pose level (1.25 m, under the
+    1.5 m top minus the 0.2 m body); a lattice that drops that level misses it."""
+    r = 0.1
+    boxes = [
+        Box((-1.0, -1.0, -r), (3.0, 2.0, 0.0), "floor"),
+        Box((-1.0, -1.0, 0.0), (3.0, -0.9, 1.5), "wall"),
+        Box((-1.0, 1.9, 0.0), (3.0, 2.0, 1.5), "wall"),
+        Box((-1.0, -0.9, 0.0), (-0.9, 1.9, 1.5), "wall"),
+        Box((2.9, -0.9, 0.0), (3.0, 1.9, 1.5), "wall"),
+        Box((1.0, -0.5, 0.0), (2.0, 0.5, 1.1)),
+    ]
+    w = World("block", boxes, (-1.0, -1.0, -r), (3.0, 2.0, 1.5), r, (0.0, 0.0))
+    uav = UAVParams(min_flight_z_m=0.5, max_flight_z_m=3.4, body_half_m=0.2)
+    air = feasible_uav_poses(w, uav)
+    zc = w.bounds_min[2] + (np.arange(w.shape[2]) + 0.5) * r
+    assert zc[air.any(axis=(0, 1))].max() == pytest.approx(1.25)
+    seen = explorable_set(w, uav, stride_xy=0.4, stride_z=0.7, robots=("uav",))
+    top_centre = w.ground_truth_map().world_to_index([1.55, 0.05, 1.05])
+    assert seen[tuple(top_centre)]
 
 
 def test_collision_queries() -> None:
