@@ -5,6 +5,18 @@ an end and a distance budget. A route is a sequence of node indices from ``start
 ``end``; each node's reward counts once. When ``start == end`` the route is a closed tour
 written with the depot at both ends (``(s, a, b, s)``); the trivial tour is ``(s,)``.
 
+**Distances that break the triangle inequality.** ``dist`` is taken as given: a route is a
+sequence of distinct nodes joined by the edges of ``dist`` (the classical OP, as OPLib defines
+it), whether or not ``dist`` is metric. Rounded TSPLIB distances (``EUC_2D`` and the others)
+and explicit matrices often are not (most OPLib files have a pair ``i, j`` with a shorter
+detour ``i -> k -> j``). No part of the toolkit assumes the
+triangle inequality: wherever a lower bound on the length between two nodes is needed (the
+infeasibility test, reachability pruning of the formulations, the validator's check of an
+``infeasible`` claim), it is the shortest-path distance ``d*`` over the edges of ``dist``
+(:attr:`OPInstance.from_start`, :attr:`OPInstance.to_end`, :attr:`OPInstance.shortest`),
+never ``dist`` itself. An instance has a route exactly when ``d*(start, end) <= budget``: a
+shortest path is a route. On a metric ``dist``, ``d*`` equals ``dist``.
+
 Instances built from a roadmap graph (:meth:`OPInstance.from_roadmap`) keep the graph: the
 solvers work on the metric closure of the reward nodes plus start and end, and
 :meth:`OPInstance.expand` maps a closure route back to a walk on roadmap node ids along
@@ -15,6 +27,7 @@ distinct rewarded node it passes (see :meth:`OPInstance.walk_objective`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -22,6 +35,8 @@ from typing import Any
 
 import networkx as nx
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import csgraph_from_dense, dijkstra, floyd_warshall
 
 from eace_opt.errors import InfeasibleInstanceError, InvalidInstanceError
 from eace_opt.tolerance import fits_budget
@@ -66,12 +81,17 @@ class Roadmap:
 class OPInstance:
     """An orienteering problem: maximise collected reward on a start→end path within a budget.
 
+    ``dist`` need not satisfy the triangle inequality: routes use its edges as given, and
+    every lower bound on a distance uses the shortest-path distances ``d*`` (see the module
+    docstring).
+
     Parameters
     ----------
     rewards
-        Non-negative finite reward of each node, shape ``(n,)``.
+        Non-negative finite reward of each node, shape ``(n,)``; their sum must be finite.
     dist
-        Non-negative finite distances, shape ``(n, n)``, zero diagonal.
+        Non-negative finite distances, shape ``(n, n)``, zero diagonal; not necessarily
+        metric.
     start, end
         Node indices; equal for a closed tour.
     budget
@@ -123,6 +143,10 @@ class OPInstance:
                 f"node {bad[0]} has reward {rewards[bad[0]]}; rewards must be finite and >= 0",
                 field="rewards",
             )
+        with np.errstate(over="ignore"):
+            total = float(rewards.sum())
+        if not np.isfinite(total):
+            raise InvalidInstanceError("sum of rewards overflows", field="rewards")
         if not np.all(np.isfinite(dist)) or np.any(dist < 0):
             i, j = np.argwhere(~np.isfinite(dist) | (dist < 0))[0]
             raise InvalidInstanceError(
@@ -156,6 +180,10 @@ class OPInstance:
                 raise InvalidInstanceError("ids must be unique", field="node_ids")
             object.__setattr__(self, "node_ids", ids)
         object.__setattr__(self, "metadata", dict(self.metadata))
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The fields only: cached shortest paths are recomputed on demand after unpickling."""
+        return {k: v for k, v in self.__dict__.items() if k not in _CACHED}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         """Restore a pickled instance with its arrays read-only again (pickle drops the flag)."""
@@ -309,8 +337,73 @@ class OPInstance:
 
     @property
     def is_trivially_infeasible(self) -> bool:
-        """True when even the direct start→end move exceeds the budget."""
-        return not self.fits(float(self.dist[self.start, self.end]))
+        """True when no route fits: even the shortest start→end path ``d*(start, end)``
+        exceeds the budget (on a non-metric ``dist`` it may be shorter than the direct move)."""
+        return not self.fits(self.shortest_start_end)
+
+    @property
+    def shortest_start_end(self) -> float:
+        """The shortest-path distance ``d*(start, end)`` over the edges of ``dist``."""
+        return float(self.from_start[self.end])
+
+    @functools.cached_property
+    def _edges(self) -> csr_matrix:
+        """``dist`` as a complete sparse graph (zero lengths stay edges)."""
+        return csgraph_from_dense(self.dist, null_value=np.inf)
+
+    @functools.cached_property
+    def _from_start(self) -> tuple[np.ndarray, np.ndarray]:
+        lengths, pred = dijkstra(self._edges, indices=self.start, return_predecessors=True)
+        return _readonly(lengths), pred
+
+    @property
+    def from_start(self) -> np.ndarray:
+        """Shortest-path distances ``d*(start, k)`` to every node ``k`` (read-only)."""
+        return self._from_start[0]
+
+    @functools.cached_property
+    def to_end(self) -> np.ndarray:
+        """Shortest-path distances ``d*(k, end)`` from every node ``k`` (read-only)."""
+        lengths = dijkstra(self._edges.T.tocsr(), indices=self.end)
+        return _readonly(lengths)
+
+    @functools.cached_property
+    def _closure(self) -> tuple[np.ndarray, np.ndarray]:
+        lengths, pred = floyd_warshall(self._edges, return_predecessors=True)
+        return _readonly(lengths), pred
+
+    @property
+    def shortest(self) -> np.ndarray:
+        """All-pairs shortest-path distances ``d*`` over the edges of ``dist`` (the metric
+        closure, read-only); computed once per instance in ``O(n^3)``, so only the parts that
+        need every pair ask for it."""
+        return self._closure[0]
+
+    @functools.cached_property
+    def is_metric(self) -> bool:
+        """Whether ``dist`` satisfies the triangle inequality (within ``1e-9`` relative), that
+        is ``d*`` equals ``dist``."""
+        return bool(np.all(self.shortest >= self.dist - 1e-9 * np.maximum(1.0, self.dist)))
+
+    def shortest_path(self, i: int, j: int) -> tuple[int, ...]:
+        """Nodes of a shortest path from ``i`` to ``j`` over the edges of ``dist`` (both ends
+        included, no node twice); the direct move ``(i, j)`` when nothing is shorter."""
+        pred = self._from_start[1] if i == self.start else self._closure[1][i]
+        if i == j:
+            return (i,)
+        path = [j]
+        while path[-1] != i and pred[path[-1]] >= 0:
+            path.append(int(pred[path[-1]]))
+        if path[-1] != i:
+            return (i, j)
+        return tuple(reversed(path))
+
+    def base_route(self) -> tuple[int, ...]:
+        """The route heuristics start from: ``(start, end)`` when the direct move fits the
+        budget (the trivial tour ``(s, s)`` for tours), else a shortest start→end path."""
+        if self.is_tour or self.fits(float(self.dist[self.start, self.end])):
+            return (self.start, self.end)
+        return self.shortest_path(self.start, self.end)
 
     def fits(self, length: float) -> bool:
         """Whether ``length`` respects the budget, within the shared :mod:`eace_opt.tolerance`."""
@@ -364,6 +457,10 @@ class OPInstance:
             f"OPInstance(name={self.name!r}, n={self.num_nodes}, {kind} "
             f"{self.start}->{self.end}, budget={self.budget:g})"
         )
+
+
+_CACHED = frozenset({"_edges", "_from_start", "to_end", "_closure", "is_metric"})
+"""Names of the cached properties of :class:`OPInstance` (left out of pickles)."""
 
 
 def _roadmap_coords(graph: nx.Graph, nodes: Sequence[Hashable]) -> np.ndarray | None:

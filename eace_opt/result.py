@@ -122,8 +122,8 @@ class Result:
         cls, instance: OPInstance, *, solver: str, runtime_s: float = 0.0, reason: str = ""
     ) -> Result:
         """The answer for an instance on which no route fits the budget."""
-        d = float(instance.dist[instance.start, instance.end])
-        msg = reason or f"d(start, end) = {d:g} exceeds the budget {instance.budget:g}"
+        d = instance.shortest_start_end
+        msg = reason or f"d*(start, end) = {d:g} exceeds the budget {instance.budget:g}"
         return cls(
             route=(),
             objective=0.0,

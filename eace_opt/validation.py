@@ -3,12 +3,16 @@
 :func:`validate` re-derives everything a result claims from the instance alone: the route
 starts and ends where it must, uses valid ids, visits no node twice (coordinate instances),
 walks along roadmap edges (roadmap instances), fits the budget, and its reported objective
-and length equal the recomputed ones. An ``infeasible`` claim is checked too.
+and length equal the recomputed ones. An ``infeasible`` claim is checked too: it holds exactly
+when the shortest-path distance ``d*(start, end)`` exceeds the budget (a shortest path is a
+route, and on a non-metric ``dist`` it can be shorter than the direct move). Claimed objectives,
+lengths and bounds must be finite numbers.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field
 
@@ -55,8 +59,9 @@ def validate(instance: OPInstance, solution: Result | Sequence[int]) -> Validati
     """Check a result (or a bare route of node indices) against ``instance``.
 
     A :class:`Result` with status ``infeasible`` is valid when its route is empty and the
-    instance really has ``d(start, end) > budget``. For any other result the route must be
-    a feasible route and ``objective`` and ``length`` must match the recomputed values.
+    instance really has ``d*(start, end) > budget`` (shortest-path distance). For any other
+    result the route must be a feasible route and ``objective`` and ``length`` must match the
+    recomputed values.
     """
     if isinstance(solution, Result):
         result: Result | None = solution
@@ -68,10 +73,9 @@ def validate(instance: OPInstance, solution: Result | Sequence[int]) -> Validati
         if route:
             v.append("status is infeasible but a route is given")
         if not instance.is_trivially_infeasible:
-            d = float(instance.dist[instance.start, instance.end])
             v.append(
-                f"status is infeasible but the direct move start->end ({d:g}) fits "
-                f"the budget {instance.budget:g}"
+                "status is infeasible but the shortest start->end path "
+                f"({instance.shortest_start_end:g}) fits the budget {instance.budget:g}"
             )
         return ValidationReport(tuple(v), 0.0, 0.0, instance.budget)
     if result is not None and result.status is Status.ERROR:
@@ -107,6 +111,11 @@ def validate(instance: OPInstance, solution: Result | Sequence[int]) -> Validati
     if not instance.fits(length):
         v.append(f"length {length:.9g} exceeds the budget {instance.budget:.9g}")
     if result is not None:
+        for label, claim in (("objective", result.objective), ("length", result.length)):
+            if not math.isfinite(claim):
+                v.append(f"reported {label} {claim} is not a finite number")
+        if result.bound is not None and not math.isfinite(result.bound):
+            v.append(f"reported bound {result.bound} is not a finite number")
         tol = OBJECTIVE_TOL * max(1.0, abs(objective))
         if abs(result.objective - objective) > tol:
             v.append(f"reported objective {result.objective:g} != recomputed {objective:g}")

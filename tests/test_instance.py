@@ -180,3 +180,36 @@ def test_instances_pickle(
         assert back.roadmap is not None
         assert set(back.roadmap.graph.edges) == set(inst.roadmap.graph.edges)
         assert back.walk_objective(back.expand(route)) == inst.walk_objective(inst.expand(route))
+
+
+def test_rewards_whose_sum_overflows_are_rejected() -> None:
+    with pytest.raises(InvalidInstanceError, match="sum of rewards overflows") as err:
+        OPInstance.from_matrix([[0, 1], [1, 0]], [1e308, 1e308], budget=1)
+    assert err.value.field == "rewards"
+
+
+def test_shortest_paths_on_a_nonmetric_matrix() -> None:
+    inst = OPInstance.from_matrix([[0, 3, 1], [3, 0, 1], [1, 1, 0]], [0, 0, 4], end=1, budget=2)
+    assert not inst.is_metric
+    assert inst.shortest_start_end == 2.0 and inst.dist[0, 1] == 3.0
+    assert not inst.is_trivially_infeasible
+    assert inst.shortest_path(0, 1) == (0, 2, 1)
+    assert inst.base_route() == (0, 2, 1)
+    assert inst.shortest.tolist() == [[0, 2, 1], [2, 0, 1], [1, 1, 0]]
+    assert inst.to_end.tolist() == [2, 0, 1]
+    assert inst.replace(budget=1.5).is_trivially_infeasible
+
+
+def test_shortest_paths_equal_dist_on_metric_instances() -> None:
+    inst = OPInstance.from_coords([[0, 0], [3, 0], [3, 4]], [0, 1, 1], end=2, budget=9)
+    assert inst.is_metric
+    np.testing.assert_allclose(inst.shortest, inst.dist)
+    assert inst.base_route() == (0, 2)
+
+
+def test_pickle_leaves_out_the_cached_shortest_paths() -> None:
+    inst = OPInstance.from_matrix([[0, 3, 1], [3, 0, 1], [1, 1, 0]], [0, 0, 4], end=1, budget=2)
+    assert not inst.is_metric
+    back = pickle.loads(pickle.dumps(inst))
+    assert "_closure" not in back.__dict__
+    assert not back.is_metric and not back.shortest.flags.writeable

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import pytest
 from hypothesis import assume, given, settings
@@ -79,6 +80,20 @@ def test_infeasible_claims(line_path: OPInstance) -> None:
     assert any("fits the budget" in v for v in wrong.violations)
     with_route = dataclasses.replace(Result.infeasible(tight, solver="t"), route=(0, 1))
     assert any("a route is given" in v for v in validate(tight, with_route).violations)
+
+
+def test_infeasible_claim_uses_the_shortest_path() -> None:
+    inst = OPInstance.from_matrix([[0, 3, 1], [3, 0, 1], [1, 1, 0]], [0, 0, 4], end=1, budget=2)
+    report = validate(inst, Result.infeasible(inst, solver="t"))
+    assert any("shortest start->end path (2) fits" in v for v in report.violations)
+    assert validate(inst.replace(budget=1.5), Result.infeasible(inst, solver="t")).ok
+
+
+@pytest.mark.parametrize("key", ["objective", "bound", "length"])
+@pytest.mark.parametrize("value", [math.inf, -math.inf, math.nan])
+def test_non_finite_claims_are_rejected(line_path: OPInstance, key: str, value: float) -> None:
+    report = validate(line_path, _claim(line_path, [0, 2, 3, 1], **{key: value}))
+    assert any(f"reported {key} {value} is not a finite number" in v for v in report.violations)
 
 
 def test_error_status_is_a_violation(line_path: OPInstance) -> None:

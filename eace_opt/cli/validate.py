@@ -49,10 +49,9 @@ def run(args: argparse.Namespace) -> int:
         claim = result_from_dict(data, instance, path=args.solution)
         report = validate(instance, claim)
         if report.ok and isinstance(claim, Result) and claim.status is Status.INFEASIBLE:
-            d = float(instance.dist[instance.start, instance.end])
             print(
-                f"{args.solution}: infeasible claim confirmed: d(start, end) = {d:g} "
-                f"exceeds the budget {instance.budget:g}"
+                f"{args.solution}: infeasible claim confirmed: the shortest start->end path "
+                f"({instance.shortest_start_end:g}) exceeds the budget {instance.budget:g}"
             )
             return EXIT_OK
     print(f"{args.solution}: {report}")

@@ -2,8 +2,9 @@
 
 A closed tour (start = end) is modelled as a path from the depot to a copy of it, so every
 arc formulation only has to handle open paths. Interior nodes that cannot lie on any feasible
-path (``d(s, k) + d(k, t) > budget``) and arcs that cannot (``d(s, i) + d(i, j) + d(j, t) >
-budget``) are dropped before the model is built.
+path (``d*(s, k) + d*(k, t) > budget``) and arcs that cannot (``d*(s, i) + d(i, j) + d*(j, t) >
+budget``) are dropped before the model is built; ``d*`` is the shortest-path distance, so the
+reductions stay valid when ``d`` breaks the triangle inequality.
 """
 
 from __future__ import annotations
@@ -67,20 +68,17 @@ def build_arcs(instance: OPInstance) -> ArcSet:
     s, t = instance.start, instance.end
     others = [k for k in range(instance.num_nodes) if k not in (s, t)]
     nodes = np.array([s, *others, t], dtype=int)
-    dist = instance.dist[np.ix_(nodes, nodes)]
-    q = nodes.size
-    src, snk = 0, q - 1
     slack = budget_slack(instance.budget)
-    through = dist[src, :] + dist[:, snk]
-    keep = np.ones(q, dtype=bool)
-    keep[1:-1] = through[1:-1] <= slack
-    kept = np.flatnonzero(keep)
-    nodes, dist = nodes[kept], dist[np.ix_(kept, kept)]
+    keep = np.ones(nodes.size, dtype=bool)
+    keep[1:-1] = (instance.from_start + instance.to_end)[nodes[1:-1]] <= slack
+    nodes = nodes[keep]
+    dist = instance.dist[np.ix_(nodes, nodes)]
+    ds, dt = instance.from_start[nodes], instance.to_end[nodes]
     q = nodes.size
     src, snk = 0, q - 1
     ii, jj = np.meshgrid(np.arange(q), np.arange(q), indexing="ij")
     ok = (ii != jj) & (ii != snk) & (jj != src)
-    ok &= dist[src, ii] + dist + dist[jj, snk] <= slack
+    ok &= ds[ii] + dist + dt[jj] <= slack
     tails, heads = ii[ok], jj[ok]
     return ArcSet(nodes, dist, np.arange(1, q - 1), tails.ravel(), heads.ravel())
 

@@ -206,15 +206,6 @@ class GSECModel:
         return x
 
 
-def _closure(d: np.ndarray) -> np.ndarray:
-    """Shortest-path distances (Floyd-Warshall; zero distances are real edges here, unlike in
-    a dense :mod:`scipy.sparse.csgraph` input)."""
-    sp = np.array(d, dtype=float)
-    for k in range(sp.shape[0]):
-        np.minimum(sp, sp[:, k : k + 1] + sp[k : k + 1, :], out=sp)
-    return sp
-
-
 def build_gsec(
     instance: OPInstance, *, logical: bool | str = "lazy", conflicts: bool = True
 ) -> tuple[MILPModel, GSECModel]:
@@ -237,7 +228,7 @@ def build_gsec(
             "the GSEC model needs symmetric distances; use milp-flow or milp-mtz", field="dist"
         )
     slack = budget_slack(instance.budget)
-    sp = _closure(d)
+    sp = instance.shortest
     others = [
         k for k in range(instance.num_nodes) if k not in (s, t) and sp[s, k] + sp[k, t] <= slack
     ]

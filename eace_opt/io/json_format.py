@@ -28,7 +28,7 @@ from eace_opt.errors import InfeasibleInstanceError, InstanceFormatError, Invali
 from eace_opt.instance import OPInstance, euclidean_matrix
 from eace_opt.io.common import PathLike, check_node_count, read_bytes, write_text
 from eace_opt.io.tsplib import COORD_TYPES, coord_distances
-from eace_opt.jsonable import to_jsonable
+from eace_opt.jsonable import dumps, to_jsonable
 
 __all__ = [
     "FORMAT",
@@ -462,5 +462,5 @@ def write_json_instance(instance: OPInstance, path: PathLike, *, force: bool = F
 
 def dumps_by_key(data: Mapping[str, Any]) -> str:
     """JSON text with one top-level key per line (values compact): diff-friendly, small."""
-    body = ",\n".join(f" {json.dumps(k)}: {json.dumps(v)}" for k, v in data.items())
+    body = ",\n".join(f" {dumps(k)}: {dumps(v)}" for k, v in data.items())
     return "{\n" + body + "\n}\n"

@@ -14,7 +14,9 @@
 Every round's dual bound is an upper bound on the OP optimum (each round solves a relaxation),
 so the loop keeps the smallest one. Subtour solutions are repaired into routes (the root's
 cycle, then greedy insertion), so a time-limited run always returns a feasible route; the
-time limit covers all rounds.
+time limit covers all rounds, and no MILP solve starts with less than :data:`MIN_SOLVE_S` left.
+The start heuristic's one-time set-up (numba kernels) runs before the clock starts and is
+reported as ``compile_s``.
 """
 
 from __future__ import annotations
@@ -35,7 +37,15 @@ from eace_opt.solvers.greedy import greedy_route, insert_greedily
 from eace_opt.solvers.milp.base import MILPSolution, get_backend
 from eace_opt.solvers.registry import available_solvers
 
-__all__ = ["GSEC_STALL_ROUNDS", "GSECLazy", "improve_route", "solve_gsec", "start_route"]
+__all__ = [
+    "GSEC_STALL_ROUNDS",
+    "MIN_SOLVE_S",
+    "GSECLazy",
+    "improve_route",
+    "prepare_start",
+    "solve_gsec",
+    "start_route",
+]
 
 GSEC_STALL_ROUNDS = 5
 """Root LP rounds of the OP GSEC loop end after this many rounds without bound progress."""
@@ -55,9 +65,30 @@ Chao set 64 with budget 30 they did help the root bound (496-505 against 501-512
 defaults."""
 
 
+MIN_SOLVE_S = 0.05
+"""Seconds a MILP solve needs to be started at all: with less time left after the start route
+and the model are built, the solver returns the start route (status ``time_limit``) rather
+than overrun the limit by SCIP's set-up time."""
+
+
 def improve_route(instance: OPInstance, route: Sequence[int]) -> list[int]:
     """Greedy ratio insertion of unvisited nodes into a feasible ``route``, with 2-opt."""
     return insert_greedily(instance, route)
+
+
+_TINY = OPInstance.from_coords([[0, 0], [1, 0], [0, 1]], [0, 1, 1], budget=3.5, name="warm-up")
+"""The instance :func:`prepare_start` runs the start heuristic on."""
+
+
+def prepare_start(warm_start: str = "auto") -> float:
+    """Run the start heuristic once on a 3-node instance, so its one-time set-up (loading or
+    compiling the numba kernels of ``grasp``) happens before a solver starts its clock;
+    returns the seconds it took (about a millisecond once set up)."""
+    t0 = time.perf_counter()
+    info = available_solvers().get("grasp")
+    if warm_start in ("auto", "grasp") and info is not None:
+        info.function(_TINY, seed=0, iterations=1)
+    return time.perf_counter() - t0
 
 
 def start_route(
@@ -180,6 +211,7 @@ def solve_gsec(
     model); ``early_stop`` stops a HiGHS round at the first incumbent with a subtour; other
     ``options`` go to the backend (e.g. ``cvxpy_solver``, or ``params`` for SCIP).
     """
+    compile_s = prepare_start(warm_start)
     t0 = time.perf_counter()
     deadline = math.inf if time_limit is None else t0 + float(time_limit)
     name = f"milp-gsec/{backend}"
@@ -191,7 +223,7 @@ def solve_gsec(
     inc = _Incumbent(instance, gm)
     warm_limit = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
     inc.offer(start_route(instance, warm_start=warm_start, time_limit=warm_limit, seed=seed))
-    stats: dict[str, Any] = {"start_objective": inc.objective}
+    stats: dict[str, Any] = {"start_objective": inc.objective, "compile_s": compile_s}
     integer = integer_valued(instance.rewards)
     # Every kept node's reward: a valid bound before any LP is solved.
     bound = safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), integer=integer)
@@ -200,7 +232,9 @@ def solve_gsec(
     def left() -> float:
         return deadline - time.perf_counter()
 
-    if backend == "scip":
+    if left() <= MIN_SOLVE_S:
+        stats.update(rounds=0, message="no time left for a MILP solve after the start route")
+    elif backend == "scip":
         sol = _branch_and_cut(model, lazy, inc, time_limit, left(), mip_rel_gap, options)
         if sol.bound is not None:
             bound = min(bound, safe_bound(sol.bound, integer=integer, rel=1e-6))

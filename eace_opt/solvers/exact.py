@@ -30,7 +30,7 @@ from eace_opt.formulations.mtz import build_mtz
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.cutengine import integer_valued, safe_bound
-from eace_opt.solvers.cutloop import solve_gsec, start_route
+from eace_opt.solvers.cutloop import prepare_start, solve_gsec, start_route
 from eace_opt.solvers.milp.base import BACKENDS, get_backend
 from eace_opt.solvers.options import check_choice, check_flag, check_int, check_number
 from eace_opt.solvers.registry import SolverFunction, register
@@ -94,8 +94,9 @@ def _solve_arc_model(
     mip_rel_gap: float,
     options: dict[str, Any],
 ) -> Result:
-    t0 = time.perf_counter()
     warm_start = options.pop("warm_start", "auto")
+    compile_s = prepare_start(warm_start)
+    t0 = time.perf_counter()
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver=name)
     model, arcs = build(instance)
@@ -104,12 +105,12 @@ def _solve_arc_model(
     left = None if time_limit is None else max(float(time_limit) - (time.perf_counter() - t0), 1e-3)
     sol = get_backend(backend)(model, time_limit=left, mip_rel_gap=mip_rel_gap, **options)
     runtime = time.perf_counter() - t0
-    stats = dict(sol.stats, rows=model.num_rows, vars=model.num_vars)
+    stats = dict(sol.stats, rows=model.num_rows, vars=model.num_vars, compile_s=compile_s)
     stats.pop("feasible_x", None)
     if sol.status is Status.INFEASIBLE:
         return Result(
             (), 0.0, Status.ERROR, name, runtime,
-            stats=dict(stats, message="the model is infeasible although d(start, end) fits"),
+            stats=dict(stats, message="the model is infeasible although d*(start, end) fits"),
         )  # fmt: skip
     if sol.status is Status.ERROR and sol.x is None:
         return Result((), 0.0, Status.ERROR, name, runtime, stats=stats)

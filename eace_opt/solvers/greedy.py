@@ -7,6 +7,7 @@ then 2-opt shortens the path to free budget for further insertions.
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -18,7 +19,7 @@ from eace_opt.result import Result, Status
 from eace_opt.solvers.registry import register
 from eace_opt.tolerance import budget_slack
 
-__all__ = ["greedy_route", "insert_greedily", "solve_greedy", "two_opt"]
+__all__ = ["closure_route", "greedy_route", "insert_greedily", "solve_greedy", "two_opt"]
 
 
 def two_opt(dist: np.ndarray, route: list[int]) -> list[int]:
@@ -42,8 +43,32 @@ def two_opt(dist: np.ndarray, route: list[int]) -> list[int]:
 
 
 def greedy_route(instance: OPInstance) -> list[int]:
-    """The greedy ratio-insertion route of ``instance`` (start and end included)."""
-    return insert_greedily(instance, [instance.start, instance.end])
+    """The greedy ratio-insertion route of ``instance`` (start and end included), grown from
+    :meth:`OPInstance.base_route` (a shortest start→end path when the direct move is too long).
+    """
+    return insert_greedily(instance, list(instance.base_route()))
+
+
+def closure_route(instance: OPInstance) -> list[int] | None:
+    """On a non-metric instance, the greedy route of the metric closure expanded along
+    shortest paths, when that expansion visits no node twice and fits the budget; else None.
+
+    Insertion moves on a non-metric ``dist`` can miss routes that only a detour through
+    several nodes at once reaches (``0-1-2-3-0`` when ``d(0, 2)`` is long); on the closure
+    such a detour is a single insertion. None on metric instances, where the closure is
+    ``dist`` itself.
+    """
+    if instance.is_metric:
+        return None
+    closure = instance.replace(dist=instance.shortest)
+    route = greedy_route(closure)
+    walk = [route[0]]
+    for a, b in itertools.pairwise(route):
+        walk.extend(instance.shortest_path(a, b)[1:])
+    inner = walk[1:-1] if instance.is_tour else walk
+    if len(set(inner)) != len(inner) or (instance.is_tour and instance.start in inner):
+        return None
+    return walk if instance.fits(instance.route_length(walk)) else None
 
 
 def insert_greedily(instance: OPInstance, route: Sequence[int]) -> list[int]:

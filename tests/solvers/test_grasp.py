@@ -212,3 +212,22 @@ def test_bad_criteria(bad) -> None:
 def test_bad_options(random_cases: list[OPInstance], options: dict) -> None:
     with pytest.raises(ValueError):
         solve(random_cases[0], "grasp", iterations=2, **options)
+
+
+def test_kernel_arrays_have_one_type_for_symmetric_and_asymmetric_matrices() -> None:
+    from eace_opt.solvers.grasp.workspace import Problem
+
+    sym = OPInstance.from_coords([[0, 0], [1, 0], [1, 1]], [0, 1, 1], budget=4)
+    asym = OPInstance.from_matrix([[0, 1, 2], [2, 0, 1], [1, 2, 0]], [0, 1, 1], budget=4)
+    for inst in (sym, asym):
+        a = Problem.of(inst).arrays
+        for arr in (a.d, a.dt, a.rewards):
+            assert arr.dtype == np.float64 and arr.flags.c_contiguous and arr.flags.writeable
+    assert not Problem.of(asym).arrays.sym
+
+
+def test_compile_time_is_reported_outside_the_clock() -> None:
+    inst = OPInstance.from_coords([[0, 0], [1, 0], [1, 1]], [0, 1, 1], budget=4)
+    res = solve(inst, "grasp", iterations=2, seed=0)
+    assert res.stats["compile_s"] >= 0.0
+    assert res.runtime_s < 1.0

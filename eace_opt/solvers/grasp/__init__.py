@@ -10,7 +10,10 @@ Design
 * **Representation.** A route is an int array from start to end; a closed tour repeats the
   depot at both ends, so tours and open paths share every move (endpoints fixed). Roadmap
   instances are solved on their metric closure and expanded by :meth:`Result.from_route`.
-  Nodes with zero reward and the endpoints are never inserted.
+  Nodes with zero reward and the endpoints are never inserted. Constructions grow
+  :meth:`OPInstance.base_route` (a shortest start-end path when the direct move is too
+  long); on a non-metric instance the expanded greedy route of the metric closure
+  (:func:`~eace_opt.solvers.greedy.closure_route`) replaces the result when it is better.
 * **Constructions** (``construction=``): ``"greedy-random"`` (RCL on reward / cheapest
   detour, threshold ``g_max - alpha (g_max - g_min)``), ``"random-greedy"`` (best ratio in a
   random sample of ``ceil((1 - alpha) |CL|)`` candidates), ``"score"`` (RCL on reward alone),
@@ -51,7 +54,8 @@ Design
   insertion; the inner loops are compiled with numba, about 120 times faster than the same
   code in plain Python with identical routes (``benchmarks/results/heuristic_numba.md``).
   The kernels are loaded once per process before the clock starts (the first compilation,
-  cached on disk, takes tens of seconds).
+  cached on disk, takes tens of seconds; reported as ``compile_s`` in the stats, 0 once
+  loaded). Symmetric and asymmetric matrices share one compiled signature.
 * **Modules.** :mod:`.arrays` (the bundled read-only inputs, random stream, route measures),
   :mod:`.moves` (insertion, removal, 2-opt, or-opt), :mod:`.construct`, :mod:`.improve`
   (local search), :mod:`.relink` are the compiled kernels; :mod:`.workspace` feeds them,
@@ -84,6 +88,7 @@ from eace_opt.solvers.grasp.stop import (
     TargetObjective,
 )
 from eace_opt.solvers.grasp.workspace import Problem, Solution, Workspace
+from eace_opt.solvers.greedy import closure_route
 from eace_opt.solvers.options import check_flag, check_int, check_number
 from eace_opt.solvers.registry import SolverFunction, register
 
@@ -205,17 +210,27 @@ def _iteration(run: _Run, ws: Workspace, pool: ElitePool, opts: _Options) -> lis
 _warm = False
 
 
-def _warm_up() -> None:
-    """Load (or compile) the numba kernels once per process, outside any solver clock."""
+def _warm_up() -> float:
+    """Load (or compile) the numba kernels once per process, outside any solver clock; returns
+    the seconds it took (0 after the first call).
+
+    The warm-up instances are a symmetric and an asymmetric matrix, tours and paths, so every
+    branch of the kernels runs once; :meth:`Problem.of` gives every instance the same array
+    types, so no later instance triggers a compilation inside the clock."""
     global _warm
     if _warm:
-        return
+        return 0.0
     _warm = True
+    t0 = time.perf_counter()
     coords = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [0.5, 0.5]])
-    for end in (0, 3):
-        inst = OPInstance.from_coords(coords, [0, 1, 2, 1, 3], start=0, end=end, budget=3.5)
-        solve_grasp(inst, iterations=4, seed=0, construction="segment")
-        solve_grasp(inst, iterations=4, seed=0)
+    sym = OPInstance.from_coords(coords, [0, 1, 2, 1, 3], budget=3.5).dist
+    skew = sym + np.triu(np.full_like(sym, 0.25), 1)
+    for dist in (sym, skew):
+        for end in (0, 3):
+            inst = OPInstance.from_matrix(dist, [0, 1, 2, 1, 3], start=0, end=end, budget=3.5)
+            solve_grasp(inst, iterations=4, seed=0, construction="segment")
+            solve_grasp(inst, iterations=4, seed=0)
+    return time.perf_counter() - t0
 
 
 def _criteria(
@@ -294,28 +309,34 @@ def solve_grasp(
     perturb
         Probability in [0, 1] that an iteration starts from a perturbed elite route.
     """
-    _warm_up()
+    compile_s = _warm_up()
     run = _Run()
     _check_options(alpha, construction, elite_size, perturb)
     criteria = _criteria(instance, time_limit, iterations, target, stop)
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver="grasp")
-    ws = Workspace(Problem.of(instance), np.random.default_rng(seed))
+    prob = Problem.of(instance)
+    ws = Workspace(prob, np.random.default_rng(seed))
     pool = ElitePool(elite_size)
     opts = _Options(alpha, construction, relink, perturb, time_limit)
+    detour = closure_route(instance)
     while run.iterations == 0 or not criteria.should_stop(run.state()):
         for sol in _iteration(run, ws, pool, opts):
-            pool.add(sol)
-            run.offer(sol)
+            if sol.length <= prob.arrays.limit:
+                pool.add(sol)
+                run.offer(sol)
         run.iterations += 1
-    assert run.best is not None
+    route = [int(v) for v in prob.base] if run.best is None else [int(v) for v in run.best.route]
+    stats = dict(run.stats(seed), compile_s=compile_s)
+    if detour is not None and instance.route_objective(detour) > instance.route_objective(route):
+        route, stats["closure_route"] = detour, True
     return Result.from_route(
         instance,
-        [int(v) for v in run.best.route],
+        route,
         status=Status.FEASIBLE,
         solver="grasp",
         runtime_s=run.elapsed(),
-        stats=run.stats(seed),
+        stats=stats,
     )
 
 

@@ -26,25 +26,31 @@ class Problem:
     is_tour: bool
     start: int
     end: int
+    base: np.ndarray
+    """The route every construction starts from (:meth:`OPInstance.base_route`)."""
 
     @classmethod
     def of(cls, instance: OPInstance) -> Problem:
         """The kernel arrays of ``instance``; the search keeps half the budget tolerance in
-        reserve so lengths summed in another order still fit."""
-        dist = np.ascontiguousarray(instance.dist, dtype=np.float64)
-        rewards = np.ascontiguousarray(instance.rewards, dtype=np.float64)
+        reserve so lengths summed in another order still fit.
+
+        Every array is a fresh writable C-contiguous float64 copy, symmetric or not, so the
+        kernels see one type signature and the warm-up compilation covers every instance."""
+        dist = np.array(instance.dist, dtype=np.float64, order="C")
+        rewards = np.array(instance.rewards, dtype=np.float64, order="C")
         allowed = rewards > 0
+        base = np.array(instance.base_route(), dtype=np.int64)
         allowed[[instance.start, instance.end]] = False
         budget = instance.budget
         symmetric = bool(np.array_equal(dist, dist.T))
         arrays = Arrays(
             d=dist,
-            dt=dist if symmetric else np.ascontiguousarray(dist.T),
+            dt=dist if symmetric else np.array(dist.T, order="C"),
             rewards=rewards,
             limit=budget + 0.5 * (budget_slack(budget) - budget),
             sym=symmetric,
         )
-        return cls(arrays, allowed, instance.is_tour, instance.start, instance.end)
+        return cls(arrays, allowed, instance.is_tour, instance.start, instance.end, base)
 
     @property
     def n(self) -> int:
@@ -98,7 +104,7 @@ class Workspace:
     def construct(self, mode: int, alpha: float) -> Solution:
         """A randomised construction from the empty route."""
         p = self.prob
-        m = self._load(np.array([p.start, p.end], np.int64))
+        m = self._load(p.base)
         m, length = construct(
             self.route, m, p.arrays, self.visited, p.allowed, mode, alpha, self._random(), self.buf
         )
