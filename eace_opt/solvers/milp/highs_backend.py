@@ -6,13 +6,17 @@ checks every new incumbent; the first one that violates a lazy row stops the sol
 has no way to add rows from a callback), so the caller can add the cuts and solve again.
 The stop is signalled from a ``cbMipInterrupt`` handler that always writes the flag
 explicitly — interrupting from the improving-solution handler itself leaves later runs on
-the same object ending at once as "interrupted".
+the same object ending at once as "interrupted". Ctrl-C during a run is caught the same
+way (HiGHS would swallow it in its callbacks) and raised as :class:`KeyboardInterrupt` when
+the run returns.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import signal
+import threading
 import time
 from collections.abc import Iterator
 from typing import Any
@@ -45,6 +49,21 @@ def _quiet_stdout() -> Iterator[None]:
     finally:
         os.dup2(fd, 1)
         os.close(fd)
+
+
+@contextlib.contextmanager
+def _sigint_flag() -> Iterator[threading.Event]:
+    """While the block runs, Ctrl-C sets the yielded event instead of raising (main thread
+    only; elsewhere the event is never set); the previous handler comes back after."""
+    hit = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield hit
+        return
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: hit.set())
+    try:
+        yield hit
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _new_highs() -> highspy.Highs:
@@ -107,6 +126,7 @@ class HighsSession:
         self._stopped_x: np.ndarray | None = None
         self._feasible_x: np.ndarray | None = None
         self._lazy: LazyRows | None = None
+        self._sigint = threading.Event()
         self.h.cbMipImprovingSolution.subscribe(self._on_solution)
         self.h.cbMipInterrupt.subscribe(self._on_interrupt)
 
@@ -121,7 +141,7 @@ class HighsSession:
             self._feasible_x = x.copy()
 
     def _on_interrupt(self, e: Any) -> None:
-        e.interrupt(bool(self._stop))
+        e.interrupt(bool(self._stop) or self._sigint.is_set())
 
     def add_rows(self, A: sp.sparray, lb: np.ndarray, ub: np.ndarray) -> None:
         """Append rows ``lb <= A x <= ub`` to the live model."""
@@ -165,7 +185,10 @@ class HighsSession:
             x0 = np.asarray(initial, dtype=float)
             h.setSolution(x0.size, np.arange(x0.size, dtype=np.int32), x0)
         t0 = time.perf_counter()
-        h.run()
+        with _sigint_flag() as self._sigint:
+            h.run()
+        if self._sigint.is_set():
+            raise KeyboardInterrupt("HiGHS was interrupted (Ctrl-C)")
         runtime = time.perf_counter() - t0
         ms = h.getModelStatus()
         info = h.getInfo()
