@@ -11,6 +11,8 @@ The public API is a handful of names::
 from eace_opt.errors import EaceError as EaceError
 from eace_opt.errors import InstanceFormatError as InstanceFormatError
 from eace_opt.errors import InvalidInstanceError as InvalidInstanceError
+from eace_opt.errors import InvalidParameterError as InvalidParameterError
+from eace_opt.errors import UnknownSolverError as UnknownSolverError
 from eace_opt.instance import OPInstance as OPInstance
 from eace_opt.io import read_instance as read_instance
 from eace_opt.io import read_solution as read_solution
@@ -27,9 +29,11 @@ __all__ = [
     "EaceError",
     "InstanceFormatError",
     "InvalidInstanceError",
+    "InvalidParameterError",
     "OPInstance",
     "Result",
     "Status",
+    "UnknownSolverError",
     "ValidationReport",
     "available_solvers",
     "read_instance",
