@@ -206,18 +206,18 @@ def coupled_from_dict(d: Mapping[str, Any], path: str | Path | None = None) -> C
     version = r.get(d, "version", "version", int)
     if version != VERSION:
         raise r.fail("version", f"unsupported version {version} (this reader knows {VERSION})")
-    unknown = unknown_key_error(d, KEYS, r.path)
-    if unknown is not None:
-        raise unknown
+    extra = unknown_key_error(d, KEYS, r.path)
+    if extra is not None:
+        raise extra
     params = r.get(d, "params", "params", dict) if "params" in d else {}
     kwargs = {p: r.number(params[p], f"params.{p}") for p in PARAMS if p in params}
     unknown = sorted(set(params) - set(PARAMS))
     if unknown:
         raise r.fail(f"params.{unknown[0]}", "unknown parameter")
     rel = r.get(d, "release", "release", dict)
-    unknown = unknown_key_error(rel, ("ground", "air"), r.path, "release.")
-    if unknown is not None:
-        raise unknown
+    extra = unknown_key_error(rel, ("ground", "air"), r.path, "release.")
+    if extra is not None:
+        raise extra
     release = Pair(
         r.node_id(rel.get("ground"), "release.ground"),
         r.node_id(rel.get("air"), "release.air"),

@@ -143,6 +143,8 @@ class _Fields:
     def array(self, field: str, ndim: int, default: Any = ...) -> np.ndarray | None:
         v = self.get(field, default)
         if v is None:
+            if default is ...:
+                raise self.error(field, f"must be a {ndim}-D array of numbers, got null")
             return None
         bad_at = _non_number(v, ndim)
         if bad_at is not None:

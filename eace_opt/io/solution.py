@@ -139,6 +139,11 @@ def result_from_dict(
     _check_instance_name(data, instance.name, where)
     if "route" in data:
         route = [int(i) for i in data["route"]]
+        huge = [i for i in route if abs(i) >= 2**63]
+        if huge:
+            raise InstanceFormatError(
+                f"field 'route': index {huge[0]} is not a node index", path=where
+            )
         if "route_ids" in data and route_from_ids(instance, data["route_ids"], path=path) != route:
             raise InstanceFormatError(
                 "field 'route_ids': the ids name another route than 'route'", path=where
@@ -157,8 +162,8 @@ def result_from_dict(
     for key in ("length", "bound", "runtime_s"):
         _finite(data, key, where)
     walk = data.get("walk")
-    if walk is not None and not isinstance(walk, list):
-        raise InstanceFormatError("field 'walk': must be a list or null", path=where)
+    if walk is not None and not (isinstance(walk, list) and all(_is_node_id(u) for u in walk)):
+        raise InstanceFormatError("field 'walk': must be a list of node ids or null", path=where)
     return Result(
         route=tuple(route),
         objective=float(data["objective"]),
@@ -172,6 +177,11 @@ def result_from_dict(
         walk=None if walk is None else tuple(walk),
         stats=dict(data.get("stats") or {}),
     )
+
+
+def _is_node_id(u: Any) -> bool:
+    """A JSON node id: an integer (not a boolean) or a string."""
+    return isinstance(u, int | str) and not isinstance(u, bool)
 
 
 def _check_instance_name(data: Mapping[str, Any], name: str, where: str | None) -> None:
@@ -221,13 +231,16 @@ def coupled_result_from_dict(
             path=where,
         )
     for key in ("uav_walk", "ugv_walk"):
-        if not isinstance(data.get(key), list):
+        walk = data.get(key)
+        if not isinstance(walk, list) or not all(_is_node_id(u) for u in walk):
             raise InstanceFormatError(f"field '{key}': must be a list of node ids", path=where)
     collect = data.get("collect", ...)
     if collect is ...:
         raise InstanceFormatError("field 'collect': missing", path=where)
     if collect is not None and not (
-        isinstance(collect, Mapping) and set(collect) == {"ground", "air"}
+        isinstance(collect, Mapping)
+        and set(collect) == {"ground", "air"}
+        and all(_is_node_id(u) for u in collect.values())
     ):
         raise InstanceFormatError(
             'field \'collect\': expected null or {"ground": id, "air": id}', path=where
