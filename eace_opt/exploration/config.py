@@ -35,6 +35,9 @@ class MissionConfig:
         Distance between sensor readings along an edge.
     initial_scan_yaws
         Yaws of the initial 360° UAV scan at take-off (V⁰_mapped).
+    scan_yaw_rate_dps
+        Yaw rate of that scan: 30 °/s, a cautious rate for a small quadrotor turning in
+        place, so the turn takes 12 s (plus the climb and descent at the UAV's speed).
     max_tours, max_idle_tours
         Safety stops: a hard tour limit, and consecutive tours in which neither robot moved.
     """
@@ -52,6 +55,7 @@ class MissionConfig:
     num_candidates: int = 30
     sense_spacing_m: float = 0.5
     initial_scan_yaws: int = 8
+    scan_yaw_rate_dps: float = 30.0
     max_tours: int = 400
     max_idle_tours: int = 3
 
@@ -64,6 +68,8 @@ class MissionConfig:
             raise ValueError(f"sense_spacing_m must be > 0, got {self.sense_spacing_m}")
         if self.initial_scan_yaws < 1:
             raise ValueError(f"initial_scan_yaws must be >= 1, got {self.initial_scan_yaws}")
+        if not self.scan_yaw_rate_dps > 0:
+            raise ValueError(f"scan_yaw_rate_dps must be > 0, got {self.scan_yaw_rate_dps}")
         if self.grasp_iterations < 1:
             raise ValueError(f"grasp_iterations must be >= 1, got {self.grasp_iterations}")
         if self.max_tours < 1 or self.max_idle_tours < 1:
@@ -103,6 +109,7 @@ class MissionConfig:
             "num_candidates": self.num_candidates,
             "sense_spacing_m": self.sense_spacing_m,
             "initial_scan_yaws": self.initial_scan_yaws,
+            "scan_yaw_rate_dps": self.scan_yaw_rate_dps,
             "max_tours": self.max_tours,
             "max_idle_tours": self.max_idle_tours,
         }

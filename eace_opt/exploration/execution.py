@@ -16,12 +16,19 @@ from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
+from numpy.typing import ArrayLike
+
+from eace_opt.exploration.trajectory import Event, TourLog, Track, sample_segment
 
 __all__ = [
+    "Carrier",
     "SensingEvent",
     "TourMotion",
+    "approach_time",
     "merge_events",
+    "tour_log",
     "tour_motion",
+    "truncate_log",
     "walk_events",
     "walk_length",
 ]
@@ -177,4 +184,184 @@ def tour_motion(
     duration = max(t_ugv + t_uav, 0.0) if sequential else max(t_ugv, t_uav)
     return TourMotion(
         uav_walk, ugv_walk, uav_len, ugv_len, t_uav, t_ugv, uav_events, ugv_events, duration
+    )
+
+
+@dataclass(frozen=True)
+class Carrier:
+    """Where the UAV takes off and lands: on the UGV (``charger_xyz`` None) or on a static
+    charger at ``charger_xyz``; ``land_z`` is the height of the docked UAV's centre."""
+
+    land_z: float
+    charger_xyz: tuple[float, float, float] | None = None
+
+
+def _walk_samples(
+    graph: nx.Graph, walk: Sequence[Hashable], speed_mps: float, t0_s: float, spacing_m: float
+) -> list[tuple[float, tuple[float, float, float]]]:
+    """Poses along ``walk`` every ``spacing_m`` and at each node, timed at ``speed_mps``."""
+    if not walk:
+        return []
+    p0 = _pos(graph, walk[0])
+    out = [(t0_s, (float(p0[0]), float(p0[1]), float(p0[2])))]
+    t = t0_s
+    for u, v in itertools.pairwise(walk):
+        if u == v:
+            continue
+        dt = float(graph.edges[u, v][LENGTH]) / speed_mps
+        out += sample_segment(_pos(graph, u), _pos(graph, v), t, t + dt, spacing_m)
+        t += dt
+    return out
+
+
+def _docked(track: Track | None, carrier: Carrier, t0: float, t1: float) -> list[tuple]:
+    """Docked UAV samples riding the carrier between ``t0`` and ``t1`` (both included)."""
+    if carrier.charger_xyz is not None or track is None:
+        base = np.asarray(carrier.charger_xyz, float)
+        times = [t0, t1]
+    else:
+        inside = [float(t) for t in track.t if t0 < t < t1]
+        times = [t0, *inside, t1]
+        base = None
+    out = []
+    for t in times:
+        p = base if base is not None else track.position_at(t)  # type: ignore[union-attr]
+        out.append((t, (float(p[0]), float(p[1]), carrier.land_z), "docked"))
+    return out
+
+
+def _column(
+    bottom_xy: np.ndarray, top: tuple[float, float, float], t: float, land_z: float, up: bool
+) -> list[tuple]:
+    """The instantaneous climb (``up``) or descent between the carrier and ``top``, both
+    ends excluded (the docked pose and ``top`` are logged by the caller)."""
+    low = (float(bottom_xy[0]), float(bottom_xy[1]), land_z)
+    pts = [p for _, p in sample_segment(low, top, t, t, 0.1)][:-1]
+    return [(t, p, "column") for p in (pts if up else pts[::-1])]
+
+
+def tour_log(
+    uav_graph: nx.Graph,
+    ugv_graph: nx.Graph,
+    motion: TourMotion,
+    *,
+    index: int,
+    start_s: float,
+    ugv_xyz: ArrayLike,
+    ugv_speed_mps: float,
+    carrier: Carrier,
+    sequential: bool,
+    spacing_m: float = 0.1,
+    stop_s: float = math.inf,
+) -> TourLog:
+    """The trajectory log of an executed tour starting at mission time ``start_s``.
+
+    The UGV first drives in a straight line from where it is (``ugv_xyz``) to its walk's
+    first node when the two differ (the roadmap's nearest node at the first tour, or after a
+    re-anchoring; :func:`approach_time` is that leg's duration), then follows its walk (or
+    stays at ``ugv_xyz`` when it has none); the UAV rides the
+    carrier until take-off (at the start, or when the UGV arrives for ``sequential`` tours),
+    flies its walk, hovers at the last air node until the UGV is there and lands. Samples
+    after mission time ``stop_s`` (the cut-off) are dropped and the log marked truncated.
+    """
+    ugv: Track | None = None
+    approach = 0.0
+    if carrier.charger_xyz is None:
+        approach = approach_time(ugv_graph, motion.ugv_walk, ugv_xyz, ugv_speed_mps)
+        ugv = _ugv_track(ugv_graph, motion, ugv_xyz, ugv_speed_mps, start_s, approach, spacing_m)
+    kind = "ugv" if carrier.charger_xyz is None else "charger"
+    log = TourLog(index, start_s, start_s + approach + motion.duration_s, Track(), ugv, [], kind)
+    log.charger_xyz = carrier.charger_xyz
+    if len(motion.uav_walk) > 1 and motion.uav_length_m > 0:
+        t_off = start_s + approach + (motion.ugv_time_s if sequential else 0.0)
+        log.uav, log.events = _flight(
+            uav_graph,
+            motion,
+            log,
+            carrier,
+            t_off,
+            start_s + approach + motion.ugv_time_s,
+            spacing_m,
+        )
+    else:
+        log.uav = Track.of(_docked(ugv, carrier, start_s, log.end_s))
+    return truncate_log(log, stop_s) if log.end_s > stop_s else log
+
+
+def _ugv_track(
+    ugv_graph: nx.Graph,
+    motion: TourMotion,
+    ugv_xyz: ArrayLike,
+    speed_mps: float,
+    start_s: float,
+    approach_s: float,
+    spacing_m: float,
+) -> Track:
+    """The UGV's poses: the approach leg, its walk, then waiting until the tour ends."""
+    x, y, z = (float(v) for v in np.asarray(ugv_xyz, dtype=float))
+    pts: list[tuple[float, tuple[float, float, float]]] = [(start_s, (x, y, z))]
+    t0 = start_s + approach_s
+    if motion.ugv_walk and approach_s > 0:
+        first = _pos(ugv_graph, motion.ugv_walk[0])
+        pts += sample_segment((x, y, z), first, start_s, t0, spacing_m)
+    pts += _walk_samples(ugv_graph, motion.ugv_walk, speed_mps, t0, spacing_m)[1:]
+    end = t0 + motion.duration_s
+    if pts[-1][0] < end:
+        pts.append((end, pts[-1][1]))
+    return Track.of([(t, p, "ground") for t, p in pts])
+
+
+def _flight(
+    uav_graph: nx.Graph,
+    motion: TourMotion,
+    log: TourLog,
+    carrier: Carrier,
+    t_off: float,
+    t_ugv_there: float,
+    spacing_m: float,
+) -> tuple[Track, list[Event]]:
+    """Docked until ``t_off``, climb, fly the walk, hover until the UGV is there
+    (``t_ugv_there``), descend, docked until the tour ends."""
+    speed = motion.uav_length_m / motion.uav_time_s
+    air = _walk_samples(uav_graph, motion.uav_walk, speed, t_off, spacing_m)
+    t_land = max(air[-1][0], t_ugv_there)
+    if t_land > air[-1][0]:
+        air.append((t_land, air[-1][1]))
+    samples = _docked(log.ugv, carrier, log.start_s, t_off)
+    samples += _column(log.carrier_at(t_off), air[0][1], t_off, carrier.land_z, up=True)
+    samples += [(t, p, "air") for t, p in air]
+    samples += _column(log.carrier_at(t_land), air[-1][1], t_land, carrier.land_z, up=False)
+    samples += _docked(log.ugv, carrier, t_land, log.end_s)
+    events = [Event("takeoff", t_off, air[0][1]), Event("landing", t_land, air[-1][1])]
+    return Track.of(samples), events
+
+
+def approach_time(
+    ugv_graph: nx.Graph, ugv_walk: Sequence[Hashable], ugv_xyz: ArrayLike, ugv_speed_mps: float
+) -> float:
+    """Seconds the UGV needs to drive straight from ``ugv_xyz`` to the walk's first node."""
+    if not ugv_walk:
+        return 0.0
+    d = float(np.linalg.norm(_pos(ugv_graph, ugv_walk[0]) - np.asarray(ugv_xyz, dtype=float)))
+    return d / ugv_speed_mps if d > 1e-9 else 0.0
+
+
+def _cut(track: Track, stop_s: float) -> Track:
+    keep = track.t <= stop_s + 1e-9
+    modes = [m for m, k in zip(track.mode, keep, strict=True) if k]
+    return Track(track.t[keep], track.xyz[keep], modes)
+
+
+def truncate_log(log: TourLog, stop_s: float) -> TourLog:
+    """The part of ``log`` up to mission time ``stop_s`` (the cut-off)."""
+    return TourLog(
+        log.index,
+        log.start_s,
+        min(log.end_s, stop_s),
+        _cut(log.uav, stop_s),
+        None if log.ugv is None else _cut(log.ugv, stop_s),
+        [e for e in log.events if e.t_s <= stop_s + 1e-9],
+        log.carrier,
+        log.charger_xyz,
+        truncated=True,
     )

@@ -1,168 +1,290 @@
-"""Invariants checked on every executed tour; a failed check is recorded as a violation.
+"""Invariants of the executed motion, checked against the ground truth.
 
-The checks re-derive everything from the roadmap and the ground-truth world, never from
-what the planner claims: flight time from edge lengths, collisions by sweeping the robot's
-box along every traversed edge through the world's ground truth, the rendezvous through the
-coupled validator (our method) or the closed-tour structure (baselines).
+The checker reads only the trajectory log (:mod:`eace_opt.exploration.trajectory`), the
+ground-truth world's boxes and the robot parameters; it imports no planner, roadmap, map or
+solver module (an import-linter contract keeps it so). Per tour it checks:
+
+- ``uav_airborne_time``: each flight, from the first pose off the carrier to the last
+  (hovering while waiting included), lasts at most τ̄ (a flight cut by the mission's
+  cut-off counts up to the cut-off);
+- ``ugv_time_in_flight``: while the UAV is airborne the UGV drives at most τ̄ (the coupled
+  tour's rendezvous; 0 for TERRA, whose UGV waits);
+- ``uav_collision_free`` / ``ugv_collision_free``: the UAV body (cube of half-extent
+  ``body_half_m``) at every airborne pose, and the UGV body (footprint box from the floor to
+  ``height_m``) at every pose, overlap no ground-truth box;
+- ``takeoff_on_carrier`` / ``landing_on_carrier``: the first and last airborne pose of each
+  flight lies above the carrier's logged pose at that time, within the projection radius
+  horizontally; every docked pose rides on the carrier;
+- ``speed_limits``: between consecutive samples no robot moves faster than its speed (a
+  jump is a teleport); the vertical take-off/landing column is instantaneous in the paper's
+  cost model and exempt;
+- ``clock_monotone``: sample times never decrease and stay within the tour, which starts
+  no earlier than the previous one ended;
+- ``tour_continuity``: each robot starts the tour where it ended the previous one.
 """
 
 from __future__ import annotations
 
-import itertools
-from collections.abc import Hashable, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
-import networkx as nx
 import numpy as np
+from numpy.typing import NDArray
 
-from eace_opt.coupled.validation import validate_coupled
-from eace_opt.exploration.execution import walk_length
-from eace_opt.exploration.plan import TourPlan
-from eace_opt.roadmap.geometry import RobotGeometry
-from eace_opt.roadmap.prm import DualLayerPRM
+from eace_opt.boxes import Box
+from eace_opt.exploration.trajectory import TourLog, Track
 from eace_opt.robots import UAVParams, UGVParams
 
 __all__ = [
+    "TRAJECTORY_CHECKS",
     "Check",
-    "check_closed_tour",
-    "check_edges_collision_free",
-    "check_time_budget",
-    "tour_checks",
+    "Limits",
+    "boxes_overlap",
+    "check_logs",
+    "check_tour_log",
 ]
 
-TIME_TOL = 1e-7
+TIME_TOL = 1e-6
+POS_TOL = 1e-3
+TRAJECTORY_CHECKS = (
+    "uav_airborne_time",
+    "ugv_time_in_flight",
+    "uav_collision_free",
+    "ugv_collision_free",
+    "takeoff_on_carrier",
+    "landing_on_carrier",
+    "speed_limits",
+    "clock_monotone",
+    "tour_continuity",
+)
+"""Names of the checks :func:`check_tour_log` evaluates (those that apply to a tour)."""
 
 
 @dataclass(frozen=True)
 class Check:
-    """One invariant on one tour: ``ok`` and a human-readable ``detail``."""
+    """One invariant on one tour: ``ok`` and a human-readable ``detail``; ``scope`` is
+    ``trajectory`` (executed motion vs ground truth) or ``plan`` (a planner's claim)."""
 
     name: str
     ok: bool
     detail: str = ""
+    scope: str = "trajectory"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
         return asdict(self)
 
 
-def check_time_budget(
-    name: str, graph: nx.Graph, walk: Sequence[Hashable], speed_mps: float, limit_s: float
-) -> Check:
-    """Travel time of ``walk`` (edge lengths / speed) is at most ``limit_s``."""
-    try:
-        t = walk_length(graph, walk) / speed_mps
-    except KeyError as exc:
-        return Check(name, False, str(exc))
-    ok = t <= limit_s * (1 + 1e-9) + TIME_TOL
-    return Check(name, ok, f"{t:.3f} s {'<=' if ok else '>'} {limit_s:g} s")
+@dataclass(frozen=True)
+class Limits:
+    """What the checker needs to know of the robots (Table I) and the rendezvous radius."""
 
+    max_flight_time_s: float
+    uav_speed_mps: float
+    ugv_speed_mps: float
+    uav_half_m: float
+    ugv_footprint_half_m: float
+    ugv_height_m: float
+    ugv_sensor_z_m: float
+    projection_radius_m: float
 
-def check_edges_collision_free(
-    name: str,
-    world: Any,
-    graph: nx.Graph,
-    walk: Sequence[Hashable],
-    half_extents: Sequence[float],
-    *,
-    z_offset_m: float = 0.0,
-) -> Check:
-    """Every move of ``walk`` is a roadmap edge whose swept box is free in the ground truth.
-
-    ``world.segments_collide(A, B, half_extents)`` is evaluated on the segment between the
-    node positions (``z_offset_m`` added to both ends, e.g. to lift a ground footprint to the
-    body centre).
-    """
-    pairs = [(u, v) for u, v in itertools.pairwise(walk) if u != v]
-    if not pairs:
-        return Check(name, True, "no move")
-    missing = [(u, v) for u, v in pairs if not graph.has_edge(u, v)]
-    if missing:
-        return Check(name, False, f"not roadmap edges: {missing[:5]}")
-    a = np.array([graph.nodes[u]["pos"] for u, _ in pairs], dtype=float)
-    b = np.array([graph.nodes[v]["pos"] for _, v in pairs], dtype=float)
-    a[:, 2] += z_offset_m
-    b[:, 2] += z_offset_m
-    hit = np.asarray(world.segments_collide(a, b, np.asarray(half_extents, dtype=float)))
-    bad = [pairs[i] for i in np.flatnonzero(hit)]
-    if bad:
-        return Check(name, False, f"{len(bad)} edge(s) collide in the ground truth: {bad[:5]}")
-    return Check(name, True, f"{len(pairs)} edges free")
-
-
-def check_closed_tour(
-    name: str,
-    walk: Sequence[Hashable],
-    depot_air: Hashable,
-    depot_ground: Hashable,
-    projection: dict,
-) -> Check:
-    """A baseline UAV tour leaves from and returns to the air node above the UGV/charger."""
-    if not walk:
-        return Check(name, True, "UAV stayed on the UGV")
-    if walk[0] != depot_air or walk[-1] != depot_air:
-        return Check(name, False, f"tour {walk[0]!r}..{walk[-1]!r} is not closed at {depot_air!r}")
-    if projection.get(depot_air) != depot_ground:
-        return Check(
-            name, False, f"air node {depot_air!r} does not project to ground {depot_ground!r}"
+    @classmethod
+    def from_params(cls, uav: UAVParams, ugv: UGVParams, projection_radius_m: float) -> Limits:
+        """Limits of the Table I robots with rendezvous radius ``projection_radius_m``."""
+        return cls(
+            float(uav.max_flight_time_s),
+            float(uav.speed_mps),
+            float(ugv.speed_mps),
+            float(uav.body_half_m),
+            float(ugv.footprint_half_m),
+            float(ugv.height_m),
+            float(ugv.sensor_z_m),
+            float(projection_radius_m),
         )
-    return Check(name, True, f"closed at air {depot_air!r} above ground {depot_ground!r}")
 
 
-def tour_checks(
-    plan: TourPlan,
-    uav_walk: Sequence[Hashable],
-    ugv_walk: Sequence[Hashable],
-    *,
-    world: Any,
-    prm: DualLayerPRM,
-    geometry: RobotGeometry,
-    uav: UAVParams,
-    ugv: UGVParams,
-    has_ugv: bool,
+def boxes_overlap(
+    lo: NDArray[np.float64], hi: NDArray[np.float64], boxes: Sequence[Box], tol: float = 1e-6
+) -> NDArray[np.bool_]:
+    """``(n,)`` bool: body box ``[lo[i], hi[i]]`` overlaps some box by more than ``tol``
+    on every axis (touching is not a collision)."""
+    lo, hi = np.atleast_2d(lo), np.atleast_2d(hi)
+    out = np.zeros(len(lo), dtype=bool)
+    for b in boxes:
+        blo, bhi = np.asarray(b.lo), np.asarray(b.hi)
+        out |= np.all((lo < bhi - tol) & (hi > blo + tol), axis=1)
+    return out
+
+
+def _flights(track: Track) -> list[tuple[int, int]]:
+    """Index ranges ``[i, j]`` of consecutive samples off the carrier (not ``docked``)."""
+    off = np.array([m != "docked" for m in track.mode], dtype=bool)
+    runs, i = [], 0
+    while i < len(off):
+        if off[i]:
+            j = i
+            while j + 1 < len(off) and off[j + 1]:
+                j += 1
+            runs.append((i, j))
+            i = j + 1
+        else:
+            i += 1
+    return runs
+
+
+def _airborne(log: TourLog, lim: Limits) -> Check:
+    worst = 0.0
+    for i, j in _flights(log.uav):
+        worst = max(worst, float(log.uav.t[j] - log.uav.t[i]))
+    ok = worst <= lim.max_flight_time_s + TIME_TOL
+    sign = "<=" if ok else ">"
+    detail = f"longest {worst:.3f} s {sign} {lim.max_flight_time_s:g} s"
+    return Check("uav_airborne_time", ok, detail)
+
+
+def _ugv_in_flight(log: TourLog, lim: Limits) -> Check | None:
+    if log.ugv is None or len(log.ugv) < 2:
+        return None
+    g, worst = log.ugv, 0.0
+    step = np.linalg.norm(np.diff(g.xyz, axis=0), axis=1) > POS_TOL
+    for i, j in _flights(log.uav):
+        t0, t1 = log.uav.t[i], log.uav.t[j]
+        moving = [float(g.t[k + 1]) for k in np.flatnonzero(step) if t0 - TIME_TOL <= g.t[k] < t1]
+        if moving:
+            worst = max(worst, max(moving) - float(t0))
+    ok = worst <= lim.max_flight_time_s + TIME_TOL
+    sign = "<=" if ok else ">"
+    return Check("ugv_time_in_flight", ok, f"{worst:.3f} s {sign} {lim.max_flight_time_s:g} s")
+
+
+def _collisions(name: str, xyz: NDArray[np.float64], lo_off, hi_off, boxes) -> Check:
+    if len(xyz) == 0:
+        return Check(name, True, "no pose")
+    hit = boxes_overlap(xyz + lo_off, xyz + hi_off, boxes)
+    if hit.any():
+        first = np.round(xyz[np.flatnonzero(hit)[0]], 3).tolist()
+        return Check(name, False, f"{int(hit.sum())} of {len(xyz)} poses collide, first at {first}")
+    return Check(name, True, f"{len(xyz)} poses free")
+
+
+def _uav_collisions(log: TourLog, boxes: Sequence[Box], lim: Limits) -> Check:
+    airborne = np.array([m != "docked" for m in log.uav.mode], dtype=bool)
+    h = np.full(3, lim.uav_half_m)
+    return _collisions("uav_collision_free", log.uav.xyz[airborne], -h, h, boxes)
+
+
+def _ugv_collisions(log: TourLog, boxes: Sequence[Box], lim: Limits) -> Check | None:
+    if log.ugv is None:
+        return None
+    f = lim.ugv_footprint_half_m
+    lo = np.array([-f, -f, -lim.ugv_sensor_z_m])
+    hi = np.array([f, f, lim.ugv_height_m - lim.ugv_sensor_z_m])
+    return _collisions("ugv_collision_free", log.ugv.xyz, lo, hi, boxes)
+
+
+def _on_carrier(log: TourLog, lim: Limits, k: int) -> str:
+    """Why UAV sample ``k`` is not over the carrier ("" when it is)."""
+    base = log.carrier_at(float(log.uav.t[k]))
+    p = log.uav.xyz[k]
+    d = float(np.hypot(*(p[:2] - base[:2])))
+    if d > lim.projection_radius_m + POS_TOL:
+        return f"{d:.3f} m from the carrier at t={log.uav.t[k]:.2f} s"
+    if p[2] < base[2] - POS_TOL:
+        return f"below the carrier at t={log.uav.t[k]:.2f} s"
+    return ""
+
+
+def _takeoff_landing(log: TourLog, lim: Limits) -> list[Check]:
+    first_air, last_air = [], []
+    for i, j in _flights(log.uav):
+        air = [k for k in range(i, j + 1) if log.uav.mode[k] == "air"]
+        if not air:
+            continue
+        first_air.append(air[0])
+        if j + 1 < len(log.uav) or not log.truncated:
+            last_air.append(air[-1])
+    docked = [k for k, m in enumerate(log.uav.mode) if m == "docked"]
+    out = []
+    for name, ks in (
+        ("takeoff_on_carrier", first_air + docked),
+        ("landing_on_carrier", last_air),
+    ):
+        bad = [r for k in ks if (r := _on_carrier(log, lim, k))]
+        if first_air or name == "takeoff_on_carrier":
+            out.append(Check(name, not bad, bad[0] if bad else f"{len(ks)} poses on the carrier"))
+    return out
+
+
+def _speeds(log: TourLog, lim: Limits) -> Check:
+    bad = []
+    tracks: list[tuple[str, Track, float]] = [("uav", log.uav, lim.uav_speed_mps)]
+    if log.ugv is not None:
+        tracks.append(("ugv", log.ugv, lim.ugv_speed_mps))
+    for robot, tr, v in tracks:
+        for k in range(len(tr) - 1):
+            if robot == "uav" and "column" in (tr.mode[k], tr.mode[k + 1]):
+                continue
+            if robot == "uav" and tr.mode[k] == "docked" and tr.mode[k + 1] == "docked":
+                v_k = lim.ugv_speed_mps if log.carrier == "ugv" else 0.0
+            else:
+                v_k = v
+            d = float(np.linalg.norm(tr.xyz[k + 1] - tr.xyz[k]))
+            dt = float(tr.t[k + 1] - tr.t[k])
+            if d > v_k * max(dt, 0.0) * (1 + 1e-6) + POS_TOL:
+                bad.append(f"{robot} moved {d:.3f} m in {dt:.3f} s at t={tr.t[k]:.2f} s")
+    return Check("speed_limits", not bad, bad[0] if bad else "within both speeds")
+
+
+def _clock(log: TourLog, previous: TourLog | None) -> Check:
+    msgs = []
+    if previous is not None and log.start_s < previous.end_s - TIME_TOL:
+        msgs.append(f"starts at {log.start_s:.3f} s before the previous end {previous.end_s:.3f} s")
+    for robot, tr in (("uav", log.uav), ("ugv", log.ugv)):
+        if tr is None or len(tr) == 0:
+            continue
+        if np.any(np.diff(tr.t) < -TIME_TOL):
+            msgs.append(f"{robot} time goes back")
+        if tr.t[0] < log.start_s - TIME_TOL or tr.t[-1] > log.end_s + TIME_TOL:
+            msgs.append(f"{robot} samples outside [{log.start_s:.3f}, {log.end_s:.3f}] s")
+    return Check("clock_monotone", not msgs, "; ".join(msgs) or "monotone")
+
+
+def _continuity(log: TourLog, previous: TourLog) -> Check:
+    msgs = []
+    for robot, a, b in (("uav", previous.uav, log.uav), ("ugv", previous.ugv, log.ugv)):
+        if a is None or b is None or len(a) == 0 or len(b) == 0:
+            if (a is None) != (b is None):
+                msgs.append(f"{robot} appears or disappears")
+            continue
+        gap = float(np.linalg.norm(b.xyz[0] - a.xyz[-1]))
+        if gap > POS_TOL:
+            msgs.append(f"{robot} starts {gap:.3f} m from where it stopped")
+    return Check("tour_continuity", not msgs, "; ".join(msgs) or "continuous")
+
+
+def check_tour_log(
+    log: TourLog, boxes: Sequence[Box], limits: Limits, previous: TourLog | None = None
 ) -> list[Check]:
-    """Every invariant of one executed tour.
-
-    Flight time and edge collisions for both robots; for our method the UGV reaching the
-    collect point in time, the coupled validator and "executed as planned"; for the
-    baselines the closed-tour structure; and the UAV taking off above the UGV.
-    """
-    ug, vg = prm.uav_graph, prm.ugv_graph
-    checks = [
-        check_time_budget("uav_flight_time", ug, uav_walk, uav.speed_mps, uav.max_flight_time_s),
-        check_edges_collision_free("uav_edges_free", world, ug, uav_walk, geometry.uav_half),
+    """Every trajectory invariant of one tour (``previous``: the log before it, if any)."""
+    checks: list[Check | None] = [
+        _airborne(log, limits),
+        _ugv_in_flight(log, limits),
+        _uav_collisions(log, boxes, limits),
+        _ugv_collisions(log, boxes, limits),
+        *_takeoff_landing(log, limits),
+        _speeds(log, limits),
+        _clock(log, previous),
+        None if previous is None else _continuity(log, previous),
     ]
-    if ugv_walk:
-        checks.append(
-            check_edges_collision_free(
-                "ugv_edges_free",
-                world,
-                vg,
-                ugv_walk,
-                geometry.ugv_half,
-                z_offset_m=geometry.ugv_body_z - geometry.ground_z,
-            )
-        )
-    if plan.kind == "coupled":
-        checks.append(
-            check_time_budget(
-                "ugv_rendezvous_time", vg, ugv_walk, ugv.speed_mps, uav.max_flight_time_s
-            )
-        )
-    if plan.instance is not None and plan.result is not None:
-        rep = validate_coupled(plan.instance, plan.result)
-        checks.append(Check("rendezvous", rep.ok, "valid" if rep.ok else "; ".join(rep.violations)))
-        same = tuple(plan.result.uav_walk) == tuple(uav_walk) and tuple(
-            plan.result.ugv_walk
-        ) == tuple(ugv_walk)
-        checks.append(Check("executed_as_planned", same, "" if same else "walks differ"))
-    if plan.uav_depot is not None and uav_walk:
-        ground, air = plan.uav_depot
-        proj = prm.projection if ground is not None else {air: None}
-        checks.append(check_closed_tour("rendezvous", uav_walk, air, ground, proj))
-    if uav_walk and has_ugv and ugv_walk:
-        below = ugv_walk[-1] if plan.sequential else ugv_walk[0]
-        ok = prm.ground_of(uav_walk[0]) == below
-        checks.append(Check("takeoff_from_ugv", ok, "" if ok else "UAV not above the UGV"))
-    return checks
+    return [c for c in checks if c is not None]
+
+
+def check_logs(logs: Sequence[TourLog], boxes: Sequence[Box], limits: Limits) -> list[Check]:
+    """The checks of a whole mission's logs in order (each tour against the one before)."""
+    out: list[Check] = []
+    prev: TourLog | None = None
+    for log in logs:
+        out += check_tour_log(log, boxes, limits, prev)
+        prev = log
+    return out

@@ -1,9 +1,11 @@
 """Mission clocks, the coverage trace and the metrics of the paper's Tables II and III.
 
 The paper keeps three clocks apart: active exploration time (robots moving and sensing),
-charging time (τ_c per recharge) and computation time (measured wall time of planning).
-Mission time is their sum; the 30-minute cut-off and the coverage figure use mission time,
-the tables use active time. Every sensor reading appends one :class:`TracePoint`.
+charging time (τ_c per recharge) and computation time (process CPU time of planning, so
+machine load does not change it; the wall time is kept beside it). Mission time is their
+sum; the 30-minute cut-off and the coverage figure use mission time, the tables use active
+time. Every sensor reading appends one :class:`TracePoint`; nothing after the cut-off
+counts (:func:`run_metrics` reads the trace up to it).
 """
 
 from __future__ import annotations
@@ -33,11 +35,13 @@ __all__ = [
 
 @dataclass
 class Clocks:
-    """The three mission clocks in seconds; ``mission_s`` is their sum."""
+    """The three mission clocks in seconds; ``mission_s`` is their sum. ``comp_wall_s`` is
+    the wall time of the same computation, reported beside ``comp_s`` and never summed."""
 
     active_s: float = 0.0
     charge_s: float = 0.0
     comp_s: float = 0.0
+    comp_wall_s: float = 0.0
 
     @property
     def mission_s(self) -> float:

@@ -9,12 +9,18 @@ and the coverage trace. Each iteration:
    Algorithm 2 through ``solve_coupled``);
 3. execution: both robots follow their walks at the Table I speeds, sensing at every node and
    every ~0.5 m (:mod:`eace_opt.exploration.execution`), the map is updated reading by reading;
-4. invariants checked and recorded; the UAV recharges (τ_c) when it flew; the collect pair
-   becomes the next release pair (aerial projection of the UGV node when the UAV did not fly).
+4. the execution model writes the tour's trajectory log (:func:`~.execution.tour_log`),
+   which :mod:`eace_opt.exploration.invariants` checks against the ground truth; the UAV
+   recharges (τ_c) when it flew; the collect pair becomes the next release pair (aerial
+   projection of the UGV node when the UAV did not fly).
 
-Computation time is the measured wall time of steps 1-2. The loop stops at the target
-explored fraction (95 %), at the mission-time limit (30 min), when neither robot can move any
-more (``max_idle_tours`` consecutive idle tours), or at ``max_tours``.
+Clocks: computation time is the process CPU time of steps 1-2 (``time.process_time``, so
+machine load does not move it; the wall time is recorded beside it). The initial scan costs
+its duration: the climb from the carrier to the scan height and back at the UAV's speed and
+a 360° turn at ``MissionConfig.scan_yaw_rate_dps``. The mission stops at the target explored
+fraction (95 %), when neither robot can move any more (``max_idle_tours`` consecutive idle
+tours), at ``max_tours``, or at the mission-time limit (30 min), which also cuts a tour short:
+nothing is sensed or counted after it.
 """
 
 from __future__ import annotations
@@ -32,13 +38,22 @@ from eace_opt.exploration.baselines import plan_terra, plan_uav_only
 from eace_opt.exploration.config import MissionConfig
 from eace_opt.exploration.context import PlanningContext
 from eace_opt.exploration.counters import ExploredCounter, map_grid
-from eace_opt.exploration.execution import SensingEvent, TourMotion, tour_motion
+from eace_opt.exploration.execution import (
+    Carrier,
+    SensingEvent,
+    TourMotion,
+    approach_time,
+    tour_log,
+    tour_motion,
+)
 from eace_opt.exploration.gains import GainState, refresh_gains, refresh_ground_gains
-from eace_opt.exploration.invariants import Check, tour_checks
+from eace_opt.exploration.invariants import Check, Limits, check_tour_log
 from eace_opt.exploration.metrics import Clocks, TracePoint
 from eace_opt.exploration.plan import TourPlan
+from eace_opt.exploration.plan_checks import plan_checks
 from eace_opt.exploration.planners import plan_ours, resolve_solver
 from eace_opt.exploration.records import MissionResult, TourRecord
+from eace_opt.exploration.trajectory import Event, TourLog, Track
 from eace_opt.instance import OPInstance
 from eace_opt.io.coupled_json import write_coupled_json
 from eace_opt.mapping.frontiers import heuristic_frontiers
@@ -89,6 +104,11 @@ class Mission:
             world.explorable_for(config.uav, config.ugv), map_grid(self.map)
         )
         self.clocks = Clocks()
+        self.limits = Limits.from_params(
+            config.uav, config.ugv, self.prm.params.projection_radius_m
+        )
+        self.prologue: TourLog | None = None
+        self.prologue_checks: list[Check] = []
         self.trace: list[TracePoint] = []
         self.tours: list[TourRecord] = []
         self.instance_dir = Path(instance_dir) if instance_dir is not None else None
@@ -194,13 +214,48 @@ class Mission:
 
     # ------------------------------------------------------------------ mission
     def initial_scan(self) -> None:
-        """V⁰_mapped: the UAV takes off at the start and scans 360°; the UGV scans once."""
+        """V⁰_mapped: the UAV takes off at the start, climbs to the scan height, turns 360°
+        sensing at ``initial_scan_yaws`` yaws and lands back; the UGV scans once.
+
+        The scan's duration (climb and descent at the UAV's speed, the turn at
+        ``scan_yaw_rate_dps``) is active time; its trajectory is the mission's first log.
+        """
         n = self.cfg.initial_scan_yaws
-        for k in range(n):
-            self._sense("uav", self.start_air, 2 * math.pi * k / n)
+        climb = abs(self.start_air[2] - self.geometry.land_z) / self.cfg.uav.speed_mps
+        turn = 360.0 / self.cfg.scan_yaw_rate_dps
         if self.has_ugv:
             self._sense("ugv", self.start_ground)
+        for k in range(n):
+            self._sense("uav", self.start_air, 2 * math.pi * k / n)
+            self._point(extra_active_s=climb + turn * k / n)
+        self.prologue = self._scan_log(climb, turn)
+        self.clocks.active_s += 2 * climb + turn
+        self.prologue_checks = check_tour_log(self.prologue, self.world.boxes, self.limits)
         self._point()
+
+    def _scan_log(self, climb_s: float, turn_s: float) -> TourLog:
+        """The initial scan's trajectory: docked, climb, hover while turning, descent."""
+        low = (float(self.start_air[0]), float(self.start_air[1]), self.geometry.land_z)
+        high = tuple(float(v) for v in self.start_air)
+        t1, t2, t3 = climb_s, climb_s + turn_s, 2 * climb_s + turn_s
+        path = [(0.0, low), (0.0, low), (t1, high), (t2, high), (t3, low), (t3, low)]
+        modes = ["docked", "air", "air", "air", "air", "docked"]
+        uav = Track.of([(t, p, m) for (t, p), m in zip(path, modes, strict=True)])
+        carrier = self._carrier()
+        ugv = None
+        if carrier.charger_xyz is None:
+            g = tuple(float(v) for v in self.start_ground)
+            ugv = Track.of([(0.0, g, "ground"), (t3, g, "ground")])
+        events = [Event("takeoff", 0.0, low), Event("landing", t3, low)]
+        kind = "ugv" if carrier.charger_xyz is None else "charger"
+        return TourLog(-1, 0.0, t3, uav, ugv, events, kind, carrier.charger_xyz)
+
+    def _carrier(self) -> Carrier:
+        """The UGV, or (UAV-only) the static charger at the start."""
+        if self.has_ugv:
+            return Carrier(self.geometry.land_z)
+        x, y, z = (float(v) for v in self.start_ground)
+        return Carrier(self.geometry.land_z, (x, y, z))
 
     def _stop_reason(self, idle: int) -> str:
         """Why the mission stops now ("" while it goes on)."""
@@ -240,33 +295,37 @@ class Mission:
             cpu_s=time.process_time() - cpu0,
             explorable_voxels=self.counter.total,
             initial_explored=initial,
+            prologue=self.prologue,
+            prologue_checks=self.prologue_checks,
+            comp_wall_s=self.clocks.comp_wall_s,
         )
 
     def tour(self, planner: Planner) -> TourRecord:
-        """One iteration of Algorithm 3: construct, plan, execute, check, recharge."""
+        """One iteration of Algorithm 3: construct, plan, execute, check, recharge.
+
+        The computation time charged to the mission is the process CPU time of construction
+        and planning; the wall time is recorded beside it (``comp_wall_s``).
+        """
         index = len(self.tours)
-        t0 = time.perf_counter()
+        w0, c0 = time.perf_counter(), time.process_time()
         frontiers = heuristic_frontiers(self.map)
-        t1 = time.perf_counter()
+        c1 = time.process_time()
         self.prm.update(self.map, self.uav_pos, self.ugv_pos, frontiers)
         self.after_prm_update()
-        t2 = time.perf_counter()
+        c2 = time.process_time()
         # Ground gains are rewards of our UGV-OP only; TERRA needs them in its fallback alone.
         self.update_gains(ugv=self.cfg.method == "ours")
-        t3 = time.perf_counter()
+        c3 = time.process_time()
         plan = planner(self)
-        t4 = time.perf_counter()
+        c4, w4 = time.process_time(), time.perf_counter()
         if self._reanchored:
             plan.info["ugv_reanchored"] = True
             self._reanchored = False
-        breakdown = {
-            "frontiers": t1 - t0,
-            "prm": t2 - t1,
-            "gain": t3 - t2,
-            "plan": t4 - t3,
-        }
-        comp = t4 - t0
+        breakdown = {"frontiers": c1 - c0, "prm": c2 - c1, "gain": c3 - c2, "plan": c4 - c3}
+        comp = c4 - c0
         self.clocks.comp_s += comp
+        self.clocks.comp_wall_s += w4 - w0
+        plan.info["comp_wall_s"] = w4 - w0
         self._point()
         return self.execute(index, plan, comp, breakdown)
 
@@ -276,17 +335,32 @@ class Mission:
         a: Hashable | None
         if self.depot is None:
             g = self.prm.nearest_ground(self.start_ground)
-            a = self.prm.air_above(g, self.map) if g is not None else None
-            if a is None:
-                a = self.prm.nearest_air(self.start_air)
+            a = self._air_over_start()
+            if a is None and g is not None:
+                a = self.prm.air_above(g, self.map)
             self.depot = Pair(g, a)
         g, a = self.depot
-        if a is not None and a not in self.prm.uav_graph:
-            a = self.prm.nearest_air(self.start_air)
+        if a is None or a not in self.prm.uav_graph:
+            a = self._air_over_start()
             self.depot = Pair(g, a)
         self.uav_node = a
         if a is not None:
             self.uav_pos = np.asarray(self.prm.uav_graph.nodes[a]["pos"], float)
+
+    def _air_over_start(self) -> Hashable | None:
+        """UAV-only: the air node nearest to the charger's take-off point whose horizontal
+        distance to the charger is within the projection radius (None when there is none)."""
+        g = self.prm.uav_graph
+        if g.number_of_nodes() == 0:
+            return None
+        ids = list(g.nodes)
+        pos = np.array([g.nodes[a]["pos"] for a in ids], dtype=float)
+        flat = np.hypot(*(pos[:, :2] - self.start_air[:2]).T)
+        ok = np.flatnonzero(flat <= self.limits.projection_radius_m)
+        if ok.size == 0:
+            return None
+        dist = np.linalg.norm(pos[ok] - self.start_air, axis=1)
+        return ids[int(ok[np.argmin(dist)])]
 
     def after_prm_update(self) -> None:
         """Make sure the release pair exists on the (possibly new) roadmap."""
@@ -312,7 +386,8 @@ class Mission:
     def execute(
         self, index: int, plan: TourPlan, comp_s: float, breakdown: dict[str, float]
     ) -> TourRecord:
-        """Run a plan: sense along both walks in time order, check invariants, recharge."""
+        """Run a plan: sense along both walks in time order up to the mission-time limit,
+        log and check the trajectory, recharge."""
         cfg = self.cfg
         before = self.explored
         count0 = self.counter.count
@@ -326,27 +401,41 @@ class Mission:
             spacing_m=cfg.sense_spacing_m,
             sequential=plan.sequential,
         )
+        start = self.clocks.mission_s
+        cutoff = max(cfg.mission.max_mission_time_s, start)
+        budget = cutoff - start
+        approach = 0.0
+        if self.has_ugv:
+            approach = approach_time(
+                self.prm.ugv_graph, motion.ugv_walk, self.ugv_pos, cfg.ugv.speed_mps
+            )
+        log = tour_log(
+            self.prm.uav_graph,
+            self.prm.ugv_graph,
+            motion,
+            index=index,
+            start_s=start,
+            ugv_xyz=self.ugv_pos,
+            ugv_speed_mps=cfg.ugv.speed_mps,
+            carrier=self._carrier(),
+            sequential=plan.sequential,
+            spacing_m=float(self.map.resolution),
+            stop_s=cutoff,
+        )
         by_robot = {"uav": 0, "ugv": 0}
         for e in motion.events():
+            if approach + e.t_s > budget + 1e-9:
+                break
             by_robot[e.robot] += self._sense(e.robot, e.position, e.yaw)
-            self._point(extra_active_s=e.t_s)
-        checks = tour_checks(
-            plan,
-            motion.uav_walk,
-            motion.ugv_walk,
-            world=self.world,
-            prm=self.prm,
-            geometry=self.geometry,
-            uav=cfg.uav,
-            ugv=cfg.ugv,
-            has_ugv=self.has_ugv,
-        )
-        self.clocks.active_s += motion.duration_s
-        charge = cfg.mission.charge_time_s if motion.uav_length_m > 0 else 0.0
+            self._point(extra_active_s=approach + e.t_s)
+        previous = self.tours[-1].trajectory if self.tours else self.prologue
+        checks = check_tour_log(log, self.world.boxes, self.limits, previous) + plan_checks(plan)
+        self.clocks.active_s += min(approach + motion.duration_s, budget)
+        flew = motion.uav_length_m > 0 and not log.truncated
+        charge = cfg.mission.charge_time_s if flew else 0.0
         self.clocks.charge_s += charge
         self._point()
         self._advance(plan, motion.uav_walk, motion.ugv_walk)
-        new_voxels = self.counter.count - count0
         record = self._record(
             index,
             plan,
@@ -356,9 +445,12 @@ class Mission:
             comp_s=comp_s,
             breakdown=breakdown,
             explored_before=before,
-            new_voxels=new_voxels,
+            new_voxels=self.counter.count - count0,
             by_robot=by_robot,
         )
+        record.trajectory = log
+        if log.truncated and log.end_s <= log.start_s + 1e-9:
+            record.kind = "cut-off"
         self.tours.append(record)
         return record
 

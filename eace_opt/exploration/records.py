@@ -1,8 +1,11 @@
 """What a tour leaves behind (the planner's :class:`TourPlan` lives in :mod:`.plan`).
 
 A :class:`TourRecord` is one line of the per-tour log: both walks with their node positions,
-lengths and times, planned gains, voxels mapped, the clocks spent, and every invariant check.
-:class:`MissionResult` gathers the records, the coverage trace and the stop reason.
+lengths and times, planned gains, voxels mapped, the clocks spent, the trajectory log of the
+executed motion and every check on it. :class:`MissionResult` gathers the records, the
+initial scan's log, the coverage trace and the stop reason, and counts checks and violations
+(per scope: ``trajectory`` for the executed motion against the ground truth, ``plan`` for
+the planner's own claims).
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from typing import Any
 from eace_opt.exploration.invariants import Check
 from eace_opt.exploration.metrics import RunMetrics, TracePoint, run_metrics
 from eace_opt.exploration.plan import TourPlan
+from eace_opt.exploration.trajectory import TourLog
 
 __all__ = ["MissionResult", "TourPlan", "TourRecord"]
 
@@ -46,6 +50,7 @@ class TourRecord:
     checks: list[Check]
     instance_file: str | None = None
     info: dict[str, Any] = field(default_factory=dict)
+    trajectory: TourLog | None = None
 
     @property
     def violations(self) -> list[Check]:
@@ -85,6 +90,7 @@ class TourRecord:
             "checks": [c.to_dict() for c in self.checks],
             "instance_file": self.instance_file,
             "info": _j(self.info),
+            "trajectory": None if self.trajectory is None else self.trajectory.to_dict(),
         }
 
 
@@ -101,21 +107,35 @@ class MissionResult:
     explorable_voxels: int
     initial_explored: float
     cpu_s: float = 0.0
+    prologue: TourLog | None = None
+    prologue_checks: list[Check] = field(default_factory=list)
+    comp_wall_s: float = 0.0
+
+    def all_checks(self, scope: str | None = None) -> list[Check]:
+        """Every check of the mission (initial scan first), optionally of one scope."""
+        out = list(self.prologue_checks) + [c for t in self.tours for c in t.checks]
+        return out if scope is None else [c for c in out if c.scope == scope]
 
     @property
     def violations(self) -> int:
-        """Number of failed invariant checks over all tours."""
-        return sum(len(t.violations) for t in self.tours)
+        """Number of failed checks over the initial scan and all tours."""
+        return sum(1 for c in self.all_checks() if not c.ok)
 
     @property
     def checks(self) -> int:
-        """Number of invariant checks evaluated over all tours."""
-        return sum(len(t.checks) for t in self.tours)
+        """Number of checks evaluated over the initial scan and all tours."""
+        return len(self.all_checks())
 
     @property
     def n_tours(self) -> int:
-        """Executed tours (idle planning rounds excluded)."""
-        return sum(1 for t in self.tours if t.kind != "idle")
+        """Executed tours (idle planning rounds and a tour planned after the cut-off
+        excluded)."""
+        return sum(1 for t in self.tours if t.kind not in ("idle", "cut-off"))
+
+    def logs(self) -> list[TourLog]:
+        """The trajectory logs in mission order (initial scan, then each tour)."""
+        head = [] if self.prologue is None else [self.prologue]
+        return head + [t.trajectory for t in self.tours if t.trajectory is not None]
 
     @property
     def n_flights(self) -> int:
@@ -131,6 +151,8 @@ class MissionResult:
             stop_reason=self.stop_reason,
             wall_s=self.wall_s,
             cpu_s=self.cpu_s,
+            comp_wall_s=self.comp_wall_s,
+            checks=self.checks,
         )
         return m
 
@@ -150,6 +172,16 @@ class MissionResult:
             "n_flights": self.n_flights,
             "checks": self.checks,
             "violations": self.violations,
+            "checks_by_scope": {
+                scope: {
+                    "checks": len(cs := self.all_checks(scope)),
+                    "violations": sum(1 for c in cs if not c.ok),
+                }
+                for scope in ("trajectory", "plan")
+            },
+            "comp_wall_s": self.comp_wall_s,
+            "prologue": None if self.prologue is None else self.prologue.to_dict(),
+            "prologue_checks": [c.to_dict() for c in self.prologue_checks],
             "metrics": {
                 "t_exp80_min": m.t_exp80_min,
                 "t_exp95_min": m.t_exp95_min,

@@ -40,7 +40,8 @@ def test_ours_runs_and_keeps_every_invariant(ours):
     assert res.n_tours >= 1
     assert res.violations == 0, [c for t in res.tours for c in t.violations]
     names = {c.name for t in res.tours for c in t.checks}
-    assert {"uav_flight_time", "uav_edges_free"} <= names
+    assert {"uav_airborne_time", "uav_collision_free", "ugv_collision_free"} <= names
+    assert {"takeoff_on_carrier", "landing_on_carrier", "tour_continuity"} <= names
     coupled = [t for t in res.tours if t.kind == "coupled"]
     assert coupled, "no tour chose a collect pair"
     for t in coupled:
@@ -54,6 +55,29 @@ def test_ours_runs_and_keeps_every_invariant(ours):
     last = res.trace[-1]
     assert last.mission_s == pytest.approx(last.active_s + last.comp_s + last.charge_s)
     assert m.clocks.charge_s == pytest.approx(MISSION.charge_time_s * res.n_flights)
+
+
+def test_logged_trajectory_rechecked_from_the_file(ours, world):
+    """The tour log in tours.json alone, with the world's boxes, gives the same verdicts."""
+    from eace_opt.exploration.invariants import Limits, check_logs
+    from eace_opt.exploration.trajectory import TourLog
+
+    m, res, files, _ = ours
+    log = json.loads(files["tours"].read_text())
+    logs = [TourLog.from_dict(log["prologue"])]
+    logs += [TourLog.from_dict(t["trajectory"]) for t in log["tours"]]
+    limits = Limits.from_params(UAV, m.cfg.ugv, m.prm.params.projection_radius_m)
+    again = check_logs(logs, world.boxes, limits)
+    assert len(again) == len(res.all_checks("trajectory")) > 0
+    assert all(c.ok for c in again), [c for c in again if not c.ok]
+    assert log["checks_by_scope"]["trajectory"]["violations"] == 0
+    # a pose moved into a wall of the ground truth is caught from the file
+    wall = next(b for b in world.boxes if b.lo[2] <= 1.5 <= b.hi[2])
+    flight = next(lg for lg in logs[1:] if lg.events)
+    k = flight.uav.mode.index("air") + 1
+    flight.uav.xyz[k] = [(wall.lo[i] + wall.hi[i]) / 2 for i in range(2)] + [1.5]
+    bad = [c.name for c in check_logs(logs, world.boxes, limits) if not c.ok]
+    assert "uav_collision_free" in bad
 
 
 def test_outputs_and_saved_instances(ours):
