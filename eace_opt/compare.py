@@ -7,9 +7,10 @@ summarises per instance and solver: median and best objective, gap to the best k
 bound (the smallest bound proved by an exact solver, or the LP relaxation bound of
 ``eace_opt.solvers.bounds.lp_bound`` when available), and seconds.
 
-The work is a flat list of :class:`Task` objects run by :func:`run_task` (in worker
-processes with ``jobs > 1``); a task dispatches on the instance type, so coupled instances
-can get their own branch next to the OP one.
+The work is a flat list of :class:`Task` objects run by :func:`run_task` on an executor of
+:mod:`eace_opt.executors` (this process, ``jobs`` worker processes, or a Dask cluster); a
+task that raises becomes a :class:`RunFailure` and the others are kept. A task dispatches on
+the instance type, so coupled instances can get their own branch next to the OP one.
 """
 
 from __future__ import annotations
@@ -19,14 +20,14 @@ import csv
 import json
 import math
 import statistics
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 from eace_opt.atomic import atomic_open, atomic_write_text
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError
+from eace_opt.executors import Executor, TaskFailure, make_executor
 from eace_opt.instance import OPInstance
 from eace_opt.result import Status
 from eace_opt.solvers.registry import get_solver, solve
@@ -36,6 +37,7 @@ __all__ = [
     "Comparison",
     "InstanceSummary",
     "Reference",
+    "RunFailure",
     "RunRecord",
     "SolverSummary",
     "Task",
@@ -83,6 +85,17 @@ class RunRecord:
     runtime_s: float
     valid: bool
     violations: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class RunFailure:
+    """A :class:`Task` that did not return: instance, solver, seed and ``Type: message``."""
+
+    index: int
+    instance: str
+    solver: str
+    seed: int | None
+    error: str
 
 
 @dataclass(frozen=True)
@@ -215,6 +228,7 @@ class Comparison:
     records: list[RunRecord]
     time_limit: float | None
     seeds: int
+    failures: list[RunFailure] = field(default_factory=list)
 
     def solver_totals(self) -> dict[str, dict[str, Any]]:
         """Summary row per solver over all instances."""
@@ -248,6 +262,7 @@ class Comparison:
             ],
             "totals": self.solver_totals(),
             "runs": [{**asdict(r), "violations": list(r.violations)} for r in self.records],
+            "failures": [asdict(f) for f in self.failures],
         }
 
     def write_json(self, path: Path) -> Path:
@@ -344,7 +359,8 @@ def compare(
     references: Sequence[Reference | None] | None = None,
     lp_bounds: bool = True,
     options: Mapping[str, Mapping[str, Any]] | None = None,
-    progress: Callable[[RunRecord], None] | None = None,
+    progress: Callable[[RunRecord | RunFailure], None] | None = None,
+    executor: Executor | None = None,
 ) -> Comparison:
     """Run ``solvers`` on ``instances`` and summarise them.
 
@@ -357,7 +373,7 @@ def compare(
     time_limit, seeds
         Per-run limit in seconds; heuristic seeds are ``0 .. seeds - 1``.
     jobs
-        Worker processes (1 runs in this process).
+        Worker processes (1 runs in this process), when no ``executor`` is given.
     references
         Best known value per instance (``None`` entries allowed).
     lp_bounds
@@ -365,7 +381,9 @@ def compare(
     options
         Extra options per solver name.
     progress
-        Called with each finished :class:`RunRecord`.
+        Called with each finished :class:`RunRecord` (or :class:`RunFailure`).
+    executor
+        Where the runs go (:mod:`eace_opt.executors`); a failed run is kept in ``failures``.
     """
     if seeds < 1:
         raise ValueError(f"seeds must be >= 1, got {seeds}")
@@ -377,7 +395,8 @@ def compare(
         for s in solvers
         for seed in ([None] if infos[s].exact else range(seeds))
     ]
-    records = list(_run_all(tasks, jobs, progress))
+    executor = executor or make_executor(jobs if len(tasks) > 1 else 1)
+    records, failures = _run_all(tasks, executor, progress)
     records.sort(key=lambda r: (r.index, list(solvers).index(r.solver), r.seed or 0))
     refs = list(references) if references is not None else [None] * len(instances)
     summaries = []
@@ -385,23 +404,24 @@ def compare(
         lp = _lp_bound(inst, time_limit) if lp_bounds else None
         rs = [r for r in records if r.index == i]
         summaries.append(_summarise(i, inst, rs, solvers, refs[i], lp))
-    return Comparison(tuple(solvers), summaries, records, time_limit, seeds)
+    return Comparison(tuple(solvers), summaries, records, time_limit, seeds, failures)
+
+
+def _failure(task: Task, failure: TaskFailure) -> RunFailure:
+    return RunFailure(task.index, task.instance.name, task.solver, task.seed, failure.error)
 
 
 def _run_all(
-    tasks: Sequence[Task], jobs: int, progress: Callable[[RunRecord], None] | None
-) -> Iterable[RunRecord]:
-    if jobs <= 1 or len(tasks) <= 1:
-        for t in tasks:
-            rec = run_task(t)
-            if progress is not None:
-                progress(rec)
-            yield rec
-        return
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = [pool.submit(run_task, t) for t in tasks]
-        for fut in as_completed(futures):
-            rec = fut.result()
-            if progress is not None:
-                progress(rec)
-            yield rec
+    tasks: Sequence[Task],
+    executor: Executor,
+    progress: Callable[[RunRecord | RunFailure], None] | None,
+) -> tuple[list[RunRecord], list[RunFailure]]:
+    """Run the tasks on ``executor``: the records and the failures, in task order."""
+
+    def done(key: Any, value: Any, k: int, n: int) -> None:
+        if progress is not None:
+            progress(_failure(tasks[key], value) if isinstance(value, TaskFailure) else value)
+
+    outcome = executor.run(run_task, list(enumerate(tasks)), done)
+    failures = [_failure(tasks[f.key], f) for f in outcome.failures]
+    return list(outcome.results.values()), failures

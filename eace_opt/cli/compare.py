@@ -5,7 +5,9 @@ prints a table: instance, n, best known (``best_known.csv`` of the benchmark fol
 ``--reference CSV``), and per solver the median and best objective, the gap to the best known
 value, the gap to the certified bound (exact bound or LP relaxation) and seconds; then a
 summary row per solver. ``--output DIR`` writes ``compare.csv``, ``compare.json`` and
-``compare.png`` (gap and time against n). The logic lives in :mod:`eace_opt.compare`.
+``compare.png`` (gap and time against n). ``--executor`` / ``--scheduler`` send the runs to a
+Dask cluster; a run that fails is named and the rest are kept (exit code 1). The logic lives
+in :mod:`eace_opt.compare`.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from eace_opt.cli._common import (
     positive_int,
     seconds,
 )
+from eace_opt.cli._executor import add_executor_arguments, executor_from_args
 from eace_opt.compare import Comparison, Reference, compare, load_reference_csv, reference_for
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.errors import EaceError, InstanceFormatError
@@ -56,6 +59,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--jobs", type=positive_int, default=1, metavar="N", help="worker processes (capped)"
     )
+    add_executor_arguments(p)
     p.add_argument("--output", type=Path, default=None, metavar="DIR", help="output folder")
     p.add_argument("--reference", type=Path, default=None, metavar="CSV", help="best known values")
     p.add_argument("--backend", default=None, help="MILP backend of the exact solvers")
@@ -196,6 +200,8 @@ def run(args: argparse.Namespace) -> int:
         check_output_dir(args.output)
     loaded = [read_instance(p) for p in args.instances]
     if loaded and all(isinstance(i, CoupledInstance) for i in loaded):
+        if args.executor == "dask" or args.scheduler:
+            raise CLIError("--executor dask and --scheduler apply to OP instances only")
         if args.output is not None:
             _check_outputs(args.output, args.force, compare_coupled.OUTPUT_FILES)
         return compare_coupled.run(args, [i for i in loaded if isinstance(i, CoupledInstance)])
@@ -227,6 +233,7 @@ def run(args: argparse.Namespace) -> int:
     heuristics = sum(not known[s].exact for s in solvers)
     total = len(instances) * (len(solvers) - heuristics + heuristics * args.seeds)
     jobs = clamp_jobs(args.jobs, total)
+    executor = executor_from_args(args, jobs)
     with Progress(console=console(), transient=True) as progress:
         task = progress.add_task("solving", total=total)
         result = compare(
@@ -239,10 +246,16 @@ def run(args: argparse.Namespace) -> int:
             lp_bounds=not args.no_lp_bound,
             options=options,
             progress=lambda rec: progress.advance(task),
+            executor=executor,
         )
     print_comparison(result)
+    for f in result.failures:
+        seed = "" if f.seed is None else f" seed {f.seed}"
+        console().print(
+            f"FAILED {f.instance} {f.solver}{seed}: {f.error}", markup=False, highlight=False
+        )
     if args.output is not None:
         for p in _write_outputs(result, args.output, args.force):
             console().print(f"wrote {p}")
     invalid = any(not r.valid for r in result.records)
-    return EXIT_FAILED if invalid else EXIT_OK
+    return EXIT_FAILED if invalid or result.failures else EXIT_OK

@@ -4,8 +4,10 @@ Writes into ``--out`` one folder per mission (as ``eace explore`` does) plus ``r
 ``table2.md/.csv`` (our method, shaped like the paper's Table II), ``table3.md/.csv`` (the
 three methods, Table III) and ``coverage.png`` (mean and ±1 sd band of explored % over
 mission time, one panel per environment). A folder that already holds files is refused before
-any work unless ``--force``; ``--jobs`` is capped by the missions and the CPUs. Exit code 1
-when any invariant was violated.
+any work unless ``--force``; ``--jobs`` is capped by the missions and the CPUs. ``--executor`` /
+``--scheduler`` send the missions to a Dask cluster. A mission that fails is named with its
+parameters and the rest are kept. Exit code 1 when any invariant was violated or any mission
+failed.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from eace_opt.cli._common import (
     positive_int,
     seconds,
 )
+from eace_opt.cli._executor import add_executor_arguments, executor_from_args
 from eace_opt.cli.explore import config_from_args
 from eace_opt.exploration.config import METHODS
 
@@ -52,6 +55,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seeds", type=positive_int, default=5, help="seeds 0..N-1 per (env, method)")
     p.add_argument("--jobs", type=positive_int, default=1, help="missions run in parallel (capped)")
+    add_executor_arguments(p)
     p.add_argument("--solver", default="grasp", help="OP solver (registry name, or 'exact')")
     p.add_argument("--coupling", choices=("utility", "joint", "exhaustive"), default="utility")
     p.add_argument("--time-limit", type=seconds, default=None, help="seconds per planning call")
@@ -79,6 +83,7 @@ def run(args: argparse.Namespace) -> int:
     con = console()
     total = len(args.envs) * len(methods) * args.seeds
     jobs = clamp_jobs(args.jobs, total)
+    executor = executor_from_args(args, jobs)
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -104,6 +109,14 @@ def run(args: argparse.Namespace) -> int:
             )
             bar.update(task, completed=k, last=last)
 
+        def failed(fail: dict, k: int, n: int) -> None:
+            con.print(
+                f"failed: env {fail['env']} {fail['method']} seed {fail['seed']}: {fail['error']}",
+                markup=False,
+                highlight=False,
+            )
+            bar.update(task, completed=k)
+
         res = run_experiment(
             args.envs,
             methods,
@@ -113,15 +126,23 @@ def run(args: argparse.Namespace) -> int:
             overrides=overrides,
             on_done=done,
             progress=progress,
+            executor=executor,
+            on_failed=failed,
         )
     for key in ("table2_md", "table3_md"):
         con.print(res.files[key].read_text())
     violations = sum(int(r["violations"]) for r in res.runs)
+    slowest = max((r["wall_s"] for r in res.runs), default=0.0)
     con.print(
         f"{len(res.runs)} missions in {res.wall_s / 60:.1f} min wall; "
-        f"max {max(r['wall_s'] for r in res.runs):.1f} s per mission; "
-        f"{violations} invariant violations"
+        f"max {slowest:.1f} s per mission; {violations} invariant violations"
     )
+    for fail in res.failures:
+        con.print(
+            f"FAILED env {fail['env']} {fail['method']} seed {fail['seed']}: {fail['error']}",
+            markup=False,
+            highlight=False,
+        )
     for name, path in res.files.items():
         con.print(f"  {name:10s} {path}")
-    return EXIT_OK if violations == 0 else EXIT_FAILED
+    return EXIT_OK if violations == 0 and not res.failures else EXIT_FAILED

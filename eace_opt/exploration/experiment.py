@@ -16,9 +16,9 @@ import importlib
 import itertools
 import json
 import os
+import tempfile
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from eace_opt.atomic import atomic_open, atomic_write_text
+from eace_opt.executors import Executor, TaskFailure, make_executor, pack_folder, unpack_folder
 from eace_opt.exploration.config import METHODS, MissionConfig
 from eace_opt.exploration.metrics import mean_sd, read_trace_csv, trace_on_grid
 from eace_opt.exploration.mission import Mission
@@ -168,9 +169,51 @@ def read_runs_csv(path: str | Path) -> list[dict[str, Any]]:
     return rows
 
 
-def _run_task(args: tuple) -> dict[str, Any]:
-    env, method, seed, out, overrides, writer = args
-    return run_one(env, method, seed, out, overrides, writer=writer)
+def _run_task(args: tuple) -> tuple[dict[str, Any], bytes | None]:
+    """One mission of a grid: its row, and with ``ship`` its folder packed (the mission ran in
+    a temporary folder, for workers that do not see ``out``)."""
+    env, method, seed, out, overrides, writer, ship = args
+    if not ship:
+        return run_one(env, method, seed, out, overrides, writer=writer), None
+    with tempfile.TemporaryDirectory(prefix="eace-mission-") as tmp:
+        row = run_one(env, method, seed, tmp, overrides, writer=writer)
+        return row, pack_folder(Path(tmp) / row["dir"])
+
+
+def _failure_row(failure: TaskFailure) -> dict[str, Any]:
+    env, method, seed = failure.key
+    return {
+        "env": env,
+        "method": method,
+        "seed": seed,
+        "error": failure.error,
+        "traceback": failure.traceback,
+    }
+
+
+def _dispatch(
+    executor: Executor,
+    tasks: Sequence[tuple[tuple[int, str, int], tuple]],
+    out: Path,
+    on_done: Callable[[dict[str, Any], int, int], None] | None,
+    on_failed: Callable[[dict[str, Any], int, int], None] | None,
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Run the missions on ``executor``: rows and failures in (env, method, seed) order."""
+
+    def finished(key: Any, value: Any, k: int, n: int) -> None:
+        if isinstance(value, TaskFailure):
+            if on_failed:
+                on_failed(_failure_row(value), k, n)
+            return
+        row, blob = value
+        if blob is not None:
+            unpack_folder(blob, out / row["dir"])
+        if on_done:
+            on_done(row, k, n)
+
+    outcome = executor.run(_run_task, tasks, finished)
+    runs = [row for row, _ in outcome.results.values()]
+    return runs, [_failure_row(f) for f in outcome.failures]
 
 
 @dataclass
@@ -180,6 +223,7 @@ class ExperimentResult:
     runs: list[dict[str, Any]]
     files: dict[str, Path] = field(default_factory=dict)
     wall_s: float = 0.0
+    failures: list[dict[str, Any]] = field(default_factory=list)
 
 
 def format_cell(values: Iterable[float | None], digits: int = 2, n_total: int | None = None) -> str:
@@ -320,11 +364,17 @@ def run_experiment(
     progress: Callable[[int, int], None] | None = None,
     mission_writer: MissionWriter = write_mission_outputs,
     summary_writer: SummaryWriter = write_tables,
+    executor: Executor | None = None,
+    on_failed: Callable[[dict[str, Any], int, int], None] | None = None,
 ) -> ExperimentResult:
     """Run every (env, method, seed) mission, ``jobs`` at a time, and write the summaries.
 
     ``progress`` follows the computation of a world's explorable set (when not cached);
     ``mission_writer`` writes each mission's folder, ``summary_writer`` the grid's tables.
+    ``executor`` runs the missions (default: in this process, or ``jobs`` local processes);
+    ``on_done(row, k, n)`` and ``on_failed(failure, k, n)`` are called as missions finish. A
+    failed mission is left out of the tables and listed in ``failures`` and
+    ``experiment.json``.
     """
     for m in methods:
         if m not in METHODS:
@@ -334,24 +384,17 @@ def run_experiment(
     _preload()
     for e in envs:  # build and cache each world once before the workers need it
         make_world(int(e), progress=progress)
+    executor = executor or make_executor(jobs)
+    ship = not executor.shares_files
     tasks = [
-        (int(e), m, int(s), str(out), dict(overrides or {}), mission_writer)
+        (
+            (int(e), m, int(s)),
+            (int(e), m, int(s), str(out), dict(overrides or {}), mission_writer, ship),
+        )
         for e, m, s in itertools.product(envs, methods, seeds)
     ]
     t0 = time.perf_counter()
-    runs: list[dict[str, Any]] = []
-    if jobs <= 1:
-        for t in tasks:
-            runs.append(_run_task(t))
-            if on_done:
-                on_done(runs[-1], len(runs), len(tasks))
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = [pool.submit(_run_task, t) for t in tasks]
-            for f in as_completed(futures):
-                runs.append(f.result())
-                if on_done:
-                    on_done(runs[-1], len(runs), len(tasks))
+    runs, failures = _dispatch(executor, tasks, out, on_done, on_failed)
     wall = time.perf_counter() - t0
     files = summary_writer(out, runs, list(envs), list(methods))
     files["experiment"] = out / "experiment.json"
@@ -363,10 +406,12 @@ def run_experiment(
                 "methods": list(methods),
                 "seeds": [int(s) for s in seeds],
                 "jobs": int(jobs),
+                **executor.describe(),
                 "wall_s": wall,
+                "failures": failures,
                 "load_avg_at_end": list(os.getloadavg()),
             },
             indent=1,
         ),
     )
-    return ExperimentResult(runs=runs, files=files, wall_s=wall)
+    return ExperimentResult(runs=runs, files=files, wall_s=wall, failures=failures)

@@ -10,6 +10,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from eace_opt.executors import Executor
 from eace_opt.exploration import experiment
 from eace_opt.exploration.outputs import write_mission_outputs
 from eace_opt.exploration.records import MissionResult
@@ -67,6 +68,8 @@ def run_experiment(
     overrides: Mapping[str, Any] | None = None,
     on_done: Callable[[dict[str, Any], int, int], None] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    executor: Executor | None = None,
+    on_failed: Callable[[dict[str, Any], int, int], None] | None = None,
 ) -> experiment.ExperimentResult:
     """:func:`eace_opt.exploration.experiment.run_experiment` writing the figures too."""
     return experiment.run_experiment(
@@ -78,6 +81,8 @@ def run_experiment(
         overrides=overrides,
         on_done=on_done,
         progress=progress,
+        executor=executor,
+        on_failed=on_failed,
         mission_writer=write_mission_files,
         summary_writer=write_tables_and_figure,
     )
