@@ -3,19 +3,27 @@
 from __future__ import annotations
 
 import os
+from dataclasses import asdict
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from eace_opt.compare import compare
 from eace_opt.executors import (
+    DaskExecutor,
     Outcome,
     ProcessExecutor,
     SequentialExecutor,
     TaskFailure,
+    dask_available,
     make_executor,
     pack_folder,
     unpack_folder,
 )
+from eace_opt.instance import OPInstance
+
+NO_DASK = "dask.distributed is not installed (pip install 'eace-opt[cluster]')"
 
 
 def square_or_fail(x: int) -> int:
@@ -78,3 +86,53 @@ def test_outcome_defaults_are_empty() -> None:
     out: Outcome[int] = Outcome()
     assert out.results == {} and out.failures == []
     assert TaskFailure("k", "E: m").traceback == ""
+
+
+def _instances() -> list[OPInstance]:
+    rng = np.random.default_rng(5)
+    out = []
+    for k in range(2):
+        pts = rng.uniform(0, 10, size=(9, 2))
+        rewards = rng.integers(1, 9, size=9).astype(float)
+        rewards[0] = 0
+        out.append(OPInstance.from_coords(pts, rewards, start=0, budget=25.0, name=f"i{k}"))
+    return out
+
+
+def test_compare_keeps_the_runs_that_did_not_fail() -> None:
+    seen: list[object] = []
+    res = compare(
+        _instances(),
+        ["greedy", "grasp"],
+        seeds=2,
+        options={"grasp": {"alpha": 2.0}},
+        progress=seen.append,
+        lp_bounds=False,
+    )
+    assert [(r.instance, r.solver, r.seed) for r in res.records] == [
+        ("i0", "greedy", 0),
+        ("i0", "greedy", 1),
+        ("i1", "greedy", 0),
+        ("i1", "greedy", 1),
+    ]
+    assert [(f.instance, f.solver, f.seed) for f in res.failures] == [
+        ("i0", "grasp", 0),
+        ("i0", "grasp", 1),
+        ("i1", "grasp", 0),
+        ("i1", "grasp", 1),
+    ]
+    assert all("alpha" in f.error for f in res.failures) and len(seen) == 8
+    assert res.to_json_dict()["failures"][0]["solver"] == "grasp"
+    assert "grasp" not in res.instances[0].solvers
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not dask_available(), reason=NO_DASK)
+def test_compare_on_a_local_dask_cluster_matches_the_sequential_run() -> None:
+    kw = {"seeds": 2, "options": {"grasp": {"iterations": 5}}, "lp_bounds": False}
+    seq = compare(_instances(), ["greedy", "grasp"], **kw)
+    dask = compare(_instances(), ["greedy", "grasp"], executor=DaskExecutor(workers=1), **kw)
+    drop = {"runtime_s"}
+    rows = [{k: v for k, v in asdict(r).items() if k not in drop} for r in seq.records]
+    assert rows == [{k: v for k, v in asdict(r).items() if k not in drop} for r in dask.records]
+    assert not dask.failures and len(rows) == 8
