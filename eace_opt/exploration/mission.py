@@ -261,7 +261,8 @@ class Mission:
         """Why the mission stops now ("" while it goes on)."""
         if self.explored >= self.cfg.mission.target_explored - 1e-12:
             return "target"
-        if self.clocks.mission_s >= self.cfg.mission.max_mission_time_s:
+        cut = self.tours and self.tours[-1].trajectory and self.tours[-1].trajectory.truncated
+        if cut or self.clocks.mission_s >= self.cfg.mission.max_mission_time_s:
             return "time limit"
         if len(self.tours) >= self.cfg.max_tours:
             return "max tours"
@@ -341,7 +342,8 @@ class Mission:
             self.depot = Pair(g, a)
         g, a = self.depot
         if a is None or a not in self.prm.uav_graph:
-            a = self._air_over_start()
+            # Farther than the projection radius the take-off check reports it.
+            a = self._air_over_start() or self.prm.nearest_air(self.start_air)
             self.depot = Pair(g, a)
         self.uav_node = a
         if a is not None:
@@ -517,8 +519,10 @@ class Mission:
             self.uav_node = uav_walk[-1]
         elif uav_walk and plan.uav_depot is not None:
             self.uav_node = plan.uav_depot.air
-        else:
+        elif self.ugv_node is not None:
             self.uav_node = self.prm.air_above(self.ugv_node, self.map)
+        else:
+            self.uav_node = None
         if self.uav_node is not None:
             self.uav_pos = np.asarray(self.prm.uav_graph.nodes[self.uav_node]["pos"], float)
         else:
