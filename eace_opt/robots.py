@@ -23,12 +23,18 @@ UAV_SENSORS = ("camera", "planar")
 """The UAV's sensor: Table I's RGB-D camera, or a 360° planar range scanner (multi-ranger)."""
 
 
+def _check_slab(slab: tuple[float, float]) -> None:
+    if len(slab) != 2 or not all(math.isfinite(v) and v >= 0 for v in slab):
+        raise ValueError(f"slab_m must be two finite distances >= 0, got {slab!r}")
+
+
 @dataclass(frozen=True)
 class UAVParams:
     """UAV: RGB-D camera (or a planar scanner, ``sensor="planar"``), flight-time limit, speed.
 
     With ``sensor="planar"`` the UAV scans ``planar_rays`` horizontal rays over 360° at its
-    own height up to ``sensor_range_m``; the FOV fields are then unused.
+    own height up to ``sensor_range_m``; the FOV fields are then unused. ``slab_m`` =
+    ``(below, above)``: the layers each ray marks in a 2.5-D map (see :class:`Scenario`).
     """
 
     max_flight_time_s: float = 120.0
@@ -42,10 +48,12 @@ class UAVParams:
     num_yaw_bins: int = 16
     sensor: str = "camera"
     planar_rays: int = 360
+    slab_m: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         if self.max_flight_time_s <= 0 or self.speed_mps <= 0:
             raise ValueError("max_flight_time_s and speed_mps must be > 0")
+        _check_slab(self.slab_m)
         if not 0 <= self.min_flight_z_m < self.max_flight_z_m:
             raise ValueError("need 0 <= min_flight_z_m < max_flight_z_m")
         if self.sensor not in UAV_SENSORS:
@@ -62,7 +70,7 @@ class UAVParams:
 @dataclass(frozen=True)
 class UGVParams:
     """UGV: spinning LiDAR (``lidar_channels`` rings over ``vfov_deg``; one ring at 0° is a
-    planar scanner), footprint, average speed."""
+    planar scanner), footprint, average speed; ``slab_m`` as for :class:`UAVParams`."""
 
     speed_mps: float = 0.17
     sensor_range_m: float = 5.0
@@ -73,10 +81,12 @@ class UGVParams:
     max_reach_z_m: float = 0.6
     lidar_channels: int = 32
     lidar_azimuths: int = 360
+    slab_m: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         if self.speed_mps <= 0:
             raise ValueError("speed_mps must be > 0")
+        _check_slab(self.slab_m)
         if self.lidar_channels < 1 or self.lidar_azimuths < 1:
             raise ValueError("lidar_channels and lidar_azimuths must be >= 1")
 
@@ -134,6 +144,7 @@ LAB = Scenario(
         max_flight_z_m=1.09,
         body_half_m=0.1,
         num_yaw_bins=1,
+        slab_m=(0.4, 0.1),
     ),
     ugv=UGVParams(
         speed_mps=3.3 / 45.0,
@@ -144,14 +155,22 @@ LAB = Scenario(
         height_m=0.3,
         max_reach_z_m=0.3,
         lidar_channels=1,
+        slab_m=(0.2, 0.3),
     ),
     mission=MissionParams(charge_time_s=15.0, d_min_m=0.5, d_max_m=1.5),
 )
 """The paper's hardware experiment (§V): τ̄ = 45 s, v_uav = 0.08 m/s, v_ugv = 3.3 m / 45 s,
-τ_c = 15 s, both robots with planar range sensors. The UAV flies in one voxel layer
-(1.0-1.1 m) and the UGV's RPLIDAR scans at 0.25 m, so the map is 2.5-D: two sensed height
-layers. Ranges: multi-ranger 4 m, RPLIDAR A1 6 m. The roadmap spacing (0.5-1.5 m) is ours,
-scaled to the 6 m room and the 3.6 m budget (the paper does not state it)."""
+τ_c = 15 s, both robots with planar range sensors. Ranges: multi-ranger 4 m, RPLIDAR A1 6 m.
+The roadmap spacing (0.5-1.5 m) is ours, scaled to the 6 m room and the 3.6 m budget (the
+paper does not state it).
+
+The map is 2.5-D, two slabs of voxel layers: the UGV's RPLIDAR scans at 0.25 m and each of
+its rays marks the column 0.0-0.6 m along its path (free, or occupied where it hits); the
+UAV flies in one voxel layer (centre 1.01-1.09 m) and each multi-ranger ray marks 0.6-1.2 m.
+A slab is taken as uniform in height, as a 2.5-D occupancy map does: an obstacle hit at the
+scan plane fills the slab's column, free space at the plane frees it. The lab world is built
+so that this never frees an occupied voxel (every obstacle that meets a slab spans its scan
+plane). The floor is not mapped. Take-off and landing cross both slabs (0.3-1.2 m)."""
 
 SCENARIOS: dict[str, Scenario] = {s.name: s for s in (SIMULATION, LAB)}
 """Scenario name -> parameters."""

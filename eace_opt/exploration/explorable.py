@@ -12,7 +12,9 @@ flies). It is computed by brute force on the ground truth:
    run from the lowest to the highest feasible voxel layer (both included), the top bounded
    by the world's own height. The UAV camera is taken as a panorama (every yaw: the union of
    the 90° × 90° frusta over yaw is the band of elevations within ±45°, rays 0.05 rad
-   apart); a planar UAV scanner and the UGV LiDAR as they are.
+   apart); a planar UAV scanner and the UGV LiDAR as they are, each ray standing for the
+   column of its sensor's 2.5-D slab as the sensors integrate it
+   (:func:`~eace_opt.mapping.sensors.column_scan`).
 3. Every voxel a ray ends in (from the dense lattice) or crosses (marched at one-voxel steps
    from a coarser lattice: free space is seen from afar) is explorable.
 
@@ -42,7 +44,14 @@ from scipy import ndimage
 
 from eace_opt.errors import InvalidInstanceError
 from eace_opt.mapping.occupancy import OccupancyMap
-from eace_opt.mapping.sensors import LidarModel, cast, thinning_starts
+from eace_opt.mapping.sensors import (
+    LidarModel,
+    cast,
+    column_scan,
+    slab_lifts,
+    thinning_starts,
+    uav_sensor_model,
+)
 from eace_opt.robots import UAVParams, UGVParams
 
 __all__ = [
@@ -60,9 +69,9 @@ __all__ = [
     "panorama_directions",
 ]
 
-ALGORITHM_VERSION = 2
+ALGORITHM_VERSION = 3
 """Version of the construction below; part of the cache key (2: top UAV level counted,
-planar UAV scanner, per-robot parts)."""
+planar UAV scanner, per-robot parts; 3: planar rays mark their sensor's slab)."""
 ProgressFn = Callable[[int, int], None]
 """Called with (work done, total work) while the explorable set is computed."""
 
@@ -218,9 +227,11 @@ def _observe(
     total: int,
     *,
     mark_free: bool,
+    lifts: NDArray[np.int64] | None = None,
     batch_rays: int = 1 << 17,
 ) -> int:
-    """Cast ``dirs`` from every origin; mark hit voxels (and crossed ones) in ``seen``."""
+    """Cast ``dirs`` from every origin; mark hit voxels (and crossed ones) in ``seen``,
+    each ray repeated at the vertical shifts ``lifts`` (voxel layers; default none)."""
     truth = world.ground_truth_map()
     flat = seen.reshape(-1)
     per = max(1, batch_rays // len(dirs))
@@ -232,14 +243,14 @@ def _observe(
         n = len(O)
         o_rep = np.repeat(O, len(dirs), axis=0)
         d_rep = np.tile(dirs, (n, 1))
-        o, E, hit = cast(scene, o_rep, d_rep, range_m)
+        scan = cast(scene, o_rep, d_rep, range_m)
+        lift = np.zeros(1, dtype=np.int64) if lifts is None else lifts
+        (o, E, hit), st = column_scan(scan, lift, world.resolution, np.tile(start, n))
         if mark_free:
-            free_idx, hit_idx = truth.ray_voxels(
-                o, E, hit, start=np.tile(start, n), step=world.resolution
-            )
+            free_idx, hit_idx = truth.ray_voxels(o, E, hit, start=st, step=world.resolution)
             flat[free_idx] = True
         else:
-            q = E[hit] + d_rep[hit] * (1e-3 * world.resolution)
+            q = E[hit] + np.tile(d_rep, (len(lift), 1))[hit] * (1e-3 * world.resolution)
             idx = truth.world_to_index(q)
             inside = np.all((idx >= 0) & (idx < np.asarray(world.shape)), axis=1)
             hit_idx = truth.index_to_flat(idx[inside])
@@ -301,19 +312,21 @@ class ExplorableParts:
         return np.asarray(self.ground & ~self.air, dtype=bool)
 
 
-def _sensor_rays(
-    uav: UAVParams, lidar: LidarModel, r: float
-) -> tuple[tuple[NDArray[np.float64], NDArray[np.float64]], ...]:
-    """``((uav dirs, uav starts), (lidar dirs, lidar starts))``: the UAV's panorama (camera
-    turned through every yaw) or its planar scanner, and the UGV's LiDAR."""
-    if uav.sensor == "planar":
-        planar = LidarModel.planar(uav.sensor_range_m, uav.planar_rays)
-        air = (planar.directions(), thinning_starts(*planar.grid, planar.spacing_rad, r))
+_Rays = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]
+
+
+def _sensor_rays(uav: UAVParams, lidar: LidarModel, r: float) -> tuple[_Rays, _Rays]:
+    """``((uav dirs, starts, lifts), (lidar dirs, starts, lifts))``: the UAV's panorama
+    (camera turned through every yaw) or its planar scanner, and the UGV's LiDAR."""
+    model = uav_sensor_model(uav)
+    if isinstance(model, LidarModel):
+        starts = thinning_starts(*model.grid, model.spacing_rad, r)
+        air = (model.directions(), starts, slab_lifts(model, r))
     else:
         dirs, rows, cols, spacing = panorama_directions(uav.sensor_range_m, uav.vfov_deg, r)
-        air = (dirs, thinning_starts(rows, cols, spacing, r))
-    ground = (lidar.directions(), thinning_starts(*lidar.grid, lidar.spacing_rad, r))
-    return air, ground
+        air = (dirs, thinning_starts(rows, cols, spacing, r), slab_lifts(model, r))
+    starts = thinning_starts(*lidar.grid, lidar.spacing_rad, r)
+    return air, (lidar.directions(), starts, slab_lifts(lidar, r))
 
 
 def explorable_parts(
@@ -346,7 +359,9 @@ def explorable_parts(
     uav = uav or UAVParams()
     ugv = ugv or UGVParams()
     lidar = lidar or LidarModel.from_params(ugv)
-    (cam_dirs, cam_start), (lid_dirs, lid_start) = _sensor_rays(uav, lidar, world.resolution)
+    (cam_dirs, cam_start, cam_lift), (lid_dirs, lid_start, lid_lift) = _sensor_rays(
+        uav, lidar, world.resolution
+    )
     poses = _PoseLattice(world, uav, ugv).poses
     passes = [(*poses(stride_xy, stride_z), False), (*poses(free_stride_xy, free_stride_z), True)]
     total = sum(len(a) + len(g) for a, g, _ in passes)
@@ -354,13 +369,13 @@ def explorable_parts(
     ground = np.zeros(world.shape, dtype=bool)
     done = 0
     for air_poses, ground_poses, mark_free in passes:
-        for seen, origins, dirs, start, range_m in (
-            (air, air_poses, cam_dirs, cam_start, uav.sensor_range_m),
-            (ground, ground_poses, lid_dirs, lid_start, lidar.range_m),
+        for seen, origins, dirs, start, lift, range_m in (
+            (air, air_poses, cam_dirs, cam_start, cam_lift, uav.sensor_range_m),
+            (ground, ground_poses, lid_dirs, lid_start, lid_lift, lidar.range_m),
         ):
             done = _observe(
                 world, seen, origins, dirs, start, range_m, progress, done, total,
-                mark_free=mark_free,
+                mark_free=mark_free, lifts=lift,
             )  # fmt: skip
     return ExplorableParts(air, ground)
 

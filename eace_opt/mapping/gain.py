@@ -39,7 +39,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from eace_opt.errors import InvalidParameterError
 from eace_opt.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyMap
-from eace_opt.mapping.sensors import LidarModel, Sensors, UAVSensorModel, uav_sensor_model
+from eace_opt.mapping.sensors import (
+    LidarModel,
+    Sensors,
+    UAVSensorModel,
+    slab_lifts,
+    uav_sensor_model,
+)
 from eace_opt.mapping.visibility import (
     PaddedGrid,
     VisibilityTree,
@@ -122,14 +128,10 @@ class GainModel:
         if tree is None:
             cam_start, lid_start = _ray_starts(self.camera, self.lidar, resolution)
             if sensor == "camera":
-                groups = [self.camera.directions(float(y)) for y in self.yaws]
-                tree = build_tree(
-                    groups, self.camera.range_m, resolution, [cam_start] * len(groups)
-                )
+                dirs = [self.camera.directions(float(y)) for y in self.yaws]
+                tree = _column_tree(self.camera, dirs, cam_start, resolution)
             else:
-                tree = build_tree(
-                    [self.lidar.directions()], self.lidar.range_m, resolution, [lid_start]
-                )
+                tree = _column_tree(self.lidar, [self.lidar.directions()], lid_start, resolution)
             if len(_TREES) >= 8:
                 _TREES.clear()
             _TREES[key] = tree
@@ -185,7 +187,8 @@ class GainModel:
         if c is not None and c[0] == occ.uid and c[1] == occ.version:
             return c[2]
         r = occ.resolution * factor
-        pad = math.ceil(max(self.camera.range_m, self.lidar.range_m) / r) + 1
+        lift = max(int(np.abs(slab_lifts(m, r)).max()) for m in (self.camera, self.lidar))
+        pad = math.ceil(max(self.camera.range_m, self.lidar.range_m) / r) + 1 + lift
         w = None
         if factor == 1:
             g = np.pad(occ.grid_view, pad, mode="constant", constant_values=OCCUPIED)
@@ -236,6 +239,25 @@ class GainModel:
                 grid, sub, sub.offsets @ strides, base, sub_id[sel]
             )
         return out
+
+
+def _column_tree(
+    model: UAVSensorModel,
+    groups: list[NDArray[np.float64]],
+    start: NDArray[np.float64],
+    resolution: float,
+) -> VisibilityTree:
+    """Visibility tree of a sensor's ray groups, each ray repeated at every layer of the
+    sensor's slab (as :meth:`Sensors.sense_uav` / :meth:`Sensors.sense_ugv` integrate it)."""
+    lifts = slab_lifts(model, resolution)
+    n = len(lifts)
+    return build_tree(
+        [np.tile(g, (n, 1)) for g in groups],
+        model.range_m,
+        resolution,
+        [np.tile(start, n)] * len(groups),
+        [np.repeat(lifts, len(g)) for g in groups],
+    )
 
 
 def _coarsen(grid: NDArray[np.int8], c: int) -> tuple[NDArray[np.int8], NDArray[np.int8]]:

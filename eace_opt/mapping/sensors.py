@@ -14,7 +14,11 @@ maximum range. One integration of either scan takes a few milliseconds (see
 
 Planar range sensors (the lab scenario) are :class:`LidarModel` with one channel at 0°: the
 UGV's RPLIDAR, and the UAV's multi-ranger deck when ``UAVParams.sensor == "planar"``
-(:func:`uav_sensor_model`).
+(:func:`uav_sensor_model`). For a 2.5-D map a model has a *slab* ``slab_m = (below,
+above)``: every ray is integrated once per voxel layer from ``below`` under the scan plane
+to ``above`` over it, shifted vertically (:func:`column_scan`), so a ray marks the column of
+the slab along its path, free up to its end and occupied where it hit. The rays are cast
+once, at the scan plane; the slab stands for what a planar scanner cannot tell apart.
 """
 
 from __future__ import annotations
@@ -37,6 +41,8 @@ __all__ = [
     "Sensors",
     "UAVSensorModel",
     "cast",
+    "column_scan",
+    "slab_lifts",
     "thinning_starts",
     "uav_sensor_model",
 ]
@@ -124,10 +130,13 @@ class LidarModel:
     vfov_deg: float = 30.0
     n_azimuth: int = 360
     n_channels: int = 32
+    slab_m: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         if self.range_m <= 0:
             raise InvalidParameterError("must be > 0", field="range_m")
+        if len(self.slab_m) != 2 or not all(0 <= v < math.inf for v in self.slab_m):
+            raise InvalidParameterError("must be two distances >= 0", field="slab_m")
         if not 0 <= self.vfov_deg < 180:
             raise InvalidParameterError("must be in [0, 180)", field="vfov_deg")
         if self.n_azimuth < 1 or self.n_channels < 1:
@@ -138,12 +147,24 @@ class LidarModel:
         """The UGV's LiDAR from its parameters (range, vertical FOV, channels, azimuths)."""
         kwargs.setdefault("n_channels", ugv.lidar_channels)
         kwargs.setdefault("n_azimuth", ugv.lidar_azimuths)
+        kwargs.setdefault("slab_m", ugv.slab_m)
         return cls(range_m=ugv.sensor_range_m, vfov_deg=ugv.vfov_deg, **kwargs)
 
     @classmethod
-    def planar(cls, range_m: float, n_azimuth: int = 360) -> LidarModel:
+    def planar(
+        cls, range_m: float, n_azimuth: int = 360, slab_m: tuple[float, float] = (0.0, 0.0)
+    ) -> LidarModel:
         """A 360° planar range scanner: one horizontal ring of ``n_azimuth`` rays."""
-        return cls(range_m=range_m, vfov_deg=0.0, n_azimuth=n_azimuth, n_channels=1)
+        return cls(range_m=range_m, vfov_deg=0.0, n_azimuth=n_azimuth, n_channels=1, slab_m=slab_m)
+
+    def slab_layers(self, resolution: float) -> tuple[int, int]:
+        """Voxel layers ``(below, above)`` the scan plane each ray marks (enough to cover
+        ``slab_m`` at this resolution; ``(0, 0)``: the ray's own layer only)."""
+        below, above = self.slab_m
+        return (
+            math.ceil(below / resolution - 1e-9),
+            math.ceil(above / resolution - 1e-9),
+        )
 
     @property
     def num_rays(self) -> int:
@@ -178,8 +199,36 @@ UAVSensorModel = CameraModel | LidarModel
 def uav_sensor_model(uav: UAVParams) -> UAVSensorModel:
     """The UAV's sensor from its parameters: the camera, or a planar scanner at its height."""
     if uav.sensor == "planar":
-        return LidarModel.planar(uav.sensor_range_m, uav.planar_rays)
+        return LidarModel.planar(uav.sensor_range_m, uav.planar_rays, uav.slab_m)
     return CameraModel.from_params(uav)
+
+
+def slab_lifts(model: UAVSensorModel, resolution: float) -> NDArray[np.int64]:
+    """Vertical shifts, in voxel layers, at which each ray of ``model`` is integrated
+    (``[0]`` for a sensor without a slab)."""
+    if not isinstance(model, LidarModel):
+        return np.zeros(1, dtype=np.int64)
+    below, above = model.slab_layers(resolution)
+    return np.arange(-below, above + 1, dtype=np.int64)
+
+
+def column_scan(
+    scan: Scan, lifts: NDArray[np.int64], resolution: float, start: NDArray[np.float64]
+) -> tuple[Scan, NDArray[np.float64]]:
+    """The rays of ``scan`` (and their thinning ``start``) repeated at each vertical shift of
+    ``lifts`` voxel layers: the 2.5-D column a planar ray marks."""
+    if len(lifts) == 1 and lifts[0] == 0:
+        return scan, start
+    origins, ends, hit = scan
+    up = np.zeros((len(lifts), 1, 3))
+    up[:, 0, 2] = lifts * resolution
+    o = np.broadcast_to(origins, ends.shape)
+    column = (
+        (o[None] + up).reshape(-1, 3),
+        (ends[None] + up).reshape(-1, 3),
+        np.tile(hit, len(lifts)),
+    )
+    return column, np.tile(start, len(lifts))
 
 
 def thinning_starts(
@@ -294,11 +343,19 @@ class Sensors:
         return cast(self.world.scene(), p, self._lidar_dirs, self.lidar.range_m)
 
     def sense_uav(self, occ: OccupancyMap, position: ArrayLike, yaw: float) -> NDArray[np.int64]:
-        """Scan with the camera and integrate into ``occ``; returns the changed flat indices."""
-        return occ.integrate(
-            *self.scan_camera(position, yaw), start=self.ray_starts(occ.resolution)[0]
+        """Scan with the UAV's sensor and integrate into ``occ`` (its slab's column for a
+        planar scanner); returns the changed flat indices."""
+        r = occ.resolution
+        scan, start = column_scan(
+            self.scan_camera(position, yaw), slab_lifts(self.camera, r), r, self.ray_starts(r)[0]
         )
+        return occ.integrate(*scan, start=start)
 
     def sense_ugv(self, occ: OccupancyMap, position: ArrayLike) -> NDArray[np.int64]:
-        """Scan with the LiDAR and integrate into ``occ``; returns the changed flat indices."""
-        return occ.integrate(*self.scan_lidar(position), start=self.ray_starts(occ.resolution)[1])
+        """Scan with the LiDAR and integrate into ``occ`` (its slab's column, if any);
+        returns the changed flat indices."""
+        r = occ.resolution
+        scan, start = column_scan(
+            self.scan_lidar(position), slab_lifts(self.lidar, r), r, self.ray_starts(r)[1]
+        )
+        return occ.integrate(*scan, start=start)

@@ -80,17 +80,20 @@ class _RaySamples:
 def _sample_rays(
     groups: list[NDArray[np.float64]],
     starts: list[NDArray[np.float64]],
+    lifts: list[NDArray[np.int64]],
     t: NDArray[np.floating[Any]],
     resolution: float,
     P: int,
 ) -> _RaySamples:
-    """Sample every ray at distances ``t``; keys are offsets packed in a ``(2P+1)^3`` box."""
+    """Sample every ray at distances ``t`` (shifted up by its lift in voxel layers); keys
+    are offsets packed in a ``(2P+1)^3`` box."""
     W = 2 * P + 1
     root_key = (P * W + P) * W + P
     keys_all, prev_all, j_all, g_all, act_all, ray_all = [], [], [], [], [], []
     ray0 = 0
-    for gi, (D, st) in enumerate(zip(groups, starts, strict=True)):
+    for gi, (D, st, lift) in enumerate(zip(groups, starts, lifts, strict=True)):
         off = np.floor(0.5 + D[:, None, :] * (t[None, :, None] / resolution)).astype(np.int64)
+        off[..., 2] += lift[:, None]
         k = ((off[..., 0] + P) * W + (off[..., 1] + P)) * W + (off[..., 2] + P)
         prev = np.concatenate([np.full((len(D), 1), root_key), k[:, :-1]], axis=1)
         nxt = np.concatenate([k[:, 1:], np.full((len(D), 1), -1)], axis=1)
@@ -119,6 +122,7 @@ def build_tree(
     range_m: float,
     resolution: float,
     starts: Iterable[NDArray[np.float64]] | None = None,
+    lifts: Iterable[NDArray[np.int64]] | None = None,
 ) -> VisibilityTree:
     """Visibility tree of the rays ``groups`` (each ``(R_g, 3)`` unit directions).
 
@@ -126,7 +130,10 @@ def build_tree(
     ``range_m`` (exclusive), as :meth:`OccupancyMap.integrate` does. ``starts`` (one array
     per group, one distance per ray) are the sensors' thinning distances: a voxel counts
     for a group only where a ray of the group marks it, so the counted voxels are exactly
-    those a scan from the voxel centre maps.
+    those a scan from the voxel centre maps. ``lifts`` (one array per group, one integer
+    per ray) shift rays vertically by whole voxel layers: the columns of a 2.5-D slab
+    (:func:`~eace_opt.mapping.sensors.column_scan`); a lifted ray's first voxel hangs
+    from the sensor voxel.
     """
     groups = [np.asarray(g, dtype=np.float64) for g in groups]
     start_list = (
@@ -134,13 +141,19 @@ def build_tree(
         if starts is not None
         else [np.zeros(len(g)) for g in groups]
     )
+    lift_list = (
+        [np.asarray(v, dtype=np.int64) for v in lifts]
+        if lifts is not None
+        else [np.zeros(len(g), dtype=np.int64) for g in groups]
+    )
     step = 0.5 * resolution
     t = (np.arange(math.ceil(range_m / step)) + 0.5) * step
     t = t[t < range_m]
     P = math.ceil(range_m / resolution) + 1
+    P += int(max((np.abs(v).max(initial=0) for v in lift_list), default=0))
     W = 2 * P + 1
     root_key = (P * W + P) * W + P
-    s = _sample_rays(groups, start_list, t, resolution, P)
+    s = _sample_rays(groups, start_list, lift_list, t, resolution, P)
     uniq, inverse = np.unique(np.concatenate([[root_key], s.keys]), return_inverse=True)
     inv = inverse[1:]
     root = int(inverse[0])
