@@ -60,6 +60,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--coupling", choices=("utility", "joint", "exhaustive"), default="utility")
     p.add_argument("--time-limit", type=seconds, default=None, help="seconds per planning call")
     p.add_argument("--max-minutes", type=positive_float, default=None, help="mission-time limit")
+    p.add_argument("--max-tours", type=positive_int, default=None, help="tours per mission")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="solver option")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--force", action="store_true", help="write into a folder that has files")
@@ -79,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
         "solver_time_limit": cfg.solver_time_limit,
         "solver_options": dict(cfg.solver_options),
         "mission": cfg.mission,
+        "max_tours": cfg.max_tours,
     }
     con = console()
     total = len(args.envs) * len(methods) * args.seeds

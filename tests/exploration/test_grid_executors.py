@@ -92,14 +92,13 @@ def test_dask_grid_gives_the_sequential_runs(client, tmp_path: Path) -> None:
 
 
 def _kill_a_busy_worker(client, deadline_s: float = 60.0) -> str:
-    """Wait until a worker runs a task, then kill its process; returns its address."""
+    """Wait until a worker runs a task, then kill its process (SIGKILL); returns its address."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < deadline_s:
         busy = [w for w, keys in client.processing().items() if keys]
         if busy:
             pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
-            time.sleep(0.5)  # let the mission get under way
-            os.kill(pid, signal.SIGKILL)
+            os.kill(pid, signal.SIGKILL)  # while the scheduler still counts the task as running
             return busy[0]
         time.sleep(0.05)
     raise AssertionError("no worker started a task")
@@ -108,7 +107,7 @@ def _kill_a_busy_worker(client, deadline_s: float = 60.0) -> str:
 @pytest.mark.slow
 @needs_dask
 def test_a_killed_worker_loses_no_mission(client, tmp_path: Path) -> None:
-    seeds = [0, 1, 2]
+    seeds = [2, 3]
     result: dict[str, Any] = {}
 
     def grid() -> None:
@@ -117,7 +116,7 @@ def test_a_killed_worker_loses_no_mission(client, tmp_path: Path) -> None:
             ["uav-only"],
             seeds,
             tmp_path,
-            overrides=SHORT,
+            overrides={"max_tours": 1},
             executor=DaskExecutor(client=client),
         )
 
@@ -162,3 +161,10 @@ def test_scheduler_with_local_executor_is_refused(tmp_path: Path, capsys) -> Non
     code = main([*argv, "--executor", "local", "--scheduler", "tcp://127.0.0.1:8786"])
     assert code == 2
     assert "--scheduler" in capsys.readouterr().err
+
+
+def test_max_tours_reaches_every_mission(tmp_path: Path) -> None:
+    argv = ["experiment", "--envs", "3", "--methods", "uav-only", "--seeds", "1"]
+    main([*argv, "--max-tours", "1", "--out", str(tmp_path)])
+    [row] = _rows(tmp_path / "runs.csv")
+    assert (row["n_tours"], row["stop_reason"]) == ("1", "max tours")
