@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from eace_opt.cli import EXIT_FAILED, EXIT_OK
@@ -30,23 +32,29 @@ from eace_opt.cli._common import (
 from eace_opt.cli._executor import add_executor_arguments, executor_from_args
 from eace_opt.cli.explore import config_from_args
 from eace_opt.exploration.config import METHODS
+from eace_opt.exploration.worlds import ENV_NAMES, env_name
+
+if TYPE_CHECKING:
+    from eace_opt.exploration.experiment import ExperimentResult
 
 __all__ = ["add_parser", "run"]
 
 
-ENVS = ("1", "2", "3")
-"""The test worlds ``--envs`` may list."""
+ENVS = ("1", "2", "3", *ENV_NAMES)
+"""The test worlds ``--envs`` may list (1, 2, 3 stand for env1, env2, env3)."""
 
 
-def _env_list(text: str) -> list[int]:
-    """A non-empty comma-separated list of test worlds (1, 2, 3)."""
-    return [int(e) for e in name_list(ENVS, "environment")(text)]
+def _env_list(text: str) -> list[str]:
+    """A non-empty comma-separated list of test worlds, as their names."""
+    return list(dict.fromkeys(env_name(e) for e in name_list(ENVS, "environment")(text)))
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``eace experiment``."""
     p = subparsers.add_parser("experiment", help="run the paper's exploration experiments")
-    p.add_argument("--envs", type=_env_list, default=[1, 2, 3], help="e.g. 1,2,3")
+    p.add_argument(
+        "--envs", type=_env_list, default=["env1", "env2", "env3"], help="e.g. 1,2,3,lab"
+    )
     p.add_argument(
         "--methods",
         type=name_list(METHODS, "method"),
@@ -131,6 +139,11 @@ def run(args: argparse.Namespace) -> int:
             executor=executor,
             on_failed=failed,
         )
+    return _report(con, res)
+
+
+def _report(con: Console, res: ExperimentResult) -> int:
+    """Print the two tables, the totals, the failed missions and the files; the exit code."""
     for key in ("table2_md", "table3_md"):
         con.print(res.files[key].read_text())
     violations = sum(int(r["violations"]) for r in res.runs)
