@@ -23,12 +23,15 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -q -e '.[all]'
 	@touch $(STAMP)
 
-test: setup
+test: lint
 	$(BIN)/python -m pytest -q
 
+# Style, layering (import-linter contracts in pyproject.toml: no cycles, layers) and types.
 lint: setup
 	$(BIN)/ruff check eace_opt tests benchmarks
 	$(BIN)/ruff format --check eace_opt tests benchmarks
+	$(BIN)/lint-imports
+	$(BIN)/mypy
 
 demo: setup
 	$(BIN)/python -m eace_opt.demo --out $(DEMO)
