@@ -32,7 +32,7 @@ from eace_opt.exploration.metrics import mean_sd, read_trace_csv, trace_on_grid
 from eace_opt.exploration.mission import Mission
 from eace_opt.exploration.outputs import write_mission_outputs
 from eace_opt.exploration.records import MissionResult
-from eace_opt.exploration.worlds import make_world
+from eace_opt.exploration.worlds import ENV_NAMES, env_name, env_scenario, make_world
 from eace_opt.solvers.registry import available_solvers
 
 __all__ = [
@@ -50,7 +50,7 @@ __all__ = [
 MissionWriter = Callable[..., dict[str, Path]]
 """``writer(result, folder, occ=final_map, world=world)`` writes one mission's folder."""
 SummaryWriter = Callable[
-    [str | Path, Sequence[Mapping[str, Any]], Sequence[int], Sequence[str]], dict[str, Path]
+    [str | Path, Sequence[Mapping[str, Any]], Sequence[int | str], Sequence[str]], dict[str, Path]
 ]
 """``writer(out, runs, envs, methods)`` writes the grid's tables (and figures)."""
 
@@ -76,13 +76,17 @@ RUN_FIELDS = [
 ]
 
 
-def run_dir(out: str | Path, env: int, method: str, seed: int) -> Path:
-    """Folder of one mission inside an experiment folder."""
-    return Path(out) / f"env{env}" / method / f"seed{seed}"
+def run_dir(out: str | Path, env: int | str, method: str, seed: int) -> Path:
+    """Folder of one mission inside an experiment folder (``env1``, ..., ``lab``)."""
+    return Path(out) / env_name(env) / method / f"seed{seed}"
+
+
+def _env_order(env: int | str) -> int:
+    return ENV_NAMES.index(env_name(env))
 
 
 def run_one(
-    env: int,
+    env: int | str,
     method: str,
     seed: int,
     out: str | Path,
@@ -92,8 +96,9 @@ def run_one(
     writer: MissionWriter = write_mission_outputs,
 ) -> dict[str, Any]:
     """Run one mission and write its folder with ``writer``; returns the row of ``runs.csv``."""
-    world = make_world(int(env))
+    world = make_world(env)
     cfg = MissionConfig(method=method, seed=int(seed), **dict(overrides or {}))
+    cfg = cfg.with_scenario(env_scenario(env))
     folder = run_dir(out, env, method, seed)
     inst_dir = folder / "instances" if save_instances and method == "ours" else None
     mission = Mission(world, cfg, instance_dir=inst_dir)
@@ -103,12 +108,12 @@ def run_one(
 
 
 def run_row(
-    result: MissionResult, env: int, method: str, seed: int, folder: Path
+    result: MissionResult, env: int | str, method: str, seed: int, folder: Path
 ) -> dict[str, Any]:
     """The ``runs.csv`` row of one finished mission (``folder`` relative to the grid's)."""
     m = result.metrics()
     return {
-        "env": int(env),
+        "env": env_name(env),
         "method": method,
         "seed": int(seed),
         "t_exp50_min": m.t_exp50_min,
@@ -152,8 +157,8 @@ def _preload() -> None:
 
 def read_runs_csv(path: str | Path) -> list[dict[str, Any]]:
     """Rows of a ``runs.csv`` with numbers parsed (empty cells become None)."""
-    ints = {"env", "seed", "n_tours", "n_flights", "checks", "violations"}
-    text = {"method", "stop_reason", "dir"}
+    ints = {"seed", "n_tours", "n_flights", "checks", "violations"}
+    text = {"env", "method", "stop_reason", "dir"}
     rows = []
     with open(path, newline="") as fh:
         for r in csv.DictReader(fh):
@@ -193,7 +198,7 @@ def _failure_row(failure: TaskFailure) -> dict[str, Any]:
 
 def _dispatch(
     executor: Executor,
-    tasks: Sequence[tuple[tuple[int, str, int], tuple]],
+    tasks: Sequence[tuple[tuple[int | str, str, int], tuple]],
     out: Path,
     on_done: Callable[[dict[str, Any], int, int], None] | None,
     on_failed: Callable[[dict[str, Any], int, int], None] | None,
@@ -239,11 +244,14 @@ def format_cell(values: Iterable[float | None], digits: int = 2, n_total: int | 
     return cell
 
 
-def _select(runs: Sequence[Mapping[str, Any]], env: int, method: str) -> list[Mapping[str, Any]]:
-    return [r for r in runs if int(r["env"]) == env and r["method"] == method]
+def _select(
+    runs: Sequence[Mapping[str, Any]], env: int | str, method: str
+) -> list[Mapping[str, Any]]:
+    name = env_name(env)
+    return [r for r in runs if env_name(r["env"]) == name and r["method"] == method]
 
 
-def table2_rows(runs: Sequence[Mapping[str, Any]], envs: Sequence[int]) -> list[list[str]]:
+def table2_rows(runs: Sequence[Mapping[str, Any]], envs: Sequence[int | str]) -> list[list[str]]:
     """Table II: our method per environment (t_exp^80, t_exp^95, t_comp^95, N_tours)."""
     rows = [["Env", "t_exp^80% (min)", "t_exp^95% (min)", "t_comp^95% (s)", "N_tours"]]
     for env in envs:
@@ -252,7 +260,7 @@ def table2_rows(runs: Sequence[Mapping[str, Any]], envs: Sequence[int]) -> list[
             continue
         rows.append(
             [
-                str(env),
+                env_name(env),
                 format_cell([r["t_exp80_min"] for r in rs]),
                 format_cell([r["t_exp95_min"] for r in rs]),
                 format_cell([r["t_comp95_s"] for r in rs]),
@@ -263,7 +271,7 @@ def table2_rows(runs: Sequence[Mapping[str, Any]], envs: Sequence[int]) -> list[
 
 
 def table3_rows(
-    runs: Sequence[Mapping[str, Any]], envs: Sequence[int], methods: Sequence[str]
+    runs: Sequence[Mapping[str, Any]], envs: Sequence[int | str], methods: Sequence[str]
 ) -> list[list[str]]:
     """Table III: per method t_exp^80, t_exp^95, Exp@30 (when 95 % is missed) and N_tours."""
     head = ["Env"]
@@ -271,7 +279,7 @@ def table3_rows(
         head += [f"{m} t_exp^80% (min)", f"{m} t_exp^95% (min)", f"{m} Exp@30 (%)", f"{m} N_tours"]
     rows = [head]
     for env in envs:
-        row = [str(env)]
+        row = [env_name(env)]
         for m in methods:
             rs = _select(runs, env, m)
             missed = [r["exp_at_30_pct"] for r in rs if r["t_exp95_min"] in (None, "")]
@@ -301,7 +309,7 @@ def _write_csv(rows: Sequence[Sequence[str]], path: Path) -> None:
 def coverage_curves(
     out: str | Path,
     runs: Sequence[Mapping[str, Any]],
-    env: int,
+    env: int | str,
     methods: Sequence[str],
     *,
     horizon_s: float = 1800.0,
@@ -328,13 +336,13 @@ def coverage_curves(
 def write_tables(
     out: str | Path,
     runs: Sequence[Mapping[str, Any]],
-    envs: Sequence[int],
+    envs: Sequence[int | str],
     methods: Sequence[str],
 ) -> dict[str, Path]:
     """Write ``runs.csv`` and Table II/III (Markdown + CSV)."""
     out = Path(out)
     files: dict[str, Path] = {}
-    runs = sorted(runs, key=lambda r: (int(r["env"]), str(r["method"]), int(r["seed"])))
+    runs = sorted(runs, key=lambda r: (_env_order(r["env"]), str(r["method"]), int(r["seed"])))
     files["runs"] = out / "runs.csv"
     with atomic_open(files["runs"], "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=RUN_FIELDS)
@@ -353,7 +361,7 @@ def write_tables(
 
 
 def run_experiment(
-    envs: Sequence[int],
+    envs: Sequence[int | str],
     methods: Sequence[str],
     seeds: Sequence[int],
     out: str | Path,
@@ -383,13 +391,13 @@ def run_experiment(
     out.mkdir(parents=True, exist_ok=True)
     _preload()
     for e in envs:  # build and cache each world once before the workers need it
-        make_world(int(e), progress=progress)
+        make_world(e, progress=progress)
     executor = executor or make_executor(jobs)
     ship = not executor.shares_files
     tasks = [
         (
-            (int(e), m, int(s)),
-            (int(e), m, int(s), str(out), dict(overrides or {}), mission_writer, ship),
+            (e, m, int(s)),
+            (e, m, int(s), str(out), dict(overrides or {}), mission_writer, ship),
         )
         for e, m, s in itertools.product(envs, methods, seeds)
     ]
@@ -402,7 +410,7 @@ def run_experiment(
         files["experiment"],
         json.dumps(
             {
-                "envs": [int(e) for e in envs],
+                "envs": [env_name(e) for e in envs],
                 "methods": list(methods),
                 "seeds": [int(s) for s in seeds],
                 "jobs": int(jobs),

@@ -43,7 +43,7 @@ def write_mission_files(
 def write_tables_and_figure(
     out: str | Path,
     runs: Sequence[Mapping[str, Any]],
-    envs: Sequence[int],
+    envs: Sequence[int | str],
     methods: Sequence[str],
     horizon_s: float = 1800.0,
 ) -> dict[str, Path]:
@@ -59,7 +59,7 @@ def write_tables_and_figure(
 
 
 def run_experiment(
-    envs: Sequence[int],
+    envs: Sequence[int | str],
     methods: Sequence[str],
     seeds: Sequence[int],
     out: str | Path,
