@@ -23,23 +23,39 @@ __all__ = ["closure_route", "greedy_route", "insert_greedily", "solve_greedy", "
 
 
 def two_opt(dist: np.ndarray, route: list[int]) -> list[int]:
-    """First-improvement 2-opt with both endpoints fixed; returns a route no longer than before."""
+    """First-improvement 2-opt with both endpoints fixed; returns a route no longer than before.
+
+    On an asymmetric ``dist`` the change of a move includes the reversed segment's own edges
+    (without it the moves need not shorten the route and the loop could cycle for minutes).
+    """
     r = list(route)
+    symmetric = bool(np.array_equal(dist, dist.T))
     improved = True
     while improved and len(r) > 3:
         improved = False
         for i in range(1, len(r) - 2):
             a, b = r[i - 1], r[i]
+            arr = np.asarray(r)
             js = np.arange(i + 1, len(r) - 1)
-            c = np.asarray(r)[js]
-            d = np.asarray(r)[js + 1]
+            c = arr[js]
+            d = arr[js + 1]
             delta = dist[a, c] + dist[b, d] - dist[a, b] - dist[c, d]
+            if not symmetric:
+                delta = delta + _reversal_change(dist, arr, i, js)
             k = int(np.argmin(delta))
             if delta[k] < -1e-10:
                 j = int(js[k])
                 r[i : j + 1] = r[i : j + 1][::-1]
                 improved = True
     return r
+
+
+def _reversal_change(dist: np.ndarray, route: np.ndarray, i: int, js: np.ndarray) -> np.ndarray:
+    """Length change of the edges inside ``route[i..j]`` when the segment is reversed, for
+    each ``j`` of ``js``."""
+    fwd = np.concatenate(([0.0], np.cumsum(dist[route[:-1], route[1:]])))
+    bwd = np.concatenate(([0.0], np.cumsum(dist[route[1:], route[:-1]])))
+    return (bwd[js] - bwd[i]) - (fwd[js] - fwd[i])
 
 
 def greedy_route(instance: OPInstance) -> list[int]:
