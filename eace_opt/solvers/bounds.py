@@ -120,7 +120,8 @@ def lp_bound(
     ``formulation`` is ``gsec`` (with up to ``max_rounds`` rounds of GSEC and logical-row
     separation, stopping early when no cut is violated, the bound stalls or ``time_limit``
     passes), ``flow`` or ``mtz``; ``solver`` is a cvxpy LP solver (``CLARABEL``, ``HIGHS``)
-    or ``highspy``. An instance with ``d(start, end) > budget`` has no route; its bound is 0.
+    or ``highspy``. An instance with ``d*(start, end) > budget`` (shortest path) has no route;
+    its bound is 0.
     """
     if formulation not in FORMULATIONS:
         raise ValueError(f"unknown formulation {formulation!r}; use one of {FORMULATIONS}")

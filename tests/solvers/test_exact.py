@@ -126,3 +126,23 @@ def test_cvxpy_backend_by_solver_name(cvxpy_solver: str) -> None:
     assert res.objective == pytest.approx(brute_force_optimum(inst))
     with pytest.raises(ValueError, match="not installed"):
         solve(inst, "milp-mtz", backend="cvxpy", cvxpy_solver="NO_SUCH_SOLVER")
+
+
+def _spread(n: int = 40) -> OPInstance:
+    rng = np.random.default_rng(3)
+    coords = rng.uniform(0, 100, size=(n, 2))
+    return OPInstance.from_coords(coords, rng.integers(1, 10, size=n), budget=150.0)
+
+
+def test_gsec_starts_no_milp_solve_without_time_left() -> None:
+    inst = _spread()
+    res = solve(inst, "milp-gsec", time_limit=0.0, backend="scip" if HAS_SCIP else "highs")
+    assert res.status is Status.TIME_LIMIT and validate(inst, res).ok
+    assert res.stats["rounds"] == 0 and "no time left" in res.stats["message"]
+
+
+@pytest.mark.parametrize("solver", ["milp-gsec", "milp-mtz"])
+def test_exact_solvers_report_the_start_heuristic_set_up_outside_the_clock(solver: str) -> None:
+    inst = OPInstance.from_coords([[0, 0], [1, 0], [1, 1], [0, 1]], [0, 3, 4, 5], budget=4)
+    res = solve(inst, solver, time_limit=10)
+    assert res.stats["compile_s"] >= 0.0 and res.status is Status.OPTIMAL
