@@ -1,10 +1,11 @@
 """World scale benchmark: the explorable set of every environment and, optionally, missions.
 
 Prints (and with ``--out`` writes as Markdown), per world: size, explorable voxels and m³,
-the share above the UGV LiDAR's reach (``sensor_z + range · tan(vfov / 2)``, 1.74 m in
-Table I: only the UAV can map it), the shares only UAV poses and only UGV poses observe
-(claim (d)), and the ratios to Env 3. With ``--methods``, runs missions per world and adds
-t_exp^95 (active minutes to 95 %), N_tours and Exp@30 beside the paper's figures.
+the share above the UGV LiDAR's reach (``sensor_z + range · tan(vfov / 2)`` plus its 2.5-D
+slab: 1.74 m in Table I, 0.6 m in the lab; only the UAV can map it), the shares only UAV
+poses and only UGV poses observe (claim (d)), and the ratios to Env 3. With ``--methods``,
+runs missions per world and adds t_exp^95 (active minutes to 95 %), N_tours and Exp@30
+beside the paper's figures.
 
     .venv/bin/python benchmarks/worlds.py
     .venv/bin/python benchmarks/worlds.py --envs env1,env3 --methods ours,terra --seeds 0
@@ -69,7 +70,7 @@ def world_row(world: World) -> WorldRow:
     assert parts is not None
     r = world.resolution
     zc = world.bounds_min[2] + (np.arange(world.shape[2]) + 0.5) * r
-    high = zc > scenario.ugv.top_seen_z_m
+    high = zc > scenario.ugv.top_seen_z_m + scenario.ugv.slab_m[1]  # plus a planar slab
     ext = world.bounds_max - world.bounds_min
     return WorldRow(
         name=world.name,
@@ -159,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
     methods = [m for m in args.methods.split(",") if m]
     if methods:
         lines += ["", "| " + " | ".join(MISSION_HEAD) + " |", "|" + "---|" * len(MISSION_HEAD)]
-        for n, w in worlds.items():
+        for w in worlds.values():
             for method in methods:
                 for seed in (int(s) for s in args.seeds.split(",") if s):
                     lines.append("| " + " | ".join(mission_row(w, method, seed)) + " |")

@@ -6,13 +6,14 @@ Heights that matter, from Table I: the UAV flies with its centre in [1.0 m, worl
 0.2 m] and needs ``min_flight_z_m + body_half_m = 1.2 m`` of clearance; the UGV body is
 0.5 m tall; its LiDAR sees nothing above ``0.4 m + 5 m · tan 15° = 1.74 m``.
 
-- **env1** (16 × 16 × 3 m): a 6 m tunnel hall 0.8 m high (the UGV drives in, the UAV
+- **env1** (14 × 14 × 3 m): a 6 m tunnel hall 0.8 m high (the UGV drives in, the UAV
   cannot) entered by two 1.2 m mouths on opposite sides with a baffle between them, so the
   UAV's camera sees only the first metre or so through a mouth; scaffolding platforms at
   1.9 m and 2.2 m with objects on top (above the LiDAR's reach, below the UAV's ceiling);
   shelves, crates, an occluding wall with a door, pillars, an open centre.
-- **env2** (18.5 × 15 × 3 m): six rooms around a corridor, doors with 2.0-2.2 m lintels,
-  a mezzanine, an aisle of shelves, pillars, tables the UGV drives under.
+- **env2** (15 × 13 × 3 m): six rooms around a corridor, doors with 2.0-2.2 m lintels,
+  a mezzanine, shelves along a cross-aisle, pillars, tables the UGV drives under, a low
+  skirted stage whose crawl space only the UGV enters.
 - **env3** (12 × 12 × 3 m): one small cluttered room.
 - **env1-large** (20 × 20 × 4 m) and **env2-large** (30 × 25 × 4 m): the earlier, larger
   versions of Env 1 and 2 (4-8 times the paper's scale), kept for a scaling study.
@@ -216,83 +217,100 @@ def _tunnel_hall(x0: float, x1: float, y0: float, y1: float) -> list[Box]:
 
 def _env1(r: float) -> dict[str, Any]:
     H = 3.0
-    boxes = _frame(-8.0, -8.0, 8.0, 8.0, H, r)
-    boxes += _tunnel_hall(0.6, 6.6, -7.8, -4.0)
+    boxes = _frame(-7.0, -7.0, 7.0, 7.0, H, r)
+    boxes += _tunnel_hall(0.4, 6.4, -6.8, -3.0)
     # Scaffolding: platforms at 1.9 m and 2.2 m with objects on top, a crate underneath.
-    boxes += _platform(-7.0, 3.0, -4.0, 6.0, 1.9)
-    boxes += _platform(-3.0, 4.6, -0.6, 7.4, 2.2)
+    boxes += _platform(-6.0, 2.4, -3.0, 5.4, 1.9)
+    boxes += _platform(-2.4, 4.0, 0.0, 6.6, 2.2)
     boxes += [
-        Box.at(-6.2, 3.8, 0.6, 0.6, 0.4, "object", z=2.0),
-        Box.at(-4.9, 5.2, 0.8, 0.4, 0.3, "object", z=2.0),
-        Box.at(-1.8, 6.4, 0.6, 0.6, 0.2, "object", z=2.3),
-        Box.at(-5.6, 4.6, 0.8, 0.8, 0.6, "clutter"),
+        Box.at(-5.2, 3.2, 0.6, 0.6, 0.4, "object", z=2.0),
+        Box.at(-3.9, 4.6, 0.8, 0.4, 0.3, "object", z=2.0),
+        Box.at(-1.2, 5.8, 0.6, 0.6, 0.2, "object", z=2.3),
+        Box.at(-4.6, 4.0, 0.8, 0.8, 0.6, "clutter"),
     ]
     # Cluttered north-east: shelves above the LiDAR's reach, crates, a low box.
     boxes += [
-        Box((2.0, 2.0, 0.0), (2.4, 4.6, 2.2), "clutter"),
-        Box((4.4, 3.0, 0.0), (4.8, 6.4, 2.2), "clutter"),
-        Box.at(6.4, 2.4, 1.0, 1.0, 0.8),
-        Box.at(6.4, 5.6, 0.8, 0.8, 1.2),
-        Box.at(3.4, 6.6, 0.8, 0.8, 0.5),
+        Box((1.8, 1.8, 0.0), (2.2, 4.2, 2.2), "clutter"),
+        Box((3.8, 2.6, 0.0), (4.2, 5.6, 2.2), "clutter"),
+        Box.at(5.6, 2.0, 1.0, 1.0, 0.8),
+        Box.at(5.6, 5.0, 0.8, 0.8, 1.2),
+        Box.at(3.0, 5.8, 0.8, 0.8, 0.5),
     ]
     # Occluding wall in the west with a 1.2 m door, pillars and crates in the south-west.
     boxes += [
-        Box((-7.8, -1.6, 0.0), (-5.4, -1.4, 2.4), "wall"),
-        Box((-4.2, -1.6, 0.0), (-2.2, -1.4, 2.4), "wall"),
-        Box.at(-5.0, -5.0, 0.4, 0.4, H),
-        Box.at(-2.6, -6.4, 0.4, 0.4, H),
-        Box.at(-6.4, -3.8, 1.2, 0.8, 1.0),
-        Box.at(-3.6, -3.6, 1.0, 1.0, 0.9),
+        Box((-6.8, -1.4, 0.0), (-4.6, -1.2, 2.4), "wall"),
+        Box((-3.4, -1.4, 0.0), (-1.8, -1.2, 2.4), "wall"),
+        Box.at(-4.4, -4.4, 0.4, 0.4, H),
+        Box.at(-2.2, -5.6, 0.4, 0.4, H),
+        Box.at(-5.6, -3.4, 1.2, 0.8, 1.0),
+        Box.at(-3.2, -3.2, 1.0, 1.0, 0.9),
     ]
     # A few objects in the open centre.
-    boxes += [Box.at(1.6, -1.8, 0.6, 0.6, 0.6), Box.at(-1.8, 2.0, 0.6, 1.2, 1.5)]
-    return {"boxes": boxes, "bounds_min": (-8.0, -8.0, -r), "bounds_max": (8.0, 8.0, H)}
+    boxes += [Box.at(1.4, -1.6, 0.6, 0.6, 0.6), Box.at(-1.6, 1.8, 0.6, 1.2, 1.5)]
+    return {"boxes": boxes, "bounds_min": (-7.0, -7.0, -r), "bounds_max": (7.0, 7.0, H)}
+
+
+def _stage(x0: float, y0: float, x1: float, y1: float, mouth: tuple[float, float]) -> list[Box]:
+    """Low stage ``[x0, x1] × [y0, y1]`` 0.8 m high (top 0.1 m thick) skirted on all sides
+    but a mouth ``[a, b]`` in x on its north side: a crawl space only the UGV drives into."""
+    t, top = 0.1, 0.8
+    a, b = mouth
+    return [
+        Box((x0, y0, top - t), (x1, y1, top), "clutter"),
+        Box((x0, y0, 0.0), (x1, y0 + t, top - t), "clutter"),
+        Box((x0, y0 + t, 0.0), (x0 + t, y1, top - t), "clutter"),
+        Box((x1 - t, y0 + t, 0.0), (x1, y1, top - t), "clutter"),
+        Box((x0 + t, y1 - t, 0.0), (a, y1, top - t), "clutter"),
+        Box((b, y1 - t, 0.0), (x1 - t, y1, top - t), "clutter"),
+        Box.at(x0 + 0.6, y0 + 0.5, 0.4, 0.4, 0.4, "object"),
+    ]
 
 
 def _env2(r: float) -> dict[str, Any]:
     H = 3.0
-    x0, y0, x1, y1 = -3.0, -3.0, 15.5, 12.0
+    x0, y0, x1, y1 = -3.0, -3.0, 12.0, 10.0
     boxes = _frame(x0, y0, x1, y1, H, r)
     inner = (x0 + 0.2, x1 - 0.2)
-    # Corridor y in [4.6, 6.4]; doors to every room (lintels at 2.2 m south, 2.0 m north).
-    boxes += _wall_x(4.5, *inner, H, [(0.6, 2.0), (6.0, 7.4), (11.6, 13.0)], 2.2)
-    boxes += _wall_x(6.5, *inner, H, [(-1.6, -0.2), (7.0, 8.4), (10.6, 12.0)], 2.0)
+    # Corridor y in [3.6, 5.4]; doors to every room (lintels at 2.2 m south, 2.0 m north).
+    boxes += _wall_x(3.5, *inner, H, [(0.2, 1.6), (4.0, 5.4), (10.2, 11.6)], 2.2)
+    boxes += _wall_x(5.5, *inner, H, [(-1.6, -0.2), (5.0, 6.4), (8.2, 9.6)], 2.0)
     # Room dividers: low (2.4 m) in the south block, full height in the north block.
-    boxes += _wall_y(3.2, y0 + 0.2, 4.4, 2.4, [(0.4, 1.8)], 2.2)
-    boxes += _wall_y(9.4, y0 + 0.2, 4.4, 2.4, [], 2.2)
-    boxes += _wall_y(3.2, 6.6, y1 - 0.2, H, [], 2.0)
-    boxes += _wall_y(9.4, 6.6, y1 - 0.2, H, [(9.0, 10.4)], 2.0)
+    boxes += _wall_y(2.0, y0 + 0.2, 3.4, 2.4, [(0.0, 1.4)], 2.2)
+    boxes += _wall_y(7.0, y0 + 0.2, 3.4, 2.4, [], 2.2)
+    boxes += _wall_y(2.0, 5.6, y1 - 0.2, H, [], 2.0)
+    boxes += _wall_y(7.0, 5.6, y1 - 0.2, H, [(7.6, 9.0)], 2.0)
     # Room 1 (start): crate, shelf, table.
-    boxes += [Box.at(-2.0, -2.0, 0.8, 0.8, 1.0), Box((-2.8, 1.0, 0.0), (-2.4, 3.8, 2.0))]
-    boxes += _table(1.0, 2.4, 2.4, 3.2, 0.8)
-    # Room 2: pillars, crate, pallet.
-    boxes += [Box.at(px, py, 0.4, 0.4, H) for px in (5.0, 7.6) for py in (-1.2, 2.2)]
-    boxes += [Box.at(6.3, 0.4, 1.0, 1.0, 1.0), Box.at(8.4, 3.4, 1.0, 1.0, 0.3)]
-    # Room 3: aisle of shelves.
-    boxes += [Box((10.6, yy - 0.2, 0.0), (13.6, yy + 0.2, 2.2)) for yy in (-1.4, 1.2, 3.4)]
-    boxes += [Box.at(14.6, -2.2, 0.8, 0.8, 1.4)]
+    boxes += [Box.at(-2.0, -2.0, 0.8, 0.8, 1.0), Box((-2.8, 0.6, 0.0), (-2.4, 3.0, 2.0))]
+    boxes += _table(0.4, 1.8, 1.8, 2.6, 0.8)
+    # Room 2: pillars, crate, a low stage the UAV cannot get under.
+    boxes += [Box.at(px, py, 0.4, 0.4, H) for px in (3.4, 5.6) for py in (-1.0, 1.8)]
+    boxes += [Box.at(4.5, 0.4, 1.0, 1.0, 1.0)]
+    boxes += _stage(3.0, -2.8, 6.8, -1.6, (4.0, 5.2))
+    # Room 3: shelves along x, their aisles open onto a cross-aisle under the door.
+    boxes += [Box((7.6, yy - 0.2, 0.0), (10.0, yy + 0.2, 2.2)) for yy in (-1.6, 0.2, 2.0)]
+    boxes += [Box.at(11.2, -2.2, 0.8, 0.8, 1.4)]
     # Room 4: L-shaped partition, crate, table.
     boxes += [
-        Box((-1.6, 9.0, 0.0), (1.8, 9.2, 2.5), "wall"),
-        Box((1.6, 9.2, 0.0), (1.8, 11.0, 2.5), "wall"),
-        Box.at(-2.2, 11.2, 0.8, 0.8, 0.8),
+        Box((-1.6, 7.6, 0.0), (1.0, 7.8, 2.5), "wall"),
+        Box((0.8, 7.8, 0.0), (1.0, 9.4, 2.5), "wall"),
+        Box.at(-2.2, 9.2, 0.8, 0.8, 0.8),
     ]
-    boxes += _table(-0.6, 7.2, 0.8, 8.0, 0.8)
+    boxes += _table(-0.6, 6.2, 0.8, 7.0, 0.8)
     # Room 5: central stack and a mezzanine at 2.2 m with an object on top.
-    boxes += [Box.at(5.4, 9.0, 1.4, 1.4, 2.6)]
-    boxes += _platform(6.4, 10.0, 9.0, 11.8, 2.2)
-    boxes += [Box.at(7.6, 10.9, 0.8, 0.8, 0.4, "object", z=2.3)]
+    boxes += [Box.at(3.6, 7.4, 1.2, 1.2, 2.6)]
+    boxes += _platform(4.4, 8.2, 6.8, 9.8, 2.2)
+    boxes += [Box.at(5.6, 9.0, 0.8, 0.8, 0.4, "object", z=2.3)]
     # Room 6: crates of mixed heights and a table the UGV can pass under.
     boxes += [
-        Box.at(10.6, 7.6, 0.8, 0.8, 0.6),
-        Box.at(12.4, 8.0, 1.0, 0.8, 1.8),
-        Box.at(14.4, 7.6, 0.8, 0.8, 1.0),
-        Box.at(11.2, 11.0, 1.0, 1.0, 1.2),
-        Box.at(14.6, 10.6, 0.8, 1.2, 1.6),
+        Box.at(8.0, 6.4, 0.8, 0.8, 0.6),
+        Box.at(9.6, 7.0, 1.0, 0.8, 1.8),
+        Box.at(11.2, 6.4, 0.8, 0.8, 1.0),
+        Box.at(8.4, 9.2, 1.0, 0.8, 1.2),
+        Box.at(11.2, 9.0, 0.8, 1.2, 1.6),
     ]
-    boxes += _table(12.6, 9.4, 14.2, 10.4, 0.7)
+    boxes += _table(9.6, 8.0, 11.0, 8.8, 0.7)
     # Corridor obstacle.
-    boxes += [Box.at(4.6, 5.5, 0.6, 0.6, 0.9)]
+    boxes += [Box.at(3.0, 4.5, 0.6, 0.6, 0.9)]
     return {"boxes": boxes, "bounds_min": (x0, y0, -r), "bounds_max": (x1, y1, H)}
 
 
@@ -340,8 +358,8 @@ def _lab(r: float) -> dict[str, Any]:
 
 
 ENVIRONMENTS: dict[str, EnvSpec] = {
-    "env1": EnvSpec(_env1, description="16 x 16 x 3 m: tunnel hall, scaffolding"),
-    "env2": EnvSpec(_env2, description="18.5 x 15 x 3 m: six rooms around a corridor"),
+    "env1": EnvSpec(_env1, description="14 x 14 x 3 m: tunnel hall, scaffolding"),
+    "env2": EnvSpec(_env2, description="15 x 13 x 3 m: six rooms around a corridor"),
     "env3": EnvSpec(_env3, description="12 x 12 x 3 m: one cluttered room"),
     "env1-large": EnvSpec(_env1_large, description="20 x 20 x 4 m: earlier Env 1"),
     "env2-large": EnvSpec(_env2_large, description="30 x 25 x 4 m: earlier Env 2"),

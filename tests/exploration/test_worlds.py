@@ -50,8 +50,8 @@ def test_worlds_are_deterministic_and_start_free() -> None:
     sizes = {env: make_world(env, explorable=False) for env in ENV_NAMES}
     extent = {k: (w.bounds_max - w.bounds_min)[:2].tolist() for k, w in sizes.items()}
     assert extent == {
-        "env1": [16, 16],
-        "env2": [18.5, 15],
+        "env1": [14, 14],
+        "env2": [15, 13],
         "env3": [12, 12],
         "env1-large": [20, 20],
         "env2-large": [30, 25],
@@ -254,3 +254,16 @@ def test_start_must_be_free() -> None:
             (-1, -1, -0.1),
             (1, 1, 1),
         )
+
+
+def test_env2_stage_crawl_space_is_for_the_ugv_only() -> None:
+    w = make_world(2, explorable=False)
+    uav, ugv = UAVParams(), UGVParams()
+    tops = [b for b in w.boxes if b.kind == "clutter" and b.hi[2] == pytest.approx(0.8)]
+    top = max(tops, key=lambda b: (b.hi[0] - b.lo[0]) * (b.hi[1] - b.lo[1]))  # the stage
+    assert ugv.height_m < top.lo[2] < uav.min_flight_z_m + uav.body_half_m
+    m = w.ground_truth_map()
+    i0 = m.world_to_index([top.lo[0] + 0.1, top.lo[1] + 0.1, 0.0])
+    i1 = m.world_to_index([top.hi[0] - 0.1, top.hi[1] - 0.1, top.hi[2]])
+    assert feasible_ugv_poses(w, ugv)[i0[0] : i1[0], i0[1] : i1[1]].any()
+    assert not feasible_uav_poses(w, uav)[i0[0] : i1[0], i0[1] : i1[1], : i1[2] + 1].any()
