@@ -32,6 +32,8 @@ recomputes only gains near newly mapped space is :class:`~eace_opt.mapping.gain_
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -56,7 +58,7 @@ from eace_opt.mapping.visibility import (
 )
 from eace_opt.robots import UAVParams, UGVParams
 
-__all__ = ["GainModel"]
+__all__ = ["Batch", "GainModel"]
 
 
 _TREES: dict[tuple, VisibilityTree] = {}
@@ -204,13 +206,19 @@ class GainModel:
         self, occ: OccupancyMap, positions: ArrayLike, tree: VisibilityTree, factor: int = 1
     ) -> NDArray[np.float64]:
         """Visible unknown voxel counts per group: ``(N, groups)``."""
-        p = np.atleast_2d(np.asarray(positions, dtype=np.float64))
-        if p.ndim != 2 or p.shape[1] != 3:
-            raise InvalidParameterError(f"expected (N, 3), got {p.shape}", field="positions")
-        G = tree.members.shape[1]
-        out = np.zeros((len(p), G), dtype=np.float64)
+        p = _positions(positions)
+        out = np.zeros((len(p), tree.members.shape[1]), dtype=np.float64)
+        for b in self.batches(occ, p, tree, factor):
+            out[b.rows] = count_visible_unknown(b.grid, b.tree, b.off, b.base, b.sub_id)
+        return out
+
+    def batches(
+        self, occ: OccupancyMap, positions: ArrayLike, tree: VisibilityTree, factor: int = 1
+    ) -> Iterator[Batch]:
+        """The evaluation batches of ``positions`` inside the map (see :class:`Batch`)."""
+        p = _positions(positions)
         if len(p) == 0:
-            return out
+            return
         grid = self._grid(occ, factor)
         if tree.radius > grid.pad:
             raise InvalidParameterError("sensor range exceeds the padding", field="range_m")
@@ -219,7 +227,7 @@ class GainModel:
         inside = np.all((idx >= 0) & (idx < shape), axis=1)
         inside &= np.asarray(occ.contains(p), dtype=bool)
         if not inside.any():
-            return out
+            return
         pshape = grid.shape
         strides = np.array([pshape[1] * pshape[2], pshape[2], 1], dtype=np.int64)
         rows = np.flatnonzero(inside)
@@ -235,10 +243,29 @@ class GainModel:
             sel = order[s : s + chunk]
             sub = prune_tree(tree, -ii[sel].max(axis=0), shape - 1 - ii[sel].min(axis=0))
             base = (ii[sel] + grid.pad) @ strides
-            out[rows[sel]] = count_visible_unknown(
-                grid, sub, sub.offsets @ strides, base, sub_id[sel]
-            )
-        return out
+            yield Batch(rows[sel], grid, sub, sub.offsets @ strides, base, sub_id[sel])
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Nodes evaluated together: their row in the input, the padded grid, the tree pruned to
+    the map around them, its flat offsets, their flat base indices and (on a tree over
+    cells) the sub-voxel of each node in its cell."""
+
+    rows: NDArray[np.int64]
+    grid: PaddedGrid
+    tree: VisibilityTree
+    off: NDArray[np.int64]
+    base: NDArray[np.int64]
+    sub_id: NDArray[np.int64]
+
+
+def _positions(positions: ArrayLike) -> NDArray[np.float64]:
+    """``(N, 3)`` float positions, or an error naming the shape."""
+    p = np.atleast_2d(np.asarray(positions, dtype=np.float64))
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise InvalidParameterError(f"expected (N, 3), got {p.shape}", field="positions")
+    return p
 
 
 def _column_tree(

@@ -159,14 +159,18 @@ class GainCache(Generic[Node]):
         ids = [n for n in nodes if n in todo]
         if ids:
             P = np.array([self._pos[n] for n in ids])
-            if self.layer == "uav":
-                g, y = self.model.uav_gain(occ, P)
-            else:
-                g = self.model.ugv_gain(occ, P)
-                y = np.zeros(len(ids))
+            g, y = self._evaluate(occ, ids, P)
             for n, gi, yi in zip(ids, g, y, strict=True):
                 self._gain[n] = float(gi)
                 self._yaw[n] = float(yi)
         res.recomputed = ids
         res.seconds = time.perf_counter() - t0
         return res
+
+    def _evaluate(
+        self, occ: OccupancyMap, ids: list[Node], P: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Gains and best yaws of the nodes ``ids`` at sensor positions ``P``."""
+        if self.layer == "uav":
+            return self.model.uav_gain(occ, P)
+        return self.model.ugv_gain(occ, P), np.zeros(len(ids))

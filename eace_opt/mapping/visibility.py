@@ -6,7 +6,8 @@ tree node, and its parent is the previous voxel on the first (nearest) ray that 
 A voxel is visible iff its ancestors are not OCCUPIED (a second parent, from the last ray
 reaching the voxel, must pass light too, which keeps chains of parents from slipping around
 obstacle edges), so visibility propagates level by level, vectorised over all voxels of a
-level and all nodes of a batch at once (:func:`count_visible_unknown`). The gain model of
+level and all nodes of a batch at once (:func:`visible_unknown`, counted by
+:func:`count_visible_unknown`). The gain model of
 :mod:`eace_opt.mapping.gain` evaluates these trees on a padded map (:class:`PaddedGrid`).
 """
 
@@ -29,6 +30,7 @@ __all__ = [
     "build_tree",
     "count_visible_unknown",
     "prune_tree",
+    "visible_unknown",
     "with_submasks",
 ]
 
@@ -275,19 +277,18 @@ def prune_tree(
     )
 
 
-def count_visible_unknown(
+def visible_unknown(
     grid: PaddedGrid,
     tree: VisibilityTree,
     off: NDArray[np.int64],
     base: NDArray[np.int64],
-    sub_id: NDArray[np.int64],
-) -> NDArray[np.float64]:
-    """Per node (``base`` flat indices in the padded grid) and group, visible unknown voxels.
+) -> NDArray[np.bool_]:
+    """Per tree voxel and node (``base`` flat indices in the padded grid): unknown and visible.
 
     Level by level: a voxel passes light when both parents do and it is not OCCUPIED; it
-    counts when both parents pass light and it is UNKNOWN. Map states are gathered only for
+    is marked when both parents pass light and it is UNKNOWN. Map states are gathered only for
     voxels whose parent passes light for at least one node of the batch, so rays stopped by
-    mapped walls and floor cost nothing further.
+    mapped walls and floor cost nothing further. Returns a ``(tree.size, len(base))`` mask.
     """
     flat = grid.states
     n = len(base)
@@ -310,6 +311,20 @@ def count_visible_unknown(
         tpa = tp[alive]
         T[rows] = tpa & (st != OCCUPIED)
         V[rows] = tpa & (st == UNKNOWN)
+    return V
+
+
+def count_visible_unknown(
+    grid: PaddedGrid,
+    tree: VisibilityTree,
+    off: NDArray[np.int64],
+    base: NDArray[np.int64],
+    sub_id: NDArray[np.int64],
+) -> NDArray[np.float64]:
+    """Per node (``base`` flat indices in the padded grid) and group, visible unknown voxels
+    (the voxels of :func:`visible_unknown`, counted per ray group or, on a tree over cells,
+    per unknown sub-voxel in the view of the node's sub-voxel ``sub_id``)."""
+    V = visible_unknown(grid, tree, off, base)
     members = tree.members
     if grid.weights is not None:  # coarse cells: count their unknown sub-voxels in view
         assert tree.submasks is not None
