@@ -35,8 +35,7 @@ from typing import Any
 
 import networkx as nx
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import csgraph_from_dense, dijkstra, floyd_warshall
+from scipy.sparse.csgraph import csgraph_from_dense, floyd_warshall
 
 from eace_opt.errors import InfeasibleInstanceError, InvalidInstanceError
 from eace_opt.tolerance import fits_budget
@@ -347,13 +346,8 @@ class OPInstance:
         return float(self.from_start[self.end])
 
     @functools.cached_property
-    def _edges(self) -> csr_matrix:
-        """``dist`` as a complete sparse graph (zero lengths stay edges)."""
-        return csgraph_from_dense(self.dist, null_value=np.inf)
-
-    @functools.cached_property
     def _from_start(self) -> tuple[np.ndarray, np.ndarray]:
-        lengths, pred = dijkstra(self._edges, indices=self.start, return_predecessors=True)
+        lengths, pred = _dijkstra(self.dist, self.start)
         return _readonly(lengths), pred
 
     @property
@@ -364,12 +358,12 @@ class OPInstance:
     @functools.cached_property
     def to_end(self) -> np.ndarray:
         """Shortest-path distances ``d*(k, end)`` from every node ``k`` (read-only)."""
-        lengths = dijkstra(self._edges.T.tocsr(), indices=self.end)
-        return _readonly(lengths)
+        return _readonly(_dijkstra(self.dist.T, self.end)[0])
 
     @functools.cached_property
     def _closure(self) -> tuple[np.ndarray, np.ndarray]:
-        lengths, pred = floyd_warshall(self._edges, return_predecessors=True)
+        edges = csgraph_from_dense(self.dist, null_value=np.inf)
+        lengths, pred = floyd_warshall(edges, return_predecessors=True)
         return _readonly(lengths), pred
 
     @property
@@ -459,8 +453,26 @@ class OPInstance:
         )
 
 
-_CACHED = frozenset({"_edges", "_from_start", "to_end", "_closure", "is_metric"})
+_CACHED = frozenset({"_from_start", "to_end", "_closure", "is_metric"})
 """Names of the cached properties of :class:`OPInstance` (left out of pickles)."""
+
+
+def _dijkstra(dist: np.ndarray, source: int) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest-path lengths from ``source`` over the dense matrix ``dist`` and each node's
+    predecessor (-1 for the source); ``O(n^2)`` time, no copy of ``dist``."""
+    n = dist.shape[0]
+    lengths = np.full(n, np.inf)
+    lengths[source] = 0.0
+    pred = np.full(n, -1, dtype=np.int64)
+    done = np.zeros(n, dtype=bool)
+    for _ in range(n):
+        u = int(np.argmin(np.where(done, np.inf, lengths)))
+        done[u] = True
+        cand = lengths[u] + dist[u]
+        better = ~done & (cand < lengths)
+        lengths[better] = cand[better]
+        pred[better] = u
+    return lengths, pred
 
 
 def _roadmap_coords(graph: nx.Graph, nodes: Sequence[Hashable]) -> np.ndarray | None:

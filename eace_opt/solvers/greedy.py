@@ -19,7 +19,14 @@ from eace_opt.result import Result, Status
 from eace_opt.solvers.registry import register
 from eace_opt.tolerance import budget_slack
 
-__all__ = ["closure_route", "greedy_route", "insert_greedily", "solve_greedy", "two_opt"]
+__all__ = [
+    "CLOSURE_MAX_NODES",
+    "closure_route",
+    "greedy_route",
+    "insert_greedily",
+    "solve_greedy",
+    "two_opt",
+]
 
 
 def two_opt(dist: np.ndarray, route: list[int]) -> list[int]:
@@ -65,16 +72,22 @@ def greedy_route(instance: OPInstance) -> list[int]:
     return insert_greedily(instance, list(instance.base_route()))
 
 
+CLOSURE_MAX_NODES = 500
+"""Largest instance :func:`closure_route` works on: the metric closure costs ``O(n^3)`` (about
+0.2 s at 500 nodes)."""
+
+
 def closure_route(instance: OPInstance) -> list[int] | None:
-    """On a non-metric instance, the greedy route of the metric closure expanded along
-    shortest paths, when that expansion visits no node twice and fits the budget; else None.
+    """On a non-metric instance of at most :data:`CLOSURE_MAX_NODES` nodes, the greedy route
+    of the metric closure expanded along shortest paths, when that expansion visits no node
+    twice and fits the budget; else None.
 
     Insertion moves on a non-metric ``dist`` can miss routes that only a detour through
     several nodes at once reaches (``0-1-2-3-0`` when ``d(0, 2)`` is long); on the closure
     such a detour is a single insertion. None on metric instances, where the closure is
     ``dist`` itself.
     """
-    if instance.is_metric:
+    if instance.num_nodes > CLOSURE_MAX_NODES or instance.is_metric:
         return None
     closure = instance.replace(dist=instance.shortest)
     route = greedy_route(closure)
