@@ -98,7 +98,7 @@ def test_cache_keeps_gains_of_the_plain_cache_and_updates_sets() -> None:
     plain.update(m, pos, changed)
     up = cov.update(m, pos, changed)
     assert up.recomputed and cov.gains() == plain.gains()
-    fresh, _, sets = visible_sets(model, m, np.array(list(pos.values())), "uav")
+    _, _, sets = visible_sets(model, m, np.array(list(pos.values())), "uav")
     assert all(np.array_equal(cov.voxels(i), sets[i]) for i in pos)
     cov.invalidate([0])
     with pytest.raises(KeyError):
