@@ -20,13 +20,17 @@ path ``(s, t)`` is the 2-cycle of the real and the dummy edge.
 tour ``(s, i, s)``), and ``y_s`` is a binary variable, so ``y_s = 0`` (nothing but the depot)
 is the trivial tour ``(s,)``; the GSEC for ``S = V \\ {s}`` then forces every other ``y`` to 0.
 
-**Reductions** (always valid; ``sp`` is the shortest-path closure of ``d``, equal to ``d``
-when the triangle inequality holds, which rounded TSPLIB distances need not satisfy): nodes
+**Reductions** (valid; on unless ``reachability=False``; ``sp`` is the shortest-path closure
+of ``d``, equal to ``d`` when the triangle inequality holds, which rounded TSPLIB distances need
+not satisfy): nodes
 with ``sp(s, i) + sp(i, t) > B`` and edges with ``min(sp(s, i) + sp(j, t), sp(s, j) +
 sp(i, t)) + d(i, j) > B`` are dropped, and two nodes with ``min(sp(s, i) + sp(j, t),
 sp(s, j) + sp(i, t)) + sp(i, j) > B`` cannot both be visited: the *conflict* row
 ``y_i + y_j <= 1`` is added (many such pairs exist when the budget is small, and SCIP's
 clique machinery merges them into strong clique inequalities).
+
+Beyond the GSECs, :meth:`GSECModel.parity_rows` and :meth:`GSECModel.cover_rows` separate the
+2-matching (blossom) and triple cover inequalities of :mod:`eace_opt.formulations.cuts`.
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from eace_opt.errors import InvalidInstanceError
+from eace_opt.formulations.cuts import cover_cuts, parity_cuts
 from eace_opt.formulations.model import MILPModel, RowBuilder
 from eace_opt.formulations.separation import GSEC, gsec_row, separate_gsecs
 from eace_opt.instance import OPInstance
@@ -96,8 +101,10 @@ class GSECModel:
         max_cuts: int | None = None,
         skip_covered: bool = True,
         heuristic: Sequence[float] = (),
+        shrink: bool = False,
     ) -> list[GSEC]:
-        """Violated GSECs at point ``x`` (components, then max-flow when ``exact``)."""
+        """Violated GSECs at point ``x`` (components, then max-flow when ``exact``, on the
+        graph with edges at 1 shrunk when ``shrink``)."""
         xe, yv = self.split(x)
         return separate_gsecs(
             self.num_nodes,
@@ -111,7 +118,58 @@ class GSECModel:
             exact=exact,
             skip_covered=skip_covered,
             heuristic=heuristic,
+            shrink=shrink,
         )
+
+    @property
+    def first_free(self) -> int:
+        """The first model node whose visit is not fixed (1 for tours, 2 for paths)."""
+        return 1 if self.dummy < 0 else 2
+
+    def parity_rows(
+        self,
+        x: np.ndarray,
+        *,
+        tol: float = 1e-6,
+        max_cuts: int | None = None,
+        rows: RowBuilder | None = None,
+    ) -> RowBuilder:
+        """Violated 2-matching rows ``x(T) - x(δ(H) \\ T) <= |T| - 1`` at ``x`` (teeth are
+        edges with upper bound 1: not the depot edges of a tour), appended to ``rows``."""
+        rows = RowBuilder(self.num_vars) if rows is None else rows
+        xe, _ = self.split(x)
+        eligible = np.ones(self.num_edges, dtype=bool)
+        if self.dummy < 0:
+            eligible &= (self.tails != 0) & (self.heads != 0)
+        cuts = parity_cuts(
+            self.num_nodes, self.tails, self.heads, np.clip(xe, 0.0, None), eligible,
+            tol=tol, max_cuts=max_cuts,
+        )  # fmt: skip
+        for cut in cuts:
+            cols = np.array([*cut.teeth, *cut.others], dtype=int)
+            vals = np.concatenate([np.ones(len(cut.teeth)), -np.ones(len(cut.others))])
+            rows.add(cols, vals, -np.inf, len(cut.teeth) - 1.0)
+        return rows
+
+    def cover_rows(
+        self,
+        x: np.ndarray,
+        *,
+        tol: float = 1e-6,
+        max_cuts: int | None = None,
+        rows: RowBuilder | None = None,
+    ) -> RowBuilder:
+        """Violated triple covers ``y_i + y_j + y_k <= 2`` at ``x`` (no walk through the three
+        fits the budget on ``d*``), appended to ``rows``."""
+        rows = RowBuilder(self.num_vars) if rows is None else rows
+        _, yv = self.split(x)
+        sq = self.instance.shortest[np.ix_(self.nodes, self.nodes)]
+        ds, dt = sq[0, :], sq[:, 0 if self.dummy < 0 else 1]
+        cand = np.arange(self.first_free, self.num_nodes)
+        slack = budget_slack(self.instance.budget)
+        for cut in cover_cuts(yv, cand, ds, dt, sq, slack, tol=tol, max_cuts=max_cuts):
+            rows.add(self.num_edges + np.array(cut.nodes), 1.0, -np.inf, 2.0)
+        return rows
 
     def logical_rows(
         self, x: np.ndarray, *, tol: float = 1e-6, rows: RowBuilder | None = None
@@ -207,7 +265,11 @@ class GSECModel:
 
 
 def build_gsec(
-    instance: OPInstance, *, logical: bool | str = "lazy", conflicts: bool = True
+    instance: OPInstance,
+    *,
+    logical: bool | str = "lazy",
+    conflicts: bool = True,
+    reachability: bool = True,
 ) -> tuple[MILPModel, GSECModel]:
     """The GSEC model of ``instance`` without GSECs, and its index maps.
 
@@ -216,7 +278,8 @@ def build_gsec(
     violated ones (:meth:`GSECModel.logical_rows`; on integer points they follow from the
     degree equations, so they are never needed for correctness); ``False`` omits them.
     ``conflicts`` adds ``y_i + y_j <= 1`` for every pair of nodes that no route can visit
-    together (see the module docstring).
+    together (see the module docstring). ``reachability=False`` keeps every node and edge
+    (the ablation of the reductions; the conflict rows stay as ``conflicts`` says).
     """
     if logical not in (True, False, "lazy"):
         raise ValueError(f"logical must be True, False or 'lazy', got {logical!r}")
@@ -230,7 +293,9 @@ def build_gsec(
     slack = budget_slack(instance.budget)
     sp = instance.shortest
     others = [
-        k for k in range(instance.num_nodes) if k not in (s, t) and sp[s, k] + sp[k, t] <= slack
+        k
+        for k in range(instance.num_nodes)
+        if k not in (s, t) and (sp[s, k] + sp[k, t] <= slack or not reachability)
     ]
     nodes = np.array([s, *others] if closed else [s, t, *others], dtype=int)
     q = nodes.size
@@ -239,7 +304,7 @@ def build_gsec(
     ds, dt = sq[0, :], sq[:, 0 if closed else 1]
     ii, jj = np.triu_indices(q, 1)
     ends = np.minimum(ds[ii] + dt[jj], ds[jj] + dt[ii])
-    keep = ends + 0.5 * (dd[ii, jj] + dd[jj, ii]) <= slack
+    keep = (ends + 0.5 * (dd[ii, jj] + dd[jj, ii]) <= slack) | (not reachability)
     first = 1 if closed else 2
     clash = (ends + sq[ii, jj] > slack) & (ii >= first)
     tails, heads = ii[keep], jj[keep]
@@ -298,6 +363,7 @@ def build_gsec(
             "num_nodes": q,
             "logical": logical,
             "conflicts": int(clash.sum()) if conflicts else 0,
+            "reachability": reachability,
         },
     )
     return model, GSECModel(instance, nodes, tails.astype(int), heads.astype(int), dummy)

@@ -16,7 +16,9 @@ directed model passes ``x_ij + x_ji`` as the undirected value. Two separators ar
 * :func:`mincut_gsecs` — exact separation for fractional points: a minimum root–k cut for every
   node k with ``y_k > 0`` (max-flow with capacities ``x`` scaled to integers for
   :func:`scipy.sparse.csgraph.maximum_flow`). Scaling only affects which set is found; every
-  returned cut is re-checked with the real values, so each one is truly violated.
+  returned cut is re-checked with the real values, so each one is truly violated. With
+  ``shrink``, the ends of every edge with ``x_e = 1`` away from the root are merged first
+  (:func:`shrink_labels`), which keeps the separation exact and makes the graph smaller.
 
 :func:`gsec_row` turns a cut into a sparse row in the "cut" form above or the equivalent
 "inside" form ``x(E(S)) - y(S) + y_k <= 0`` (valid when the degree equations
@@ -40,6 +42,7 @@ __all__ = [
     "gsec_row",
     "mincut_gsecs",
     "separate_gsecs",
+    "shrink_labels",
     "support_components",
 ]
 
@@ -159,6 +162,30 @@ def _residual_reachable(cap: np.ndarray, flow: np.ndarray, source: int) -> np.nd
     return seen
 
 
+SHRINK_TOL = 1e-9
+"""An edge is shrunk when ``x_e >= 1 - SHRINK_TOL``."""
+
+
+def shrink_labels(
+    num_nodes: int, tails: np.ndarray, heads: np.ndarray, x: np.ndarray, root: int
+) -> np.ndarray:
+    """Super-node label of every node after merging the ends of each edge with ``x_e = 1``
+    that does not touch ``root``; the labels are ``0..q-1``.
+
+    Exactness: let ``S`` (``k ∈ S``, root outside) violate its GSEC and split such an edge,
+    ``u ∈ S``, ``v ∉ S``. Adding ``v`` changes the cut by ``x(δ(v)) - 2 x(v, S) <= 2 y_v - 2
+    <= 0`` (degree equation, ``x_uv = 1``, ``y_v <= 1``), so ``S ∪ {v}`` is violated at least
+    as much; repeating, some most violated set splits no shrunk edge. Edges at the root are
+    kept: merging a node into the root loses cuts whose ``k`` is that node.
+    """
+    one = (x >= 1.0 - SHRINK_TOL) & (tails != root) & (heads != root)
+    g = sp.coo_array(
+        (np.ones(int(one.sum())), (tails[one], heads[one])), shape=(num_nodes, num_nodes)
+    ).tocsr()
+    _, labels = connected_components(g, directed=False)
+    return labels
+
+
 def mincut_gsecs(
     num_nodes: int,
     tails: Sequence[int] | np.ndarray,
@@ -171,49 +198,56 @@ def mincut_gsecs(
     max_cuts: int | None = None,
     scale: float = 1e6,
     skip_covered: bool = True,
+    shrink: bool = False,
 ) -> list[GSEC]:
     """Exact GSEC separation by minimum root–k cuts (max-flow), for fractional points.
 
     Nodes k are taken by decreasing ``y_k``; with ``skip_covered`` a node already inside a cut
-    found in this call is skipped (its cut would mostly repeat). Returns the violated cuts,
-    most violated first, at most ``max_cuts`` of them. Capacities are ``round(x * scale)``;
-    every cut is re-checked with the real ``x`` before it is returned.
+    found in this call is skipped (its cut would mostly repeat). With ``shrink`` the max-flows
+    run on the graph with edges at value 1 shrunk (:func:`shrink_labels`), one per super-node
+    (its node of largest ``y`` as ``k``). Returns the violated cuts, most violated first, at
+    most ``max_cuts`` of them. Capacities are ``round(x * scale)``; every cut is re-checked
+    with the real ``x`` before it is returned.
     """
     tails, heads = np.asarray(tails, int), np.asarray(heads, int)
     x, y = np.asarray(x, float), np.asarray(y, float)
     _check(num_nodes, tails, heads, x)
     if y.shape != (num_nodes,):
         raise ValueError(f"y has shape {y.shape}, expected ({num_nodes},)")
-    on = x > tol
-    t, h = tails[on], heads[on]
+    labels = shrink_labels(num_nodes, tails, heads, x, root) if shrink else np.arange(num_nodes)
+    q = int(labels.max()) + 1 if num_nodes else 0
+    on = (x > tol) & (labels[tails] != labels[heads])
+    t, h = labels[tails[on]], labels[heads[on]]
     w = np.maximum(np.rint(x[on] * scale), 1).astype(np.int32)
     cap = sp.coo_array(
         (np.concatenate([w, w]), (np.concatenate([t, h]), np.concatenate([h, t]))),
-        shape=(num_nodes, num_nodes),
+        shape=(q, q),
     ).tocsr()
     cap.sum_duplicates()
     cap = sp.csr_array(cap, dtype=np.int32)
     cap_dense = cap.toarray()
-    covered = np.zeros(num_nodes, dtype=bool)
-    covered[root] = True
+    covered = np.zeros(q, dtype=bool)
+    covered[labels[root]] = True
     cuts: list[GSEC] = []
     seen_sets: set[tuple[int, ...]] = set()
     for k in np.argsort(-y, kind="stable"):
         k = int(k)
-        if covered[k] or y[k] <= tol:
+        if covered[labels[k]] or y[k] <= tol:
             continue
-        res = maximum_flow(cap, root, k)
+        if shrink:
+            covered[labels[k]] = True
+        res = maximum_flow(cap, int(labels[root]), int(labels[k]))
         if res.flow_value / scale >= 2.0 * y[k] - tol:
             continue
-        reach = _residual_reachable(cap_dense, res.flow.toarray(), root)
-        members = np.flatnonzero(~reach)
+        reach = _residual_reachable(cap_dense, res.flow.toarray(), int(labels[root]))
+        members = np.flatnonzero(~reach[labels])
         key = tuple(int(v) for v in members)
         viol = 2.0 * y[k] - cut_value(members, num_nodes, tails, heads, x)
         if viol <= tol or key in seen_sets:
             continue
         seen_sets.add(key)
         if skip_covered:
-            covered[members] = True
+            covered[labels[members]] = True
         cuts.append(GSEC(key, k, float(viol)))
         if max_cuts is not None and len(cuts) >= max_cuts:
             break
@@ -234,9 +268,11 @@ def separate_gsecs(
     exact: bool = True,
     skip_covered: bool = True,
     heuristic: Sequence[float] = (),
+    shrink: bool = False,
 ) -> list[GSEC]:
     """Components first, then (``exact``) components of the edges above ``heuristic``
-    thresholds, and only if these find nothing the exact max-flow separator."""
+    thresholds, and only if these find nothing the exact max-flow separator (on the shrunk
+    graph with ``shrink``)."""
     cuts = component_gsecs(num_nodes, tails, heads, x, y, root, tol=tol)
     if not cuts and exact:
         seen: set[tuple[int, ...]] = set()
@@ -248,7 +284,7 @@ def separate_gsecs(
     if not cuts and exact:
         cuts = mincut_gsecs(
             num_nodes, tails, heads, x, y, root,
-            tol=tol, max_cuts=max_cuts, skip_covered=skip_covered,
+            tol=tol, max_cuts=max_cuts, skip_covered=skip_covered, shrink=shrink,
         )  # fmt: skip
     return cuts if max_cuts is None else cuts[:max_cuts]
 

@@ -17,6 +17,12 @@ cycle, then greedy insertion), so a time-limited run always returns a feasible r
 time limit covers all rounds, and no MILP solve starts with less than :data:`MIN_SOLVE_S` left.
 The start heuristic's one-time set-up (numba kernels) runs before the clock starts and is
 reported as ``compile_s``.
+
+The components of the branch-and-cut (Fischetti, Salazar-González & Toth 1998; Kobeaga,
+Merino & Lozano's revisited branch-and-cut) are switchable for ablations: the cut families
+(:data:`CUT_FAMILIES`), shrinking before the max-flow, the reachability reductions, and on
+``scip`` reduced-cost fixing, LP-guided heuristic routes and branching priority on ``y``
+(see :func:`solve_gsec`).
 """
 
 from __future__ import annotations
@@ -24,10 +30,12 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
+from functools import partial
 from typing import Any
 
 import numpy as np
 
+from eace_opt.errors import InvalidParameterError
 from eace_opt.formulations.gsec import GSECModel, build_gsec
 from eace_opt.formulations.model import MILPModel, RowBuilder
 from eace_opt.instance import OPInstance
@@ -36,12 +44,17 @@ from eace_opt.solvers.cutengine import CutLoop, CutLoopSettings, integer_valued,
 from eace_opt.solvers.greedy import greedy_route, insert_greedily
 from eace_opt.solvers.milp.base import MILPSolution, get_backend
 from eace_opt.solvers.registry import available_solvers
+from eace_opt.tolerance import budget_slack
 
 __all__ = [
+    "CUT_FAMILIES",
+    "DEFAULT_CUTS",
     "GSEC_STALL_ROUNDS",
     "MIN_SOLVE_S",
     "GSECLazy",
+    "LPRoutes",
     "improve_route",
+    "parse_cuts",
     "prepare_start",
     "solve_gsec",
     "start_route",
@@ -110,10 +123,42 @@ def start_route(
     return route
 
 
+CUT_FAMILIES = ("gsec", "logical", "conflict", "blossom", "cover")
+"""Cut families of ``milp-gsec`` (``cuts=``): fractional GSECs (max-flow), logical rows
+``x_e <= y_v`` (separated), conflict pairs ``y_i + y_j <= 1`` (in the model), 2-matching
+(blossom) parity cuts and triple cover cuts on the budget. GSECs on integer points are always
+separated: without them a subtour would be accepted."""
+
+DEFAULT_CUTS = ("gsec", "logical", "conflict")
+"""The families on by default (see ``benchmarks/results/exact_components.md``)."""
+
+
+def parse_cuts(value: Any) -> tuple[str, ...]:
+    """The cut families named by ``value``: a comma-separated string (``""`` or ``"none"`` for
+    none) or a sequence of names; raises :class:`~eace_opt.errors.InvalidParameterError`."""
+    if isinstance(value, str):
+        names = [] if value.strip() in ("", "none") else [v.strip() for v in value.split(",")]
+    elif isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
+        names = list(value)
+    else:
+        raise InvalidParameterError(
+            f"must be a comma-separated list of {', '.join(CUT_FAMILIES)}, got {value!r}",
+            field="cuts",
+        )
+    unknown = [v for v in names if v not in CUT_FAMILIES]
+    if unknown:
+        raise InvalidParameterError(
+            f"unknown cut family {unknown[0]!r}; known: {', '.join(CUT_FAMILIES)}", field="cuts"
+        )
+    return tuple(dict.fromkeys(names))
+
+
 class GSECLazy:
-    """GSECs as lazy rows of a GSEC model (the :class:`~eace_opt.solvers.milp.base.LazyRows`
-    protocol): components on rounded integer points; max-flow on fractional ones, plus the
-    violated logical rows when the model leaves them out (``logical``)."""
+    """The lazy rows of a GSEC model (the :class:`~eace_opt.solvers.milp.base.LazyRows`
+    protocol): GSECs by components on rounded integer points; on fractional ones the
+    max-flow GSECs (``gsec``, on the shrunk graph with ``shrink``), the violated logical rows
+    when the model leaves them out (``logical``), 2-matching parity cuts (``blossom``) and
+    triple covers (``cover``)."""
 
     def __init__(
         self,
@@ -124,6 +169,10 @@ class GSECLazy:
         logical: bool = True,
         skip_covered: bool = False,
         heuristic: Sequence[float] = (),
+        gsec: bool = True,
+        blossom: bool = False,
+        cover: bool = False,
+        shrink: bool = False,
     ) -> None:
         self.gm = gm
         self.heuristic = tuple(heuristic)
@@ -131,22 +180,80 @@ class GSECLazy:
         self.frac_tol = frac_tol
         self.max_cuts = max_cuts
         self.logical = logical
+        self.gsec, self.blossom, self.cover, self.shrink = gsec, blossom, cover, shrink
         self.calls = 0
+        self.found = dict.fromkeys(("gsec", "logical", "blossom", "cover"), 0)
+        """Rows separated on fractional points, per family."""
 
     def __call__(self, x: np.ndarray, *, integral: bool) -> RowBuilder:
-        """The violated GSEC rows at ``x``."""
+        """The violated rows at ``x``."""
         self.calls += 1
+        gm, tol = self.gm, self.frac_tol
         if integral:
-            cuts = self.gm.separate(np.rint(x), exact=False, tol=1e-6)
-            return self.gm.cut_rows(cuts)
-        cuts = self.gm.separate(
-            x, exact=True, tol=self.frac_tol, max_cuts=self.max_cuts,
-            skip_covered=self.skip_covered, heuristic=self.heuristic,
-        )  # fmt: skip
-        rows = self.gm.cut_rows(cuts)
-        if self.logical:
-            self.gm.logical_rows(x, tol=self.frac_tol, rows=rows)
+            return gm.cut_rows(gm.separate(np.rint(x), exact=False, tol=1e-6))
+        rows = RowBuilder(gm.num_vars)
+        if self.gsec:
+            cuts = gm.separate(
+                x, exact=True, tol=tol, max_cuts=self.max_cuts,
+                skip_covered=self.skip_covered, heuristic=self.heuristic, shrink=self.shrink,
+            )  # fmt: skip
+            rows = gm.cut_rows(cuts)
+        self.found["gsec"] += len(rows)
+        for family, on, separate in (
+            ("logical", self.logical, gm.logical_rows),
+            ("blossom", self.blossom, partial(gm.parity_rows, max_cuts=self.max_cuts)),
+            ("cover", self.cover, partial(gm.cover_rows, max_cuts=self.max_cuts)),
+        ):
+            if on:
+                before = len(rows)
+                separate(x, tol=tol, rows=rows)
+                self.found[family] += len(rows) - before
         return rows
+
+
+class LPRoutes:
+    """Routes built from LP points, for SCIP's heuristic plugin: the nodes with ``y`` above
+    ``threshold`` by decreasing ``y``, each put at its cheapest place when it still fits,
+    then greedy ratio insertion with 2-opt (:func:`improve_route`). A route better than the
+    incumbent is offered to it and returned as a model point; each node order is tried once."""
+
+    def __init__(self, gm: GSECModel, inc: _Incumbent, *, threshold: float = 0.1) -> None:
+        self.gm, self.inc, self.threshold = gm, inc, threshold
+        self.tried: set[tuple[int, ...]] = set()
+
+    def route(self, x: np.ndarray) -> list[int] | None:
+        """The route of LP point ``x`` (None when this node order was tried before)."""
+        gm, inst = self.gm, self.gm.instance
+        _, yv = gm.split(x)
+        first = gm.first_free
+        order = first + np.argsort(-yv[first:], kind="stable")
+        key = tuple(int(p) for p in order[yv[order] > self.threshold])
+        if key in self.tried:
+            return None
+        self.tried.add(key)
+        d = inst.dist
+        route = [inst.start, inst.end]
+        length = float(d[inst.start, inst.end])
+        slack = budget_slack(inst.budget)
+        for p in key:
+            v = int(gm.nodes[p])
+            r = np.asarray(route)
+            detour = d[r[:-1], v] + d[v, r[1:]] - d[r[:-1], r[1:]]
+            pos = int(np.argmin(detour))
+            if length + detour[pos] <= slack:
+                route.insert(pos + 1, v)
+                length += float(detour[pos])
+        return improve_route(inst, route) if inst.fits(inst.route_length(route)) else None
+
+    def __call__(self, x: np.ndarray) -> np.ndarray | None:
+        """The model point of an improving route built from ``x``, else None."""
+        route = self.route(x)
+        if route is None or not self.inc.offer(route):
+            return None
+        try:
+            return self.gm.encode(route)
+        except (KeyError, ValueError):
+            return None
 
 
 class _Incumbent:
@@ -201,6 +308,12 @@ def solve_gsec(
     logical: bool | str = "lazy",
     skip_covered: bool = False,
     heuristic_levels: Sequence[float] = (),
+    cuts: str | Sequence[str] = DEFAULT_CUTS,
+    shrink: bool = False,
+    reachability: bool = True,
+    reduced_cost_fixing: bool = True,
+    heuristic_incumbents: bool = False,
+    branch_priority: bool = False,
     **options: Any,
 ) -> Result:
     """Solve ``instance`` with the GSEC model; see the module docstring.
@@ -210,20 +323,44 @@ def solve_gsec(
     :func:`~eace_opt.formulations.gsec.build_gsec` (``"lazy"``: separated, not in the
     model); ``early_stop`` stops a HiGHS round at the first incumbent with a subtour; other
     ``options`` go to the backend (e.g. ``cvxpy_solver``, or ``params`` for SCIP).
+
+    The components (each can be switched off for an ablation): ``cuts`` names the cut
+    families (:data:`CUT_FAMILIES`; without ``logical`` no logical rows at all, without
+    ``conflict`` no conflict rows); ``shrink`` shrinks edges at value 1 before the max-flow;
+    ``reachability`` drops the nodes and edges no route within the budget can use. On
+    ``scip`` only: ``reduced_cost_fixing`` keeps SCIP's reduced-cost propagators (the root
+    one fixes variables against every new incumbent), ``heuristic_incumbents`` adds the
+    :class:`LPRoutes` heuristic plugin, ``branch_priority`` makes SCIP branch on node
+    variables ``y`` before edge variables.
     """
+    families = parse_cuts(cuts)
+    components = {
+        "cuts": ",".join(families), "shrink": shrink, "reachability": reachability,
+        "reduced_cost_fixing": reduced_cost_fixing,
+        "heuristic_incumbents": heuristic_incumbents, "branch_priority": branch_priority,
+    }  # fmt: skip
     compile_s = prepare_start(warm_start)
     t0 = time.perf_counter()
     deadline = math.inf if time_limit is None else t0 + float(time_limit)
     name = f"milp-gsec/{backend}"
-    model, gm = build_gsec(instance, logical=logical)
+    if "logical" not in families:
+        logical = False
+    model, gm = build_gsec(
+        instance, logical=logical, conflicts="conflict" in families, reachability=reachability
+    )
     lazy = GSECLazy(
         gm, frac_tol=frac_tol, max_cuts=max_cuts, logical=logical == "lazy",
-        skip_covered=skip_covered, heuristic=heuristic_levels,
+        skip_covered=skip_covered, heuristic=heuristic_levels, gsec="gsec" in families,
+        blossom="blossom" in families, cover="cover" in families, shrink=shrink,
     )  # fmt: skip
     inc = _Incumbent(instance, gm)
     warm_limit = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
     inc.offer(start_route(instance, warm_start=warm_start, time_limit=warm_limit, seed=seed))
     stats: dict[str, Any] = {"start_objective": inc.objective, "compile_s": compile_s}
+    if backend == "scip":
+        options = _scip_components(
+            gm, inc, options, reduced_cost_fixing, heuristic_incumbents, branch_priority
+        )
     integer = integer_valued(instance.rewards)
     # Every kept node's reward: a valid bound before any LP is solved.
     bound = safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), integer=integer)
@@ -253,7 +390,10 @@ def solve_gsec(
     if inc.objective >= bound - 1e-9:
         proven = True
     status = Status.OPTIMAL if proven else Status.TIME_LIMIT
-    stats.update(rows=model.num_rows, vars=model.num_vars, lazy_calls=lazy.calls)
+    stats.update(
+        rows=model.num_rows, vars=model.num_vars, lazy_calls=lazy.calls,
+        separated={k: v for k, v in lazy.found.items() if v}, components=components,
+    )  # fmt: skip
     return Result.from_route(
         instance,
         inc.route,
@@ -263,6 +403,38 @@ def solve_gsec(
         bound=inc.objective if proven else bound,
         stats=stats,
     )
+
+
+SCIP_REDCOST_OFF: dict[str, Any] = {
+    "propagating/redcost/freq": -1,
+    "propagating/rootredcost/freq": -1,
+}
+"""SCIP parameters that switch off its reduced-cost fixing (the LP reduced costs against the
+incumbent's cutoff at every node, and the root's reduced costs against each new incumbent)."""
+
+BRANCH_PRIORITY_Y = 10
+"""SCIP branching priority of the node variables ``y`` with ``branch_priority`` (edges: 0)."""
+
+
+def _scip_components(
+    gm: GSECModel,
+    inc: _Incumbent,
+    options: dict[str, Any],
+    reduced_cost_fixing: bool,
+    heuristic_incumbents: bool,
+    branch_priority: bool,
+) -> dict[str, Any]:
+    """The SCIP backend options of the switchable components."""
+    options = dict(options)
+    if not reduced_cost_fixing:
+        options["params"] = {**SCIP_REDCOST_OFF, **options.get("params", {})}
+    if heuristic_incumbents:
+        options["heuristic"] = LPRoutes(gm, inc)
+    if branch_priority:
+        prio = np.zeros(gm.num_vars, dtype=int)
+        prio[gm.num_edges + gm.first_free : gm.num_vars] = BRANCH_PRIORITY_Y
+        options["branch_priority"] = prio
+    return options
 
 
 def _branch_and_cut(

@@ -30,7 +30,7 @@ from eace_opt.formulations.mtz import build_mtz
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.cutengine import integer_valued, safe_bound
-from eace_opt.solvers.cutloop import prepare_start, solve_gsec, start_route
+from eace_opt.solvers.cutloop import parse_cuts, prepare_start, solve_gsec, start_route
 from eace_opt.solvers.milp.base import BACKENDS, get_backend
 from eace_opt.solvers.options import check_choice, check_flag, check_int, check_number
 from eace_opt.solvers.registry import SolverFunction, register
@@ -45,6 +45,15 @@ __all__ = [
 
 WARM_STARTS = ("auto", "greedy", "grasp")
 """Start heuristics of the exact solvers (``warm_start=``)."""
+
+GSEC_FLAGS = (
+    "shrink", "reachability", "reduced_cost_fixing", "heuristic_incumbents", "branch_priority",
+)  # fmt: skip
+"""The on/off components of ``milp-gsec`` (see :func:`~eace_opt.solvers.cutloop.solve_gsec`)."""
+
+SCIP_ONLY = ("heuristic_incumbents", "branch_priority")
+"""``milp-gsec`` components that need SCIP's callbacks (an error on the other backends when
+switched on)."""
 
 
 def check_exact_options(options: Mapping[str, Any]) -> None:
@@ -68,6 +77,11 @@ def check_exact_options(options: Mapping[str, Any]) -> None:
         check_number(options["frac_tol"], "frac_tol", high=1.0)
     if "early_stop" in options:
         check_flag(options["early_stop"], "early_stop")
+    if "cuts" in options:
+        parse_cuts(options["cuts"])
+    for flag in GSEC_FLAGS:
+        if flag in options:
+            check_flag(options[flag], flag)
     if "cvxpy_solver" in options and not isinstance(options["cvxpy_solver"], str):
         raise InvalidParameterError(
             f"must be a cvxpy solver name, got {options['cvxpy_solver']!r}", field="cvxpy_solver"
@@ -203,6 +217,8 @@ solve_flow = register(
         "frac_tol",
         "max_cuts",
         "cvxpy_solver",
+        "cuts",
+        *GSEC_FLAGS,
     ),
     check=check_exact_options,
 )
@@ -214,8 +230,18 @@ def solve_gsec_milp(
     backend: str | None = None,
     **options: Any,
 ) -> Result:
-    """Solve ``instance`` exactly with the GSEC model (see :mod:`eace_opt.solvers.cutloop`)."""
+    """Solve ``instance`` exactly with the GSEC model (see :mod:`eace_opt.solvers.cutloop`).
+
+    ``cuts`` (e.g. ``"gsec,logical,conflict,blossom,cover"``) and the flags of
+    :data:`GSEC_FLAGS` switch the branch-and-cut components; :data:`SCIP_ONLY` ones need
+    ``backend="scip"``.
+    """
     backend = backend or default_gsec_backend()
+    for flag in SCIP_ONLY:
+        if options.get(flag) and backend != "scip":
+            raise InvalidParameterError(
+                f"needs the scip backend (SCIP's callbacks), not {backend!r}", field=flag
+            )
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver=f"milp-gsec/{backend}")
     return solve_gsec(instance, backend=backend, time_limit=time_limit, seed=seed, **options)

@@ -6,6 +6,10 @@ LP and the global cut pool), and on every candidate incumbent (``consenfolp`` /
 ``consenfops`` add the violated rows as constraints, ``conscheck`` rejects points that
 violate one — SCIP's own heuristics hand it arbitrary 0/1 points, so the separator must
 not assume anything but bounds). ``initial`` is passed to SCIP as a start solution.
+``heuristic`` (a function from the current LP point to a model point, or None) runs as a
+primal heuristic plugin after the LP of the root and of every ``heuristic_freq``-th depth,
+its points tried as solutions; ``branch_priority`` gives SCIP a branching priority per
+variable (higher is branched on first).
 
 PySCIPOpt is an optional dependency (``pip install eace-opt[scip]``).
 """
@@ -13,6 +17,7 @@ PySCIPOpt is an optional dependency (``pip install eace-opt[scip]``).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -22,7 +27,15 @@ from eace_opt.result import Status
 from eace_opt.solvers.milp.base import LazyRows, MILPSolution
 
 try:
-    from pyscipopt import SCIP_RESULT, Conshdlr, Model, quicksum
+    from pyscipopt import (
+        SCIP_HEURTIMING,
+        SCIP_LPSOLSTAT,
+        SCIP_RESULT,
+        Conshdlr,
+        Heur,
+        Model,
+        quicksum,
+    )
 except ImportError as exc:  # pragma: no cover - exercised only without pyscipopt
     raise ImportError("the 'scip' backend needs PySCIPOpt: pip install 'eace-opt[scip]'") from exc
 
@@ -125,6 +138,36 @@ class _LazyHandler(Conshdlr):
             self.model.addVarLocks(v, nlockspos + nlocksneg, nlockspos + nlocksneg)
 
 
+PointHeuristic = Callable[[np.ndarray], "np.ndarray | None"]
+"""A primal heuristic: the model point it builds from an LP point, or None."""
+
+
+class _PointHeur(Heur):
+    """Runs a :data:`PointHeuristic` on the current LP point and tries what it returns."""
+
+    def __init__(self, vars_: list[Any], build: PointHeuristic, stats: dict[str, Any]) -> None:
+        self.vars_ = vars_
+        self.build = build
+        self.stats = stats
+
+    def heurexec(self, heurtiming, nodeinfeasible, **kw):
+        m = self.model
+        if m.getLPSolstat() != SCIP_LPSOLSTAT.OPTIMAL:
+            return {"result": SCIP_RESULT.DIDNOTRUN}
+        x = np.fromiter((m.getSolVal(None, v) for v in self.vars_), float, len(self.vars_))
+        point = self.build(x)
+        self.stats["heuristic_calls"] += 1
+        if point is None:
+            return {"result": SCIP_RESULT.DIDNOTFIND}
+        sol = m.createOrigSol(self)
+        for v, val in zip(self.vars_, point, strict=True):
+            m.setSolVal(sol, v, float(val))
+        if m.trySol(sol, printreason=False, free=True):
+            self.stats["heuristic_solutions"] += 1
+            return {"result": SCIP_RESULT.FOUNDSOL}
+        return {"result": SCIP_RESULT.DIDNOTFIND}
+
+
 SCIP_MAX_TIME = 1e20
 """The largest ``limits/time`` SCIP accepts; longer limits are this one."""
 
@@ -147,6 +190,9 @@ def solve(
     threads: int = 1,
     verbose: bool = False,
     params: dict[str, Any] | None = None,
+    heuristic: PointHeuristic | None = None,
+    heuristic_freq: int = 10,
+    branch_priority: np.ndarray | None = None,
     **options: Any,
 ) -> MILPSolution:
     """Solve ``model`` with SCIP; ``lazy`` rows are separated by branch-and-cut.
@@ -155,7 +201,8 @@ def solve(
     to ``time_limit``, any other limit to ``feasible`` when SCIP holds a solution; Ctrl-C
     (SCIP catches it and stops with ``userinterrupt``) raises :class:`KeyboardInterrupt`. ``params``
     are raw SCIP parameters; ``sepa_freq`` is how often (in depth) the lazy separator runs
-    on fractional points (0 = root only).
+    on fractional points (0 = root only); ``heuristic``, ``heuristic_freq`` and
+    ``branch_priority`` are described in the module docstring.
     """
     if options:
         raise TypeError(f"unknown option(s) for the scip backend: {', '.join(sorted(options))}")
@@ -173,6 +220,21 @@ def solve(
     for expr, lb, ub in _row_exprs(vars_, model):
         _add_cons(m, expr, lb, ub)
     stats: dict[str, Any] = {"lazy_rows": 0, "cuts": 0}
+    if branch_priority is not None:
+        for v, prio in zip(vars_, np.asarray(branch_priority), strict=True):
+            if prio:
+                m.chgVarBranchPriority(v, int(prio))
+    if heuristic is not None:
+        stats.update(heuristic_calls=0, heuristic_solutions=0)
+        m.includeHeur(
+            _PointHeur(vars_, heuristic, stats),
+            "pointheur",
+            "routes built from the LP point",
+            "R",
+            priority=-1000,
+            freq=int(heuristic_freq),
+            timingmask=SCIP_HEURTIMING.AFTERLPNODE,
+        )
     if lazy is not None:
         handler = _LazyHandler(vars_, lazy, stats)
         m.includeConshdlr(

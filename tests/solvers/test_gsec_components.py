@@ -1,0 +1,129 @@
+"""milp-gsec components: every switch keeps the optimum, the options are checked."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from oracles import brute_force_optimum, op_instances
+
+from eace_opt.errors import InvalidParameterError
+from eace_opt.formulations.gsec import build_gsec
+from eace_opt.instance import OPInstance
+from eace_opt.result import Status
+from eace_opt.solvers.cutloop import CUT_FAMILIES, DEFAULT_CUTS, parse_cuts
+from eace_opt.solvers.registry import check_arguments, solve
+from eace_opt.validation import validate
+
+HAS_SCIP = importlib.util.find_spec("pyscipopt") is not None
+needs_scip = pytest.mark.skipif(not HAS_SCIP, reason="pyscipopt is not installed")
+
+ALL_ON = {
+    "cuts": ",".join(CUT_FAMILIES),
+    "shrink": True,
+    "reachability": True,
+    "reduced_cost_fixing": True,
+    "heuristic_incumbents": True,
+    "branch_priority": True,
+}
+"""Every component switched on."""
+
+
+def _ablations() -> list[tuple[str, dict]]:
+    out = [("all", dict(ALL_ON))]
+    for fam in CUT_FAMILIES:
+        out.append((f"no-{fam}", dict(ALL_ON, cuts=",".join(f for f in CUT_FAMILIES if f != fam))))
+    for flag in ("shrink", "reachability", "reduced_cost_fixing", "heuristic_incumbents",
+                 "branch_priority"):  # fmt: skip
+        out.append((f"no-{flag}", dict(ALL_ON, **{flag: False})))
+    out.append(("no-cuts", dict(ALL_ON, cuts="")))
+    return out
+
+
+SETTINGS = settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@needs_scip
+@pytest.mark.parametrize(
+    ("label", "opts"), _ablations(), ids=lambda v: v if isinstance(v, str) else ""
+)
+@SETTINGS
+@given(inst=op_instances(max_n=10, min_n=5))
+def test_every_component_switch_keeps_the_optimum(label: str, opts: dict, inst: OPInstance) -> None:
+    res = solve(inst, "milp-gsec", backend="scip", warm_start="greedy", **opts)
+    assert validate(inst, res).ok
+    assert res.status is Status.OPTIMAL, (label, res.summary())
+    assert res.objective == pytest.approx(brute_force_optimum(inst), abs=1e-6), label
+    assert res.stats["components"]["cuts"] == opts["cuts"]
+
+
+@pytest.mark.parametrize("backend", ["highs", "scipy"])
+@SETTINGS
+@given(inst=op_instances(max_n=9, min_n=5))
+def test_cut_loop_with_every_cut_family_keeps_the_optimum(backend: str, inst: OPInstance) -> None:
+    res = solve(
+        inst, "milp-gsec", backend=backend, warm_start="greedy",
+        cuts=",".join(CUT_FAMILIES), shrink=True,
+    )  # fmt: skip
+    assert res.status is Status.OPTIMAL
+    assert res.objective == pytest.approx(brute_force_optimum(inst), abs=1e-6)
+
+
+def _chao_like() -> OPInstance:
+    rng = np.random.default_rng(3)
+    coords = rng.random((40, 2)) * 20
+    return OPInstance.from_coords(coords, rng.integers(1, 10, 40), start=0, end=39, budget=30.0)
+
+
+@needs_scip
+def test_lp_routes_are_offered_to_scip_during_the_search() -> None:
+    inst = _chao_like()
+    res = solve(inst, "milp-gsec", backend="scip", warm_start="greedy", heuristic_incumbents=True)
+    assert res.status is Status.OPTIMAL
+    assert res.stats["heuristic_calls"] > 0
+    plain = solve(inst, "milp-gsec", backend="scip", warm_start="greedy")
+    assert "heuristic_calls" not in plain.stats
+    assert res.objective == pytest.approx(plain.objective)
+
+
+@needs_scip
+def test_blossom_and_cover_cuts_are_separated_when_on() -> None:
+    inst = _chao_like()
+    res = solve(inst, "milp-gsec", backend="scip", warm_start="greedy", cuts=",".join(CUT_FAMILIES))
+    assert res.stats["separated"].get("cover", 0) > 0
+    plain = solve(inst, "milp-gsec", backend="scip", warm_start="greedy")
+    assert set(plain.stats["separated"]) <= {"gsec", "logical"}
+    assert res.objective == pytest.approx(plain.objective)
+
+
+def test_reachability_off_keeps_every_node_and_edge() -> None:
+    inst = OPInstance.from_coords([[0, 0], [1, 0], [50, 0], [2, 0]], [0, 1, 9, 0], start=0,
+                                  end=3, budget=5)  # fmt: skip
+    _, reduced = build_gsec(inst)
+    _, full = build_gsec(inst, reachability=False)
+    assert 2 not in reduced.nodes.tolist() and 2 in full.nodes.tolist()
+    assert full.num_edges == 4 * 3 // 2 + 1  # every pair plus the dummy edge
+    res = solve(inst, "milp-gsec", backend="highs", warm_start="greedy", reachability=False)
+    assert res.objective == pytest.approx(brute_force_optimum(inst))
+
+
+def test_cut_families_parse_and_bad_values_are_one_line_errors() -> None:
+    assert parse_cuts("gsec, blossom") == ("gsec", "blossom")
+    assert parse_cuts("none") == parse_cuts("") == ()
+    assert parse_cuts(list(DEFAULT_CUTS)) == DEFAULT_CUTS
+    for bad in ("gsec,combs", 3, ["gsec", 1]):
+        with pytest.raises(InvalidParameterError) as err:
+            check_arguments("milp-gsec", options={"cuts": bad})
+        assert err.value.field == "cuts"
+    with pytest.raises(InvalidParameterError, match="true or false"):
+        check_arguments("milp-gsec", options={"shrink": "yes"})
+
+
+def test_scip_only_components_are_refused_on_other_backends() -> None:
+    inst = _chao_like()
+    for flag in ("heuristic_incumbents", "branch_priority"):
+        with pytest.raises(InvalidParameterError) as err:
+            solve(inst, "milp-gsec", backend="highs", **{flag: True})
+        assert err.value.field == flag
