@@ -19,6 +19,14 @@ Configurations are ``formulation:backend`` pairs (``--configs``), or the product
 
 Run: ``.venv/bin/python benchmarks/exact.py [--quick] [--sets classic|oplib|all|SET,...]
 [--configs gsec:scip,flow:highs] [--jobs 2]``.
+
+``--ablation`` measures the components of the ``milp-gsec`` branch-and-cut on SCIP instead:
+the ``--ablation-count`` (20) instances that took gsec/scip longest in the committed
+``exact_classic.csv`` and ``exact_oplib.csv`` are solved with every component on, then with
+each one off in turn (:data:`ABLATION`), under the same limits (``--time-limit`` classic,
+``--oplib-limit`` OPLib). Runs go to ``exact_ablation.csv`` (resumable like the others) and
+the table to ``exact_ablation.md``: proven count, median and max seconds and mean final gap
+per configuration. With ``--quick`` it takes 3 instances at 2 s (a check that it runs).
 """
 
 from __future__ import annotations
@@ -39,6 +47,7 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
+from eace_opt.instance import OPInstance
 from eace_opt.io import read_instance
 from eace_opt.io.benchmarks import benchmark_dir, iter_benchmark_files, load_best_known
 
@@ -54,6 +63,20 @@ DEFAULT_CONFIGS = (
     "gsec:scip,gsec:highs,gsec:scipy,gsec:cvxpy,flow:highs,flow:scip,flow:scipy,mtz:scipy,mtz:highs"
 )
 ORDER = {"gsec": 0, "flow": 1, "mtz": 2}
+CUT_FAMILIES = ("gsec", "logical", "conflict", "blossom", "cover")
+FLAGS = ("shrink", "reachability", "reduced_cost_fixing", "heuristic_incumbents", "branch_priority")
+ALL_ON: dict[str, Any] = {"cuts": ",".join(CUT_FAMILIES), **dict.fromkeys(FLAGS, True)}
+ABLATION: dict[str, dict[str, Any]] = {
+    "all": ALL_ON,
+    **{
+        f"no-{fam}": {**ALL_ON, "cuts": ",".join(f for f in CUT_FAMILIES if f != fam)}
+        for fam in CUT_FAMILIES
+    },
+    **{f"no-{flag}": {**ALL_ON, flag: False} for flag in FLAGS},
+    "defaults": {},
+}
+"""Ablation configurations of milp-gsec/scip: options passed to the solver."""
+ABLATION_FIELDS = ("config", *FIELDS, "gap", "nodes")
 
 
 def warm_up() -> None:
@@ -72,6 +95,8 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
     from eace_opt.validation import validate
 
     inst = read_instance(task["path"])
+    if not isinstance(inst, OPInstance):
+        raise TypeError(f"{task['path']} is not an OP instance")
     cpu0, t0 = time.process_time(), time.perf_counter()
     res = solve(
         inst,
@@ -79,6 +104,7 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
         time_limit=task["time_limit"],
         seed=0,
         backend=task["backend"],
+        **task.get("options", {}),
     )
     wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     report = validate(inst, res)
@@ -99,6 +125,11 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
         "matches_best": abs(res.objective - best) <= tol,
         "above_best": res.objective > best + tol,
         "message": "; ".join(report.violations)[:200],
+        **(
+            {"config": task["config"], "gap": res.gap, "nodes": res.stats.get("nodes", "")}
+            if "config" in task
+            else {}
+        ),
     }
 
 
@@ -244,6 +275,114 @@ def _notes(kind: str, limits: dict[str, float], load: tuple[float, float] | None
     ]
 
 
+def hardest_instances(results: Path, count: int) -> list[str]:
+    """The ``count`` instances gsec/scip took longest on in the committed CSVs of ``results``."""
+    rows = [
+        r
+        for name in ("exact_classic.csv", "exact_oplib.csv")
+        for r in _read_csv(results / name)
+        if r["formulation"] == "gsec" and r["backend"] == "scip"
+    ]
+    rows.sort(key=lambda r: -float(r["seconds"]))
+    return list(dict.fromkeys(r["instance"] for r in rows))[:count]
+
+
+def _ablation_tasks(
+    root: Path,
+    instances: list[str],
+    limits: dict[str, float],
+    done: set[tuple[str, str]],
+) -> list[dict[str, Any]]:
+    best = load_best_known(root)
+    tasks = []
+    for rel in instances:
+        bk = best[rel]
+        limit = limits["oplib" if bk.set.startswith("oplib") else "gsec"]
+        for label, options in ABLATION.items():
+            if (rel, label) in done:
+                continue
+            tasks.append({
+                "path": str(root / rel), "set": bk.set, "instance": rel, "budget": bk.budget,
+                "best_known": bk.best_known, "proven_best": bk.proven_optimal,
+                "formulation": "gsec", "backend": "scip", "time_limit": limit,
+                "n_nodes": bk.n_nodes, "config": label, "options": options,
+            })  # fmt: skip
+    return tasks
+
+
+def write_ablation(rows: list[dict[str, Any]], path: Path, notes: list[str]) -> None:
+    """The ablation report: one line per configuration, then every run."""
+    lines = ["# milp-gsec/scip: ablation of the branch-and-cut components", "", *notes, ""]
+    lines += [
+        "| configuration | runs | proven optimal | median s | max s | mean final gap % | "
+        "median nodes |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault(r["config"], []).append(r)
+    for label in [c for c in ABLATION if c in groups]:
+        rs = groups[label]
+        secs = [float(r["seconds"]) for r in rs]
+        gaps = [0.0 if r["gap"] in ("", None) else float(r["gap"]) for r in rs]
+        nodes = [float(r["nodes"]) for r in rs if r["nodes"] not in ("", None)]
+        lines.append(
+            f"| {label} | {len(rs)} | {sum(r['status'] == 'optimal' for r in rs)} | "
+            f"{statistics.median(secs):.2f} | {max(secs):.2f} | "
+            f"{100 * statistics.fmean(gaps):.3f} | "
+            f"{statistics.median(nodes) if nodes else '-'} |"
+        )
+    lines += ["", "## Runs", ""]
+    lines += [
+        "| instance | configuration | objective | bound | status | seconds | nodes | valid |",
+        "|---|---|---:|---:|---|---:|---:|---|",
+    ]
+    rank = {c: i for i, c in enumerate(ABLATION)}
+    for r in sorted(rows, key=lambda r: (r["instance"], rank.get(r["config"], 99))):
+        lines.append(
+            f"| {Path(r['instance']).name} | {r['config']} | {_fmt(r['objective'])} | "
+            f"{_fmt(r['bound'])} | {r['status']} | {float(r['seconds']):.2f} | "
+            f"{_fmt(r['nodes'])} | {'yes' if _truthy(r['valid']) else 'NO'} |"
+        )
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _ablation_notes(limits: dict[str, float], load: tuple[float, float] | None) -> list[str]:
+    return [
+        _machine_line(load),
+        "",
+        f"Limits: classic {limits['gsec']:g} s, OPLib {limits['oplib']:g} s per run. "
+        "`all`: every component on; `no-X`: all but X (cut families gsec = fractional "
+        "max-flow GSECs, logical, conflict, blossom, cover; flags shrink, reachability, "
+        "reduced_cost_fixing, heuristic_incumbents, branch_priority); `defaults`: the "
+        "solver's defaults. The mean final gap counts proven runs as 0.",
+    ]
+
+
+def ablation(args: argparse.Namespace, root: Path, console: Console) -> int:
+    """The ``--ablation`` mode (see the module docstring)."""
+    limits = {"gsec": args.time_limit, "oplib": args.oplib_limit}
+    count, suffix = args.ablation_count, ""
+    if args.quick:
+        limits, count, suffix = {"gsec": 2.0, "oplib": 2.0}, min(count, 3), "_quick"
+    instances = hardest_instances(RESULTS, count)
+    args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / f"exact_ablation{suffix}.csv"
+    load0 = os.getloadavg()[0]
+    if not args.report_only:
+        if args.fresh and path.exists():
+            path.unlink()
+        done = {(r["instance"], r["config"]) for r in _read_csv(path)}
+        tasks = _ablation_tasks(root, instances, limits, done)
+        console.print(f"{len(tasks)} ablation runs on {len(instances)} instances")
+        _run(tasks, {"ablation": path}, args.jobs, console, load0, fields=ABLATION_FIELDS)
+    load = None if args.report_only else (load0, os.getloadavg()[0])
+    md = args.out / f"exact_ablation{suffix}.md"
+    write_ablation(_read_csv(path), md, [*_ablation_notes(limits, load), *args.note])
+    console.print(f"wrote {md}")
+    return 0
+
+
 def _parse_configs(args: argparse.Namespace) -> list[tuple[str, str]]:
     if args.formulations or args.backends:
         forms = (args.formulations or "gsec,flow,mtz").split(",")
@@ -273,12 +412,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--report-only", action="store_true", help="rewrite reports from the CSV")
     p.add_argument("--out", type=Path, default=RESULTS, help="results folder")
     p.add_argument("--note", action="append", default=[], help="extra line for the reports")
+    p.add_argument("--ablation", action="store_true", help="milp-gsec component ablation")
+    p.add_argument("--ablation-count", type=int, default=20, help="hardest instances to take")
     args = p.parse_args(argv)
     console = Console()
     root = benchmark_dir()
     if root is None:
         console.print("benchmark folder not found (set EACE_BENCHMARKS)")
         return 2
+    if args.ablation:
+        return ablation(args, root, console)
     if args.sets == "classic":
         sets = list(CLASSIC)
     elif args.sets == "oplib":
@@ -333,6 +476,7 @@ def _run(
     jobs: int,
     console: Console,
     load0: float,
+    fields: tuple[str, ...] = FIELDS,
 ) -> None:
     writers = {}
     handles = []
@@ -340,7 +484,7 @@ def _run(
         new = not path.exists()
         fh = path.open("a", newline="")
         handles.append(fh)
-        w = csv.DictWriter(fh, fieldnames=FIELDS)
+        w = csv.DictWriter(fh, fieldnames=fields)
         if new:
             w.writeheader()
         writers[k] = (w, fh)
@@ -354,12 +498,13 @@ def _run(
             for fut in as_completed(futures):
                 row = fut.result()
                 kind = "oplib" if row["set"].startswith("oplib") else "classic"
-                w, fh = writers[kind]
+                w, fh = writers["ablation" if "config" in row else kind]
                 w.writerow(row)
                 fh.flush()
                 mark = "" if row["valid"] else " INVALID"
+                label = row.get("config", f"{row['formulation']}/{row['backend']}")
                 progress.console.print(
-                    f"{Path(row['instance']).name} {row['formulation']}/{row['backend']}: "
+                    f"{Path(row['instance']).name} {label}: "
                     f"{row['status']} {row['objective']:g} (best {row['best_known']:g}) "
                     f"{row['seconds']:.1f} s{mark}"
                 )
