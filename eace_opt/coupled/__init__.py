@@ -2,7 +2,7 @@
 
 Data (:class:`CoupledInstance`, :class:`CoupledResult`), the self-contained validator
 (:func:`validate_coupled`), the seeded generator, and the couplings registered by name
-(``utility`` = Algorithm 2, ``joint``, ``exhaustive``) behind :func:`solve_coupled`::
+(``utility`` = Algorithm 2, ``joint``, ``exhaustive``, ``value``) behind :func:`solve_coupled`::
 
     from eace_opt.coupled import solve_coupled, validate_coupled
 """

@@ -256,6 +256,7 @@ def solve_joint(
     backend: str = "highs",
     mip_rel_gap: float = 1e-6,
     root_rounds: int = 50,
+    initial: CoupledResult | None = None,
     **options: Any,
 ) -> CoupledResult:
     """Solve the joint coupled MILP to proven optimality (or until ``time_limit``).
@@ -263,6 +264,8 @@ def solve_joint(
     ``backend`` names a MILP backend (one with live sessions, ``highs``, keeps its model
     between rounds and stops a round at the first subtour incumbent; others re-solve the
     grown model). ``solver`` and ``seed`` are ignored: the model is solved exactly.
+    ``initial`` (e.g. Algorithm 2's tour) is offered as a start incumbent and its collect
+    candidate is never screened out.
     """
     options.pop("solver_options", None)
     t0 = time.perf_counter()
@@ -281,7 +284,9 @@ def solve_joint(
     grasp_until = math.inf if time_limit is None else t0 + 0.2 * float(time_limit)
     ubs, lbs, id_routes = _screen(instance, reach, air, grasp_until)
     best = int(np.argmax(lbs))
-    keep = [c for c in range(len(air)) if c == best or ubs[c] > lbs[best] + 1e-9]
+    given = None if initial is None or initial.collect is None else initial.collect.air
+    floor = max(lbs[best], -math.inf if initial is None else initial.objective)
+    keep = [c for c in range(len(air)) if c == best or air[c] == given or ubs[c] > floor + 1e-9]
     stats["screened_out"] = len(air) - len(keep)
     air = [air[c] for c in keep]
     closures, layers = _closures(instance, reach, air)
@@ -306,6 +311,12 @@ def solve_joint(
     )
     if start is not None:
         inc.offer_point(start)
+    if given is not None and initial is not None:
+        walks = (tuple(initial.uav_walk), tuple(initial.ugv_walk))
+        routes = [_closure_route(cl, w) for cl, w in zip(closures, walks, strict=True)]
+        point = encode(maps, z, model.num_vars, routes, air.index(given))
+        if point is not None:
+            inc.offer_point(point)
     stats["start_objective"] = inc.objective
     integer = all(integer_valued(d.rewards) for d in layers)
     loop = CutLoop(
@@ -318,6 +329,22 @@ def solve_joint(
     proven = _run_loop(loop, backend, mip_rel_gap=mip_rel_gap, root_rounds=root_rounds, **options)
     stats.update(cuts=model.num_cuts, separations=sep.calls)
     return _joint_result(instance, reach, closures, air, inc, loop.bound, proven, name, t0, stats)
+
+
+def _closure_route(cl: MultiEndClosure, walk: tuple[Hashable, ...]) -> list[int]:
+    """A walk as closure positions: start, the rewarded closure nodes in first-visit order,
+    its end.
+
+    Consecutive positions are joined by shortest paths, so the route is no longer than the
+    walk and collects the same rewards (every rewarded node of a feasible walk is in the
+    closure; the model leaves no arc out of an unrewarded node but the start).
+    """
+    lg = cl.layer
+    where = {node: p for p, node in enumerate(cl.closure) if lg.rewards[node] > 0}
+    end = cl.position(lg.index[walk[-1]])
+    inner = (where.get(lg.index[u]) for u in walk[1:])
+    seq = dict.fromkeys(p for p in inner if p is not None and p not in (0, end))
+    return [0, *seq, end]
 
 
 def _run_loop(
@@ -389,6 +416,6 @@ def _joint_result(
         coupling="joint",
         solver=name,
         runtime_s=time.perf_counter() - t0,
-        bound=inc.objective if proven else bound,
+        bound=inc.objective if proven else (bound if math.isfinite(bound) else None),
         stats=stats,
     )

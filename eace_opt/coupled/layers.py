@@ -204,6 +204,33 @@ class MultiEndClosure:
         """Closure position of layer node index ``node``."""
         return self.closure.index(node)
 
+    def op_instance(self, end: int, budget: float, *, name: str = "layer") -> OPInstance:
+        """The pruned closure OP ``start -> end`` (layer index), read from this closure's
+        distances: the same nodes and distances as :meth:`LayerGraph.op_instance` builds
+        with its own Dijkstra runs."""
+        lg, e = self.layer, self.position(end)
+        nodes = np.asarray(self.closure)
+        inside = (self.dist[0] + self.dist[e] <= budget_slack(budget)) & (lg.rewards[nodes] > 0)
+        inside[[0, e]] = False
+        rest = np.flatnonzero(inside)
+        pos = [0] if e == 0 else [0, e]
+        pos += rest[np.argsort(nodes[rest], kind="stable")].tolist()
+        layer_nodes = nodes[pos].tolist()
+        ids = tuple(lg.ids[k] for k in layer_nodes)
+        paths = _LazyPaths(lg, layer_nodes, self.pred[pos])
+        return OPInstance(
+            rewards=lg.rewards[layer_nodes],
+            dist=self.dist[np.ix_(pos, pos)],
+            start=0,
+            end=0 if e == 0 else 1,
+            budget=budget,
+            name=name,
+            coords=_coords(lg.graph, ids),
+            node_ids=ids,
+            roadmap=Roadmap(lg.graph, ids, paths, lg.node_rewards, LENGTH),
+            metadata={"format": "roadmap", "closure": "pruned"},
+        )
+
     def expand(self, route: Sequence[int]) -> tuple[Hashable, ...]:
         """Roadmap walk (node ids) of a route given as closure positions."""
         walk: list[Hashable] = [self.layer.ids[self.closure[route[0]]]]

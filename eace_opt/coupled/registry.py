@@ -6,8 +6,11 @@
   S^uav + S^ugv (``eace_opt.formulations.coupled_joint``), GSEC cut loop.
 - ``exhaustive``: both OPs solved exactly for every feasible candidate; the best sum is kept.
   Given a collect pair the two OPs are independent, so it equals ``joint``.
+- ``value``: both OPs solved by ``solver`` (GRASP) for Algorithm 2's pair and the top-k other
+  candidates by eq. (1), pruned by closure bounds; the best sum is kept (never below
+  ``utility`` for the same seed and iteration budget).
 
-All three share the fallback of Algorithm 2 when no candidate is feasible. Every coupling has
+All four share the fallback of Algorithm 2 when no candidate is feasible. Every coupling has
 the signature ``solve(instance, *, solver, time_limit, seed, **options) -> CoupledResult``.
 """
 
@@ -22,6 +25,7 @@ from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.coupled.joint import solve_joint
 from eace_opt.coupled.result import CoupledResult
 from eace_opt.coupled.utility import solve_utility
+from eace_opt.coupled.value import solve_value
 
 __all__ = ["COUPLINGS", "CouplingInfo", "available_couplings", "get_coupling", "solve_coupled"]
 
@@ -56,11 +60,13 @@ _REGISTRY: dict[str, CouplingInfo] = {
         CouplingInfo("utility", solve_utility, False, "Algorithm 2: eq. (1), then two OPs"),
         CouplingInfo("joint", solve_joint, True, "joint exact MILP (GSEC cut loop)"),
         CouplingInfo("exhaustive", solve_exhaustive, True, "exact OPs for every candidate"),
+        CouplingInfo("value", solve_value, False, "GRASP OPs for the top-k candidates; best sum"),
     )
 }
 
 COUPLINGS: tuple[str, ...] = tuple(_REGISTRY)
-"""How the collect pair is chosen: Algorithm 2's utility, the joint MILP, or every candidate."""
+"""How the collect pair is chosen: Algorithm 2's utility, the joint MILP, every candidate
+exactly, or the top-k candidates by their heuristic OPs' value."""
 
 
 def available_couplings() -> Mapping[str, CouplingInfo]:
@@ -91,20 +97,24 @@ def solve_coupled(
     instance
         The coupled instance (both layers, projection, release pair, limits).
     coupling
-        ``"utility"`` (Algorithm 2), ``"joint"`` (exact MILP) or ``"exhaustive"``.
+        ``"utility"`` (Algorithm 2), ``"joint"`` (exact MILP), ``"exhaustive"`` or ``"value"``.
     solver
-        OP solver for ``utility`` (any registered name). For ``exhaustive`` the exact OP solver
-        (default: ``milp-gsec`` when registered, else ``milp-mtz``; a non-exact name is refused).
+        OP solver for ``utility`` and ``value`` (any registered name). For ``exhaustive`` the
+        exact OP solver (default: ``milp-gsec`` when registered, else ``milp-mtz``; a non-exact
+        name is refused).
         Ignored by ``joint``.
     time_limit
         Seconds (``utility``: shared by the two OPs; ``joint``: measured from the start of the
         call, checked before each LP/MILP round, so the model preparation and the last round's
-        bookkeeping may exceed it slightly; ``exhaustive``: checked before each OP).
+        bookkeeping may exceed it slightly; ``exhaustive``: checked before each OP; ``value``:
+        a quarter per OP of Algorithm 2's pair, the candidate scan stops once it is spent).
     seed
         Passed to the OP solver.
     options
         ``utility``/``exhaustive``: ``solver_options`` (a dict) and any other keyword are passed
         to every OP solve (e.g. ``iterations=`` for GRASP, ``backend=`` for milp-*).
+        ``value`` also takes ``top_k`` (candidates by eq. (1), None: all) and
+        ``screen_iterations`` (GRASP iterations per OP of the other candidates).
         ``joint``: ``backend`` (MILP backend, default ``highs``), ``mip_rel_gap``,
         ``root_rounds``; other keywords are raw backend options.
     """
