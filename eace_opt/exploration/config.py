@@ -8,10 +8,14 @@ from typing import Any
 
 from eace_opt.robots import MissionParams, Scenario, UAVParams, UGVParams
 
-__all__ = ["METHODS", "MissionConfig"]
+__all__ = ["METHODS", "REWARDS", "MissionConfig"]
 
 METHODS = ("ours", "terra", "uav-only")
 """Our coupled method (Algorithm 3), the TERRA adaptation and the UAV-only ablation."""
+
+REWARDS = ("sum", "coverage")
+"""Route rewards of our method: the paper's sum of node gains, or the union of the nodes'
+coverage sets over both robots (:mod:`eace_opt.exploration.coverage_plan`)."""
 
 
 @dataclass(frozen=True)
@@ -27,6 +31,10 @@ class MissionConfig:
     solver, coupling, solver_time_limit, solver_options
         OP solver (registry name), coupling of Algorithm 2 (``utility``/``joint``/
         ``exhaustive``), seconds per planning call (None: solver default) and extra options.
+    rewards
+        ``"sum"`` (the paper's, default) or ``"coverage"`` (union of coverage sets, with
+        Algorithm 2's collect choice, so only with ``coupling="utility"``); the baselines
+        ignore it.
     uav, ugv, mission
         Table I parameters and the stop criterion (95 % or 30 min of mission time).
     num_candidates
@@ -47,6 +55,7 @@ class MissionConfig:
     solver: str = "grasp"
     coupling: str = "utility"
     solver_time_limit: float | None = None
+    rewards: str = "sum"
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     grasp_iterations: int = 30
     uav: UAVParams = field(default_factory=UAVParams)
@@ -62,6 +71,10 @@ class MissionConfig:
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
+        if self.rewards not in REWARDS:
+            raise ValueError(f"rewards must be one of {', '.join(REWARDS)}, got {self.rewards!r}")
+        if self.rewards == "coverage" and self.coupling != "utility":
+            raise ValueError("rewards='coverage' needs coupling 'utility' (Algorithm 2's collect)")
         if self.num_candidates < 1:
             raise ValueError(f"num_candidates must be >= 1, got {self.num_candidates}")
         if self.sense_spacing_m <= 0:
@@ -101,6 +114,7 @@ class MissionConfig:
             "solver": self.solver,
             "coupling": self.coupling,
             "solver_time_limit": self.solver_time_limit,
+            "rewards": self.rewards,
             "solver_options": dict(self.solver_options),
             "grasp_iterations": self.grasp_iterations,
             "uav": asdict(self.uav),

@@ -1,8 +1,8 @@
 """What a per-tour planner may read of the mission: the narrow :class:`PlanningContext`.
 
-Planners (:mod:`.planners`, :mod:`.baselines`) see the roadmap with fresh gains, the release
-pair, the configuration and the mission's generator, and nothing else; they never move the
-robots. :class:`~eace_opt.exploration.mission.Mission` satisfies this protocol.
+Planners (:mod:`.planners`, :mod:`.baselines`) see the roadmap with fresh gains (and the gain
+caches), the release pair, the configuration and the mission's generator, and nothing else;
+they never move the robots. :class:`~eace_opt.exploration.mission.Mission` satisfies this protocol.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from collections.abc import Hashable
 from typing import Protocol
 
 from eace_opt.exploration.config import MissionConfig
+from eace_opt.exploration.gains import GainState
 from eace_opt.pair import Pair
 from eace_opt.roadmap.prm import DualLayerPRM
 
@@ -27,6 +28,10 @@ class PlanningContext(Protocol):
     @property
     def prm(self) -> DualLayerPRM:
         """The dual-layer roadmap, with gains written as node rewards."""
+
+    @property
+    def gains(self) -> GainState:
+        """The layers' gain caches (coverage sets with ``rewards="coverage"``)."""
 
     @property
     def ugv_node(self) -> Hashable | None:

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from eace_opt.mapping.coverage import CoverageCache
 from eace_opt.mapping.gain import GainModel
 from eace_opt.mapping.gain_cache import GainCache
 from eace_opt.mapping.occupancy import OccupancyMap
@@ -31,8 +32,11 @@ class GainState:
     recomputed: dict[str, int] = field(default_factory=dict)
 
     @classmethod
-    def from_model(cls, model: GainModel) -> GainState:
-        """Empty caches for both layers."""
+    def from_model(cls, model: GainModel, rewards: str = "sum") -> GainState:
+        """Empty caches for both layers; with ``rewards="coverage"`` they keep each node's
+        coverage set too (same gains)."""
+        if rewards == "coverage":
+            return cls(CoverageCache(model, "uav"), CoverageCache(model, "ugv"))
         return cls(GainCache(model, "uav"), GainCache(model, "ugv"))
 
 

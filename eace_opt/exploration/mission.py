@@ -115,7 +115,8 @@ class Mission:
         self.progress = progress
         self._changed: list[np.ndarray] = []
         self._reanchored = False
-        self.gains = GainState.from_model(self.gain_model)
+        rewards = config.rewards if config.method == "ours" else "sum"
+        self.gains = GainState.from_model(self.gain_model, rewards)
         sx, sy = (float(v) for v in world.start_xy)
         self.start_ground = np.array([sx, sy, self.geometry.ground_z])
         self.start_air = np.array([sx, sy, self._scan_height()])

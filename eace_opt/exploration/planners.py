@@ -14,6 +14,7 @@ import networkx as nx
 from eace_opt.coupled import solve_coupled
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.exploration.context import PlanningContext
+from eace_opt.exploration.coverage_plan import plan_coverage
 from eace_opt.exploration.plan import TourPlan
 from eace_opt.pair import Pair
 from eace_opt.solvers.registry import available_solvers
@@ -61,6 +62,8 @@ def plan_ours(m: PlanningContext) -> TourPlan:
         return reposition_plan(m)
     release = Pair(m.ugv_node, m.uav_node)
     inst = coupled_instance(m, release)
+    if m.cfg.rewards == "coverage":
+        return plan_coverage(m, inst)
     res = solve_coupled(
         inst,
         coupling=m.cfg.coupling,
