@@ -30,7 +30,7 @@ from eace_opt.cli._common import (
     seconds,
 )
 from eace_opt.cli._executor import add_executor_arguments, executor_from_args
-from eace_opt.cli.explore import add_rewards_argument, config_from_args
+from eace_opt.cli.explore import add_coupling_arguments, config_from_args
 from eace_opt.exploration.config import METHODS
 from eace_opt.exploration.worlds import ENV_NAMES, env_name
 
@@ -65,8 +65,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--jobs", type=positive_int, default=1, help="missions run in parallel (capped)")
     add_executor_arguments(p)
     p.add_argument("--solver", default="grasp", help="OP solver (registry name, or 'exact')")
-    p.add_argument("--coupling", choices=("utility", "joint", "exhaustive"), default="utility")
-    add_rewards_argument(p)
+    add_coupling_arguments(p)
     p.add_argument("--time-limit", type=seconds, default=None, help="seconds per planning call")
     p.add_argument("--max-minutes", type=positive_float, default=None, help="mission-time limit")
     p.add_argument("--max-tours", type=positive_int, default=None, help="tours per mission")
@@ -86,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     overrides = {
         "solver": cfg.solver,
         "coupling": cfg.coupling,
-        "rewards": cfg.rewards,
+        "coupling_time_limit": cfg.coupling_time_limit,
         "solver_time_limit": cfg.solver_time_limit,
         "solver_options": dict(cfg.solver_options),
         "mission": cfg.mission,

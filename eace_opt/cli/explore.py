@@ -27,10 +27,19 @@ from eace_opt.cli._common import (
     positive_int,
     seconds,
 )
+from eace_opt.coupled.registry import COUPLINGS
 from eace_opt.errors import EaceError
-from eace_opt.exploration.config import METHODS, REWARDS, MissionConfig
+from eace_opt.exploration.config import METHODS, MissionConfig
 
-__all__ = ["add_parser", "config_from_args", "explorable_progress", "run"]
+__all__ = [
+    "add_coupling_arguments",
+    "add_parser",
+    "config_from_args",
+    "explorable_progress",
+    "run",
+]
+
+DEFAULT_TL = MissionConfig.coupling_time_limit
 
 
 @contextmanager
@@ -69,13 +78,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--method", choices=METHODS, default="ours", help="planner")
     p.add_argument("--seed", type=non_negative_int, default=0, help="roadmap and solver seed")
     p.add_argument("--solver", default="grasp", help="OP solver (registry name, or 'exact')")
-    p.add_argument(
-        "--coupling",
-        choices=("utility", "joint", "exhaustive"),
-        default="utility",
-        help="how our method couples the two OPs",
-    )
-    add_rewards_argument(p)
+    add_coupling_arguments(p)
     p.add_argument("--time-limit", type=seconds, default=None, help="seconds per planning call")
     p.add_argument(
         "--max-tours", type=positive_int, default=None, help="stop after this many tours"
@@ -95,13 +98,19 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def add_rewards_argument(p: argparse.ArgumentParser) -> None:
-    """``--rewards`` (shared by explore and experiment)."""
+def add_coupling_arguments(p: argparse.ArgumentParser) -> None:
+    """``--coupling`` and ``--coupling-time-limit`` (shared by explore and experiment)."""
     p.add_argument(
-        "--rewards",
-        choices=REWARDS,
-        default="sum",
-        help="route rewards of our method: sum of node gains (the paper's) or coverage (union)",
+        "--coupling",
+        choices=COUPLINGS,
+        default="utility",
+        help="how our method couples the two OPs (utility = Algorithm 2, the paper's)",
+    )
+    p.add_argument(
+        "--coupling-time-limit",
+        type=seconds,
+        default=None,
+        help=f"seconds per tour for the joint/exhaustive couplings (default {DEFAULT_TL:g})",
     )
 
 
@@ -120,20 +129,19 @@ def config_from_args(args: argparse.Namespace) -> MissionConfig:
         check_arguments(resolve_solver(args.solver), time_limit=args.time_limit, options=options)
     except EaceError as exc:
         raise CLIError(f"--set: {exc}") from None
-    if getattr(args, "rewards", "sum") == "coverage" and args.coupling != "utility":
-        raise CLIError("--rewards coverage uses Algorithm 2's collect choice: --coupling utility")
     mission = MissionParams()
     if getattr(args, "max_minutes", None) is not None:
         mission = MissionParams(max_mission_time_s=60.0 * args.max_minutes)
     kw = {}
     if getattr(args, "max_tours", None) is not None:
         kw["max_tours"] = args.max_tours
+    if getattr(args, "coupling_time_limit", None) is not None:
+        kw["coupling_time_limit"] = args.coupling_time_limit
     return MissionConfig(
         method=getattr(args, "method", "ours"),
         seed=getattr(args, "seed", 0),
         solver=args.solver,
         coupling=args.coupling,
-        rewards=getattr(args, "rewards", "sum"),
         solver_time_limit=args.time_limit,
         solver_options=options,
         mission=mission,

@@ -6,16 +6,13 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
+from eace_opt.coupled.registry import COUPLINGS
 from eace_opt.robots import MissionParams, Scenario, UAVParams, UGVParams
 
-__all__ = ["METHODS", "REWARDS", "MissionConfig"]
+__all__ = ["METHODS", "MissionConfig"]
 
 METHODS = ("ours", "terra", "uav-only")
 """Our coupled method (Algorithm 3), the TERRA adaptation and the UAV-only ablation."""
-
-REWARDS = ("sum", "coverage")
-"""Route rewards of our method: the paper's sum of node gains, or the union of the nodes'
-coverage sets over both robots (:mod:`eace_opt.exploration.coverage_plan`)."""
 
 
 @dataclass(frozen=True)
@@ -29,12 +26,12 @@ class MissionConfig:
     seed
         Seeds the roadmap sampling and every solver call (through one generator).
     solver, coupling, solver_time_limit, solver_options
-        OP solver (registry name), coupling of Algorithm 2 (``utility``/``joint``/
-        ``exhaustive``), seconds per planning call (None: solver default) and extra options.
-    rewards
-        ``"sum"`` (the paper's, default) or ``"coverage"`` (union of coverage sets, with
-        Algorithm 2's collect choice, so only with ``coupling="utility"``); the baselines
-        ignore it.
+        OP solver (registry name), coupling of the two OPs (``utility`` = Algorithm 2, the
+        default; ``value``, ``joint``, ``exhaustive``: see :mod:`eace_opt.coupled.registry`),
+        seconds per planning call (None: solver default) and extra options.
+    coupling_time_limit
+        Seconds per tour for the exact couplings (``joint``, ``exhaustive``); the others use
+        ``solver_time_limit``.
     uav, ugv, mission
         Table I parameters and the stop criterion (95 % or 30 min of mission time).
     num_candidates
@@ -55,7 +52,7 @@ class MissionConfig:
     solver: str = "grasp"
     coupling: str = "utility"
     solver_time_limit: float | None = None
-    rewards: str = "sum"
+    coupling_time_limit: float = 2.0
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     grasp_iterations: int = 30
     uav: UAVParams = field(default_factory=UAVParams)
@@ -71,10 +68,12 @@ class MissionConfig:
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
-        if self.rewards not in REWARDS:
-            raise ValueError(f"rewards must be one of {', '.join(REWARDS)}, got {self.rewards!r}")
-        if self.rewards == "coverage" and self.coupling != "utility":
-            raise ValueError("rewards='coverage' needs coupling 'utility' (Algorithm 2's collect)")
+        if self.coupling not in COUPLINGS:
+            raise ValueError(
+                f"coupling must be one of {', '.join(COUPLINGS)}, got {self.coupling!r}"
+            )
+        if not self.coupling_time_limit > 0:
+            raise ValueError(f"coupling_time_limit must be > 0, got {self.coupling_time_limit}")
         if self.num_candidates < 1:
             raise ValueError(f"num_candidates must be >= 1, got {self.num_candidates}")
         if self.sense_spacing_m <= 0:
@@ -114,7 +113,7 @@ class MissionConfig:
             "solver": self.solver,
             "coupling": self.coupling,
             "solver_time_limit": self.solver_time_limit,
-            "rewards": self.rewards,
+            "coupling_time_limit": self.coupling_time_limit,
             "solver_options": dict(self.solver_options),
             "grasp_iterations": self.grasp_iterations,
             "uav": asdict(self.uav),

@@ -1,4 +1,4 @@
-"""Per-tour planner of our method (Algorithm 2 via ``solve_coupled``) and shared helpers.
+"""Per-tour planner of our method (Algorithm 2, or another coupling, via ``solve_coupled``).
 
 A planner reads the mission state through a
 :class:`~eace_opt.exploration.context.PlanningContext` (roadmap with fresh gains, release
@@ -9,17 +9,25 @@ helpers.
 
 from __future__ import annotations
 
+from typing import Any
+
 import networkx as nx
 
-from eace_opt.coupled import solve_coupled
+from eace_opt.coupled import CoupledResult, solve_coupled
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.exploration.context import PlanningContext
-from eace_opt.exploration.coverage_plan import plan_coverage
 from eace_opt.exploration.plan import TourPlan
 from eace_opt.pair import Pair
 from eace_opt.solvers.registry import available_solvers
 
-__all__ = ["coupled_instance", "plan_ours", "reposition_plan", "resolve_solver"]
+__all__ = [
+    "EXACT_COUPLINGS",
+    "coupled_instance",
+    "plan_ours",
+    "reposition_plan",
+    "resolve_solver",
+    "solve_tour",
+]
 
 
 def resolve_solver(name: str) -> str:
@@ -56,22 +64,68 @@ def reposition_plan(m: PlanningContext) -> TourPlan:
     return TourPlan("reposition", ugv_walk=tuple(paths[best]), info={"target": best})
 
 
+EXACT_COUPLINGS = ("joint", "exhaustive")
+"""Couplings run under ``MissionConfig.coupling_time_limit`` per tour."""
+
+
+def solve_tour(m: PlanningContext, inst: CoupledInstance) -> CoupledResult:
+    """The tour's coupled result with the mission's coupling.
+
+    ``utility`` and ``value`` run under ``solver_time_limit``; the exact couplings under
+    ``coupling_time_limit``, and ``joint`` starts from Algorithm 2's tour (same seed).
+    """
+    coupling, seed = m.cfg.coupling, m.next_seed()
+    solver = resolve_solver(m.cfg.solver)
+    if coupling not in EXACT_COUPLINGS:
+        return solve_coupled(
+            inst,
+            coupling=coupling,
+            solver=solver,
+            time_limit=m.cfg.solver_time_limit,
+            seed=seed,
+            solver_options=m.cfg.op_options(),
+        )
+    extra: dict[str, Any] = {}
+    if coupling == "joint":
+        extra["initial"] = solve_coupled(
+            inst,
+            coupling="utility",
+            solver=solver,
+            time_limit=m.cfg.solver_time_limit,
+            seed=seed,
+            solver_options=m.cfg.op_options(),
+        )
+    return solve_coupled(
+        inst,
+        coupling=coupling,
+        solver=solver,
+        time_limit=m.cfg.coupling_time_limit,
+        seed=seed,
+        solver_options=m.cfg.op_options(),
+        **extra,
+    )
+
+
+def _coupling_info(res: CoupledResult) -> dict[str, Any]:
+    """What a non-default coupling adds to the tour record: bound, gap, its own counts."""
+    if res.coupling == "utility":
+        return {}
+    info: dict[str, Any] = {"coupling": res.coupling}
+    if res.bound is not None:
+        info.update(bound=res.bound, gap=res.gap)
+    for key in ("start_objective", "utility_objective", "pairs_evaluated", "pairs_pruned"):
+        if key in res.stats:
+            info[key] = res.stats[key]
+    return info
+
+
 def plan_ours(m: PlanningContext) -> TourPlan:
-    """Our method: Algorithm 2 on the current roadmap (``solve_coupled``)."""
+    """Our method: Algorithm 2 (or the configured coupling) on the current roadmap."""
     if m.ugv_node is None or m.uav_node is None:
         return reposition_plan(m)
     release = Pair(m.ugv_node, m.uav_node)
     inst = coupled_instance(m, release)
-    if m.cfg.rewards == "coverage":
-        return plan_coverage(m, inst)
-    res = solve_coupled(
-        inst,
-        coupling=m.cfg.coupling,
-        solver=resolve_solver(m.cfg.solver),
-        time_limit=m.cfg.solver_time_limit,
-        seed=m.next_seed(),
-        solver_options=m.cfg.op_options(),
-    )
+    res = solve_tour(m, inst)
     candidates = inst.candidates
     assert candidates is not None  # CoupledInstance fills in the default candidate set
     return TourPlan(
@@ -90,5 +144,6 @@ def plan_ours(m: PlanningContext) -> TourPlan:
             "candidates": len(candidates),
             "uav_nodes": inst.uav_graph.number_of_nodes(),
             "ugv_nodes": inst.ugv_graph.number_of_nodes(),
+            **_coupling_info(res),
         },
     )

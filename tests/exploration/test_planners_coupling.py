@@ -1,0 +1,69 @@
+"""plan_ours with the couplings beyond the paper's: ``value`` and ``joint`` in the loop."""
+
+from __future__ import annotations
+
+import pytest
+
+from eace_opt.exploration.config import MissionConfig
+from eace_opt.exploration.planners import plan_ours
+from eace_opt.pair import Pair
+from eace_opt.roadmap.layers import UAV, UGV
+from eace_opt.roadmap.prm import DualLayerPRM
+
+from .test_planners import TEST_UAV, FakeContext, _edge, _node
+
+
+def _fork() -> tuple[DualLayerPRM, dict[str, int]]:
+    """A1 (reward 10) above G1 and A2 (reward 1) above G2, 1 m either side of the release;
+    G2 carries a ground gain of 50. eq. (1) collects at A1, where the UGV gains nothing."""
+    prm = DualLayerPRM(uav=TEST_UAV)
+    n = {"G0": _node(prm, UGV, 0, 0), "G1": _node(prm, UGV, 1, 0)}
+    n["G2"] = _node(prm, UGV, -1, 0, 50.0)
+    n["A0"] = _node(prm, UAV, 0, 0)
+    n["A1"] = _node(prm, UAV, 1, 0, 10.0)
+    n["A2"] = _node(prm, UAV, -1, 0, 1.0)
+    for a, b in (("0", "1"), ("0", "2")):
+        _edge(prm, UGV, n["G" + a], n["G" + b])
+        _edge(prm, UAV, n["A" + a], n["A" + b])
+    for i in "012":
+        prm.projection[n[f"A{i}"]] = n[f"G{i}"]
+    return prm, n
+
+
+def _ctx(coupling: str) -> tuple[FakeContext, dict[str, int]]:
+    prm, n = _fork()
+    cfg = MissionConfig(method="ours", solver="grasp", coupling=coupling, uav=TEST_UAV)
+    m = FakeContext(prm, cfg, ugv_node=n["G0"], uav_node=n["A0"], cands=(n["A1"], n["A2"]))
+    return m, n
+
+
+def test_utility_collects_where_eq_1_points() -> None:
+    m, n = _ctx("utility")
+    plan = plan_ours(m)
+    assert plan.collect == Pair(n["G1"], n["A1"])
+    assert plan.planned_uav_gain + plan.planned_ugv_gain == pytest.approx(11.0)
+    assert "coupling" not in plan.info  # the paper's record is unchanged
+
+
+@pytest.mark.parametrize("coupling", ["value", "joint"])
+def test_value_and_joint_collect_where_both_robots_gain(coupling: str) -> None:
+    m, n = _ctx(coupling)
+    plan = plan_ours(m)
+    assert plan.kind == "coupled"
+    assert plan.collect == Pair(n["G2"], n["A2"])
+    assert plan.ugv_walk == (n["G0"], n["G2"])
+    assert plan.planned_uav_gain == pytest.approx(11.0)  # A1 and back, then A2
+    assert plan.planned_ugv_gain == pytest.approx(50.0)
+    assert plan.info["coupling"] == coupling
+    assert m.seeds == [0]
+    if coupling == "joint":
+        assert plan.info["gap"] == pytest.approx(0.0)
+        assert plan.info["bound"] == pytest.approx(61.0)
+
+
+def test_mission_config_checks_the_coupling() -> None:
+    with pytest.raises(ValueError, match="coupling must be one of"):
+        MissionConfig(coupling="best")
+    with pytest.raises(ValueError, match="coupling_time_limit"):
+        MissionConfig(coupling="joint", coupling_time_limit=0.0)
+    assert MissionConfig(coupling="value").to_dict()["coupling"] == "value"
