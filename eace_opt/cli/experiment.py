@@ -30,7 +30,7 @@ from eace_opt.cli._common import (
     seconds,
 )
 from eace_opt.cli._executor import add_executor_arguments, executor_from_args
-from eace_opt.cli.explore import add_coupling_arguments, config_from_args
+from eace_opt.cli.explore import add_coupling_arguments, add_rewards_argument, config_from_args
 from eace_opt.exploration.config import METHODS
 from eace_opt.exploration.worlds import ENV_NAMES, env_name
 
@@ -66,6 +66,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     add_executor_arguments(p)
     p.add_argument("--solver", default="grasp", help="OP solver (registry name, or 'exact')")
     add_coupling_arguments(p)
+    add_rewards_argument(p)
     p.add_argument("--time-limit", type=seconds, default=None, help="seconds per planning call")
     p.add_argument("--max-minutes", type=positive_float, default=None, help="mission-time limit")
     p.add_argument("--max-tours", type=positive_int, default=None, help="tours per mission")
@@ -86,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
         "solver": cfg.solver,
         "coupling": cfg.coupling,
         "coupling_time_limit": cfg.coupling_time_limit,
+        "rewards": cfg.rewards,
         "solver_time_limit": cfg.solver_time_limit,
         "solver_options": dict(cfg.solver_options),
         "mission": cfg.mission,

@@ -29,7 +29,7 @@ from eace_opt.cli._common import (
 )
 from eace_opt.coupled.registry import COUPLINGS
 from eace_opt.errors import EaceError
-from eace_opt.exploration.config import METHODS, MissionConfig
+from eace_opt.exploration.config import METHODS, REWARDS, MissionConfig
 
 __all__ = [
     "add_coupling_arguments",
@@ -79,6 +79,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=non_negative_int, default=0, help="roadmap and solver seed")
     p.add_argument("--solver", default="grasp", help="OP solver (registry name, or 'exact')")
     add_coupling_arguments(p)
+    add_rewards_argument(p)
     p.add_argument("--time-limit", type=seconds, default=None, help="seconds per planning call")
     p.add_argument(
         "--max-tours", type=positive_int, default=None, help="stop after this many tours"
@@ -114,6 +115,16 @@ def add_coupling_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_rewards_argument(p: argparse.ArgumentParser) -> None:
+    """``--rewards`` (shared by explore and experiment)."""
+    p.add_argument(
+        "--rewards",
+        choices=REWARDS,
+        default="sum",
+        help="route rewards of our method: sum of node gains (the paper's) or coverage (union)",
+    )
+
+
 def config_from_args(args: argparse.Namespace) -> MissionConfig:
     """The mission configuration an ``explore``/``experiment`` command line asks for."""
     from eace_opt.exploration.planners import resolve_solver
@@ -129,6 +140,8 @@ def config_from_args(args: argparse.Namespace) -> MissionConfig:
         check_arguments(resolve_solver(args.solver), time_limit=args.time_limit, options=options)
     except EaceError as exc:
         raise CLIError(f"--set: {exc}") from None
+    if getattr(args, "rewards", "sum") == "coverage" and args.coupling != "utility":
+        raise CLIError("--rewards coverage uses Algorithm 2's collect choice: --coupling utility")
     mission = MissionParams()
     if getattr(args, "max_minutes", None) is not None:
         mission = MissionParams(max_mission_time_s=60.0 * args.max_minutes)
@@ -142,6 +155,7 @@ def config_from_args(args: argparse.Namespace) -> MissionConfig:
         seed=getattr(args, "seed", 0),
         solver=args.solver,
         coupling=args.coupling,
+        rewards=getattr(args, "rewards", "sum"),
         solver_time_limit=args.time_limit,
         solver_options=options,
         mission=mission,

@@ -9,10 +9,14 @@ from typing import Any
 from eace_opt.coupled.registry import COUPLINGS
 from eace_opt.robots import MissionParams, Scenario, UAVParams, UGVParams
 
-__all__ = ["METHODS", "MissionConfig"]
+__all__ = ["METHODS", "REWARDS", "MissionConfig"]
 
 METHODS = ("ours", "terra", "uav-only")
 """Our coupled method (Algorithm 3), the TERRA adaptation and the UAV-only ablation."""
+
+REWARDS = ("sum", "coverage")
+"""Route rewards of our method: the paper's sum of node gains, or the union of the nodes'
+coverage sets over both robots (:mod:`eace_opt.exploration.coverage_plan`)."""
 
 
 @dataclass(frozen=True)
@@ -32,6 +36,10 @@ class MissionConfig:
     coupling_time_limit
         Seconds per tour for the exact couplings (``joint``, ``exhaustive``); the others use
         ``solver_time_limit``.
+    rewards
+        ``"sum"`` (the paper's, default) or ``"coverage"`` (union of coverage sets, with
+        Algorithm 2's collect choice, so only with ``coupling="utility"``); the baselines
+        ignore it.
     uav, ugv, mission
         Table I parameters and the stop criterion (95 % or 30 min of mission time).
     num_candidates
@@ -53,6 +61,7 @@ class MissionConfig:
     coupling: str = "utility"
     solver_time_limit: float | None = None
     coupling_time_limit: float = 2.0
+    rewards: str = "sum"
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     grasp_iterations: int = 30
     uav: UAVParams = field(default_factory=UAVParams)
@@ -72,6 +81,10 @@ class MissionConfig:
             raise ValueError(
                 f"coupling must be one of {', '.join(COUPLINGS)}, got {self.coupling!r}"
             )
+        if self.rewards not in REWARDS:
+            raise ValueError(f"rewards must be one of {', '.join(REWARDS)}, got {self.rewards!r}")
+        if self.rewards == "coverage" and self.coupling != "utility":
+            raise ValueError("rewards='coverage' needs coupling 'utility' (Algorithm 2's collect)")
         if not self.coupling_time_limit > 0:
             raise ValueError(f"coupling_time_limit must be > 0, got {self.coupling_time_limit}")
         if self.num_candidates < 1:
@@ -114,6 +127,7 @@ class MissionConfig:
             "coupling": self.coupling,
             "solver_time_limit": self.solver_time_limit,
             "coupling_time_limit": self.coupling_time_limit,
+            "rewards": self.rewards,
             "solver_options": dict(self.solver_options),
             "grasp_iterations": self.grasp_iterations,
             "uav": asdict(self.uav),

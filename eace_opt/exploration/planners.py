@@ -16,6 +16,7 @@ import networkx as nx
 from eace_opt.coupled import CoupledResult, solve_coupled
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.exploration.context import PlanningContext
+from eace_opt.exploration.coverage_plan import plan_coverage
 from eace_opt.exploration.plan import TourPlan
 from eace_opt.pair import Pair
 from eace_opt.solvers.registry import available_solvers
@@ -125,6 +126,8 @@ def plan_ours(m: PlanningContext) -> TourPlan:
         return reposition_plan(m)
     release = Pair(m.ugv_node, m.uav_node)
     inst = coupled_instance(m, release)
+    if m.cfg.rewards == "coverage":
+        return plan_coverage(m, inst)
     res = solve_tour(m, inst)
     candidates = inst.candidates
     assert candidates is not None  # CoupledInstance fills in the default candidate set
