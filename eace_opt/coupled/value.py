@@ -56,9 +56,10 @@ __all__ = [
 
 VALUE_TOP_K: int | None = None
 """Candidates evaluated per tour besides Algorithm 2's (None: every feasible one). Chosen on
-the saved coupled instances (``benchmarks/results/coupled-value.md``): k = 10 still loses
-7-10 % of the joint optimum at 200-500 nodes per layer, every candidate 0-2.5 %, at a median
-0.26 s / 0.43 s CPU per tour; exploration tours have at most ``num_candidates`` (30)."""
+the saved coupled instances (``benchmarks/results/coupled-value.md``): with k <= 10 the loss
+against the joint optimum stays at 2-10 % for 200-500 nodes per layer, with every candidate
+at 0-2.5 %, for under 0.5 s median CPU per call at 500 nodes; exploration tours have at most
+``num_candidates`` (30) candidates."""
 
 RANKS = ("utility", "bound")
 """Orders of the candidates before the cut at ``top_k``: eq. (1), or the closure bound."""
