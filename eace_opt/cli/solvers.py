@@ -9,6 +9,7 @@ from rich.table import Table
 
 from eace_opt.cli import EXIT_OK
 from eace_opt.cli._common import console
+from eace_opt.solvers.grasp import warm_up
 from eace_opt.solvers.registry import available_solvers
 
 __all__ = ["add_parser", "run"]
@@ -18,11 +19,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``eace solvers``."""
     p = subparsers.add_parser("solvers", help="list the registered solvers")
     p.add_argument("--format", choices=("table", "json"), default="table", help="stdout format")
+    p.add_argument(
+        "--compile",
+        action="store_true",
+        help="compile the heuristic's numba kernels into their on-disk cache and say how long "
+        "it took (make setup runs it, so a first solve does not pay for it)",
+    )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print the registry."""
+    """Print the registry (or, with ``--compile``, build the numba kernel cache)."""
+    if args.compile:
+        seconds = warm_up()
+        print(f"numba kernels compiled and cached in {seconds:.1f} s")
+        return EXIT_OK
     solvers = available_solvers()
     if args.format == "json":
         for info in solvers.values():

@@ -25,3 +25,11 @@ def test_json_listing(capsys: pytest.CaptureFixture[str]) -> None:
     assert set(by_name) == set(available_solvers())
     assert by_name["milp-mtz"]["exact"] is True and "backend" in by_name["milp-mtz"]["options"]
     assert by_name["greedy"]["exact"] is False
+
+
+def test_compile_builds_the_kernels_once(capsys: pytest.CaptureFixture[str]) -> None:
+    from eace_opt.solvers import grasp
+
+    assert main(["solvers", "--compile"]) == 0
+    assert "numba kernels compiled" in capsys.readouterr().out
+    assert grasp.warm_up() == 0.0

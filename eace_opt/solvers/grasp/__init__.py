@@ -104,6 +104,7 @@ __all__ = [
     "TargetObjective",
     "check_grasp_options",
     "solve_grasp",
+    "warm_up",
 ]
 
 CONSTRUCTIONS = {"greedy-random": 0, "random-greedy": 1, "score": 2, "segment": 3}
@@ -210,7 +211,7 @@ def _iteration(run: _Run, ws: Workspace, pool: ElitePool, opts: _Options) -> lis
 _warm = False
 
 
-def _warm_up() -> float:
+def warm_up() -> float:
     """Load (or compile) the numba kernels once per process, outside any solver clock; returns
     the seconds it took (0 after the first call).
 
@@ -309,7 +310,7 @@ def solve_grasp(
     perturb
         Probability in [0, 1] that an iteration starts from a perturbed elite route.
     """
-    compile_s = _warm_up()
+    compile_s = warm_up()
     run = _Run()
     _check_options(alpha, construction, elite_size, perturb)
     criteria = _criteria(instance, time_limit, iterations, target, stop)
