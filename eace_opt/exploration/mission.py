@@ -62,6 +62,7 @@ from eace_opt.mapping.sensors import Sensors
 from eace_opt.pair import Pair
 from eace_opt.roadmap.geometry import RobotGeometry
 from eace_opt.roadmap.prm import DualLayerPRM
+from eace_opt.roadmap.rendezvous import clear_rendezvous_volume
 from eace_opt.solvers.registry import solve
 
 __all__ = ["PLANNERS", "ExploredCounter", "Mission", "map_grid", "run_mission"]
@@ -120,6 +121,9 @@ class Mission:
         sx, sy = (float(v) for v in world.start_xy)
         self.start_ground = np.array([sx, sy, self.geometry.ground_z])
         self.start_air = np.array([sx, sy, self._scan_height()])
+        if not self.has_ugv:
+            # The static charger and the take-off point above it: a rendezvous pair.
+            self.prm.add_anchor(self.start_air)
         # Team state: the release pair of the next tour (None until the roadmap exists).
         self.ugv_node: Hashable | None = None
         self.uav_node: Hashable | None = None
@@ -229,6 +233,9 @@ class Mission:
         for k in range(n):
             self._sense("uav", self.start_air, 2 * math.pi * k / n)
             self._point(extra_active_s=climb + turn * k / n)
+        # The space the team stands and takes off in is free, though no sensor saw it.
+        self._changed.append(clear_rendezvous_volume(self.map, self.geometry, self.start_air))
+        self.counter.update(map_grid(self.map), self._changed[-1])
         self.prologue = self._scan_log(climb, turn)
         self.clocks.active_s += 2 * climb + turn
         self.prologue_checks = check_tour_log(self.prologue, self.world.boxes, self.limits)

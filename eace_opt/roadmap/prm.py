@@ -37,7 +37,13 @@ from eace_opt.roadmap.layers import UAV, UGV, NodeId, RoadmapLayers, as_node_id,
 from eace_opt.roadmap.params import PRMParams
 from eace_opt.roadmap.projection import ring_offsets
 from eace_opt.roadmap.prune import free_snapshot, prune_blocked
-from eace_opt.roadmap.rendezvous import air_above, air_nodes_to_project, project_air_nodes
+from eace_opt.roadmap.rendezvous import (
+    air_above,
+    air_nodes_to_project,
+    anchor_exits,
+    place_anchor,
+    project_air_nodes,
+)
 from eace_opt.roadmap.sampling import (
     FrontierLike,
     Layer,
@@ -93,6 +99,13 @@ class DualLayerPRM(RoadmapLayers):
         Seed of the roadmap's own random generator.
     params
         Sampling tunables beyond Table I (:class:`PRMParams`).
+    anchors
+        Air positions ``(x, y, z)`` of fixed take-off points (the UAV-only charger with the
+        UAV's scan pose above it): each gets a ground node at its ``(x, y)`` and the air node
+        itself, joined by a rendezvous edge, inserted by every update while missing and free
+        in the map (see :func:`~eace_opt.roadmap.rendezvous.clear_rendezvous_volume`); an
+        anchor air node without a UAV edge gets level exit nodes
+        (:func:`~eace_opt.roadmap.rendezvous.anchor_exits`).
 
     Notes
     -----
@@ -109,7 +122,8 @@ class DualLayerPRM(RoadmapLayers):
       free space, so edges blocked by unknown space appear once it is mapped.
     - The UGV's frontier stage uses the frontiers its LiDAR can see from the ground
       (centre below ``sensor_z + range·tan(vfov/2)``), all of them if there is none.
-    - A projection within ``merge_radius_m`` of a ground node reuses it.
+    - A projection within ``merge_radius_m`` of a ground node reuses it when that node is
+      within ``projection_radius_m`` of the air node horizontally, as π's own search is.
 
     References
     ----------
@@ -124,8 +138,10 @@ class DualLayerPRM(RoadmapLayers):
         seed: int = 0,
         *,
         params: PRMParams | None = None,
+        anchors: Iterable[Sequence[float] | np.ndarray] = (),
     ) -> None:
         super().__init__()
+        self.anchors = tuple(as_point(p, "anchor") for p in anchors)
         self.uav = uav if uav is not None else UAVParams()
         self.ugv = ugv if ugv is not None else UGVParams()
         self.mission = mission if mission is not None else MissionParams()
@@ -168,10 +184,17 @@ class DualLayerPRM(RoadmapLayers):
         )
         timings["prune"] = time.perf_counter() - t
 
+        t = time.perf_counter()
+        anchor_ground, anchor_air, anchor_pairs = self._place_anchors(geom, occ)
+        timings["anchors"] = time.perf_counter() - t
+
         # Lines 3-16: the three sampling stages of the UAV layer, then its edges.
         new_air, n_air_edges = self._grow_layer(
-            UAV, occ, list(frontiers), uav_pos, newly_free, stages, timings
+            UAV, occ, list(frontiers), uav_pos, newly_free, stages, timings, anchor_air
         )
+        exits, n_exit_edges = self._anchor_exits(geom, occ)
+        new_air += exits
+        n_air_edges += n_exit_edges
 
         # Lines 17-21: project air nodes to the ground, add valid ones with rendezvous edges.
         t = time.perf_counter()
@@ -179,7 +202,13 @@ class DualLayerPRM(RoadmapLayers):
             self, geom, newly_free, new_air, self.params.projection_radius_m
         )
         rendezvous, projected_ground = project_air_nodes(
-            self, geom, occ, unprojected, self._rings, self.params.merge_radius_m
+            self,
+            geom,
+            occ,
+            unprojected,
+            self._rings,
+            self.params.merge_radius_m,
+            self.params.projection_radius_m,
         )
         timings["projection"] = time.perf_counter() - t
 
@@ -192,14 +221,14 @@ class DualLayerPRM(RoadmapLayers):
             newly_free,
             stages,
             timings,
-            projected=projected_ground,
+            projected=[*anchor_ground, *projected_ground],
         )
 
         self._free_prev = free_snapshot(occ)
         return PRMStats(
             new_air=tuple(new_air),
             new_ground=tuple(new_ground),
-            new_rendezvous=tuple(rendezvous),
+            new_rendezvous=(*anchor_pairs, *rendezvous),
             new_air_edges=n_air_edges,
             new_ground_edges=n_ground_edges,
             removed=tuple(removed),
@@ -238,6 +267,42 @@ class DualLayerPRM(RoadmapLayers):
         )
         timings[f"{layer}.connect"] = time.perf_counter() - t
         return new, edges
+
+    def _place_anchors(
+        self, geom: RobotGeometry, occ: OccupancyMap
+    ) -> tuple[list[NodeId], list[NodeId], list[tuple[NodeId, NodeId]]]:
+        """The anchors' rendezvous pairs: ``(new ground ids, new air ids, new pairs)``."""
+        first, before = self._next_id, dict(self.projection)
+        pairs = [place_anchor(self, geom, occ, p) for p in self.anchors]
+        ground = [g for g, _ in pairs if g is not None and g >= first]
+        air = [a for _, a in pairs if a is not None and a >= first]
+        new = [(a, g) for g, a in pairs if g is not None and a is not None and before.get(a) != g]
+        return ground, air, new
+
+    def add_anchor(self, air: Sequence[float] | np.ndarray) -> None:
+        """Anchor a rendezvous pair at the air position ``air`` (see ``anchors``); the next
+        update inserts it."""
+        self.anchors = (*self.anchors, as_point(air, "anchor"))
+
+    def _anchor_exits(self, geom: RobotGeometry, occ: OccupancyMap) -> tuple[list[NodeId], int]:
+        """Level exit nodes of anchor air nodes without a UAV edge, connected like new
+        nodes; ``(exit ids, edges added)``."""
+        exits = [
+            u
+            for _, a in (self.anchor_pair(i) for i in range(len(self.anchors)))
+            if a is not None
+            for u in anchor_exits(self, geom, occ, a, self.mission.d_min_m)
+        ]
+        return exits, len(exits) + self._connect(UAV, occ, exits)
+
+    def anchor_pair(self, index: int = 0) -> tuple[NodeId | None, NodeId | None]:
+        """``(ground, air)`` ids of anchor ``index`` in the roadmap (None where missing)."""
+        air = self.anchors[index]
+        g = self.nearest_ground([air[0], air[1], self.geometry.ground_z])
+        if g is None or not np.allclose(self.ugv_graph.nodes[g]["pos"][:2], air[:2], atol=1e-6):
+            return None, None
+        over = [a for a in self.air_over(g) if np.allclose(self.uav_graph.nodes[a]["pos"], air)]
+        return g, (over[0] if over else None)
 
     def air_above(self, ground_node: Hashable, occ: OccupancyMap) -> NodeId | None:
         """Aerial projection of a ground node at take-off height (Algorithm 3, line 13).
@@ -332,6 +397,7 @@ class DualLayerPRM(RoadmapLayers):
             "mission": dataclasses.asdict(self.mission),
             "params": dataclasses.asdict(self.params),
             "seed": self.seed,
+            "anchors": [[float(v) for v in p] for p in self.anchors],
             "next_id": self._next_id,
             "rng_state": self._rng.bit_generator.state,
             "air_nodes": node_rows(self.uav_graph),
@@ -355,6 +421,7 @@ class DualLayerPRM(RoadmapLayers):
                 MissionParams(**d["mission"]),
                 seed=int(d["seed"]),
                 params=PRMParams(**d["params"]),
+                anchors=d.get("anchors", ()),
             )
             for g, key in ((prm.uav_graph, "air_nodes"), (prm.ugv_graph, "ground_nodes")):
                 for u, x, y, z, reward, yaw in d[key]:

@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 pytest.importorskip("open3d")
@@ -97,15 +98,18 @@ def test_outputs_and_saved_instances(ours):
 
 
 def test_uav_only_never_leaves_its_budget(world):
-    res = Mission(world, _config("uav-only", tours=5)).run()
-    # The depot's air node may lie farther from the charger than the projection radius
-    # (no roadmap node above the origin): the carrier checks report it, the rest must hold.
-    carrier = {"takeoff_on_carrier", "landing_on_carrier"}
-    bad = [c for c in res.all_checks() if not c.ok and c.name not in carrier]
-    assert not bad, bad
+    m = Mission(world, _config("uav-only", tours=5))
+    res = m.run()
+    assert res.violations == 0, [c for c in res.all_checks() if not c.ok]
+    names = {c.name for c in res.all_checks()}
+    assert {"takeoff_on_carrier", "landing_on_carrier", "uav_airborne_time"} <= names
     flights = [t for t in res.tours if t.uav_flew]
     assert flights
     depot = flights[0].uav_walk[0]
+    # The depot is the charger's rendezvous pair: its air node straight above the charger.
+    assert m.depot is not None and (m.depot.ground, m.depot.air) == m.prm.anchor_pair()
+    assert np.allclose(m.prm.uav_graph.nodes[depot]["pos"], m.start_air)
+    assert m.depot.air == depot
     for t in flights:
         assert t.uav_time_s <= UAV.max_flight_time_s + 1e-6
         assert t.uav_walk[0] == depot and t.uav_walk[-1] == depot
@@ -132,3 +136,19 @@ def test_same_seed_same_mission(world):
     assert [t.ugv_walk for t in a.tours] == [t.ugv_walk for t in b.tours]
     assert [p.explored for p in a.trace] == [p.explored for p in b.trace]
     assert [p.active_s for p in a.trace] == [p.active_s for p in b.trace]
+
+
+@pytest.mark.parametrize("env", [1, 3])
+@pytest.mark.parametrize("method", ["uav-only", "terra", "ours"])
+def test_short_missions_keep_every_check(env, method):
+    """Four minutes with Table I robots: every trajectory and plan check holds, carrier
+    checks included (the UAV-only charger has its own rendezvous pair)."""
+    from eace_opt.exploration.worlds import make_world
+
+    cfg = MissionConfig(method=method, seed=0, mission=MissionParams(max_mission_time_s=240.0))
+    res = Mission(make_world(env), cfg).run()
+    checks = res.all_checks()
+    assert res.violations == 0, [c for c in checks if not c.ok]
+    assert sum(t.uav_flew for t in res.tours) >= 2
+    flown = {c.name for t in res.tours if t.uav_flew for c in t.checks}
+    assert {"takeoff_on_carrier", "landing_on_carrier", "uav_collision_free"} <= flown

@@ -67,8 +67,9 @@ def test_air_node_with_a_valid_projection_has_its_rendezvous_edge(built, truth):
     for a, g in built.projection.items():
         pa = built.uav_graph.nodes[a]["pos"]
         pg = built.ugv_graph.nodes[g]["pos"]
-        reach = built.params.projection_radius_m + built.params.merge_radius_m
-        assert np.linalg.norm(pa[:2] - pg[:2]) <= reach + 1e-9
+        # A reused (merged) ground node is within the projection radius too: take-off and
+        # landing happen within it of the UGV.
+        assert np.linalg.norm(pa[:2] - pg[:2]) <= built.params.projection_radius_m + 1e-9
         assert built.geometry.column_free(truth, pa[None], pg[None]).all()
 
 
