@@ -64,7 +64,10 @@ DEFAULT_CONFIGS = (
 )
 ORDER = {"gsec": 0, "flow": 1, "mtz": 2}
 CUT_FAMILIES = ("gsec", "logical", "conflict", "blossom", "cover")
-FLAGS = ("shrink", "reachability", "reduced_cost_fixing", "heuristic_incumbents", "branch_priority")
+FLAGS = (
+    "shrink", "reachability", "reduced_cost_fixing", "heuristic_incumbents", "branch_priority",
+    "root_converge",
+)  # fmt: skip
 ALL_ON: dict[str, Any] = {"cuts": ",".join(CUT_FAMILIES), **dict.fromkeys(FLAGS, True)}
 ABLATION: dict[str, dict[str, Any]] = {
     "all": ALL_ON,
@@ -354,7 +357,8 @@ def _ablation_notes(limits: dict[str, float], load: tuple[float, float] | None) 
         f"Limits: classic {limits['gsec']:g} s, OPLib {limits['oplib']:g} s per run. "
         "`all`: every component on; `no-X`: all but X (cut families gsec = fractional "
         "max-flow GSECs, logical, conflict, blossom, cover; flags shrink, reachability, "
-        "reduced_cost_fixing, heuristic_incumbents, branch_priority); `defaults`: the "
+        "reduced_cost_fixing, heuristic_incumbents, branch_priority, root_converge); "
+        "`defaults`: the "
         "solver's defaults. The mean final gap counts proven runs as 0.",
     ]
 

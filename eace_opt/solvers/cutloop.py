@@ -21,8 +21,8 @@ reported as ``compile_s``.
 The components of the branch-and-cut (Fischetti, Salazar-González & Toth 1998; Kobeaga,
 Merino & Lozano's revisited branch-and-cut) are switchable for ablations: the cut families
 (:data:`CUT_FAMILIES`), shrinking before the max-flow, the reachability reductions, and on
-``scip`` reduced-cost fixing, LP-guided heuristic routes and branching priority on ``y``
-(see :func:`solve_gsec`).
+``scip`` reduced-cost fixing, LP-guided heuristic routes, branching priority on ``y`` and a
+root cut loop run to convergence (see :func:`solve_gsec`).
 """
 
 from __future__ import annotations
@@ -314,6 +314,7 @@ def solve_gsec(
     reduced_cost_fixing: bool = True,
     heuristic_incumbents: bool = False,
     branch_priority: bool = False,
+    root_converge: bool = True,
     **options: Any,
 ) -> Result:
     """Solve ``instance`` with the GSEC model; see the module docstring.
@@ -331,13 +332,15 @@ def solve_gsec(
     ``scip`` only: ``reduced_cost_fixing`` keeps SCIP's reduced-cost propagators (the root
     one fixes variables against every new incumbent), ``heuristic_incumbents`` adds the
     :class:`LPRoutes` heuristic plugin, ``branch_priority`` makes SCIP branch on node
-    variables ``y`` before edge variables.
+    variables ``y`` before edge variables, ``root_converge`` lets the root's cut loop run
+    until no cut is found (SCIP otherwise stops it after 10 rounds without bound progress).
     """
     families = parse_cuts(cuts)
     components = {
         "cuts": ",".join(families), "shrink": shrink, "reachability": reachability,
         "reduced_cost_fixing": reduced_cost_fixing,
         "heuristic_incumbents": heuristic_incumbents, "branch_priority": branch_priority,
+        "root_converge": root_converge,
     }  # fmt: skip
     compile_s = prepare_start(warm_start)
     t0 = time.perf_counter()
@@ -359,8 +362,10 @@ def solve_gsec(
     stats: dict[str, Any] = {"start_objective": inc.objective, "compile_s": compile_s}
     if backend == "scip":
         options = _scip_components(
-            gm, inc, options, reduced_cost_fixing, heuristic_incumbents, branch_priority
-        )
+            gm, inc, options, reduced_cost_fixing=reduced_cost_fixing,
+            heuristic_incumbents=heuristic_incumbents, branch_priority=branch_priority,
+            root_converge=root_converge,
+        )  # fmt: skip
     integer = integer_valued(instance.rewards)
     # Every kept node's reward: a valid bound before any LP is solved.
     bound = safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), integer=integer)
@@ -412,6 +417,12 @@ SCIP_REDCOST_OFF: dict[str, Any] = {
 """SCIP parameters that switch off its reduced-cost fixing (the LP reduced costs against the
 incumbent's cutoff at every node, and the root's reduced costs against each new incumbent)."""
 
+SCIP_ROOT_CONVERGE: dict[str, Any] = {"separating/maxstallroundsroot": -1}
+"""SCIP parameters that let the root's separation rounds go on while cuts are found. SCIP's
+default (stop after 10 rounds without progress of the dual bound) left the root bound of
+Chao 66 budget 80 at 1257 instead of 1217 (optimum 1215), and of budget 65 at 1080 instead
+of 1021 (optimum 980); see ``benchmarks/results/exact_components.md``."""
+
 BRANCH_PRIORITY_Y = 10
 """SCIP branching priority of the node variables ``y`` with ``branch_priority`` (edges: 0)."""
 
@@ -420,14 +431,20 @@ def _scip_components(
     gm: GSECModel,
     inc: _Incumbent,
     options: dict[str, Any],
+    *,
     reduced_cost_fixing: bool,
     heuristic_incumbents: bool,
     branch_priority: bool,
+    root_converge: bool,
 ) -> dict[str, Any]:
     """The SCIP backend options of the switchable components."""
     options = dict(options)
-    if not reduced_cost_fixing:
-        options["params"] = {**SCIP_REDCOST_OFF, **options.get("params", {})}
+    params = {
+        **(SCIP_ROOT_CONVERGE if root_converge else {}),
+        **({} if reduced_cost_fixing else SCIP_REDCOST_OFF),
+    }
+    if params:
+        options["params"] = {**params, **options.get("params", {})}
     if heuristic_incumbents:
         options["heuristic"] = LPRoutes(gm, inc)
     if branch_priority:

@@ -48,6 +48,7 @@ WARM_STARTS = ("auto", "greedy", "grasp")
 
 GSEC_FLAGS = (
     "shrink", "reachability", "reduced_cost_fixing", "heuristic_incumbents", "branch_priority",
+    "root_converge",
 )  # fmt: skip
 """The on/off components of ``milp-gsec`` (see :func:`~eace_opt.solvers.cutloop.solve_gsec`)."""
 

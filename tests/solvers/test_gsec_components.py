@@ -12,8 +12,11 @@ from oracles import brute_force_optimum, op_instances
 from eace_opt.errors import InvalidParameterError
 from eace_opt.formulations.gsec import build_gsec
 from eace_opt.instance import OPInstance
+from eace_opt.io import read_instance
+from eace_opt.io.benchmarks import benchmark_dir
 from eace_opt.result import Status
 from eace_opt.solvers.cutloop import CUT_FAMILIES, DEFAULT_CUTS, parse_cuts
+from eace_opt.solvers.exact import GSEC_FLAGS, solve_gsec_milp
 from eace_opt.solvers.registry import check_arguments, solve
 from eace_opt.validation import validate
 
@@ -27,6 +30,7 @@ ALL_ON = {
     "reduced_cost_fixing": True,
     "heuristic_incumbents": True,
     "branch_priority": True,
+    "root_converge": True,
 }
 """Every component switched on."""
 
@@ -35,8 +39,7 @@ def _ablations() -> list[tuple[str, dict]]:
     out = [("all", dict(ALL_ON))]
     for fam in CUT_FAMILIES:
         out.append((f"no-{fam}", dict(ALL_ON, cuts=",".join(f for f in CUT_FAMILIES if f != fam))))
-    for flag in ("shrink", "reachability", "reduced_cost_fixing", "heuristic_incumbents",
-                 "branch_priority"):  # fmt: skip
+    for flag in GSEC_FLAGS:
         out.append((f"no-{flag}", dict(ALL_ON, **{flag: False})))
     out.append(("no-cuts", dict(ALL_ON, cuts="")))
     return out
@@ -127,3 +130,19 @@ def test_scip_only_components_are_refused_on_other_backends() -> None:
         with pytest.raises(InvalidParameterError) as err:
             solve(inst, "milp-gsec", backend="highs", **{flag: True})
         assert err.value.field == flag
+
+
+CHAO_66_80 = None if benchmark_dir() is None else benchmark_dir() / "chao/set_66/set_66_1_080.txt"
+
+
+@needs_scip
+@pytest.mark.skipif(CHAO_66_80 is None, reason="benchmark folder not found (set EACE_BENCHMARKS)")
+def test_a_converged_root_cut_loop_gives_a_smaller_root_bound() -> None:
+    assert CHAO_66_80 is not None
+    inst = read_instance(CHAO_66_80)
+    assert isinstance(inst, OPInstance)
+    root = {"params": {"limits/nodes": 1}, "backend": "scip", "warm_start": "greedy"}
+    stalled = solve_gsec_milp(inst, root_converge=False, **root)
+    converged = solve_gsec_milp(inst, **root)
+    assert converged.bound is not None and stalled.bound is not None
+    assert 1215 <= converged.bound < stalled.bound  # 1215 is the optimum
