@@ -143,13 +143,14 @@ def _tasks(
     limits: dict[str, float],
     max_n: int,
     done: set[tuple[str, str, str]],
+    min_n: int = 0,
 ) -> list[dict[str, Any]]:
     best = load_best_known(root)
     tasks = []
     for path in iter_benchmark_files(root, sets):
         rel = path.resolve().relative_to(root.resolve()).as_posix()
         bk = best.get(rel)
-        if bk is None or bk.n_nodes > max_n:
+        if bk is None or not min_n <= bk.n_nodes <= max_n:
             continue
         for form, backend in dict.fromkeys(configs):
             if (rel, form, backend) in done:
@@ -410,6 +411,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--oplib-limit", type=float, default=120.0, help="GSEC limit, OPLib")
     p.add_argument("--short-limit", type=float, default=10.0, help="MTZ and flow limit")
     p.add_argument("--max-n", type=int, default=150, help="largest OPLib instance")
+    p.add_argument("--min-n", type=int, default=0, help="smallest instance (e.g. 151)")
     p.add_argument("--jobs", type=int, default=1, help="parallel worker processes")
     p.add_argument("--quick", action="store_true", help="a few small instances, short limits")
     p.add_argument("--fresh", action="store_true", help="ignore runs already in the CSV")
@@ -451,7 +453,7 @@ def main(argv: list[str] | None = None) -> int:
             if args.fresh and path.exists():
                 path.unlink()
             done |= {(r["instance"], r["formulation"], r["backend"]) for r in _read_csv(path)}
-        tasks = _tasks(root, sets, configs, limits, args.max_n, done)
+        tasks = _tasks(root, sets, configs, limits, args.max_n, done, args.min_n)
         if args.quick:
             tasks = [t for t in tasks if t["n_nodes"] <= 33 or t["set"] == "oplib_gen1"][:40]
         rank = {c: i for i, c in enumerate(configs)}
@@ -464,7 +466,7 @@ def main(argv: list[str] | None = None) -> int:
         if not rows:
             continue
         title = "Exact solvers on the classic OP instances" if k == "classic" else (
-            f"Exact solvers on OPLib gen1-3, n <= {args.max_n}"
+            f"Exact solvers on OPLib gen1-3, {args.min_n} <= n <= {args.max_n}"
         )  # fmt: skip
         md = args.out / f"exact_{k}{suffix}.md"
         load = None if args.report_only else (load0, load1)
