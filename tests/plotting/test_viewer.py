@@ -7,13 +7,13 @@ and moving the tour slider must change which tours are drawn.
 
 from __future__ import annotations
 
-import base64
-import io
+import importlib.util
 import json
 import shutil
-import subprocess
+import sys
 import time
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -32,19 +32,21 @@ from eace_opt.plotting.viewer import (
     write_viewer,
 )
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_FLAGS = (
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--enable-unsafe-swiftshader",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--remote-debugging-port=0",
-)
+
+def _shared_client() -> ModuleType:
+    """``benchmarks/cdp.py``, the DevTools client the viewer benchmark uses too (loaded from its
+    path: ``benchmarks/`` is a folder of scripts, not a package)."""
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "cdp.py"
+    spec = importlib.util.spec_from_file_location("benchmarks_cdp", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+cdp = _shared_client()
+CHROMIUM = cdp.CHROMIUM
 WIDTH, HEIGHT = 1200, 1000
 
 
@@ -180,86 +182,6 @@ def test_cli_names_the_missing_file(run_dir: Path, tmp_path, capsys) -> None:
 # ---------------------------------------------------------------- in headless Chromium
 
 
-class DevTools:
-    """A minimal Chrome DevTools protocol client: one browser, one page session."""
-
-    def __init__(self, profile: Path) -> None:
-        import websocket
-
-        self.proc = subprocess.Popen(
-            [CHROMIUM, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "about:blank"],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        port_file = profile / "DevToolsActivePort"
-        deadline = time.monotonic() + 20
-        while not (port_file.exists() and len(port_file.read_text().split()) == 2):
-            if time.monotonic() > deadline or self.proc.poll() is not None:
-                self.close()
-                pytest.fail("chromium did not open its DevTools port")
-            time.sleep(0.05)
-        port, path = port_file.read_text().split()
-        self.ws = websocket.create_connection(f"ws://127.0.0.1:{port}{path}", timeout=20)
-        self.events: list[dict[str, Any]] = []
-        self._id = 0
-        target = self.send("Target.createTarget", url="about:blank", session=None)["targetId"]
-        self.session = self.send(
-            "Target.attachToTarget", targetId=target, flatten=True, session=None
-        )["sessionId"]
-
-    def send(self, method: str, session: str | None = "page", **params: Any) -> dict[str, Any]:
-        """Send one command and return its result (events met meanwhile are kept)."""
-        self._id += 1
-        msg: dict[str, Any] = {"id": self._id, "method": method, "params": params}
-        if session is not None:
-            msg["sessionId"] = self.session
-        self.ws.send(json.dumps(msg))
-        while True:
-            reply = json.loads(self.ws.recv())
-            if reply.get("id") == self._id:
-                if "error" in reply:
-                    raise RuntimeError(f"{method}: {reply['error']}")
-                return dict(reply.get("result", {}))
-            self.events.append(reply)
-
-    def wait_event(self, method: str, timeout: float = 20.0) -> None:
-        deadline = time.monotonic() + timeout
-        while not any(e.get("method") == method for e in self.events):
-            if time.monotonic() > deadline:
-                raise TimeoutError(method)
-            self.events.append(json.loads(self.ws.recv()))
-
-    def js(self, expression: str) -> Any:
-        """Evaluate ``expression`` in the page (promises awaited) and return its value."""
-        r = self.send(
-            "Runtime.evaluate", expression=expression, awaitPromise=True, returnByValue=True
-        )
-        if "exceptionDetails" in r:
-            raise RuntimeError(r["exceptionDetails"])
-        return r["result"].get("value")
-
-    def screenshot(self, clip: dict[str, float]) -> np.ndarray:
-        from PIL import Image
-
-        data = self.send("Page.captureScreenshot", format="png", clip={**clip, "scale": 1})
-        img = Image.open(io.BytesIO(base64.b64decode(data["data"]))).convert("RGB")
-        return np.asarray(img)
-
-    def click(self, x: float, y: float) -> None:
-        for kind in ("mouseMoved", "mousePressed", "mouseReleased"):
-            self.send("Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left", clickCount=1)
-
-    def close(self) -> None:
-        if getattr(self, "ws", None) is not None:
-            self.ws.close()
-        self.proc.terminate()
-        try:
-            self.proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-
-
 READY = f"""new Promise(done => {{
   const gd = document.getElementById('{DIV_ID}');
   const ready = () => gd && gd._fullLayout && gd.querySelector('.gl-container canvas');
@@ -279,28 +201,6 @@ TOUR_VISIBILITY = f"""document.getElementById('{DIV_ID}').data
   .map(t => [t.name, t.visible !== false])"""
 
 
-def console_errors(events: list[dict[str, Any]]) -> list[str]:
-    out = []
-    for e in events:
-        p = e.get("params", {})
-        if e.get("method") == "Runtime.exceptionThrown":
-            out.append(str(p["exceptionDetails"]))
-        elif e.get("method") == "Runtime.consoleAPICalled" and p["type"] in ("error", "assert"):
-            out.append(" ".join(str(a.get("value", a.get("description"))) for a in p["args"]))
-        elif e.get("method") == "Log.entryAdded" and p["entry"]["level"] == "error":
-            out.append(p["entry"]["text"])
-    return out
-
-
-def network_requests(events: list[dict[str, Any]]) -> list[str]:
-    urls = [
-        e["params"]["request"]["url"]
-        for e in events
-        if e.get("method") == "Network.requestWillBeSent"
-    ]
-    return [u for u in urls if not u.startswith(("file:", "data:", "blob:", "about:"))]
-
-
 @pytest.mark.skipif(
     not Path(CHROMIUM).exists(),
     reason=f"no Chromium at {CHROMIUM} (Debian package 'chromium'; "
@@ -308,7 +208,7 @@ def network_requests(events: list[dict[str, Any]]) -> list[str]:
 )
 def test_page_renders_in_headless_chromium(page: Path, tmp_path) -> None:
     pytest.importorskip("websocket", reason="websocket-client (dev extra) is not installed")
-    browser = DevTools(tmp_path / "profile")
+    browser = cdp.DevTools(tmp_path / "profile")
     try:
         for domain in ("Runtime", "Log", "Network", "Page"):
             browser.send(f"{domain}.enable")
@@ -334,8 +234,8 @@ def test_page_renders_in_headless_chromium(page: Path, tmp_path) -> None:
         assert browser.js(READY) is True
         after = browser.screenshot(scene)
         visible_after = browser.js(TOUR_VISIBILITY)
-        errors = console_errors(browser.events)
-        requests = network_requests(browser.events)
+        errors = cdp.console_errors(browser.events)
+        requests = cdp.network_requests(browser.events)
     finally:
         browser.close()
 
