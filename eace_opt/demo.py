@@ -136,6 +136,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"\nEverything the demo wrote is in {out}/", flush=True)
     if not args.skip_explore:
         print(f"Exploration pictures: {out / 'explore-env3'}/", flush=True)
+        print(
+            f"3-D viewer (opens offline in a browser): {out / 'explore-env3' / 'viewer.html'}",
+            flush=True,
+        )
     print(f"Comparison table, CSV, JSON and plot: {out / 'compare'}/", flush=True)
     return 0
 

@@ -167,7 +167,10 @@ def run(args: argparse.Namespace) -> int:
     """Run the mission with a live progress display, then write its files."""
     from eace_opt.exploration.mission import Mission
     from eace_opt.exploration.worlds import env_scenario, make_world
+    from eace_opt.plotting.run_files import ROADMAP_FILE
     from eace_opt.plotting.runs import write_mission_files
+    from eace_opt.plotting.viewer import VIEWER_FILE, write_viewer
+    from eace_opt.roadmap.persist import save_prm
 
     cfg = config_from_args(args).with_scenario(env_scenario(args.env))
     check_empty_dir(args.out, args.force)
@@ -200,6 +203,8 @@ def run(args: argparse.Namespace) -> int:
         mission = Mission(world, cfg, instance_dir=inst_dir, progress=on_tour)
         result = mission.run()
     files = write_mission_files(result, out, occ=mission.map, world=world)
+    files["roadmap"] = save_prm(mission.prm, out / ROADMAP_FILE)
+    files["viewer"] = write_viewer(out, out / VIEWER_FILE, force=True)
     m = result.metrics()
 
     def fmt(x: float | None, unit: str) -> str:

@@ -27,8 +27,10 @@ def test_explore_writes_every_file(tmp_path, capsys):
         ]
     )
     assert code == 0
-    for name in ("coverage.csv", "tours.json", "topview.png", "map.npz"):
+    for name in ("coverage.csv", "tours.json", "topview.png", "map.npz", "roadmap.json"):
         assert (out / name).exists(), name
+    page = (out / "viewer.html").read_text()
+    assert "plotly" in page.lower() and "<script src=" not in page
     log = json.loads((out / "tours.json").read_text())
     assert log["config"]["method"] == "ours" and len(log["tours"]) == 1
     assert (out / "instances" / "tour-000.json").exists()
