@@ -67,3 +67,27 @@ def test_mission_config_checks_the_coupling() -> None:
     with pytest.raises(ValueError, match="coupling_time_limit"):
         MissionConfig(coupling="joint", coupling_time_limit=0.0)
     assert MissionConfig(coupling="value").to_dict()["coupling"] == "value"
+
+
+@pytest.mark.parametrize("coupling", ["value", "joint"])
+def test_short_env3_mission_keeps_every_invariant(coupling: str) -> None:
+    pytest.importorskip("open3d")
+    from eace_opt.exploration.mission import Mission
+    from eace_opt.exploration.worlds import make_world
+    from eace_opt.robots import MissionParams
+
+    cfg = MissionConfig(
+        coupling=coupling,
+        coupling_time_limit=0.5,
+        mission=MissionParams(max_mission_time_s=300.0),
+        max_tours=3,
+    )
+    res = Mission(make_world(3), cfg).run()
+    assert res.violations == 0, [c for t in res.tours for c in t.violations]
+    coupled = [t for t in res.tours if t.kind == "coupled"]
+    assert coupled and all(t.info["coupling"] == coupling for t in coupled)
+    for t in coupled:
+        if coupling == "value":
+            assert t.planned_uav_gain + t.planned_ugv_gain >= t.info["utility_objective"]
+        else:
+            assert t.info["bound"] >= t.planned_uav_gain + t.planned_ugv_gain - 1e-9
