@@ -11,9 +11,12 @@ Heights that matter, from Table I: the UAV flies with its centre in [1.0 m, worl
   UAV's camera sees only the first metre or so through a mouth; scaffolding platforms at
   1.9 m and 2.2 m with objects on top (above the LiDAR's reach, below the UAV's ceiling);
   shelves, crates, an occluding wall with a door, pillars, an open centre.
-- **env2** (15 × 13 × 3 m): six rooms around a corridor, doors with 2.0-2.2 m lintels,
-  a mezzanine, shelves along a cross-aisle, pillars, tables the UGV drives under, a low
-  skirted stage whose crawl space only the UGV enters.
+- **env2** (14 × 11.2 × 3 m): six rooms around a 1.8 m corridor, each with a 1.8-2.0 m
+  door from it under a 2.0-2.2 m lintel, and a door through every 2.4 m room divider, so
+  neighbouring rooms and the corridor form loops; a mezzanine, shelves along a
+  cross-aisle, pillars, tables the UGV drives under, an L-shaped 1.5 m partition, a low
+  skirted stage whose crawl space only the UGV enters. The corridor stays wider than the
+  UGV end to end.
 - **env3** (12 × 12 × 3 m): one small cluttered room.
 - **env1-large** (20 × 20 × 4 m) and **env2-large** (30 × 25 × 4 m): the earlier, larger
   versions of Env 1 and 2 (4-8 times the paper's scale), kept for a scaling study.
@@ -268,49 +271,49 @@ def _stage(x0: float, y0: float, x1: float, y1: float, mouth: tuple[float, float
 
 def _env2(r: float) -> dict[str, Any]:
     H = 3.0
-    x0, y0, x1, y1 = -3.0, -3.0, 12.0, 10.0
+    x0, y0, x1, y1 = -3.0, -1.8, 11.0, 9.4
     boxes = _frame(x0, y0, x1, y1, H, r)
     inner = (x0 + 0.2, x1 - 0.2)
     # Corridor y in [3.6, 5.4]; doors to every room (lintels at 2.2 m south, 2.0 m north).
-    boxes += _wall_x(3.5, *inner, H, [(0.2, 1.6), (4.0, 5.4), (10.2, 11.6)], 2.2)
-    boxes += _wall_x(5.5, *inner, H, [(-1.6, -0.2), (5.0, 6.4), (8.2, 9.6)], 2.0)
-    # Room dividers: low (2.4 m) in the south block, full height in the north block.
-    boxes += _wall_y(2.0, y0 + 0.2, 3.4, 2.4, [(0.0, 1.4)], 2.2)
-    boxes += _wall_y(7.0, y0 + 0.2, 3.4, 2.4, [], 2.2)
-    boxes += _wall_y(2.0, 5.6, y1 - 0.2, H, [], 2.0)
-    boxes += _wall_y(7.0, 5.6, y1 - 0.2, H, [(7.6, 9.0)], 2.0)
+    boxes += _wall_x(3.5, *inner, H, [(0.0, 2.0), (3.8, 5.8), (8.8, 10.6)], 2.2)
+    boxes += _wall_x(5.5, *inner, H, [(0.0, 1.8), (4.8, 6.8), (7.8, 9.8)], 2.0)
+    # Room dividers 2.4 m high, each with a door between its two rooms.
+    boxes += _wall_y(2.0, y0 + 0.2, 3.4, 2.4, [(-0.4, 1.6)], 2.2)
+    boxes += _wall_y(7.0, y0 + 0.2, 3.4, 2.4, [(0.1, 1.5)], 2.2)
+    boxes += _wall_y(2.0, 5.6, y1 - 0.2, 2.4, [(7.8, 9.0)], 2.0)
+    boxes += _wall_y(7.0, 5.6, y1 - 0.2, 2.4, [(7.0, 9.0)], 2.0)
     # Room 1 (start): crate, shelf, table.
-    boxes += [Box.at(-2.0, -2.0, 0.8, 0.8, 1.0), Box((-2.8, 0.6, 0.0), (-2.4, 3.0, 2.0))]
+    boxes += [Box.at(-2.0, -0.8, 0.8, 0.8, 1.0), Box((-2.8, 0.6, 0.0), (-2.4, 3.0, 2.0))]
     boxes += _table(0.4, 1.8, 1.8, 2.6, 0.8)
     # Room 2: pillars, crate, a low stage the UAV cannot get under.
-    boxes += [Box.at(px, py, 0.4, 0.4, H) for px in (3.4, 5.6) for py in (-1.0, 1.8)]
-    boxes += [Box.at(4.5, 0.4, 1.0, 1.0, 1.0)]
-    boxes += _stage(3.0, -2.8, 6.8, -1.6, (4.0, 5.2))
+    boxes += [Box.at(px, py, 0.4, 0.4, H) for px in (3.4, 5.6) for py in (1.0, 2.6)]
+    boxes += [Box.at(4.5, 2.0, 1.0, 1.0, 1.0)]
+    boxes += _stage(3.0, -1.6, 6.8, -0.1, (4.0, 5.2))
     # Room 3: shelves along x, their aisles open onto a cross-aisle under the door.
-    boxes += [Box((7.6, yy - 0.2, 0.0), (10.0, yy + 0.2, 2.2)) for yy in (-1.6, 0.2, 2.0)]
-    boxes += [Box.at(11.2, -2.2, 0.8, 0.8, 1.4)]
+    boxes += [Box((7.4, yy - 0.2, 0.0), (9.0, yy + 0.2, 2.2)) for yy in (-0.2, 1.8)]
+    boxes += [Box.at(10.3, -1.1, 0.6, 0.6, 1.4)]
     # Room 4: L-shaped partition, crate, table.
     boxes += [
-        Box((-1.6, 7.6, 0.0), (1.0, 7.8, 2.5), "wall"),
-        Box((0.8, 7.8, 0.0), (1.0, 9.4, 2.5), "wall"),
-        Box.at(-2.2, 9.2, 0.8, 0.8, 0.8),
+        Box((-1.6, 7.4, 0.0), (1.0, 7.6, 1.5), "wall"),
+        Box((-1.6, 7.6, 0.0), (-1.4, 8.6, 1.5), "wall"),
+        Box.at(-2.2, 8.7, 0.8, 0.8, 0.8),
     ]
-    boxes += _table(-0.6, 6.2, 0.8, 7.0, 0.8)
+    boxes += _table(-2.4, 6.0, -1.0, 6.8, 0.8)
     # Room 5: central stack and a mezzanine at 2.2 m with an object on top.
-    boxes += [Box.at(3.6, 7.4, 1.2, 1.2, 2.6)]
-    boxes += _platform(4.4, 8.2, 6.8, 9.8, 2.2)
-    boxes += [Box.at(5.6, 9.0, 0.8, 0.8, 0.4, "object", z=2.3)]
+    boxes += [Box.at(3.6, 7.2, 1.2, 1.2, 2.6)]
+    boxes += _platform(4.4, 7.6, 6.8, 9.2, 2.2)
+    boxes += [Box.at(5.6, 8.4, 0.8, 0.8, 0.4, "object", z=2.3)]
     # Room 6: crates of mixed heights and a table the UGV can pass under.
     boxes += [
-        Box.at(8.0, 6.4, 0.8, 0.8, 0.6),
-        Box.at(9.6, 7.0, 1.0, 0.8, 1.8),
-        Box.at(11.2, 6.4, 0.8, 0.8, 1.0),
-        Box.at(8.4, 9.2, 1.0, 0.8, 1.2),
-        Box.at(11.2, 9.0, 0.8, 1.2, 1.6),
+        Box.at(7.8, 6.3, 0.6, 0.6, 0.6),
+        Box.at(9.2, 7.0, 1.0, 0.8, 1.8),
+        Box.at(10.4, 6.3, 0.6, 0.6, 1.0),
+        Box.at(7.9, 8.6, 0.8, 0.8, 1.2),
+        Box.at(10.4, 8.6, 0.6, 1.0, 1.6),
     ]
-    boxes += _table(9.6, 8.0, 11.0, 8.8, 0.7)
+    boxes += _table(8.8, 7.8, 10.0, 8.6, 0.7)
     # Corridor obstacle.
-    boxes += [Box.at(3.0, 4.5, 0.6, 0.6, 0.9)]
+    boxes += [Box.at(3.0, 5.1, 0.6, 0.6, 0.9)]
     return {"boxes": boxes, "bounds_min": (x0, y0, -r), "bounds_max": (x1, y1, H)}
 
 
@@ -359,7 +362,7 @@ def _lab(r: float) -> dict[str, Any]:
 
 ENVIRONMENTS: dict[str, EnvSpec] = {
     "env1": EnvSpec(_env1, description="14 x 14 x 3 m: tunnel hall, scaffolding"),
-    "env2": EnvSpec(_env2, description="15 x 13 x 3 m: six rooms around a corridor"),
+    "env2": EnvSpec(_env2, description="14 x 11.2 x 3 m: six rooms around a corridor"),
     "env3": EnvSpec(_env3, description="12 x 12 x 3 m: one cluttered room"),
     "env1-large": EnvSpec(_env1_large, description="20 x 20 x 4 m: earlier Env 1"),
     "env2-large": EnvSpec(_env2_large, description="30 x 25 x 4 m: earlier Env 2"),

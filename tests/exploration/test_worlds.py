@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy import ndimage
 
 pytest.importorskip("open3d")
 
@@ -48,10 +49,10 @@ def test_worlds_are_deterministic_and_start_free() -> None:
         assert len(a.mesh.triangles) == 12 * len(a.boxes)
         assert not a.boxes_collide([0.0, 0.0, 0.05], (0.3, 0.3, 0.0))[0]
     sizes = {env: make_world(env, explorable=False) for env in ENV_NAMES}
-    extent = {k: (w.bounds_max - w.bounds_min)[:2].tolist() for k, w in sizes.items()}
+    extent = {k: np.round(w.bounds_max - w.bounds_min, 6)[:2].tolist() for k, w in sizes.items()}
     assert extent == {
         "env1": [14, 14],
-        "env2": [15, 13],
+        "env2": [14, 11.2],
         "env3": [12, 12],
         "env1-large": [20, 20],
         "env2-large": [30, 25],
@@ -267,3 +268,66 @@ def test_env2_stage_crawl_space_is_for_the_ugv_only() -> None:
     i1 = m.world_to_index([top.hi[0] - 0.1, top.hi[1] - 0.1, top.hi[2]])
     assert feasible_ugv_poses(w, ugv)[i0[0] : i1[0], i0[1] : i1[1]].any()
     assert not feasible_uav_poses(w, uav)[i0[0] : i1[0], i0[1] : i1[1], : i1[2] + 1].any()
+
+
+ENV2_ROOMS = {  # room -> a point inside it (x, y)
+    "1 (start)": (-1.0, 1.0),
+    "2 (stage)": (4.5, 2.8),
+    "3 (shelves)": (10.0, 0.8),
+    "4 (partition)": (0.0, 6.6),
+    "5 (mezzanine)": (5.8, 6.4),
+    "6 (crates)": (9.0, 6.2),
+}
+
+
+def _corridor_doors(w: World) -> list[tuple[float, float, float]]:
+    """(x0, x1, lintel z) of every door in the two corridor walls (y = 3.5 and 5.5)."""
+    return sorted(
+        (b.lo[0], b.hi[0], b.lo[2])
+        for b in w.boxes
+        if b.kind == "wall"
+        and b.lo[2] > 0
+        and b.hi[1] - b.lo[1] == pytest.approx(0.2)
+        and any(b.lo[1] == pytest.approx(y - 0.1) for y in (3.5, 5.5))
+    )
+
+
+def test_env2_six_rooms_open_onto_the_corridor_under_low_lintels() -> None:
+    w = make_world(2, explorable=False)
+    doors = _corridor_doors(w)
+    assert len(doors) == 6  # one door from the corridor into each room
+    for x0, x1, lintel in doors:
+        assert 2.0 <= lintel <= 2.2 and x1 - x0 >= 1.4
+    uav = UAVParams()
+    assert all(uav.min_flight_z_m + uav.body_half_m < d[2] for d in doors)  # the UAV fits
+    for name, (x, y) in ENV2_ROOMS.items():  # every room has a corridor door in its x range
+        south = y < 3.5
+        xs = (-3.0, 2.0) if x < 2.0 else (2.0, 7.0) if x < 7.0 else (7.0, 11.0)
+        same_side = [d for d in doors if (d[2] == pytest.approx(2.2)) == south]
+        assert any(xs[0] < (d[0] + d[1]) / 2 < xs[1] for d in same_side), name
+    divider_lintels = [  # a door through each of the four room dividers (x = 2 and x = 7)
+        b
+        for b in w.boxes
+        if b.kind == "wall" and 0 < b.lo[2] < b.hi[2] <= 2.4 and b.hi[0] - b.lo[0] < 0.3
+    ]
+    assert sorted(round(b.lo[0] + 0.1, 1) for b in divider_lintels) == [2.0, 2.0, 7.0, 7.0]
+
+
+def test_env2_ugv_drives_the_corridor_end_to_end_and_into_every_room() -> None:
+    """No obstacle pinches the corridor below the UGV's footprint (it is the way between
+    rooms), and the UGV reaches a point inside every room from the start."""
+    w = make_world(2, explorable=False)
+    ground = feasible_ugv_poses(w, UGVParams())
+    m = w.ground_truth_map()
+    for name, (x, y) in ENV2_ROOMS.items():
+        i = m.world_to_index([x, y, 0.05])
+        assert ground[i[0], i[1]], name
+    j0 = m.world_to_index([0.0, 3.6, 0.0])[1]
+    j1 = m.world_to_index([0.0, 5.4, 0.0])[1]
+    strip = np.zeros_like(ground)
+    strip[:, j0:j1] = ground[:, j0:j1]
+    labels, _ = ndimage.label(strip)
+    west = m.world_to_index([-2.0, 4.5, 0.0])
+    east = m.world_to_index([10.0, 4.5, 0.0])
+    assert labels[west[0], west[1]] > 0
+    assert labels[west[0], west[1]] == labels[east[0], east[1]]
