@@ -77,34 +77,24 @@ def solve_tour(m: PlanningContext, inst: CoupledInstance) -> CoupledResult:
     """
     coupling, seed = m.cfg.coupling, m.next_seed()
     solver = resolve_solver(m.cfg.solver)
-    if coupling not in EXACT_COUPLINGS:
+
+    def run(name: str, time_limit: float | None, **extra: Any) -> CoupledResult:
         return solve_coupled(
             inst,
-            coupling=coupling,
+            coupling=name,
             solver=solver,
-            time_limit=m.cfg.solver_time_limit,
+            time_limit=time_limit,
             seed=seed,
             solver_options=m.cfg.op_options(),
+            **extra,
         )
+
+    if coupling not in EXACT_COUPLINGS:
+        return run(coupling, m.cfg.solver_time_limit)
     extra: dict[str, Any] = {}
     if coupling == "joint":
-        extra["initial"] = solve_coupled(
-            inst,
-            coupling="utility",
-            solver=solver,
-            time_limit=m.cfg.solver_time_limit,
-            seed=seed,
-            solver_options=m.cfg.op_options(),
-        )
-    return solve_coupled(
-        inst,
-        coupling=coupling,
-        solver=solver,
-        time_limit=m.cfg.coupling_time_limit,
-        seed=seed,
-        solver_options=m.cfg.op_options(),
-        **extra,
-    )
+        extra["initial"] = run("utility", m.cfg.solver_time_limit)
+    return run(coupling, m.cfg.coupling_time_limit, **extra)
 
 
 def _coupling_info(res: CoupledResult) -> dict[str, Any]:

@@ -23,6 +23,7 @@ __all__ = [
     "parse_score",
     "read_bytes",
     "read_lines",
+    "read_text",
     "write_text",
 ]
 
@@ -90,11 +91,11 @@ def check_node_count(n: int, *, path: PathLike | None, line: int | None = None) 
         )
 
 
-def read_lines(path: PathLike) -> list[str]:
-    """The lines of a text file without line endings (LF, CRLF and CR accepted).
+def read_text(path: PathLike) -> str:
+    """The text of a UTF-8 file (a BOM accepted).
 
     Raises :class:`InstanceFormatError` when the file is missing, unreadable, not a regular
-    file, too large, not UTF-8 text or empty (only blank lines).
+    file, too large, not UTF-8 text or empty (only whitespace).
     """
     data = read_bytes(path)
     try:
@@ -102,10 +103,17 @@ def read_lines(path: PathLike) -> list[str]:
     except UnicodeDecodeError as exc:
         line = data[: exc.start].count(b"\n") + 1
         raise InstanceFormatError("not UTF-8 text", path=str(path), line=line) from None
-    lines = text.splitlines()
-    if not any(s.strip() for s in lines):
+    if not text.strip():
         raise InstanceFormatError("empty file", path=str(path))
-    return lines
+    return text
+
+
+def read_lines(path: PathLike) -> list[str]:
+    """The lines of a text file without line endings (LF, CRLF and CR accepted).
+
+    Raises :class:`InstanceFormatError` as :func:`read_text` does.
+    """
+    return read_text(path).splitlines()
 
 
 def _number(token: str, *, path: PathLike, line: int, what: str) -> float:

@@ -26,7 +26,7 @@ import numpy as np
 
 from eace_opt.errors import InfeasibleInstanceError, InstanceFormatError, InvalidInstanceError
 from eace_opt.instance import OPInstance, euclidean_matrix
-from eace_opt.io.common import PathLike, check_node_count, read_bytes, write_text
+from eace_opt.io.common import PathLike, check_node_count, read_text, write_text
 from eace_opt.io.tsplib import COORD_TYPES, coord_distances
 from eace_opt.jsonable import dumps, to_jsonable
 
@@ -77,16 +77,9 @@ def load_json(path: PathLike) -> Any:
     """Parse a JSON file (UTF-8, a BOM accepted); every problem is an InstanceFormatError.
 
     Syntax errors carry the line; a key given twice in one object, nesting too deep to parse
-    and files that :func:`~eace_opt.io.common.read_bytes` refuses are errors too.
+    and files that :func:`~eace_opt.io.common.read_text` refuses are errors too.
     """
-    data = read_bytes(path)
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = data[: exc.start].count(b"\n") + 1
-        raise InstanceFormatError("not UTF-8 text", path=str(path), line=line) from None
-    if not text.strip():
-        raise InstanceFormatError("empty file", path=str(path))
+    text = read_text(path)
     try:
         return json.loads(text, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:

@@ -11,6 +11,7 @@ and the file ids are kept in ``node_ids``.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -303,21 +304,29 @@ def _scores(p: _Parsed, path: PathLike, n: int, index: dict[int, int]) -> np.nda
     return rewards
 
 
+def _listed_ids(
+    rows: list[tuple[int, list[str]]], path: PathLike, what: str
+) -> Iterator[tuple[int, int]]:
+    """``(line, id)`` of the ids listed in a section's rows, in order; ``-1`` ends a row."""
+    for line, fields in rows:
+        for tok in fields:
+            node = parse_int(tok, path=path, line=line, what=what)
+            if node == -1:
+                break
+            yield line, node
+
+
 def _depot(p: _Parsed, path: PathLike, index: dict[int, int]) -> int:
     start_line, rows = _section(p, "DEPOT_SECTION", path)
     depots: list[int] = []
-    for line, fields in rows:
-        for tok in fields:
-            node = parse_int(tok, path=path, line=line, what="depot")
-            if node == -1:
-                break
-            if node not in index:
-                raise InstanceFormatError(
-                    f"DEPOT_SECTION: depot {node} is not a node id of this file",
-                    path=str(path),
-                    line=line,
-                )
-            depots.append(node)
+    for line, node in _listed_ids(rows, path, "depot"):
+        if node not in index:
+            raise InstanceFormatError(
+                f"DEPOT_SECTION: depot {node} is not a node id of this file",
+                path=str(path),
+                line=line,
+            )
+        depots.append(node)
     if len(depots) != 1:
         raise InstanceFormatError(
             f"DEPOT_SECTION must list exactly one depot, found {len(depots)}",
@@ -335,13 +344,7 @@ def read_oplib_solution(path: PathLike) -> dict[str, Any]:
     """
     p = _parse(path)
     _, rows = _section(p, "NODE_SEQUENCE_SECTION", path)
-    ids: list[int] = []
-    for line, fields in rows:
-        for tok in fields:
-            node = parse_int(tok, path=path, line=line, what="node id")
-            if node == -1:
-                break
-            ids.append(node)
+    ids = [node for _, node in _listed_ids(rows, path, "node id")]
     if not ids:
         raise InstanceFormatError("NODE_SEQUENCE_SECTION is empty", path=str(path))
     header = {k: v for k, (v, _) in p.header.items()}

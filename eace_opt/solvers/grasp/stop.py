@@ -49,6 +49,12 @@ def _positive(value: float, field: str) -> None:
         raise ValueError(f"{field} must be a finite number >= 0, got {value!r}")
 
 
+def _count(value: int, field: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"{field} must be an integer, got {value!r}")
+    _positive(value, field)
+
+
 @dataclass(frozen=True)
 class MaxIterations(StoppingCriterion):
     """Stop after ``iterations`` iterations."""
@@ -56,9 +62,7 @@ class MaxIterations(StoppingCriterion):
     iterations: int
 
     def __post_init__(self) -> None:
-        if isinstance(self.iterations, bool) or not isinstance(self.iterations, int):
-            raise ValueError(f"iterations must be an integer, got {self.iterations!r}")
-        _positive(self.iterations, "iterations")
+        _count(self.iterations, "iterations")
 
     def should_stop(self, state: SearchState) -> bool:
         return state.iteration >= self.iterations
@@ -102,9 +106,7 @@ class NoImprovement(StoppingCriterion):
     iterations: int
 
     def __post_init__(self) -> None:
-        if isinstance(self.iterations, bool) or not isinstance(self.iterations, int):
-            raise ValueError(f"iterations must be an integer, got {self.iterations!r}")
-        _positive(self.iterations, "iterations")
+        _count(self.iterations, "iterations")
 
     def should_stop(self, state: SearchState) -> bool:
         return state.iteration - state.last_improvement >= self.iterations
