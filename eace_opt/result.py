@@ -11,7 +11,7 @@ from typing import Any
 from eace_opt.instance import OPInstance
 from eace_opt.jsonable import to_jsonable
 
-__all__ = ["Result", "Status", "relative_gap"]
+__all__ = ["Result", "Status", "relative_gap", "summary_text"]
 
 
 class Status(StrEnum):
@@ -39,6 +39,13 @@ def relative_gap(objective: float | None, bound: float | None) -> float | None:
     if abs(bound) < 1e-12:
         return 0.0 if abs(objective) < 1e-12 else None
     return max(0.0, (bound - objective) / abs(bound))
+
+
+def summary_text(lines: list[str], stats: Mapping[str, Any]) -> str:
+    """``lines`` of a result's summary, and the message in ``stats`` if any, as one string."""
+    if "message" in stats:
+        lines = [*lines, f"message   {stats['message']}"]
+    return "\n".join(lines)
 
 
 @dataclass(frozen=True)
@@ -146,9 +153,7 @@ class Result:
             f"runtime   {self.runtime_s:.3f} s",
             f"route     {' '.join(map(str, self.route)) or '(none)'}",
         ]
-        if "message" in self.stats:
-            lines.append(f"message   {self.stats['message']}")
-        return "\n".join(lines)
+        return summary_text(lines, self.stats)
 
     def __str__(self) -> str:
         return self.summary()

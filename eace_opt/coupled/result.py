@@ -17,7 +17,7 @@ from typing import Any
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.jsonable import to_jsonable
 from eace_opt.pair import Pair
-from eace_opt.result import Status, relative_gap
+from eace_opt.result import Status, relative_gap, summary_text
 
 __all__ = ["CoupledResult", "walk_reward"]
 
@@ -160,9 +160,7 @@ class CoupledResult:
             f"walk {' '.join(map(str, self.ugv_walk))}",
             f"runtime   {self.runtime_s:.3f} s",
         ]
-        if "message" in self.stats:
-            lines.append(f"message   {self.stats['message']}")
-        return "\n".join(lines)
+        return summary_text(lines, self.stats)
 
     def __str__(self) -> str:
         return self.summary()

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Hashable, Mapping
-from typing import Any
+from typing import Any, NamedTuple
 
 from eace_opt.coupled.fallback import Reach, fallback_target, feasible_candidates
 from eace_opt.coupled.instance import CoupledInstance
@@ -26,7 +26,10 @@ from eace_opt.solvers.registry import solve as solve_op
 
 __all__ = [
     "ONLINE_GRASP_ITERATIONS",
+    "Selection",
     "fallback_result",
+    "online_options",
+    "select",
     "select_collect",
     "solve_layer_op",
     "solve_utility",
@@ -53,6 +56,38 @@ def select_collect(
     if best is None:
         return None, scored
     return Pair(instance.projection[best[1]], best[1]), scored
+
+
+class Selection(NamedTuple):
+    """Algorithm 2's choice: the layers' reach, the collect pair (None: no candidate is
+    feasible), the list L and the stats every coupling starting from it reports."""
+
+    reach: Reach
+    collect: Pair | None
+    scored: list[dict[str, Any]]
+    stats: dict[str, Any]
+
+
+def select(instance: CoupledInstance) -> Selection:
+    """Reach and :func:`select_collect` on ``instance``, with the candidate counts as stats."""
+    reach = Reach.compute(instance)
+    collect, scored = select_collect(instance, reach)
+    stats: dict[str, Any] = {
+        "candidates": len(instance.candidates or ()),
+        "feasible_candidates": len(scored),
+    }
+    return Selection(reach, collect, scored, stats)
+
+
+def online_options(
+    solver: str, time_limit: float | None, options: Mapping[str, Any]
+) -> dict[str, Any]:
+    """A copy of ``options`` where GRASP without a time limit or an iteration budget gets
+    :data:`ONLINE_GRASP_ITERATIONS` iterations."""
+    out = dict(options)
+    if solver == "grasp" and time_limit is None and not {"iterations", "stop"} & set(out):
+        out["iterations"] = ONLINE_GRASP_ITERATIONS
+    return out
 
 
 def solve_layer_op(
@@ -140,21 +175,14 @@ def solve_utility(
     no time limit or iteration budget, each OP gets :data:`ONLINE_GRASP_ITERATIONS` iterations.
     """
     t0 = time.perf_counter()
-    reach = Reach.compute(instance)
-    collect, scored = select_collect(instance, reach)
-    stats: dict[str, Any] = {
-        "candidates": len(instance.candidates or ()),
-        "feasible_candidates": len(scored),
-        "select_s": time.perf_counter() - t0,
-    }
+    reach, collect, scored, stats = select(instance)
+    stats["select_s"] = time.perf_counter() - t0
     if collect is None:
         return fallback_result(
             instance, reach, coupling="utility", solver=solver, t0=t0, stats=stats
         )
     stats["utility"] = next(c["U"] for c in scored if c["air"] == collect.air)
-    options = {**(solver_options or {}), **options}
-    if solver == "grasp" and time_limit is None and not {"iterations", "stop"} & set(options):
-        options["iterations"] = ONLINE_GRASP_ITERATIONS
+    options = online_options(solver, time_limit, {**(solver_options or {}), **options})
     half = None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 0.0) / 2
     ugv_walk, _, s_g = solve_layer_op(
         instance, "ugv", reach, collect.ground, solver, time_limit=half, seed=seed, options=options

@@ -34,12 +34,7 @@ from eace_opt.coupled.fallback import Reach
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.coupled.layers import MultiEndClosure
 from eace_opt.coupled.result import CoupledResult, walk_reward
-from eace_opt.coupled.utility import (
-    ONLINE_GRASP_ITERATIONS,
-    fallback_result,
-    select_collect,
-    solve_layer_op,
-)
+from eace_opt.coupled.utility import fallback_result, online_options, select, solve_layer_op
 from eace_opt.pair import Pair
 from eace_opt.result import Result, Status
 from eace_opt.solvers.registry import solve as solve_op
@@ -157,9 +152,7 @@ def _options(
     solver: str, time_limit: float | None, merged: dict[str, Any], screen_iterations: int
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Full options (as ``utility`` uses them) and the screening options of the other pairs."""
-    full = dict(merged)
-    if solver == "grasp" and time_limit is None and not {"iterations", "stop"} & set(full):
-        full["iterations"] = ONLINE_GRASP_ITERATIONS
+    full = online_options(solver, time_limit, merged)
     screen = dict(full)
     if solver == "grasp" and "stop" not in screen:
         screen["iterations"] = min(
@@ -189,14 +182,8 @@ def solve_value(
     """
     _check(top_k, rank, screen_iterations)
     t0 = time.perf_counter()
-    reach = Reach.compute(instance)
-    collect, scored = select_collect(instance, reach)
-    stats: dict[str, Any] = {
-        "candidates": len(instance.candidates or ()),
-        "feasible_candidates": len(scored),
-        "top_k": top_k,
-        "rank": rank,
-    }
+    reach, collect, scored, stats = select(instance)
+    stats.update(top_k=top_k, rank=rank)
     if collect is None:
         return fallback_result(instance, reach, coupling="value", solver=solver, t0=t0, stats=stats)
     full, screen = _options(
