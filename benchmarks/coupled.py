@@ -30,10 +30,10 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
-from eace_opt.coupled.generate import generate_coupled
 from eace_opt.coupled import solve_coupled
-from eace_opt.solvers.registry import available_solvers
+from eace_opt.coupled.generate import generate_coupled
 from eace_opt.coupled.validation import validate_coupled
+from eace_opt.solvers.registry import available_solvers
 
 RESULTS = Path(__file__).parent / "results"
 SIZES = (50, 100, 200, 500)

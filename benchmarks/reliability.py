@@ -326,12 +326,9 @@ def _atomic(d: Path, run: Callable[..., Run]) -> tuple[bool, str]:
 
 def _ctrl_c(d: Path, run: Callable[..., Run]) -> tuple[bool, str]:
     bench = Path(os.environ.get("EACE_BENCHMARKS", ROOT.parent / "shared" / "benchmarks" / "op"))
-    hard = bench / "chao" / "set_66" / "set_66_1_080.txt"
+    hard = bench / "oplib" / "instances" / "gen1" / "pr226-gen1-50.oplib"
     if not hard.exists():
-        cands = sorted(bench.glob("chao/**/*66*"))
-        if not cands:
-            return False, "no hard instance found"
-        hard = cands[-1]
+        return False, "no hard instance found"
     second = bench / "tsiligirides" / "set_1" / "tsiligirides_problem_1_budget_05.txt"
     args = [sys.executable, "-c", CLI, "solve", str(hard)]
     if second.exists():
