@@ -32,7 +32,7 @@ import numpy as np
 
 from eace_opt.coupled.fallback import Reach
 from eace_opt.coupled.instance import CoupledInstance
-from eace_opt.coupled.layers import MultiEndClosure
+from eace_opt.coupled.layers import LayerGraph, MultiEndClosure
 from eace_opt.coupled.result import CoupledResult, walk_reward
 from eace_opt.coupled.utility import fallback_result, online_options, select, solve_layer_op
 from eace_opt.pair import Pair
@@ -238,21 +238,15 @@ def _shared_closures(
     """Each layer's closure for paths from its release node to any kept candidate's end."""
     v_rel, va_rel = instance.release
     ends = [instance.projection[a] for a in air]
+
+    def build(
+        g: LayerGraph, source: Hashable, targets: list[Hashable], budget: float, d: np.ndarray
+    ) -> MultiEndClosure:
+        return MultiEndClosure.build(g, g.index[source], [g.index[t] for t in targets], budget, d)
+
     return {
-        "uav": MultiEndClosure.build(
-            reach.uav,
-            reach.uav.index[va_rel],
-            [reach.uav.index[a] for a in air],
-            instance.uav_budget_m,
-            reach.d_uav,
-        ),
-        "ugv": MultiEndClosure.build(
-            reach.ugv,
-            reach.ugv.index[v_rel],
-            [reach.ugv.index[g] for g in ends],
-            instance.ugv_budget_m,
-            reach.d_ugv,
-        ),
+        "uav": build(reach.uav, va_rel, air, instance.uav_budget_m, reach.d_uav),
+        "ugv": build(reach.ugv, v_rel, ends, instance.ugv_budget_m, reach.d_ugv),
     }
 
 

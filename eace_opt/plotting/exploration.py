@@ -24,6 +24,7 @@ from matplotlib.lines import Line2D
 from eace_opt.atomic import atomic_call
 from eace_opt.exploration.counters import map_grid
 from eace_opt.exploration.records import MissionResult
+from eace_opt.plotting.roadmap import UAV_COLOR, UGV_COLOR, finish_top_axes
 
 __all__ = [
     "METHOD_STYLE",
@@ -40,8 +41,6 @@ METHOD_STYLE: dict[str, dict[str, Any]] = {
     "terra": {"color": "#d9822b", "label": "TERRA"},
     "uav-only": {"color": "#6b6b6b", "label": "UAV-only"},
 }
-UAV_COLOR = "#8e44ad"
-UGV_COLOR = "#1e8449"
 
 
 def topview_image(grid: np.ndarray, *, skip_floor_layers: int = 1) -> np.ndarray:
@@ -99,12 +98,7 @@ def plot_topview(
         ax.plot(start_xy[0], start_xy[1], "*", color="#c0392b", ms=12)
         handles.append(Line2D([], [], marker="*", ls="", color="#c0392b", ms=10, label="start"))
     ax.legend(handles=handles, loc="upper right", fontsize=8)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_aspect("equal")
-    if title:
-        ax.set_title(title)
-    return ax
+    return finish_top_axes(ax, title)
 
 
 def plot_coverage(

@@ -27,7 +27,7 @@ from matplotlib.patches import Circle, Patch, Rectangle
 from mpl_toolkits.mplot3d import Axes3D
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-__all__ = ["plot_roadmap_3d", "plot_roadmap_top", "slice_image"]
+__all__ = ["finish_top_axes", "plot_roadmap_3d", "plot_roadmap_top", "slice_image"]
 
 UAV_COLOR = "#8e44ad"
 UGV_COLOR = "#1e8449"
@@ -38,6 +38,16 @@ _SLICE_COLORS = ["#ffffff", "#e8f0e8", "#2b2b2b", "#a9b7c6"]
 _SLICE_LABELS = ["unknown", "free", "occupied", "free, structure overhead"]
 
 Box = tuple[Sequence[float], Sequence[float]]
+
+
+def finish_top_axes(ax: Axes, title: str | None) -> Axes:
+    """Metre labels, equal aspect and ``title`` (if any) on a top view; returns ``ax``."""
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    if title:
+        ax.set_title(title)
+    return ax
 
 
 class RoadmapLike(Protocol):
@@ -124,12 +134,7 @@ def plot_roadmap_top(
     )
     ax.set_xlim(extent[0], extent[1])
     ax.set_ylim(extent[2], extent[3])
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_aspect("equal")
-    if title:
-        ax.set_title(title)
-    return ax
+    return finish_top_axes(ax, title)
 
 
 def _draw_layers_top(ax: Axes, roadmap: RoadmapLike, show_edges: bool) -> None:
