@@ -8,6 +8,8 @@ coarse blocks and turned into a 3-D summed-area table, so "is any changed voxel 
 
 from __future__ import annotations
 
+from collections.abc import Collection, Sequence
+
 import numpy as np
 
 from eace_opt.mapping.summed_area import box_counts, summed_area_table
@@ -55,3 +57,14 @@ class ChangeIndex:
         lo = np.clip(lo, 0, self._shape - 1)
         hi = np.clip(hi, 0, self._shape - 1) + 1
         return box_counts(self._sat, lo, hi) > 0
+
+    def near_or_kept(
+        self,
+        ids: Sequence[int] | np.ndarray,
+        points: np.ndarray,
+        reach_m: float | np.ndarray,
+        keep: Collection[int],
+    ) -> list[int]:
+        """The ``ids`` (in order) whose point is :meth:`near` a change or that are in ``keep``."""
+        near = self.near(points, reach_m)
+        return [int(u) for u, k in zip(ids, near, strict=True) if k or u in keep]

@@ -31,9 +31,7 @@ def to_connect(
     ids, pos = layers.positions(layer)
     if newly_free is None:
         return [int(u) for u in ids]
-    fresh = set(new)
-    near = newly_free.near(pos, d_max_m)
-    return [int(u) for u, k in zip(ids, near, strict=True) if k or u in fresh]
+    return newly_free.near_or_kept(ids, pos, d_max_m, set(new))
 
 
 def connect(

@@ -53,8 +53,7 @@ def air_nodes_to_project(
         return unprojected
     pos = np.array([layers.uav_graph.nodes[int(a)]["pos"] for a in ids])
     reach = geometry.air_z_max + projection_radius_m + geometry.ugv_half[0]
-    near = newly_free.near(pos, reach)
-    return [int(a) for a, k in zip(ids, near, strict=True) if k or a in fresh]
+    return newly_free.near_or_kept(ids, pos, reach, fresh)
 
 
 def project_air_nodes(
