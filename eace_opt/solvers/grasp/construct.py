@@ -39,6 +39,19 @@ def fill(route, m, length, arrays, visited, allowed, mode, alpha, rs):
 
 
 @njit(cache=True)
+def _rcl_draw(g, cand, k, gmax, gmin, alpha, rs):
+    """A uniform draw from the restricted candidate list: the first ``k`` of ``cand`` whose
+    score ``g`` is at least ``gmax - alpha (gmax - gmin)`` (``cand`` is compacted to them)."""
+    thr = gmax - alpha * (gmax - gmin)
+    nr = 0
+    for t in range(k):
+        if g[cand[t]] >= thr:
+            cand[nr] = cand[t]
+            nr += 1
+    return cand[min(nr - 1, int(draw(rs) * nr))]
+
+
+@njit(cache=True)
 def _choose(feas, nf, g, mode, alpha, rs):
     """Candidate index picked by rule ``mode`` among the ``nf`` feasible ones ``feas`` (scores
     ``g``)."""
@@ -58,13 +71,7 @@ def _choose(feas, nf, g, mode, alpha, rs):
     for s in range(nf):
         gmax = max(gmax, g[feas[s]])
         gmin = min(gmin, g[feas[s]])
-    thr = gmax - alpha * (gmax - gmin)
-    nr = 0
-    for s in range(nf):
-        if g[feas[s]] >= thr:
-            feas[nr] = feas[s]
-            nr += 1
-    return feas[min(nr - 1, int(draw(rs) * nr))]
+    return _rcl_draw(g, feas, nf, gmax, gmin, alpha, rs)
 
 
 @njit(cache=True)
@@ -214,13 +221,7 @@ def segment_insertions(route, m, length, arrays, visited, allowed, alpha, rs, bu
                 gmin = min(gmin, best_gain)
         if k == 0:
             break
-        thr = gmax - alpha * (gmax - gmin)
-        nr = 0
-        for t in range(k):
-            if gains[cand[t]] >= thr:
-                cand[nr] = cand[t]
-                nr += 1
-        u = cand[min(nr - 1, int(draw(rs) * nr))]
+        u = _rcl_draw(gains, cand, k, gmax, gmin, alpha, rs)
         m = insert_at(route, m, ins_p[u], u)
         visited[u] = True
         a = seg_a[u]
