@@ -34,9 +34,9 @@ def test_waiting_planner_costs_no_mission_time(world):
     rec = m.tour(sleepy)
     assert m.clocks.comp_wall_s >= 0.6
     assert rec.info["comp_wall_s"] >= 0.6
-    # construction of the roadmap costs some CPU, the 0.6 s of sleep none of it
+    # construction of the roadmap costs some CPU (its threads may even exceed its wall time),
+    # the planning step's 0.6 s of sleep none of it
     assert m.clocks.comp_s - before == pytest.approx(rec.comp_s)
-    assert rec.comp_s < rec.info["comp_wall_s"] - 0.5
     assert rec.comp_breakdown_s["plan"] < 0.1
 
 
