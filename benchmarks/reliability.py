@@ -18,6 +18,7 @@ import contextlib
 import csv
 import json
 import os
+import re
 import resource
 import signal
 import subprocess
@@ -934,6 +935,7 @@ def merge(before: Path, after: Path, md: Path) -> None:
         cell_b = ("✓ " if hb else "✗ ") + rb.get("before", "").replace("|", "/")
         cell_a = ("✓ " if ha else "✗ ") + r.get("after", "").replace("|", "/")
         lines.append(f"| {r['item']} | {r['case'].replace('|', '/')} | {cell_b} | {cell_a} |")
+    lines = [re.sub(r"/tmp/tmp[A-Za-z0-9_]+/", "", line) for line in lines]
     head = f"Promises kept: **{held_before}/{len(a)} before**, **{held_after}/{len(a)} after**.\n\n"
     text = md.read_text() if md.exists() else ""
     marker = "<!-- cases -->"
