@@ -13,16 +13,17 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Hashable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field
 
+import networkx as nx
 import numpy as np
 
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.tolerance import close
 
-__all__ = ["OBJECTIVE_TOL", "ValidationReport", "validate"]
+__all__ = ["OBJECTIVE_TOL", "ValidationReport", "validate", "walk_length"]
 
 OBJECTIVE_TOL = 1e-6
 """Relative tolerance when comparing a reported objective with the recomputed one."""
@@ -131,6 +132,35 @@ def _repeated(nodes: Sequence[int]) -> list[int]:
     return [int(x) for x in vals[counts > 1]]
 
 
+def walk_length(
+    graph: nx.Graph,
+    walk: Sequence[Hashable],
+    edge_length: Callable[[Hashable, Hashable], float],
+    v: list[str],
+    *,
+    walk_name: str,
+    where: str,
+) -> float | None:
+    """Length of ``walk`` along the edges of ``graph`` (``where`` names it in messages).
+
+    A step that is not an edge is reported in ``v`` and adds nothing; a node outside the
+    graph is reported and gives None. Repeated nodes (a wait in place) cost nothing.
+    """
+    missing = [u for u in walk if u not in graph]
+    if missing:
+        v.append(f"{walk_name} passes nodes not in the {where}: {missing[:5]}")
+        return None
+    length = 0.0
+    for a, b in itertools.pairwise(walk):
+        if a == b:
+            continue
+        if not graph.has_edge(a, b):
+            v.append(f"{walk_name} step {a!r} -> {b!r} is not a {where.replace(' ', '-')} edge")
+            continue
+        length += edge_length(a, b)
+    return length
+
+
 def _check_walk(
     instance: OPInstance, route: Sequence[int], walk: Sequence[Hashable], v: list[str]
 ) -> tuple[float, float]:
@@ -146,18 +176,9 @@ def _check_walk(
         v.append(f"walk starts at {walk[0]!r}, not at {closure[instance.start]!r}")
     if walk[-1] != closure[instance.end]:
         v.append(f"walk ends at {walk[-1]!r}, not at {closure[instance.end]!r}")
-    missing = [u for u in walk if u not in graph]
-    if missing:
-        v.append(f"walk passes nodes not in the roadmap: {missing[:5]}")
+    length = walk_length(graph, walk, roadmap.edge_length, v, walk_name="walk", where="roadmap")
+    if length is None:
         return 0.0, 0.0
-    length = 0.0
-    for a, b in itertools.pairwise(walk):
-        if a == b:
-            continue
-        if not graph.has_edge(a, b):
-            v.append(f"walk step {a!r} -> {b!r} is not a roadmap edge")
-            continue
-        length += roadmap.edge_length(a, b)
     visited = set(walk)
     skipped = [closure[i] for i in route if closure[i] not in visited]
     if skipped:

@@ -20,7 +20,6 @@ rule is not mirrored in its check.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 
@@ -30,25 +29,18 @@ from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.coupled.result import CoupledResult, walk_reward
 from eace_opt.result import Status
 from eace_opt.tolerance import close, fits_budget
-from eace_opt.validation import OBJECTIVE_TOL, ValidationReport
+from eace_opt.validation import OBJECTIVE_TOL, ValidationReport, walk_length
 
 __all__ = ["fallback_target", "first_feasible_candidate", "validate_coupled"]
 
 
 def _walk_length(graph: nx.Graph, walk: Sequence[Hashable], layer: str, v: list[str]) -> float:
-    missing = [u for u in walk if u not in graph]
-    if missing:
-        v.append(f"{layer} walk passes nodes not in the {layer.upper()} layer: {missing[:5]}")
-        return 0.0
-    length = 0.0
-    for a, b in itertools.pairwise(walk):
-        if a == b:
-            continue
-        if not graph.has_edge(a, b):
-            v.append(f"{layer} walk step {a!r} -> {b!r} is not a {layer.upper()}-layer edge")
-            continue
-        length += float(graph.edges[a, b]["length"])
-    return length
+    def edge_length(a: Hashable, b: Hashable) -> float:
+        return float(graph.edges[a, b]["length"])
+
+    where = f"{layer.upper()} layer"
+    length = walk_length(graph, walk, edge_length, v, walk_name=f"{layer} walk", where=where)
+    return 0.0 if length is None else length
 
 
 def validate_coupled(instance: CoupledInstance, result: CoupledResult) -> ValidationReport:
