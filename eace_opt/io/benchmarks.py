@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import csv
 import os
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
 from eace_opt.errors import InstanceFormatError
 from eace_opt.instance import OPInstance
@@ -102,45 +103,51 @@ def iter_benchmark_files(root: Path, sets: Iterable[str] | None = None) -> Itera
         yield from sorted(Path(root).glob(BENCHMARK_SETS[name]))
 
 
-def _rows(path: Path) -> list[tuple[int, dict[str, str]]]:
+_Row = TypeVar("_Row")
+
+
+def _keyed_rows(path: Path, make: Callable[[dict[str, str]], _Row]) -> dict[str, _Row]:
+    """``make(row)`` for every row of the CSV file ``path``, keyed by its ``instance_file``;
+    a missing file, a missing field or a bad value is an :class:`InstanceFormatError`."""
     if not path.is_file():
         raise InstanceFormatError("no such file", path=str(path))
     with path.open(newline="", encoding="utf-8") as fh:
-        return [(i + 2, row) for i, row in enumerate(csv.DictReader(fh))]
+        rows = [(i + 2, row) for i, row in enumerate(csv.DictReader(fh))]
+    out: dict[str, _Row] = {}
+    for line, row in rows:
+        try:
+            out[row["instance_file"]] = make(row)
+        except (KeyError, ValueError, AttributeError) as exc:
+            raise InstanceFormatError(f"bad row: {exc}", path=str(path), line=line) from None
+    return out
+
+
+def _best_known(row: dict[str, str]) -> BestKnown:
+    return BestKnown(
+        set=row["set"],
+        instance_file=row["instance_file"],
+        n_nodes=int(row["n_nodes"]),
+        budget=float(row["budget"]),
+        best_known=float(row["best_known"]),
+        proven_optimal=row["proven_optimal"].strip().lower() == "true",
+        source=row["source"],
+    )
+
+
+def _verified_route(row: dict[str, str]) -> VerifiedRoute:
+    return VerifiedRoute(
+        instance_file=row["instance_file"],
+        score=float(row["score"]),
+        length=float(row["length"]),
+        route=tuple(int(x) for x in row["route"].split("-")),
+    )
 
 
 def load_best_known(root: Path) -> dict[str, BestKnown]:
     """``best_known.csv`` keyed by ``instance_file`` (path relative to ``root``)."""
-    path = Path(root) / "best_known.csv"
-    out: dict[str, BestKnown] = {}
-    for line, row in _rows(path):
-        try:
-            out[row["instance_file"]] = BestKnown(
-                set=row["set"],
-                instance_file=row["instance_file"],
-                n_nodes=int(row["n_nodes"]),
-                budget=float(row["budget"]),
-                best_known=float(row["best_known"]),
-                proven_optimal=row["proven_optimal"].strip().lower() == "true",
-                source=row["source"],
-            )
-        except (KeyError, ValueError, AttributeError) as exc:
-            raise InstanceFormatError(f"bad row: {exc}", path=str(path), line=line) from None
-    return out
+    return _keyed_rows(Path(root) / "best_known.csv", _best_known)
 
 
 def load_verified_routes(root: Path) -> dict[str, VerifiedRoute]:
     """``verified_routes.csv`` keyed by ``instance_file``."""
-    path = Path(root) / "verified_routes.csv"
-    out: dict[str, VerifiedRoute] = {}
-    for line, row in _rows(path):
-        try:
-            out[row["instance_file"]] = VerifiedRoute(
-                instance_file=row["instance_file"],
-                score=float(row["score"]),
-                length=float(row["length"]),
-                route=tuple(int(x) for x in row["route"].split("-")),
-            )
-        except (KeyError, ValueError, AttributeError) as exc:
-            raise InstanceFormatError(f"bad row: {exc}", path=str(path), line=line) from None
-    return out
+    return _keyed_rows(Path(root) / "verified_routes.csv", _verified_route)
