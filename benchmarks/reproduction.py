@@ -22,7 +22,9 @@ tours figure (top and side view), the lab section, the large worlds and the chec
 from __future__ import annotations
 
 import argparse
+import csv
 import json
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -109,8 +111,8 @@ def run_task(task: Task, out: Path) -> str:
     )
 
 
-def run_grid(tasks: Sequence[Task], out: Path, jobs: int) -> None:
-    """Run the missions not done yet, ``jobs`` at a time."""
+def run_grid(tasks: Sequence[Task], out: Path, jobs: int) -> int:
+    """Run the missions not done yet, ``jobs`` at a time; returns how many ran."""
     todo = [t for t in tasks if not is_done(t, out)]
     print(f"{len(tasks) - len(todo)} of {len(tasks)} missions already done", flush=True)
     for env in sorted({t.env for t in todo}):
@@ -118,10 +120,11 @@ def run_grid(tasks: Sequence[Task], out: Path, jobs: int) -> None:
     if jobs <= 1:
         for t in todo:
             print(run_task(t, out), flush=True)
-        return
+        return len(todo)
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         for line in pool.map(run_task, todo, [out] * len(todo)):
             print(line, flush=True)
+    return len(todo)
 
 
 # ---------------------------------------------------------------------- rows and cells
@@ -153,6 +156,7 @@ def read_row(task: Task, out: Path) -> dict[str, Any]:
         "checks": log["checks_by_scope"],
         "longest_flight_s": longest_flight_s(logs),
         "wall_s": log["wall_s"],
+        "cpu_s": log.get("cpu_s"),
         "dir": task.folder(out),
     }
 
@@ -284,7 +288,9 @@ def ratio_lines(rows: Sequence[dict]) -> list[str]:
     return lines
 
 
-def write_report(rows: Sequence[dict], path: Path, argv: Sequence[str]) -> Path:
+def write_report(
+    rows: Sequence[dict], path: Path, argv: Sequence[str], run: GridRun, jobs: int
+) -> Path:
     """Write the Markdown report and its figures next to it."""
     paper = json.loads(PAPER.read_text())
     figs = path.parent
@@ -329,6 +335,7 @@ def write_report(rows: Sequence[dict], path: Path, argv: Sequence[str]) -> Path:
         parts += ["## Large worlds at 60 minutes", "", *large_lines(rows), ""]
         parts += [f"![large coverage]({stem}-large-coverage.png)", ""]
     parts += ["## Checks", "", *check_lines(rows), ""]
+    parts += ["## Run", "", *timing_lines(rows, run, jobs), ""]
     path.write_text("\n".join(parts) + "\n")
     return path
 
@@ -340,7 +347,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 per (env, method)")
     p.add_argument("--jobs", type=int, default=2, help="missions run in parallel")
     p.add_argument("--max-minutes", type=float, default=30.0, help="mission-time limit")
-    p.add_argument("--out", type=Path, default=HERE / "results" / "reproduction-runs")
+    p.add_argument("--out", type=Path, default=HERE.parent / "runs" / "reproduction")
     p.add_argument("--report", type=Path, default=HERE / "results" / "reproduction.md")
     args = p.parse_args(argv)
     envs = [env_name(e) for e in args.envs.split(",") if e.strip()]
@@ -348,13 +355,61 @@ def main(argv: Sequence[str] | None = None) -> int:
         p.error("--seeds and --jobs must be >= 1 and --max-minutes > 0")
     tasks = grid(envs, args.seeds, args.max_minutes)
     args.out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    run_grid(tasks, args.out, args.jobs)
+    load0, t0, c0 = os.getloadavg(), time.perf_counter(), _children_cpu()
+    ran = run_grid(tasks, args.out, args.jobs)
+    run = GridRun(ran, time.perf_counter() - t0, _children_cpu() - c0, load0, os.getloadavg())
     rows = [read_row(t, args.out) for t in tasks]
     args.report.parent.mkdir(parents=True, exist_ok=True)
-    report = write_report(rows, args.report, sys.argv[1:] if argv is None else list(argv))
-    print(f"{report} written ({time.perf_counter() - t0:.0f} s)")
+    argv_used = sys.argv[1:] if argv is None else list(argv)
+    report = write_report(rows, args.report, argv_used, run, args.jobs)
+    write_rows_csv(rows, args.report.with_name(args.report.stem + "-runs.csv"))
+    print(f"{report} written ({run.wall_s:.0f} s)")
     return 0
+
+
+@dataclass(frozen=True)
+class GridRun:
+    """What this invocation ran: missions, wall and CPU seconds, load before and after."""
+
+    missions: int
+    wall_s: float
+    cpu_s: float
+    load_before: tuple[float, float, float]
+    load_after: tuple[float, float, float]
+
+
+def _children_cpu() -> float:
+    """CPU seconds of this process and its finished children (the mission workers)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def timing_lines(rows: Sequence[dict], run: GridRun, jobs: int) -> list[str]:
+    """The grid's wall time and the slowest mission, with the load that went with them."""
+    walls = sorted(float(r["wall_s"]) for r in rows)
+    cpus = sorted(float(r["cpu_s"]) for r in rows if r.get("cpu_s") is not None)
+    load = "load average (1/5/15 min) {:.2f} / {:.2f} / {:.2f}"
+    lines = [
+        f"- this invocation ran {run.missions} of {len(rows)} missions with `--jobs {jobs}` in "
+        f"**{run.wall_s / 60:.1f} min wall** ({run.cpu_s / 60:.1f} min CPU)",
+        f"- one mission: median {walls[len(walls) // 2]:.1f} s, **at most {walls[-1]:.1f} s "
+        "wall**"
+        + (f"; CPU median {cpus[len(cpus) // 2]:.1f} s, at most {cpus[-1]:.1f} s" if cpus else ""),
+        "- before: " + load.format(*run.load_before) + "; after: " + load.format(*run.load_after),
+    ]
+    return lines
+
+
+def write_rows_csv(rows: Sequence[dict], path: Path) -> None:
+    """One row per mission (the numbers behind the tables)."""
+    keys = [k for k in rows[0] if k not in ("checks", "dir")] + ["violations", "checks"]
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(keys)
+        for r in rows:
+            n = sum(v["checks"] for v in r["checks"].values())
+            bad = sum(v["violations"] for v in r["checks"].values())
+            w.writerow([*(r[k] for k in keys[:-2]), bad, n])
 
 
 if __name__ == "__main__":
