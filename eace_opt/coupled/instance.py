@@ -153,26 +153,23 @@ class CoupledInstance:
 
     def uav_op(self, collect_air: Hashable) -> OPInstance:
         """The UAV-OP: v'_rel -> ``collect_air`` on the UAV layer, budget τ̄·v_uav."""
-        return OPInstance.from_roadmap(
-            self.uav_graph,
-            REWARD,
-            start=self.release[1],
-            end=collect_air,
-            budget=self.uav_budget_m,
-            weight=LENGTH,
-            name=f"{self.name}-uav",
-        )
+        return self._layer_op("uav", collect_air)
 
     def ugv_op(self, collect_ground: Hashable) -> OPInstance:
         """The UGV-OP: v_rel -> ``collect_ground`` on the UGV layer, budget τ̄·v_ugv."""
+        return self._layer_op("ugv", collect_ground)
+
+    def _layer_op(self, layer: str, end: Hashable) -> OPInstance:
+        """The OP of ``layer`` from its release node to ``end`` within the layer's budget."""
+        uav = layer == "uav"
         return OPInstance.from_roadmap(
-            self.ugv_graph,
+            self.uav_graph if uav else self.ugv_graph,
             REWARD,
-            start=self.release[0],
-            end=collect_ground,
-            budget=self.ugv_budget_m,
+            start=self.release[1] if uav else self.release[0],
+            end=end,
+            budget=self.uav_budget_m if uav else self.ugv_budget_m,
             weight=LENGTH,
-            name=f"{self.name}-ugv",
+            name=f"{self.name}-{layer}",
         )
 
     def path_length(self, layer: str, walk: Sequence[Hashable]) -> float:
