@@ -49,20 +49,21 @@ def _positive(value: float, field: str) -> None:
         raise ValueError(f"{field} must be a finite number >= 0, got {value!r}")
 
 
-def _count(value: int, field: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(f"{field} must be an integer, got {value!r}")
-    _positive(value, field)
-
-
 @dataclass(frozen=True)
-class MaxIterations(StoppingCriterion):
-    """Stop after ``iterations`` iterations."""
+class _IterationCount(StoppingCriterion):
+    """A criterion on a number of ``iterations`` (an integer >= 0)."""
 
     iterations: int
 
     def __post_init__(self) -> None:
-        _count(self.iterations, "iterations")
+        if isinstance(self.iterations, bool) or not isinstance(self.iterations, int):
+            raise ValueError(f"iterations must be an integer, got {self.iterations!r}")
+        _positive(self.iterations, "iterations")
+
+
+@dataclass(frozen=True)
+class MaxIterations(_IterationCount):
+    """Stop after ``iterations`` iterations."""
 
     def should_stop(self, state: SearchState) -> bool:
         return state.iteration >= self.iterations
@@ -100,13 +101,8 @@ class TargetObjective(StoppingCriterion):
 
 
 @dataclass(frozen=True)
-class NoImprovement(StoppingCriterion):
+class NoImprovement(_IterationCount):
     """Stop after ``iterations`` consecutive iterations without a new best solution."""
-
-    iterations: int
-
-    def __post_init__(self) -> None:
-        _count(self.iterations, "iterations")
 
     def should_stop(self, state: SearchState) -> bool:
         return state.iteration - state.last_improvement >= self.iterations
