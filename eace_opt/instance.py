@@ -40,7 +40,7 @@ from scipy.sparse.csgraph import csgraph_from_dense, floyd_warshall
 from eace_opt.errors import InfeasibleInstanceError, InvalidInstanceError
 from eace_opt.tolerance import fits_budget
 
-__all__ = ["OPInstance", "Roadmap", "euclidean_matrix"]
+__all__ = ["OPInstance", "Roadmap", "euclidean_matrix", "roadmap_coords"]
 
 
 def euclidean_matrix(coords: np.ndarray) -> np.ndarray:
@@ -317,7 +317,7 @@ class OPInstance:
             end=t,
             budget=budget,
             name=name,
-            coords=_roadmap_coords(graph, closure),
+            coords=roadmap_coords(graph, closure),
             node_ids=tuple(closure),
             roadmap=Roadmap(graph, tuple(closure), route_paths, node_rewards, weight),
             metadata=dict(metadata or {}, format="roadmap"),
@@ -475,7 +475,9 @@ def _dijkstra(dist: np.ndarray, source: int) -> tuple[np.ndarray, np.ndarray]:
     return lengths, pred
 
 
-def _roadmap_coords(graph: nx.Graph, nodes: Sequence[Hashable]) -> np.ndarray | None:
+def roadmap_coords(graph: nx.Graph, nodes: Sequence[Hashable]) -> np.ndarray | None:
+    """The ``pos`` attributes of ``nodes`` as an ``(n, 2)`` or ``(n, 3)`` array; None when a
+    node has none or they are not 2-D/3-D points."""
     pos = [graph.nodes[u].get("pos") for u in nodes]
     if any(p is None for p in pos):
         return None

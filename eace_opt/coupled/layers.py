@@ -20,7 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
-from eace_opt.instance import OPInstance, Roadmap
+from eace_opt.instance import OPInstance, Roadmap, roadmap_coords
 from eace_opt.tolerance import budget_slack
 
 __all__ = ["LayerGraph", "MultiEndClosure"]
@@ -120,7 +120,7 @@ class LayerGraph:
         np.fill_diagonal(sub, 0.0)
         ids = tuple(self.ids[i] for i in closure)
         paths = _LazyPaths(self, closure, pred)
-        coords = _coords(self.graph, ids)
+        coords = roadmap_coords(self.graph, ids)
         return OPInstance(
             rewards=self.rewards[closure],
             dist=sub,
@@ -160,14 +160,6 @@ class _LazyPaths(Mapping[tuple[int, int], tuple[Hashable, ...]]):
 
     def __len__(self) -> int:
         return len(self._closure) ** 2
-
-
-def _coords(graph: nx.Graph, ids: Sequence[Hashable]) -> np.ndarray | None:
-    pos = [graph.nodes[u].get("pos") for u in ids]
-    if any(p is None for p in pos):
-        return None
-    arr = np.asarray(pos, dtype=float)
-    return arr if arr.ndim == 2 and arr.shape[1] in (2, 3) else None
 
 
 @dataclass(frozen=True)
@@ -225,7 +217,7 @@ class MultiEndClosure:
             end=0 if e == 0 else 1,
             budget=budget,
             name=name,
-            coords=_coords(lg.graph, ids),
+            coords=roadmap_coords(lg.graph, ids),
             node_ids=ids,
             roadmap=Roadmap(lg.graph, ids, paths, lg.node_rewards, LENGTH),
             metadata={"format": "roadmap", "closure": "pruned"},
