@@ -24,12 +24,16 @@ class EaceError(Exception):
     """Base class of every error raised on purpose by eace-opt."""
 
 
-class InvalidInstanceError(EaceError, ValueError):
-    """An instance's data breaks a rule (shape, sign, index range); ``field`` names the culprit."""
+class _FieldError(EaceError, ValueError):
+    """A value out of range; ``field``, when given, names it and prefixes the message."""
 
     def __init__(self, message: str, *, field: str | None = None) -> None:
         self.field = field
         super().__init__(f"{field}: {message}" if field else message)
+
+
+class InvalidInstanceError(_FieldError):
+    """An instance's data breaks a rule (shape, sign, index range); ``field`` names the culprit."""
 
 
 class InstanceFormatError(EaceError, ValueError):
@@ -48,12 +52,8 @@ class InfeasibleInstanceError(EaceError):
     """Raised only where no result object can carry the answer (e.g. a required path is absent)."""
 
 
-class InvalidParameterError(EaceError, ValueError):
+class InvalidParameterError(_FieldError):
     """A robot, sensor or solver parameter is out of range; ``field`` names it."""
-
-    def __init__(self, message: str, *, field: str | None = None) -> None:
-        self.field = field
-        super().__init__(f"{field}: {message}" if field else message)
 
 
 class OutputExistsError(EaceError, FileExistsError):
