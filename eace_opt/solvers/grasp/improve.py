@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from eace_opt.solvers.grasp.arrays import EPS, RATIO_EPS, njit, route_length
+from eace_opt.solvers.grasp.arrays import EPS, njit, route_length
 from eace_opt.solvers.grasp.construct import fill, fill_from
-from eace_opt.solvers.grasp.moves import best_insertion, insert_at, remove_at, shorten
+from eace_opt.solvers.grasp.moves import best_insertion, insert_at, remove_at, shorten, worst_ratio
 
 __all__ = ["exchange", "insert_drop", "local_search", "remove_refill", "top3"]
 
@@ -83,6 +83,7 @@ def insert_drop(route, m, length, arrays, visited, allowed, top, work):
     d, _, rewards, limit, _ = arrays
     top_c, top_p = top
     n = rewards.size
+    no_keep = np.zeros(n, dtype=np.bool_)
     for u in range(n):
         if not allowed[u] or visited[u] or top_p[u, 0] < 0:
             continue
@@ -94,19 +95,7 @@ def insert_drop(route, m, length, arrays, visited, allowed, top, work):
         len2 = length + top_c[u, 0]
         lost = 0.0
         while len2 > limit and lost < rewards[u]:
-            wi = -1
-            wg = np.inf
-            ws = 0.0
-            for i in range(1, m2 - 1):
-                v = work[i]
-                if v == u:
-                    continue
-                sv = d[work[i - 1], v] + d[v, work[i + 1]] - d[work[i - 1], work[i + 1]]
-                g = rewards[v] / (max(sv, 0.0) + RATIO_EPS)
-                if g < wg:
-                    wg = g
-                    wi = i
-                    ws = sv
+            wi, ws = worst_ratio(work, m2, d, rewards, u, no_keep)
             if wi < 0:
                 break
             lost += rewards[work[wi]]

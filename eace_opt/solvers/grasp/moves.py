@@ -8,9 +8,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from eace_opt.solvers.grasp.arrays import EPS, njit, route_length
+from eace_opt.solvers.grasp.arrays import EPS, RATIO_EPS, njit, route_length
 
-__all__ = ["best_insertion", "insert_at", "or_opt", "remove_at", "shorten", "two_opt"]
+__all__ = [
+    "best_insertion",
+    "insert_at",
+    "or_opt",
+    "remove_at",
+    "shorten",
+    "two_opt",
+    "worst_ratio",
+]
 
 
 @njit(cache=True)
@@ -43,6 +51,26 @@ def remove_at(route, m, i, count):
     for k in range(i, m - count):
         route[k] = route[k + count]
     return m - count
+
+
+@njit(cache=True)
+def worst_ratio(route, m, d, rewards, skip, keep):
+    """Interior position whose node has the smallest reward / saving, and that saving, never
+    picking the node ``skip`` or a node marked in ``keep``; position -1 when none is left."""
+    wi = -1
+    wg = np.inf
+    ws = 0.0
+    for i in range(1, m - 1):
+        v = route[i]
+        if v == skip or keep[v]:
+            continue
+        s = d[route[i - 1], v] + d[v, route[i + 1]] - d[route[i - 1], route[i + 1]]
+        g = rewards[v] / (max(s, 0.0) + RATIO_EPS)
+        if g < wg:
+            wg = g
+            wi = i
+            ws = s
+    return wi, ws
 
 
 @njit(cache=True)

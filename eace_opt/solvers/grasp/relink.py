@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from eace_opt.solvers.grasp.arrays import RATIO_EPS, njit, route_length
-from eace_opt.solvers.grasp.moves import best_insertion, insert_at, remove_at, shorten
+from eace_opt.solvers.grasp.moves import best_insertion, insert_at, remove_at, shorten, worst_ratio
 
 __all__ = ["relink"]
 
@@ -17,21 +17,10 @@ def _drop_worst(route, m, length, arrays, visited, guide):
     route exceeds the budget. Returns ``(m, length)``."""
     d, _, rewards, limit, _ = arrays
     while length > limit:
-        wi = -1
-        wg = np.inf
-        for i in range(1, m - 1):
-            v = route[i]
-            if guide[v]:
-                continue
-            s = d[route[i - 1], v] + d[v, route[i + 1]] - d[route[i - 1], route[i + 1]]
-            g = rewards[v] / (max(s, 0.0) + RATIO_EPS)
-            if g < wg:
-                wg = g
-                wi = i
+        wi, s = worst_ratio(route, m, d, rewards, -1, guide)
         if wi < 0:
             break
         v = route[wi]
-        s = d[route[wi - 1], v] + d[v, route[wi + 1]] - d[route[wi - 1], route[wi + 1]]
         m = remove_at(route, m, wi, 1)
         visited[v] = False
         length -= s
