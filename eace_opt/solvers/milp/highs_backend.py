@@ -33,6 +33,13 @@ __all__ = ["HighsSession", "solve"]
 
 _banner_shown = False
 
+_STATUS = {
+    highspy.HighsModelStatus.kOptimal: Status.OPTIMAL,
+    highspy.HighsModelStatus.kInfeasible: Status.INFEASIBLE,
+    highspy.HighsModelStatus.kTimeLimit: Status.TIME_LIMIT,
+}
+"""HiGHS model statuses with a fixed meaning; any other is feasible with a point, else an error."""
+
 
 @contextlib.contextmanager
 def _quiet_stdout() -> Iterator[None]:
@@ -202,17 +209,7 @@ class HighsSession:
             stats["stopped"] = True
         if self._feasible_x is not None:
             stats["feasible_x"] = self._feasible_x
-        MS = highspy.HighsModelStatus
-        if ms == MS.kOptimal:
-            status = Status.OPTIMAL
-        elif ms == MS.kInfeasible:
-            status = Status.INFEASIBLE
-        elif ms == MS.kTimeLimit:
-            status = Status.TIME_LIMIT
-        elif x is not None:
-            status = Status.FEASIBLE
-        else:
-            status = Status.ERROR
+        status = _STATUS.get(ms, Status.FEASIBLE if x is not None else Status.ERROR)
         objective = None if x is None else self.model.objective_value(x)
         if self.relax:
             bound = objective if status is Status.OPTIMAL else None
