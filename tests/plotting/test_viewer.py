@@ -145,7 +145,8 @@ def test_final_roadmap_is_preferred_when_the_run_folder_has_it(run_dir: Path, tm
 def test_run_without_roadmap_says_so(run_dir: Path, tmp_path) -> None:
     folder = tmp_path / "run"
     shutil.copytree(run_dir, folder)
-    shutil.rmtree(folder / "instances")  # as a baseline run leaves it
+    shutil.rmtree(folder / "instances")
+    (folder / "roadmap.json").unlink()
     fig = build_viewer(folder)
     assert "no roadmap in the run folder" in fig.layout.title.text
     assert not [t for t in fig.data if "roadmap" in (t.name or "")]
@@ -166,6 +167,7 @@ def test_cli_names_the_missing_file(run_dir: Path, tmp_path, capsys) -> None:
     folder = tmp_path / "partial"
     shutil.copytree(run_dir, folder)
     (folder / "map.npz").unlink()
+    (folder / "viewer.html").unlink()
     assert main(["view", str(folder)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [
