@@ -152,13 +152,21 @@ def read_row(task: Task, out: Path) -> dict[str, Any]:
         **{k: m[k] for k in ("t_exp80_min", "t_exp95_min", "t_comp95_s", "n_tours")},
         "exp_at_30_pct": m["exp_at_30_pct"],
         "final_pct": m["final_explored_pct"],
-        "t_exp50_min": m.get("t_exp50_min"),
+        "t_exp50_min": m.get("t_exp50_min", _t_exp_min(task.folder(out), 0.5)),
         "checks": log["checks_by_scope"],
         "longest_flight_s": longest_flight_s(logs),
         "wall_s": log["wall_s"],
         "cpu_s": log.get("cpu_s"),
         "dir": task.folder(out),
     }
+
+
+def _t_exp_min(folder: Path, level: float) -> float | None:
+    """Active minutes when the explored share first reached ``level`` (from coverage.csv)."""
+    for point in read_trace_csv(folder / "coverage.csv"):
+        if point.explored >= level:
+            return point.active_s / 60.0
+    return None
 
 
 def cell(values: Sequence[float | None], digits: int = 2) -> tuple[str, float | None]:
@@ -318,6 +326,9 @@ def write_report(
         "",
         "## Ours / TERRA, t_exp^95",
         *ratio_lines(rows),
+        "",
+        "The ratio uses the means of the seeds that reached 95 %; a TERRA seed that had not",
+        "reached it at the 30-minute cut-off would only lower the ratio further.",
         "",
     ]
     if panels:
