@@ -152,7 +152,9 @@ def read_row(task: Task, out: Path) -> dict[str, Any]:
         **{k: m[k] for k in ("t_exp80_min", "t_exp95_min", "t_comp95_s", "n_tours")},
         "exp_at_30_pct": m["exp_at_30_pct"],
         "final_pct": m["final_explored_pct"],
-        "t_exp50_min": m.get("t_exp50_min", _t_exp_min(task.folder(out), 0.5)),
+        "t_exp50_min": (
+            m["t_exp50_min"] if "t_exp50_min" in m else _t_exp_min(task.folder(out), 0.5)
+        ),
         "checks": log["checks_by_scope"],
         "longest_flight_s": longest_flight_s(logs),
         "wall_s": log["wall_s"],
