@@ -283,6 +283,8 @@ def solve_joint(
     # GRASP start routes only within the first 20 % of the time limit (greedy afterwards)
     grasp_until = math.inf if time_limit is None else t0 + 0.2 * float(time_limit)
     ubs, lbs, id_routes = _screen(instance, reach, air, grasp_until)
+    # no tour collects more than its candidate's two closures hold: a bound before any LP
+    screen_bound = max(ubs)
     best = int(np.argmax(lbs))
     given = None if initial is None or initial.collect is None else initial.collect.air
     floor = max(lbs[best], -math.inf if initial is None else initial.objective)
@@ -328,7 +330,8 @@ def solve_joint(
     )  # fmt: skip
     proven = _run_loop(loop, backend, mip_rel_gap=mip_rel_gap, root_rounds=root_rounds, **options)
     stats.update(cuts=model.num_cuts, separations=sep.calls)
-    return _joint_result(instance, reach, closures, air, inc, loop.bound, proven, name, t0, stats)
+    bound = min(loop.bound, screen_bound)
+    return _joint_result(instance, reach, closures, air, inc, bound, proven, name, t0, stats)
 
 
 def _closure_route(cl: MultiEndClosure, walk: tuple[Hashable, ...]) -> list[int]:

@@ -56,6 +56,20 @@ def test_joint_time_limit_returns_a_valid_tour_with_a_bound() -> None:
     assert res.bound is not None and res.bound >= res.objective - 1e-9
 
 
+def test_joint_out_of_time_before_any_lp_still_bounds_the_optimum() -> None:
+    # the closures' reward sums bound every tour, so even a limit that ends before the root
+    # LP leaves a bound; it must not fall below the proven optimum
+    for seed in range(4):
+        inst = generate_coupled(16, seed=seed, reward_fraction=0.4)
+        exact = solve_coupled(inst, coupling="exhaustive", solver="milp-mtz", time_limit=60)
+        res = solve_coupled(inst, coupling="joint", time_limit=1e-9)
+        assert validate_coupled(inst, res).ok
+        if res.fallback:
+            continue
+        assert res.bound is not None
+        assert res.bound >= exact.objective - 1e-9 >= res.objective - 2e-9
+
+
 def _line(q: int) -> np.ndarray:
     x = np.arange(q, dtype=float)
     return np.abs(x[:, None] - x[None, :])
