@@ -177,16 +177,16 @@ def _truthy(v: Any) -> bool:
     return str(v).lower() in ("true", "1")
 
 
-def _machine_line(load: tuple[float, float] | None) -> str:
+def _machine_line(load: tuple[float, float] | None, jobs: int = 1) -> str:
     seen = (
         ""
         if load is None
-        else f" (1-min load average {load[0]:.1f} at the start, {load[1]:.1f} at the end)"
+        else f"; 1-min load average {load[0]:.1f} at the start, {load[1]:.1f} at the end"
     )
     return (
         f"Machine: {os.cpu_count()} cores, {platform.machine()}, Python "
-        f"{platform.python_version()}, shared with other developers' jobs during the run"
-        f"{seen}; wall seconds are inflated by that load, CPU seconds much less."
+        f"{platform.python_version()}, {jobs} worker process(es){seen}. Wall seconds grow "
+        "with any other load on the machine, CPU seconds much less."
     )
 
 
@@ -261,10 +261,12 @@ def write_report(rows: list[dict[str, Any]], path: Path, title: str, notes: list
     path.write_text("\n".join(lines) + "\n")
 
 
-def _notes(kind: str, limits: dict[str, float], load: tuple[float, float] | None) -> list[str]:
+def _notes(
+    kind: str, limits: dict[str, float], load: tuple[float, float] | None, jobs: int = 1
+) -> list[str]:
     gsec_limit = limits["oplib" if kind == "oplib" else "gsec"]
     return [
-        _machine_line(load),
+        _machine_line(load, jobs),
         "",
         f"Time limits per instance: GSEC {gsec_limit:g} s; MTZ and flow {limits['short']:g} s "
         "(they rarely prove optimality beyond ~30 nodes, so a longer limit only costs time).",
@@ -351,9 +353,11 @@ def write_ablation(rows: list[dict[str, Any]], path: Path, notes: list[str]) -> 
     path.write_text("\n".join(lines) + "\n")
 
 
-def _ablation_notes(limits: dict[str, float], load: tuple[float, float] | None) -> list[str]:
+def _ablation_notes(
+    limits: dict[str, float], load: tuple[float, float] | None, jobs: int = 1
+) -> list[str]:
     return [
-        _machine_line(load),
+        _machine_line(load, jobs),
         "",
         f"Limits: classic {limits['gsec']:g} s, OPLib {limits['oplib']:g} s per run. "
         "`all`: every component on; `no-X`: all but X (cut families gsec = fractional "
@@ -383,7 +387,7 @@ def ablation(args: argparse.Namespace, root: Path, console: Console) -> int:
         _run(tasks, {"ablation": path}, args.jobs, console, load0, fields=ABLATION_FIELDS)
     load = None if args.report_only else (load0, os.getloadavg()[0])
     md = args.out / f"exact_ablation{suffix}.md"
-    write_ablation(_read_csv(path), md, [*_ablation_notes(limits, load), *args.note])
+    write_ablation(_read_csv(path), md, [*_ablation_notes(limits, load, args.jobs), *args.note])
     console.print(f"wrote {md}")
     return 0
 
@@ -470,7 +474,7 @@ def main(argv: list[str] | None = None) -> int:
         )  # fmt: skip
         md = args.out / f"exact_{k}{suffix}.md"
         load = None if args.report_only else (load0, load1)
-        write_report(rows, md, title, [*_notes(k, limits, load), *args.note])
+        write_report(rows, md, title, [*_notes(k, limits, load, args.jobs), *args.note])
         _print_summary(console, rows, k)
         console.print(f"wrote {md}")
     return 0
