@@ -139,3 +139,27 @@ def test_threshold_heuristic_finds_the_weakly_linked_set() -> None:
     y = np.ones(n)
     cuts = separate_gsecs(n, tails, heads, x, y, root=0, heuristic=(0.5,))
     assert [set(c.nodes) for c in cuts] == [{3, 4, 5}]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(min_value=0, max_value=10_000))
+def test_dense_and_scipy_max_flows_find_the_same_cuts(seed: int) -> None:
+    # Both codes return the sink side of the minimal minimum cut, so the cut sets agree.
+    rng = np.random.default_rng(seed)
+    n = 12
+    tails, heads = _complete(n)
+    x = np.where(rng.random(tails.size) < 0.3, rng.random(tails.size), 0.0)
+    y = rng.random(n)
+    found = {
+        m: sorted((c.nodes, c.k) for c in mincut_gsecs(n, tails, heads, x, y, 0, method=m))
+        for m in ("dense", "scipy")
+    }
+    assert found["dense"] == found["scipy"]
+    for cut in mincut_gsecs(n, tails, heads, x, y, 0, skip_covered=False):
+        assert 2 * y[cut.k] - cut_value(cut.nodes, n, tails, heads, x) > 1e-6
+
+
+def test_unknown_max_flow_method_is_rejected() -> None:
+    tails, heads = _complete(3)
+    with pytest.raises(ValueError, match="max-flow method"):
+        mincut_gsecs(3, tails, heads, np.zeros(3), np.ones(3), 0, method="push")
