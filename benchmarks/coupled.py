@@ -13,6 +13,11 @@ Every result is checked by the coupled validator (a failure aborts the run). Wri
 ``benchmarks/results/coupled.md`` and ``coupled.csv``.
 
     .venv/bin/python benchmarks/coupled.py [--quick] [--seeds 5] [--joint-limit 120]
+        [--joint-backend scip|highs] [--sizes 50,100,200]
+
+The target row counts the instances with at most ``TARGET_REWARD_NODES`` reward nodes per
+layer that the joint MILP proved optimal within ``TARGET_S`` seconds of wall time (CPU time
+beside it); the load averages at start and end are recorded with it.
 """
 
 from __future__ import annotations
@@ -32,12 +37,17 @@ from rich.table import Table
 
 from eace_opt.coupled import solve_coupled
 from eace_opt.coupled.generate import generate_coupled
+from eace_opt.coupled.joint import default_joint_backend
 from eace_opt.coupled.validation import validate_coupled
 from eace_opt.solvers.registry import available_solvers
 
 RESULTS = Path(__file__).parent / "results"
 SIZES = (50, 100, 200, 500)
 PIPELINE = Path(__file__).parents[1] / "instances" / "coupled" / "from-pipeline"
+TARGET_REWARD_NODES = 60
+"""The target covers instances with at most this many reward nodes on each layer."""
+TARGET_S = 30.0
+"""The target: proven optimal within this many seconds of wall time."""
 
 
 def _checked(inst, res):
@@ -68,7 +78,7 @@ def pipeline(folder: Path) -> list[tuple[str, object]]:
     return [(p.stem, read_coupled_json(p)) for p in sorted(folder.glob("*.json"))]
 
 
-def run(items, repeats, joint_limit, exact_limit, console) -> list[dict]:
+def run(items, repeats, joint_limit, exact_limit, console, joint_backend) -> list[dict]:
     """One row per instance."""
     rows = []
     exact_op = "milp-gsec" if "milp-gsec" in available_solvers() else "milp-mtz"
@@ -86,7 +96,9 @@ def run(items, repeats, joint_limit, exact_limit, console) -> list[dict]:
                 inst, solve_coupled(inst, solver=exact_op, time_limit=exact_limit)
             )
             c0 = time.process_time()
-            joint = solve_coupled(inst, coupling="joint", time_limit=joint_limit)
+            joint = solve_coupled(
+                inst, coupling="joint", time_limit=joint_limit, backend=joint_backend
+            )
             joint_cpu = time.process_time() - c0
             _checked(inst, joint)
             # reference: the proven joint optimum, else the best objective any method found
@@ -116,6 +128,9 @@ def run(items, repeats, joint_limit, exact_limit, console) -> list[dict]:
                     "joint_status": joint.status.value,
                     "joint_s": joint.runtime_s,
                     "joint_cpu_s": joint_cpu,
+                    "joint_solver": joint.solver,
+                    "joint_nodes": joint.stats.get("nodes"),
+                    "joint_rounds": joint.stats.get("rounds"),
                     "loss_grasp_pct": _loss(opt, statistics.median(objs)),
                     "loss_utility_exact_pct": _loss(opt, util_exact.objective),
                     "all_grasp_times_ms": [round(1000 * t, 2) for t in times],
@@ -160,16 +175,42 @@ def summarise(rows) -> list[dict]:
     return out
 
 
+def target(rows) -> dict:
+    """The target row: instances with at most ``TARGET_REWARD_NODES`` reward nodes per layer,
+    how many were proven optimal within ``TARGET_S`` s wall (and CPU), and the slowest."""
+    rs = [
+        r for r in rows if max(r["uav_reward_nodes"], r["ugv_reward_nodes"]) <= TARGET_REWARD_NODES
+    ]
+    proven = [r for r in rs if r["joint_status"] == "optimal"]
+    return {
+        "instances": len(rs),
+        "proven": len(proven),
+        "proven_wall": sum(1 for r in proven if r["joint_s"] <= TARGET_S),
+        "proven_cpu": sum(1 for r in proven if r["joint_cpu_s"] <= TARGET_S),
+        "max_wall_s": max((r["joint_s"] for r in rs), default=0.0),
+        "max_cpu_s": max((r["joint_cpu_s"] for r in rs), default=0.0),
+        "misses": [r["instance"] for r in rs if r not in proven or r["joint_s"] > TARGET_S],
+    }
+
+
+def _loads(load) -> str:
+    return " / ".join(f"{v:.2f}" for v in load)
+
+
 def machine_line(load_start, load_end) -> str:
     return (
         f"Machine: {os.cpu_count()} cores, {platform.machine()}, Python "
-        f"{platform.python_version()}, shared with other developers' jobs (1-min load average "
-        f"{load_start:.1f} at start, {load_end:.1f} at end): wall times are pessimistic."
+        f"{platform.python_version()}; load average (1/5/15 min) {_loads(load_start)} at "
+        f"start, {_loads(load_end)} at end (wall times above the core count's load are "
+        "pessimistic; CPU times are not)."
     )
 
 
-def write_markdown(path: Path, summary, rows, args, machine: str) -> None:
+def write_markdown(path: Path, summary, rows, args, machine: str, goal: dict) -> None:
     flags = " --quick" if args.quick else " --pipeline" if args.pipeline else ""
+    flags += f" --joint-backend {args.joint_backend}"
+    if args.sizes and not args.pipeline:
+        flags += f" --sizes {args.sizes}"
     source = (
         "Instances: the coupled instances saved by the exploration pipeline "
         "(`instances/coupled/from-pipeline/`, real tours of Algorithm 3: roadmap layers and "
@@ -194,8 +235,9 @@ def write_markdown(path: Path, summary, rows, args, machine: str) -> None:
         "- *A2+GRASP*: Algorithm 2 with GRASP (50 iterations per OP, the online default), wall",
         "  time per tour over all instances and repeats (median, 90th percentile); CPU = process",
         "  time of the same calls (single-threaded code: what the tour costs without contention).",
-        "- *joint*: joint exact MILP (HiGHS, GSEC cut loop); *proven ≤ 30 s*: instances proven",
-        "  optimal within 30 s.",
+        f"- *joint*: joint exact MILP (`{args.joint_backend}`: "
+        + ("SCIP branch-and-cut" if args.joint_backend == "scip" else "GSEC cut loop")
+        + "); *proven ≤ 30 s*: instances proven optimal within 30 s.",
         "- *loss*: (reference − Algorithm 2 objective) / reference, mean and max, for Algorithm 2",
         "  with GRASP (median over seeds) and with exact OPs (milp-gsec). The reference is the",
         "  joint optimum where it is proven, else the best objective any method found (a lower",
@@ -207,6 +249,21 @@ def write_markdown(path: Path, summary, rows, args, machine: str) -> None:
         "| loss GRASP % (mean/max) | loss exact OPs % (mean/max) |",
         "|---:|---:|---|---|---:|---:|---:|---:|---|---|---|---|",
     ]
+    target_lines = [
+        "## Target",
+        "",
+        f"Joint exact MILP on the {goal['instances']} instances with at most "
+        f"{TARGET_REWARD_NODES} reward nodes per layer:",
+        "",
+        f"| instances | proven | proven ≤ {TARGET_S:g} s wall | proven ≤ {TARGET_S:g} s CPU "
+        "| max wall s | max CPU s | misses |",
+        "|---:|---:|---:|---:|---:|---:|---|",
+        f"| {goal['instances']} | {goal['proven']} | {goal['proven_wall']} | {goal['proven_cpu']} "
+        f"| {goal['max_wall_s']:.2f} | {goal['max_cpu_s']:.2f} "
+        f"| {', '.join(goal['misses']) or '-'} |",
+        "",
+    ]
+    lines[6:6] = target_lines
     for s in summary:
         lines.append(
             f"| {s['n']} | {s['instances']} | {s['reward_nodes']} | {s['closure']} "
@@ -222,8 +279,8 @@ def write_markdown(path: Path, summary, rows, args, machine: str) -> None:
         "## Per instance",
         "",
         "| instance | reward nodes | closure | cands | A2+GRASP ms | A2+GRASP obj | A2+exact obj "
-        "| joint obj | joint status (gap %) | joint s (CPU) |",
-        "|---|---|---|---:|---:|---:|---:|---:|---|---:|",
+        "| joint obj | joint status (gap %) | joint s (CPU) | nodes / rounds |",
+        "|---|---|---|---:|---:|---:|---:|---:|---|---:|---:|",
     ]
     for r in rows:
         lines.append(
@@ -232,7 +289,9 @@ def write_markdown(path: Path, summary, rows, args, machine: str) -> None:
             f"| {r['grasp_median_ms']:.1f} | {r['grasp_objective_median']:g} "
             f"| {r['utility_exact_objective']:g} | {r['joint_objective']:g} "
             f"| {r['joint_status']} ({r['joint_gap_pct']:.1f}) "
-            f"| {r['joint_s']:.2f} ({r['joint_cpu_s']:.2f}) |"
+            f"| {r['joint_s']:.2f} ({r['joint_cpu_s']:.2f}) "
+            f"| {r['joint_nodes'] if r['joint_nodes'] is not None else '-'} / "
+            f"{r['joint_rounds']} |"
         )
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
@@ -247,20 +306,34 @@ def main() -> int:
     p.add_argument(
         "--pipeline", action="store_true", help="the coupled instances saved by the pipeline"
     )
+    p.add_argument(
+        "--joint-backend",
+        default=default_joint_backend(),
+        choices=("scip", "highs", "scipy", "cvxpy"),
+        help="MILP backend of the joint model (default: scip when installed)",
+    )
+    p.add_argument("--sizes", default="", help="comma-separated nodes per layer (default: all)")
     args = p.parse_args()
     if args.quick:
         args.seeds, args.repeats = min(args.seeds, 2), min(args.repeats, 3)
-    sizes = (50, 100) if args.quick else SIZES
+    sizes = (
+        tuple(int(v) for v in args.sizes.split(","))
+        if args.sizes
+        else (50, 100)
+        if args.quick
+        else SIZES
+    )
     console = Console()
-    load_start = os.getloadavg()[0]
+    load_start = os.getloadavg()
     t0 = time.perf_counter()
     _warm_up()
     items = pipeline(PIPELINE) if args.pipeline else generated(sizes, range(args.seeds))
     if not items:
         raise SystemExit(f"no coupled instances found in {PIPELINE}")
-    rows = run(items, args.repeats, args.joint_limit, args.exact_limit, console)
+    rows = run(items, args.repeats, args.joint_limit, args.exact_limit, console, args.joint_backend)
     summary = summarise(rows)
-    machine = machine_line(load_start, os.getloadavg()[0])
+    goal = target(rows)
+    machine = machine_line(load_start, os.getloadavg())
     table = Table(title="coupled tours")
     cols = ("group", "reward_nodes", "closure", "grasp_median_ms", "joint_median_s",
             "proven_30s", "loss_grasp_mean", "loss_exact_mean")  # fmt: skip
@@ -273,10 +346,14 @@ def main() -> int:
             f"{s['loss_exact_mean']:.2f}",
         )  # fmt: skip
     console.print(table)
+    console.print(
+        f"target: {goal['proven_wall']}/{goal['instances']} proven <= {TARGET_S:g} s wall "
+        f"({goal['proven_cpu']} <= {TARGET_S:g} s CPU), misses: {', '.join(goal['misses']) or '-'}"
+    )
     console.print(machine)
     RESULTS.mkdir(parents=True, exist_ok=True)
     suffix = "-quick" if args.quick else "-pipeline" if args.pipeline else ""
-    write_markdown(RESULTS / f"coupled{suffix}.md", summary, rows, args, machine)
+    write_markdown(RESULTS / f"coupled{suffix}.md", summary, rows, args, machine, goal)
     with (RESULTS / f"coupled{suffix}.csv").open("w", newline="", encoding="utf-8") as fh:
         fields = [k for k in rows[0] if not k.startswith("all_")]
         w = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")

@@ -4,17 +4,21 @@ Subtours are excluded by directed GSECs ``x(δ⁻(S)) >= y_k``, found with the p
 :mod:`eace_opt.formulations.separation` on each layer's support graph closed into a cycle by
 dummy edges ``(end, start)`` of value ``t_end`` (the standard path-to-cycle transform: there
 ``x(δ(S)) = 2·x(δ⁻(S))``, so the undirected GSEC ``x(δ(S)) >= 2 y_k`` is exactly the directed
-one). Root rounds solve the LP relaxation and add max-flow cuts until the bound stalls; MILP
-rounds then separate the subtours of integer solutions by connected components until a
-solution has none (the engine of :mod:`eace_opt.solvers.cutengine`, root stall limit three
-rounds). On ``highs`` a round stops at the first incumbent with a subtour. Each
-round's dual bound is a valid upper bound, and each integer point yields a feasible tour (both
-layers' start-to-end paths, cycles dropped), so a time-limited run returns a feasible tour,
-its bound and status ``time_limit``.
+one). Root rounds solve the LP relaxation and add max-flow cuts until the bound stalls (the
+engine of :mod:`eace_opt.solvers.cutengine`, stall limit three rounds). Then, on ``scip``
+(the default when PySCIPOpt is installed), one branch-and-cut solve separates the GSECs on
+the fractional point of every tree node and on every integer point
+(:mod:`eace_opt.coupled.joint_branch_and_cut`); on any other backend MILP rounds separate
+the subtours of integer solutions by connected components until a solution has none (on
+``highs`` a round stops at the first incumbent with a subtour). Each dual bound is a valid
+upper bound, and each integer point yields a feasible tour (both layers' start-to-end paths,
+cycles dropped), so a time-limited run returns a feasible tour, its bound and status
+``time_limit``.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import itertools
 import math
 import time
@@ -25,6 +29,7 @@ import numpy as np
 
 from eace_opt.coupled.fallback import Reach, feasible_candidates
 from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.coupled.joint_branch_and_cut import JOINT_SCIP_FLAGS, branch_and_cut
 from eace_opt.coupled.layers import MultiEndClosure
 from eace_opt.coupled.result import CoupledResult
 from eace_opt.coupled.utility import fallback_result
@@ -42,15 +47,30 @@ from eace_opt.pair import Pair
 from eace_opt.result import Status
 from eace_opt.solvers.cutengine import CutLoop, CutLoopSettings, integer_valued
 from eace_opt.solvers.greedy import greedy_route
-from eace_opt.solvers.milp.base import get_backend
 from eace_opt.solvers.registry import available_solvers
 from eace_opt.solvers.registry import solve as solve_op
 from eace_opt.tolerance import fits_budget
 
-__all__ = ["JOINT_STALL_ROUNDS", "JointSeparator", "encode", "solve_joint"]
+__all__ = [
+    "JOINT_STALL_ROUNDS",
+    "JointSeparator",
+    "default_joint_backend",
+    "encode",
+    "solve_joint",
+]
 
 JOINT_STALL_ROUNDS = 3
 """Root LP rounds of the joint model end after this many rounds without bound progress."""
+
+
+def default_joint_backend() -> str:
+    """``scip`` (branch-and-cut) when PySCIPOpt is installed, else ``highs`` (the cut loop).
+
+    Measured on ``generate_coupled(n, seed)``, n in 50, 100, 200, seeds 0-3: SCIP's
+    branch-and-cut proved all 12 optimal in at most 22 CPU s each, the HiGHS cut loop needed
+    157 and 562 s wall on two of them (``benchmarks/results/coupled.md``).
+    """
+    return "scip" if importlib.util.find_spec("pyscipopt") is not None else "highs"
 
 
 class JointSeparator:
@@ -253,21 +273,38 @@ def solve_joint(
     solver: str = "",
     time_limit: float | None = None,
     seed: int | None = None,
-    backend: str = "highs",
+    backend: str | None = None,
     mip_rel_gap: float = 1e-6,
     root_rounds: int = 50,
     initial: CoupledResult | None = None,
+    generic_cuts: bool = JOINT_SCIP_FLAGS["generic_cuts"],
+    branch_on_z: bool = JOINT_SCIP_FLAGS["branch_on_z"],
+    reduced_cost_fixing: bool = JOINT_SCIP_FLAGS["reduced_cost_fixing"],
+    root_converge: bool = JOINT_SCIP_FLAGS["root_converge"],
+    restarts: bool = JOINT_SCIP_FLAGS["restarts"],
+    costly_heuristics: bool = JOINT_SCIP_FLAGS["costly_heuristics"],
+    probing: bool = JOINT_SCIP_FLAGS["probing"],
     **options: Any,
 ) -> CoupledResult:
     """Solve the joint coupled MILP to proven optimality (or until ``time_limit``).
 
-    ``backend`` names a MILP backend (one with live sessions, ``highs``, keeps its model
-    between rounds and stops a round at the first subtour incumbent; others re-solve the
-    grown model). ``solver`` and ``seed`` are ignored: the model is solved exactly.
+    ``backend`` names a MILP backend (default :func:`default_joint_backend`): ``scip`` runs
+    branch-and-cut; one with live sessions, ``highs``, keeps its model between rounds and
+    stops a round at the first subtour incumbent; others re-solve the grown model.
+    ``generic_cuts``, ``branch_on_z``, ``reduced_cost_fixing``, ``root_converge``,
+    ``restarts``, ``costly_heuristics`` and ``probing`` switch the SCIP components of
+    :mod:`eace_opt.coupled.joint_branch_and_cut` (ignored on the other backends).
+    ``solver`` and ``seed`` are ignored: the model is solved exactly.
     ``initial`` (e.g. Algorithm 2's tour) is offered as a start incumbent and its collect
     candidate is never screened out.
     """
     options.pop("solver_options", None)
+    backend = backend or default_joint_backend()
+    flags = {
+        "generic_cuts": generic_cuts, "branch_on_z": branch_on_z,
+        "reduced_cost_fixing": reduced_cost_fixing, "root_converge": root_converge,
+        "restarts": restarts, "costly_heuristics": costly_heuristics, "probing": probing,
+    }  # fmt: skip
     t0 = time.perf_counter()
     deadline = math.inf if time_limit is None else t0 + float(time_limit)
     reach = Reach.compute(instance)
@@ -328,7 +365,14 @@ def solve_joint(
             min_round_s=0.01,
         ),
     )  # fmt: skip
-    proven = _run_loop(loop, backend, mip_rel_gap=mip_rel_gap, root_rounds=root_rounds, **options)
+    loop.root(root_rounds)
+    if loop.closed():
+        proven = True
+    elif backend == "scip":
+        stats["components"] = flags
+        proven = branch_and_cut(loop, z, mip_rel_gap=mip_rel_gap, flags=flags, **options)
+    else:
+        proven = loop.milp(backend, mip_rel_gap=mip_rel_gap, options=options)
     stats.update(cuts=model.num_cuts, separations=sep.calls)
     bound = min(loop.bound, screen_bound)
     return _joint_result(instance, reach, closures, air, inc, bound, proven, name, t0, stats)
@@ -348,33 +392,6 @@ def _closure_route(cl: MultiEndClosure, walk: tuple[Hashable, ...]) -> list[int]
     inner = (where.get(lg.index[u]) for u in walk[1:])
     seq = dict.fromkeys(p for p in inner if p is not None and p not in (0, end))
     return [0, *seq, end]
-
-
-def _run_loop(
-    loop: CutLoop, backend: str, *, mip_rel_gap: float, root_rounds: int, **options: Any
-) -> bool:
-    """Root LP rounds, then MILP rounds (``scip``: one branch-and-cut solve); True if proven."""
-    loop.root(root_rounds)
-    if loop.closed():
-        return True
-    if backend != "scip":
-        return loop.milp(backend, mip_rel_gap=mip_rel_gap, options=options)
-    inc = loop.inc
-    assert isinstance(inc, _Incumbent)
-    sol = get_backend("scip")(
-        loop.model,
-        time_limit=None if not math.isfinite(loop.left()) else max(loop.left(), 1e-3),
-        mip_rel_gap=mip_rel_gap,
-        lazy=loop.lazy,
-        initial=inc.x,
-        **options,
-    )
-    loop.stats.update(rounds=1, nodes=sol.stats.get("nodes"))
-    if sol.bound is not None and sol.status is not Status.ERROR:
-        loop.tighten(sol.bound, loop.settings.milp_rel)
-    if sol.x is not None and not len(loop.lazy(sol.x, integral=True)):
-        inc.offer_point(sol.x)
-    return sol.status is Status.OPTIMAL and inc.routes is not None
 
 
 def _joint_result(
