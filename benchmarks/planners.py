@@ -1,8 +1,10 @@
 """Planner ablation: the paper's planner, its variants and TERRA on the same worlds and seeds.
 
-Variants of our method (``eace explore --coupling/--rewards``): ``paper`` (Algorithm 2, summed
-gains: the default), ``value`` (collect pair by the value of both OPs), ``coverage`` (each
-voxel counted once per tour across both robots); TERRA beside them. One folder per mission
+Variants of our method (``eace explore --coupling/--rewards/--lookahead``): ``paper``
+(Algorithm 2, summed gains: the default), ``value`` (collect pair by the value of both OPs),
+``value-ahead`` (the same, scoring each pair with its next-tour potential too), ``coverage``
+(each voxel counted once per tour across both robots), ``joint`` (the joint exact MILP under
+the per-tour ``coupling_time_limit``, wall clock); TERRA beside them. One folder per mission
 under ``--out`` (resumable: a mission whose ``tours.json`` exists is not run again), then
 ``--report`` with, per world and variant: t_exp^80, t_exp^95, Exp@30, N_tours, planning CPU per
 tour (median of the planning step's process time), the planned / realised gain ratio (planned
@@ -41,6 +43,8 @@ import reproduction  # noqa: E402  (the grid's cells and curves, shared)
 VARIANTS: dict[str, dict[str, Any]] = {
     "paper": {"method": "ours"},
     "value": {"method": "ours", "coupling": "value"},
+    "value-ahead": {"method": "ours", "coupling": "value", "lookahead": 1.0},
+    "joint": {"method": "ours", "coupling": "joint"},
     "coverage": {"method": "ours", "rewards": "coverage"},
     "terra": {"method": "terra"},
 }
@@ -145,6 +149,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--out", type=Path, default=HERE.parent / "runs" / "planners")
     p.add_argument("--report", type=Path, default=HERE / "results" / "planners.md")
+    p.add_argument("--note", action="append", default=[], help="extra paragraph for the report")
     a = p.parse_args(argv)
     envs = [env_name(e) for e in a.envs.split(",") if e.strip()]
     variants = [v for v in a.variants.split(",") if v.strip()]
@@ -178,6 +183,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "realised: median over tours of (planned UAV + UGV gain) / voxels newly mapped.",
         "",
         *table(rows, envs),
+        "",
+        *(line for note in a.note for line in (note, "")),
         "",
         f"![coverage]({fig.name})",
         "",

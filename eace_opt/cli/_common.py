@@ -65,6 +65,14 @@ def positive_float(text: str) -> float:
     return x
 
 
+def non_negative_float(text: str) -> float:
+    """A finite number ``>= 0`` (a weight)."""
+    x = _number(text)
+    if not (math.isfinite(x) and x >= 0):
+        raise argparse.ArgumentTypeError(f"{text} must be a finite number >= 0")
+    return x
+
+
 def _integer(text: str, low: int) -> int:
     try:
         value = int(text)

@@ -87,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
         "solver": cfg.solver,
         "coupling": cfg.coupling,
         "coupling_time_limit": cfg.coupling_time_limit,
+        "lookahead": cfg.lookahead,
+        "lookahead_m": cfg.lookahead_m,
         "rewards": cfg.rewards,
         "solver_time_limit": cfg.solver_time_limit,
         "solver_options": dict(cfg.solver_options),

@@ -21,6 +21,7 @@ from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
 from eace_opt.cli._common import (
     check_empty_dir,
     console,
+    non_negative_float,
     non_negative_int,
     parse_assignments,
     positive_float,
@@ -28,6 +29,7 @@ from eace_opt.cli._common import (
     seconds,
 )
 from eace_opt.coupled.registry import COUPLINGS
+from eace_opt.coupled.value import LOOKAHEAD_M
 from eace_opt.errors import EaceError
 from eace_opt.exploration.config import METHODS, REWARDS, MissionConfig
 
@@ -113,6 +115,18 @@ def add_coupling_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help=f"seconds per tour for the joint/exhaustive couplings (default {DEFAULT_TL:g})",
     )
+    p.add_argument(
+        "--lookahead",
+        type=non_negative_float,
+        default=0.0,
+        help="--coupling value: weight of the collect pair's next-tour potential (default 0)",
+    )
+    p.add_argument(
+        "--lookahead-m",
+        type=positive_float,
+        default=LOOKAHEAD_M,
+        help=f"--coupling value: decay length of that potential in m (default {LOOKAHEAD_M:g})",
+    )
 
 
 def add_rewards_argument(p: argparse.ArgumentParser) -> None:
@@ -142,6 +156,8 @@ def config_from_args(args: argparse.Namespace) -> MissionConfig:
         raise CLIError(f"--set: {exc}") from None
     if getattr(args, "rewards", "sum") == "coverage" and args.coupling != "utility":
         raise CLIError("--rewards coverage uses Algorithm 2's collect choice: --coupling utility")
+    if getattr(args, "lookahead", 0.0) > 0 and args.coupling != "value":
+        raise CLIError("--lookahead scores the value coupling's pairs: --coupling value")
     mission = MissionParams()
     if getattr(args, "max_minutes", None) is not None:
         mission = MissionParams(max_mission_time_s=60.0 * args.max_minutes)
@@ -155,6 +171,8 @@ def config_from_args(args: argparse.Namespace) -> MissionConfig:
         seed=getattr(args, "seed", 0),
         solver=args.solver,
         coupling=args.coupling,
+        lookahead=getattr(args, "lookahead", 0.0),
+        lookahead_m=getattr(args, "lookahead_m", LOOKAHEAD_M),
         rewards=getattr(args, "rewards", "sum"),
         solver_time_limit=args.time_limit,
         solver_options=options,

@@ -114,7 +114,8 @@ def solve_coupled(
         ``utility``/``exhaustive``: ``solver_options`` (a dict) and any other keyword are passed
         to every OP solve (e.g. ``iterations=`` for GRASP, ``backend=`` for milp-*).
         ``value`` also takes ``top_k`` (candidates by eq. (1), None: all) and
-        ``screen_iterations`` (GRASP iterations per OP of the other candidates).
+        ``screen_iterations`` (GRASP iterations per OP of the other candidates), and
+        ``lookahead`` / ``lookahead_m`` (weight and decay length of the next-tour potential).
         ``joint``: ``backend`` (MILP backend, default ``highs``), ``mip_rel_gap``,
         ``root_rounds``; other keywords are raw backend options.
     """

@@ -19,6 +19,13 @@ reward of both walks is kept:
    scan cheap.
 4. When the winner is not Algorithm 2's pair, its two OPs are solved again with the full
    options and the better walks are kept.
+
+With ``lookahead`` > 0 a pair is scored by S^uav + S^ugv plus ``lookahead`` times the
+*potential* of its collect pair for the next tour (which starts there): the rewards this tour's
+walks leave, each discounted by ``exp(-d / lookahead_m)`` with ``d`` its shortest-path
+distance from the collect node on its layer. The potential never exceeds the same sum over
+all rewards, so the closure-bound pruning stays exact for the score. The pick may then
+collect less this tour than Algorithm 2's (it trades this tour's reward for the next one's).
 """
 
 from __future__ import annotations
@@ -41,6 +48,7 @@ from eace_opt.solvers.registry import solve as solve_op
 from eace_opt.tolerance import budget_slack
 
 __all__ = [
+    "LOOKAHEAD_M",
     "RANKS",
     "SCREEN_ITERATIONS",
     "VALUE_RANK",
@@ -65,6 +73,9 @@ VALUE_RANK = "utility"
 SCREEN_ITERATIONS = 10
 """GRASP iterations per OP of a candidate other than Algorithm 2's (the screening budget)."""
 
+LOOKAHEAD_M = 4.0
+"""Default decay length (m) of the next-tour potential (``lookahead`` > 0 only)."""
+
 Walk = tuple[Hashable, ...]
 
 
@@ -84,6 +95,56 @@ def closure_bounds(
     return out
 
 
+@dataclass(frozen=True)
+class _Potential:
+    """Next-tour potential of each candidate's collect pair (see the module docstring).
+
+    ``weights[layer][end]`` holds ``exp(-d(end, i) / length)`` for every node ``i`` of the
+    layer (0 where unreachable); the potential of a pair is the weighted reward its walks
+    leave, summed over both layers and scaled by ``factor``.
+    """
+
+    factor: float
+    weights: dict[str, dict[Hashable, np.ndarray]]
+    rewards: dict[str, np.ndarray]
+    index: dict[str, Any]
+
+    @classmethod
+    def build(
+        cls,
+        instance: CoupledInstance,
+        reach: Reach,
+        air: list[Hashable],
+        factor: float,
+        length: float,
+    ) -> _Potential:
+        """Distances from every candidate end on both layers (one Dijkstra per end)."""
+        weights: dict[str, dict[Hashable, np.ndarray]] = {}
+        for layer, g, ends in (
+            ("uav", reach.uav, list(dict.fromkeys(air))),
+            ("ugv", reach.ugv, list(dict.fromkeys(instance.projection[a] for a in air))),
+        ):
+            d, _ = g.dijkstra([g.index[e] for e in ends])
+            w = np.exp(-np.where(np.isfinite(d), d, np.inf) / length)
+            weights[layer] = {e: w[k] for k, e in enumerate(ends)}
+        return cls(
+            factor,
+            weights,
+            {"uav": np.maximum(reach.uav.rewards, 0.0), "ugv": np.maximum(reach.ugv.rewards, 0.0)},
+            {"uav": reach.uav.index, "ugv": reach.ugv.index},
+        )
+
+    def most(self, layer: str, end: Hashable) -> float:
+        """The potential of ``end`` if no walk took anything (an upper bound)."""
+        return self.factor * float(self.weights[layer][end] @ self.rewards[layer])
+
+    def left(self, layer: str, end: Hashable, walk: Walk) -> float:
+        """The potential of ``end`` after ``walk`` took its nodes' rewards."""
+        w, r = self.weights[layer][end], self.rewards[layer]
+        taken = [self.index[layer][u] for u in dict.fromkeys(walk)]
+        return self.factor * float(w @ r - w[taken] @ r[taken])
+
+
 @dataclass
 class _Scan:
     """Per-layer walks solved so far, the layers' shared closures and the best pair."""
@@ -99,6 +160,25 @@ class _Scan:
     pruned: int = 0
     uav_pruned: int = 0
     solver_name: str | None = None
+    potential: _Potential | None = None
+
+    def score(self, air: Hashable) -> float:
+        """This tour's reward of the pair at ``air`` plus its next-tour potential, if any."""
+        ground = self.instance.projection[air]
+        (wa, ra), (wg, rg) = self.walks[("uav", air)], self.walks[("ugv", ground)]
+        if self.potential is None:
+            return ra + rg
+        return (
+            ra + rg + self.potential.left("uav", air, wa) + self.potential.left("ugv", ground, wg)
+        )
+
+    def most(self, air: Hashable) -> tuple[float, float]:
+        """Upper bounds on the UAV and UGV potential of the pair at ``air`` (0 without)."""
+        if self.potential is None:
+            return 0.0, 0.0
+        return self.potential.most("uav", air), self.potential.most(
+            "ugv", self.instance.projection[air]
+        )
 
     def walk(
         self,
@@ -141,9 +221,10 @@ class _Scan:
         self.walks[key] = (w, walk_reward(graph, w))
         return self.walks[key]
 
-    def offer(self, air: Hashable, total: float) -> None:
-        """Keep ``air`` when its pair beats the incumbent (ties keep the earlier one)."""
+    def offer(self, air: Hashable) -> None:
+        """Keep ``air`` when its pair's score beats the incumbent's (ties keep the earlier)."""
         self.evaluated += 1
+        total = self.score(air)
         if self.best is None or total > self.best[0] + 1e-9:
             self.best = (total, air)
 
@@ -170,6 +251,8 @@ def solve_value(
     top_k: int | None = VALUE_TOP_K,
     rank: str = VALUE_RANK,
     screen_iterations: int = SCREEN_ITERATIONS,
+    lookahead: float = 0.0,
+    lookahead_m: float = LOOKAHEAD_M,
     solver_options: Mapping[str, Any] | None = None,
     **options: Any,
 ) -> CoupledResult:
@@ -178,12 +261,17 @@ def solve_value(
     ``rank`` orders the candidates before the cut at ``top_k``: ``"bound"`` (closure bound)
     or ``"utility"`` (eq. (1)). ``time_limit`` (seconds, wall clock): Algorithm 2's pair gets
     a quarter of it per OP, the scan stops once it is spent. ``solver_options`` and other
-    keywords go to every OP solve.
+    keywords go to every OP solve. ``lookahead`` (weight >= 0) and ``lookahead_m`` (decay
+    length, m) add the next-tour potential to the score (module docstring).
     """
     _check(top_k, rank, screen_iterations)
+    if not (lookahead >= 0 and np.isfinite(lookahead)) or not lookahead_m > 0:
+        raise ValueError(
+            f"need lookahead >= 0 and lookahead_m > 0, got {lookahead!r} and {lookahead_m!r}"
+        )
     t0 = time.perf_counter()
     reach, collect, scored, stats = select(instance)
-    stats.update(top_k=top_k, rank=rank)
+    stats.update(top_k=top_k, rank=rank, lookahead=lookahead)
     if collect is None:
         return fallback_result(instance, reach, coupling="value", solver=solver, t0=t0, stats=stats)
     full, screen = _options(
@@ -202,9 +290,11 @@ def solve_value(
     kept = order[: top_k or len(order)]
     rest = sorted((a for a in kept if a != collect.air), key=lambda a: -bound[a])
     scan = _Scan(instance, reach, solver, seed, closures)
+    if lookahead > 0:
+        scan.potential = _Potential.build(instance, reach, air, lookahead, lookahead_m)
     _, r_g = scan.walk("ugv", collect.ground, full, quarter, shared=False)
     _, r_a = scan.walk("uav", collect.air, full, quarter, shared=False)
-    scan.offer(collect.air, r_a + r_g)
+    scan.offer(collect.air)
     for a in rest:
         if time_limit is not None and time.perf_counter() - t0 > time_limit:
             break
@@ -260,15 +350,16 @@ def _screen_one(
 ) -> None:
     """Evaluate one candidate unless its closure bounds show it cannot beat the incumbent."""
     assert scan.best is not None
-    if ub_uav + ub_ugv <= scan.best[0] + 1e-9:
+    pot_a, pot_g = scan.most(air)
+    if ub_uav + ub_ugv + pot_a + pot_g <= scan.best[0] + 1e-9:
         scan.pruned += 1
         return
     _, r_g = scan.walk("ugv", scan.instance.projection[air], options, time_limit)
-    if r_g + ub_uav <= scan.best[0] + 1e-9:
+    if r_g + pot_g + ub_uav + pot_a <= scan.best[0] + 1e-9:
         scan.uav_pruned += 1
         return
-    _, r_a = scan.walk("uav", air, options, time_limit)
-    scan.offer(air, r_a + r_g)
+    scan.walk("uav", air, options, time_limit)
+    scan.offer(air)
 
 
 def _polish(
@@ -290,7 +381,7 @@ def _polish(
         if new[1] < old[1]:
             scan.walks[(layer, end)] = old
         polished |= new[1] > old[1]
-    scan.best = (scan.walks[("uav", air)][1] + scan.walks[("ugv", ground)][1], air)
+    scan.best = (scan.score(air), air)
     return polished
 
 

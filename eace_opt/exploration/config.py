@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 from eace_opt.coupled.registry import COUPLINGS
+from eace_opt.coupled.value import LOOKAHEAD_M
 from eace_opt.robots import MissionParams, Scenario, UAVParams, UGVParams
 
 __all__ = ["METHODS", "REWARDS", "MissionConfig"]
@@ -36,6 +37,10 @@ class MissionConfig:
     coupling_time_limit
         Seconds per tour for the exact couplings (``joint``, ``exhaustive``); the others use
         ``solver_time_limit``.
+    lookahead, lookahead_m
+        ``coupling="value"`` only: weight of the collect pair's next-tour potential in its
+        score (0: none, the plain value coupling) and its decay length in metres
+        (:mod:`eace_opt.coupled.value`).
     rewards
         ``"sum"`` (the paper's, default) or ``"coverage"`` (union of coverage sets, with
         Algorithm 2's collect choice, so only with ``coupling="utility"``); the baselines
@@ -61,6 +66,8 @@ class MissionConfig:
     coupling: str = "utility"
     solver_time_limit: float | None = None
     coupling_time_limit: float = 2.0
+    lookahead: float = 0.0
+    lookahead_m: float = LOOKAHEAD_M
     rewards: str = "sum"
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     grasp_iterations: int = 30
@@ -85,6 +92,13 @@ class MissionConfig:
             raise ValueError(f"rewards must be one of {', '.join(REWARDS)}, got {self.rewards!r}")
         if self.rewards == "coverage" and self.coupling != "utility":
             raise ValueError("rewards='coverage' needs coupling 'utility' (Algorithm 2's collect)")
+        if not (0 <= self.lookahead < float("inf")) or not self.lookahead_m > 0:
+            raise ValueError(
+                f"need lookahead >= 0 and lookahead_m > 0, got {self.lookahead} and "
+                f"{self.lookahead_m}"
+            )
+        if self.lookahead > 0 and self.coupling != "value":
+            raise ValueError("lookahead needs coupling 'value'")
         if not self.coupling_time_limit > 0:
             raise ValueError(f"coupling_time_limit must be > 0, got {self.coupling_time_limit}")
         if self.num_candidates < 1:
@@ -127,6 +141,8 @@ class MissionConfig:
             "coupling": self.coupling,
             "solver_time_limit": self.solver_time_limit,
             "coupling_time_limit": self.coupling_time_limit,
+            "lookahead": self.lookahead,
+            "lookahead_m": self.lookahead_m,
             "rewards": self.rewards,
             "solver_options": dict(self.solver_options),
             "grasp_iterations": self.grasp_iterations,

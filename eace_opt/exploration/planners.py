@@ -89,6 +89,13 @@ def solve_tour(m: PlanningContext, inst: CoupledInstance) -> CoupledResult:
             **extra,
         )
 
+    if coupling == "value" and m.cfg.lookahead > 0:
+        return run(
+            coupling,
+            m.cfg.solver_time_limit,
+            lookahead=m.cfg.lookahead,
+            lookahead_m=m.cfg.lookahead_m,
+        )
     if coupling not in EXACT_COUPLINGS:
         return run(coupling, m.cfg.solver_time_limit)
     extra: dict[str, Any] = {}

@@ -124,3 +124,63 @@ def test_joint_starts_from_the_given_tour() -> None:
     assert joint.stats["start_objective"] == util.objective
     assert joint.objective >= util.objective
     assert validate_coupled(inst, joint).ok and validate_coupled(inst, plain).ok
+
+
+def _lure() -> CoupledInstance:
+    """eq. (1) and the plain value coupling collect at a12 (gain 60); a-12 (gain 5) lies
+    18 m from u-30 (gain 1000), which no walk of this tour reaches but the next tour's can."""
+    return line_instance({0: 0, 12: 60, -12: 5}, {0: 0, 12: 0, -12: 0}, unprojected={-30: 1000})
+
+
+def test_lookahead_trades_this_tours_reward_for_the_next_tours() -> None:
+    inst = _lure()
+    plain = solve_coupled(inst, coupling="value", solver="milp-mtz")
+    short = solve_coupled(inst, coupling="value", solver="milp-mtz", lookahead=1.0, lookahead_m=4)
+    ahead = solve_coupled(inst, coupling="value", solver="milp-mtz", lookahead=1.0, lookahead_m=20)
+    assert plain.collect == short.collect == ("g12", "a12") and plain.objective == 60
+    # a-12 scores 5 + 1000 e^(-18.03/20) + 60 e^(-24/20) against 60 + 1000 e^(-42.03/20) + ...
+    assert ahead.collect == ("g-12", "a-12") and ahead.objective == 5
+    assert validate_coupled(inst, ahead).ok
+
+
+def test_lookahead_zero_is_the_plain_value_coupling() -> None:
+    inst = _saved("coupled-n100-s1")
+    plain = solve_coupled(inst, coupling="value", seed=2)
+    zero = solve_coupled(inst, coupling="value", seed=2, lookahead=0.0)
+    assert (plain.collect, plain.uav_walk, plain.ugv_walk) == (
+        zero.collect,
+        zero.uav_walk,
+        zero.ugv_walk,
+    )
+
+
+def test_potential_is_the_discounted_reward_the_walks_leave() -> None:
+    import math
+
+    import networkx as nx
+
+    from eace_opt.coupled.value import _Potential
+
+    inst = _saved("coupled-n50-s2")
+    reach = Reach.compute(inst)
+    air = list(inst.candidates or ())[:5]
+    pot = _Potential.build(inst, reach, air, 0.5, 3.0)
+    res = solve_coupled(inst, coupling="value", seed=0)
+    for layer, graph, ends, walk in (
+        ("uav", inst.uav_graph, air, res.uav_walk),
+        ("ugv", inst.ugv_graph, [inst.projection[a] for a in air], res.ugv_walk),
+    ):
+        for end in ends:
+            d = nx.single_source_dijkstra_path_length(graph, end, weight="length")
+            rewards = {u: max(graph.nodes[u].get("reward", 0.0), 0.0) for u in graph}
+            most = 0.5 * sum(r * math.exp(-d[u] / 3.0) for u, r in rewards.items() if u in d)
+            left = most - 0.5 * sum(rewards[u] * math.exp(-d[u] / 3.0) for u in set(walk) if u in d)
+            assert pot.most(layer, end) == pytest.approx(most)
+            assert pot.left(layer, end, tuple(walk)) == pytest.approx(left)
+            assert pot.left(layer, end, tuple(walk)) <= pot.most(layer, end) + 1e-9
+
+
+@pytest.mark.parametrize("kw", [{"lookahead": -1.0}, {"lookahead": 1.0, "lookahead_m": 0.0}])
+def test_lookahead_rejects_bad_options(kw: dict) -> None:
+    with pytest.raises(ValueError, match="lookahead"):
+        solve_coupled(_trap(), coupling="value", **kw)

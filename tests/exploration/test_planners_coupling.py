@@ -67,6 +67,12 @@ def test_mission_config_checks_the_coupling() -> None:
     with pytest.raises(ValueError, match="coupling_time_limit"):
         MissionConfig(coupling="joint", coupling_time_limit=0.0)
     assert MissionConfig(coupling="value").to_dict()["coupling"] == "value"
+    with pytest.raises(ValueError, match="lookahead needs coupling 'value'"):
+        MissionConfig(lookahead=1.0)
+    with pytest.raises(ValueError, match="lookahead"):
+        MissionConfig(coupling="value", lookahead=1.0, lookahead_m=0.0)
+    cfg = MissionConfig(coupling="value", lookahead=0.5, lookahead_m=3.0).to_dict()
+    assert (cfg["lookahead"], cfg["lookahead_m"]) == (0.5, 3.0)
 
 
 @pytest.mark.parametrize("coupling", ["value", "joint"])
@@ -91,3 +97,25 @@ def test_short_env3_mission_keeps_every_invariant(coupling: str) -> None:
             assert t.planned_uav_gain + t.planned_ugv_gain >= t.info["utility_objective"]
         else:
             assert t.info["bound"] >= t.planned_uav_gain + t.planned_ugv_gain - 1e-9
+
+
+def test_cli_passes_the_lookahead_and_refuses_it_without_value(tmp_path) -> None:
+    import argparse
+
+    from eace_opt.cli import main
+    from eace_opt.cli.experiment import add_parser as add_experiment
+    from eace_opt.cli.explore import add_parser as add_explore
+    from eace_opt.cli.explore import config_from_args
+
+    assert main(["explore", "--env", "3", "--lookahead", "1", "--out", str(tmp_path / "a")]) == 2
+    assert not (tmp_path / "a").exists() or not any((tmp_path / "a").iterdir())
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers()
+    add_explore(sub)
+    add_experiment(sub)
+    for cmd in (["explore", "--env", "3"], ["experiment"]):
+        extra = ["--coupling", "value", "--lookahead", "0.5", "--lookahead-m", "3"]
+        cfg = config_from_args(parser.parse_args([*cmd, *extra, "--out", str(tmp_path)]))
+        assert (cfg.coupling, cfg.lookahead, cfg.lookahead_m) == ("value", 0.5, 3.0)
+        with pytest.raises(SystemExit):
+            parser.parse_args([*cmd, "--lookahead", "-1", "--out", str(tmp_path)])
