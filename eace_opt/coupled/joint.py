@@ -22,7 +22,7 @@ import importlib.util
 import itertools
 import math
 import time
-from collections.abc import Hashable
+from collections.abc import Hashable, Sequence
 from typing import Any
 
 import numpy as np
@@ -40,6 +40,7 @@ from eace_opt.formulations.coupled_joint import (
     decode_layer_path,
     gsec_rows,
 )
+from eace_opt.formulations.coupled_pair_covers import PairCovers
 from eace_opt.formulations.model import RowBuilder
 from eace_opt.formulations.separation import component_gsecs, separate_gsecs
 from eace_opt.instance import OPInstance
@@ -66,19 +67,30 @@ JOINT_STALL_ROUNDS = 3
 def default_joint_backend() -> str:
     """``scip`` (branch-and-cut) when PySCIPOpt is installed, else ``highs`` (the cut loop).
 
-    Measured on ``generate_coupled(n, seed)``, n in 50, 100, 200, seeds 0-3: SCIP's
-    branch-and-cut proved all 12 optimal in at most 22 CPU s each, the HiGHS cut loop needed
-    157 and 562 s wall on two of them (``benchmarks/results/coupled.md``).
+    Measured on ``generate_coupled(n, seed)``, n in 50, 100, 200, seeds 0-3 (CPU seconds,
+    60 s wall limit): SCIP's branch-and-cut proved all 12 optimal, in at most 12.4 s
+    (n200-s2); the HiGHS cut loop proved 11, n200-s0 in 26.6 s, and left n200-s2 at a 7 %
+    gap after 31 s.
     """
     return "scip" if importlib.util.find_spec("pyscipopt") is not None else "highs"
 
 
 class JointSeparator:
-    """Directed GSEC separation for both layers of the joint model (a ``LazyRows``)."""
+    """Directed GSEC separation for both layers of the joint model (a ``LazyRows``); on
+    fractional points also the violated pair covers ``covers`` (:class:`PairCovers`)."""
 
-    def __init__(self, maps: list[JointLayer], z: np.ndarray, num_vars: int) -> None:
+    def __init__(
+        self,
+        maps: list[JointLayer],
+        z: np.ndarray,
+        num_vars: int,
+        covers: Sequence[PairCovers] = (),
+    ) -> None:
         self.maps, self.z, self.num_vars = maps, z, num_vars
+        self.covers = tuple(covers)
         self.calls = 0
+        self.found = {"gsec": 0, "pair_cover": 0}
+        """Rows separated on fractional points, per family."""
 
     def cuts(
         self, x: np.ndarray, *, integral: bool, tol: float, max_cuts: int | None
@@ -111,6 +123,11 @@ class JointSeparator:
             for r in np.flatnonzero(viol > (1e-6 if integral else tol)):
                 lo, hi = A.indptr[r], A.indptr[r + 1]
                 out.add(A.indices[lo:hi], A.data[lo:hi], lb[r], ub[r])
+        if integral:
+            return out
+        self.found["gsec"] += len(out)
+        for cover in self.covers:
+            self.found["pair_cover"] += cover.rows(x, tol=tol, max_cuts=max_cuts, rows=out)
         return out
 
     def __call__(self, x: np.ndarray, *, integral: bool) -> RowBuilder:
@@ -284,6 +301,7 @@ def solve_joint(
     restarts: bool = JOINT_SCIP_FLAGS["restarts"],
     costly_heuristics: bool = JOINT_SCIP_FLAGS["costly_heuristics"],
     probing: bool = JOINT_SCIP_FLAGS["probing"],
+    pair_covers: bool = False,
     **options: Any,
 ) -> CoupledResult:
     """Solve the joint coupled MILP to proven optimality (or until ``time_limit``).
@@ -293,7 +311,11 @@ def solve_joint(
     stops a round at the first subtour incumbent; others re-solve the grown model.
     ``generic_cuts``, ``branch_on_z``, ``reduced_cost_fixing``, ``root_converge``,
     ``restarts``, ``costly_heuristics`` and ``probing`` switch the SCIP components of
-    :mod:`eace_opt.coupled.joint_branch_and_cut` (ignored on the other backends).
+    :mod:`eace_opt.coupled.joint_branch_and_cut` (ignored on the other backends);
+    ``pair_covers`` separates the pair covers of
+    :mod:`eace_opt.formulations.coupled_pair_covers` on fractional points (every backend; off
+    by default: they lower the root bound, by 2 % on n200-s2, but the SCIP solves got slower
+    with the extra rows, n200-s1 6.0 against 4.0 CPU s).
     ``solver`` and ``seed`` are ignored: the model is solved exactly.
     ``initial`` (e.g. Algorithm 2's tour) is offered as a start incumbent and its collect
     candidate is never screened out.
@@ -336,7 +358,12 @@ def solve_joint(
         vars=model.num_vars,
         rows=model.num_rows,
     )
-    sep = JointSeparator(maps, z, model.num_vars)
+    covers = (
+        [PairCovers.build(d, jl, z, model.num_vars) for d, jl in zip(layers, maps, strict=True)]
+        if pair_covers
+        else []
+    )
+    sep = JointSeparator(maps, z, model.num_vars, covers)
     inc = _Incumbent(layers, maps, z)
     start = encode(
         maps,
@@ -373,7 +400,7 @@ def solve_joint(
         proven = branch_and_cut(loop, z, mip_rel_gap=mip_rel_gap, flags=flags, **options)
     else:
         proven = loop.milp(backend, mip_rel_gap=mip_rel_gap, options=options)
-    stats.update(cuts=model.num_cuts, separations=sep.calls)
+    stats.update(cuts=model.num_cuts, separations=sep.calls, separated=dict(sep.found))
     bound = min(loop.bound, screen_bound)
     return _joint_result(instance, reach, closures, air, inc, bound, proven, name, t0, stats)
 
