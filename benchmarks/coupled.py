@@ -263,7 +263,6 @@ def write_markdown(path: Path, summary, rows, args, machine: str, goal: dict) ->
         f"| {', '.join(goal['misses']) or '-'} |",
         "",
     ]
-    lines[6:6] = target_lines
     for s in summary:
         lines.append(
             f"| {s['n']} | {s['instances']} | {s['reward_nodes']} | {s['closure']} "
@@ -276,6 +275,7 @@ def write_markdown(path: Path, summary, rows, args, machine: str, goal: dict) ->
         )
     lines += [
         "",
+        *target_lines,
         "## Per instance",
         "",
         "| instance | reward nodes | closure | cands | A2+GRASP ms | A2+GRASP obj | A2+exact obj "
