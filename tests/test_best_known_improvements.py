@@ -1,0 +1,157 @@
+"""The committed routes above the published best known values hold on the benchmark files.
+
+Every row of ``benchmarks/results/best_known_improvements.csv`` is re-checked with
+:func:`eace_opt.validation.validate` against the instance read from the benchmark folder:
+a feasible route within the budget whose recounted reward equals ``our_objective`` and
+exceeds ``best_known``. Corrupted rows must fail the same check.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+
+from eace_opt.instance import OPInstance
+from eace_opt.io import read_instance
+from eace_opt.io.benchmarks import load_best_known
+from eace_opt.io.solution import route_from_ids
+from eace_opt.validation import validate
+
+CSV_PATH = (
+    Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "best_known_improvements.csv"
+)
+
+
+def committed_rows() -> list[dict[str, str]]:
+    """The rows of the committed CSV (empty when it is absent)."""
+    if not CSV_PATH.exists():
+        return []
+    with CSV_PATH.open(newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def route_ids(text: str) -> list[int]:
+    """Node ids of a route written with ``-`` or spaces between them."""
+    return [int(tok) for tok in text.replace("-", " ").split()]
+
+
+def check_row(instance: OPInstance, row: dict[str, str]) -> list[str]:
+    """Every reason the row does not hold on ``instance`` (empty when it holds)."""
+    problems: list[str] = []
+    try:
+        route = route_from_ids(instance, route_ids(row["route"]))
+    except Exception as exc:
+        return [f"route unreadable: {exc}"]
+    report = validate(instance, route)
+    problems += list(report.violations)
+    if report.length > instance.budget + 1e-9:
+        problems.append(f"length {report.length:g} > budget {instance.budget:g}")
+    ours, best = float(row["our_objective"]), float(row["best_known"])
+    if report.objective != ours:
+        problems.append(f"recounted reward {report.objective:g} != our_objective {ours:g}")
+    if not report.objective > best:
+        problems.append(f"recounted reward {report.objective:g} does not exceed {best:g}")
+    if float(row["budget"]) != instance.budget:
+        problems.append(f"budget {row['budget']} != the file's {instance.budget:g}")
+    return problems
+
+
+def test_the_table_is_committed() -> None:
+    """The CSV exists and has rows with routes."""
+    rows = committed_rows()
+    assert rows, f"{CSV_PATH.name} is missing or empty"
+    assert all(r["route"] and r["validated"] == "True" for r in rows)
+
+
+@pytest.mark.parametrize("row", committed_rows(), ids=lambda r: Path(r["instance"]).stem)
+def test_committed_route_beats_best_known(bench_root: Path, row: dict[str, str]) -> None:
+    """The route is feasible, scores ``our_objective``, above the folder's best known."""
+    instance = read_instance(bench_root / row["instance"])
+    assert check_row(instance, row) == []
+    published = load_best_known(bench_root)[row["instance"]]
+    assert float(row["best_known"]) == published.best_known
+    assert (row["best_known_proven"] == "True") == published.proven_optimal
+    assert int(row["n_nodes"]) == instance.num_nodes
+    if row["proven_optimal"] == "True":
+        assert row["status"] == "optimal"
+        assert float(row["bound"]) == float(row["our_objective"])
+
+
+def _longer(instance: OPInstance, row: dict[str, str]) -> dict[str, str]:
+    """The row with every unvisited node inserted before the return to the depot, and the
+    objective of that longer route (so only the budget is broken)."""
+    ids = route_ids(row["route"])
+    assert instance.node_ids is not None
+    extra = [int(i) for i in instance.node_ids if int(i) not in ids]
+    longer = [*ids[:-1], *extra, ids[-1]]
+    reward = instance.route_objective(route_from_ids(instance, longer))
+    return {**row, "route": "-".join(map(str, longer)), "our_objective": f"{reward:g}"}
+
+
+def _corruptions(instance: OPInstance, row: dict[str, str]) -> dict[str, dict[str, str]]:
+    ids = route_ids(row["route"])
+    return {
+        "longer than the budget": _longer(instance, row),
+        "objective raised": {**row, "our_objective": str(float(row["our_objective"]) + 1)},
+        "objective lowered": {**row, "our_objective": str(float(row["our_objective"]) - 1)},
+        "not above best known": {**row, "best_known": row["our_objective"]},
+        "node repeated": {**row, "route": "-".join(map(str, [*ids[:2], *ids[1:]]))},
+        "node dropped": {**row, "route": "-".join(map(str, [ids[0], *ids[2:]]))},
+    }
+
+
+TINY = """NAME : tiny
+TYPE : OP
+DIMENSION : 5
+COST_LIMIT : 20
+EDGE_WEIGHT_TYPE : EUC_2D
+NODE_COORD_SECTION
+1 0 0
+2 5 0
+3 5 5
+4 0 5
+5 40 40
+NODE_SCORE_SECTION
+1 0
+2 3
+3 4
+4 5
+5 100
+DEPOT_SECTION
+1
+-1
+EOF
+"""
+
+
+def test_check_fails_on_corrupted_rows(tmp_path: Path) -> None:
+    """A small OPLib file: the honest row passes, every corruption is caught."""
+    path = tmp_path / "tiny.oplib"
+    path.write_text(TINY)
+    instance = read_instance(path)
+    row = {
+        "instance": "tiny.oplib",
+        "budget": "20",
+        "best_known": "11",
+        "our_objective": "12",
+        "route": "1-2-3-4-1",
+    }
+    assert check_row(instance, row) == []
+    for name, bad in _corruptions(instance, row).items():
+        assert check_row(instance, bad), name
+    assert any("budget" in p for p in check_row(instance, _longer(instance, row)))
+
+
+def test_committed_row_fails_when_corrupted(bench_root: Path) -> None:
+    """The first committed row, corrupted in each way, fails the check."""
+    rows = committed_rows()
+    if not rows:
+        pytest.skip(f"{CSV_PATH.name} has no rows")
+    instance = read_instance(bench_root / rows[0]["instance"])
+    assert check_row(instance, rows[0]) == []
+    for name, bad in _corruptions(instance, rows[0]).items():
+        assert check_row(instance, bad), name
+    longer = check_row(instance, _longer(instance, rows[0]))
+    assert longer and all("budget" in p for p in longer), longer
