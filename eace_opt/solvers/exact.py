@@ -56,6 +56,13 @@ SCIP_ONLY = ("heuristic_incumbents", "branch_priority")
 """``milp-gsec`` components that need SCIP's callbacks (an error on the other backends when
 switched on)."""
 
+GSEC_SEPA_FREQ = 8
+"""Default ``sepa_freq`` of ``milp-gsec`` on SCIP: the fractional cut families run at the
+root and at every 8th depth of the tree (integer points are always checked for subtours).
+Every depth (1) spent most of the time in the Python separator for little bound: Chao 66
+budget 85 took 60 CPU s at depth frequency 2, 40 s at 4 and 27 s at 8 (about 9,400 nodes
+each) and did not close in 30 s at 1; see ``benchmarks/results/exact_components.md``."""
+
 
 def check_exact_options(options: Mapping[str, Any]) -> None:
     """Raise :class:`~eace_opt.errors.InvalidParameterError` naming the first option of an
@@ -74,6 +81,8 @@ def check_exact_options(options: Mapping[str, Any]) -> None:
         check_int(options["root_rounds"], "root_rounds")
     if "max_cuts" in options:
         check_int(options["max_cuts"], "max_cuts", low=1)
+    if "sepa_freq" in options:
+        check_int(options["sepa_freq"], "sepa_freq")
     if "frac_tol" in options:
         check_number(options["frac_tol"], "frac_tol", high=1.0)
     if "early_stop" in options:
@@ -217,6 +226,7 @@ solve_flow = register(
         "early_stop",
         "frac_tol",
         "max_cuts",
+        "sepa_freq",
         "cvxpy_solver",
         "cuts",
         *GSEC_FLAGS,
@@ -235,9 +245,16 @@ def solve_gsec_milp(
 
     ``cuts`` (e.g. ``"gsec,logical,conflict,blossom,cover"``) and the flags of
     :data:`GSEC_FLAGS` switch the branch-and-cut components; :data:`SCIP_ONLY` ones need
-    ``backend="scip"``.
+    ``backend="scip"``. ``sepa_freq`` (SCIP only, default :data:`GSEC_SEPA_FREQ`) is the
+    depth frequency of the fractional separation in the tree (0: root only, 1: every node).
     """
     backend = backend or default_gsec_backend()
+    if backend == "scip":
+        options.setdefault("sepa_freq", GSEC_SEPA_FREQ)
+    elif "sepa_freq" in options:
+        raise InvalidParameterError(
+            f"needs the scip backend (its tree), not {backend!r}", field="sepa_freq"
+        )
     for flag in SCIP_ONLY:
         if options.get(flag) and backend != "scip":
             raise InvalidParameterError(
