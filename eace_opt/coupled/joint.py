@@ -68,7 +68,7 @@ def default_joint_backend() -> str:
     """``scip`` (branch-and-cut) when PySCIPOpt is installed, else ``highs`` (the cut loop).
 
     Measured on ``generate_coupled(n, seed)``, n in 50, 100, 200, seeds 0-3 (CPU seconds,
-    60 s wall limit): SCIP's branch-and-cut proved all 12 optimal, in at most 12.4 s
+    60 s wall limit): SCIP's branch-and-cut proved all 12 optimal, in at most 14 s
     (n200-s2); the HiGHS cut loop proved 11, n200-s0 in 26.6 s, and left n200-s2 at a 7 %
     gap after 31 s.
     """
