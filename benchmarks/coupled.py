@@ -353,6 +353,8 @@ def main() -> int:
     console.print(machine)
     RESULTS.mkdir(parents=True, exist_ok=True)
     suffix = "-quick" if args.quick else "-pipeline" if args.pipeline else ""
+    # a run on another joint backend than the default is written beside the default's
+    suffix += "" if args.joint_backend == default_joint_backend() else f"-{args.joint_backend}"
     write_markdown(RESULTS / f"coupled{suffix}.md", summary, rows, args, machine, goal)
     with (RESULTS / f"coupled{suffix}.csv").open("w", newline="", encoding="utf-8") as fh:
         fields = [k for k in rows[0] if not k.startswith("all_")]
