@@ -132,6 +132,26 @@ def test_scip_only_components_are_refused_on_other_backends() -> None:
         assert err.value.field == flag
 
 
+@needs_scip
+@pytest.mark.parametrize("freq", [0, 1, 3])
+@SETTINGS
+@given(inst=op_instances(max_n=10, min_n=5))
+def test_every_tree_separation_frequency_keeps_the_optimum(freq: int, inst: OPInstance) -> None:
+    res = solve(inst, "milp-gsec", backend="scip", warm_start="greedy", sepa_freq=freq)
+    assert validate(inst, res).ok
+    assert res.status is Status.OPTIMAL
+    assert res.objective == pytest.approx(brute_force_optimum(inst), abs=1e-6)
+
+
+def test_sepa_freq_is_checked_and_needs_scip() -> None:
+    with pytest.raises(InvalidParameterError) as err:
+        check_arguments("milp-gsec", options={"sepa_freq": -1})
+    assert err.value.field == "sepa_freq"
+    with pytest.raises(InvalidParameterError) as err:
+        solve(_chao_like(), "milp-gsec", backend="highs", sepa_freq=2)
+    assert err.value.field == "sepa_freq"
+
+
 CHAO_66_80 = None if benchmark_dir() is None else benchmark_dir() / "chao/set_66/set_66_1_080.txt"
 
 
