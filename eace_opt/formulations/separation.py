@@ -28,6 +28,7 @@ directed model passes ``x_ij + x_ji`` as the undirected value. Two separators ar
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -53,6 +54,7 @@ __all__ = [
     "cut_value",
     "gsec_row",
     "mincut_gsecs",
+    "prepare_separation",
     "separate_gsecs",
     "shrink_labels",
     "support_components",
@@ -244,6 +246,15 @@ def _dense_max_flow(
             v = u
         total += push
     return total, parent >= 0
+
+
+def prepare_separation() -> float:
+    """Load (or compile) the max-flow kernel once, so that a solver's clock does not pay for
+    it (about 0.2 s from numba's disk cache, 1 s to compile); returns the seconds it took."""
+    t0 = time.perf_counter()
+    cap = np.zeros((2, 2))
+    _dense_max_flow(cap, 0, 1, 1.0, 1e-12)
+    return time.perf_counter() - t0
 
 
 FLOW_METHODS = ("dense", "scipy")

@@ -27,6 +27,7 @@ from eace_opt.formulations.arcs import ArcSet, decode_arc_path
 from eace_opt.formulations.flow import build_flow
 from eace_opt.formulations.model import MILPModel
 from eace_opt.formulations.mtz import build_mtz
+from eace_opt.formulations.separation import prepare_separation
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.cutengine import integer_valued, safe_bound
@@ -247,6 +248,7 @@ def solve_gsec_milp(
     :data:`GSEC_FLAGS` switch the branch-and-cut components; :data:`SCIP_ONLY` ones need
     ``backend="scip"``. ``sepa_freq`` (SCIP only, default :data:`GSEC_SEPA_FREQ`) is the
     depth frequency of the fractional separation in the tree (0: root only, 1: every node).
+    The max-flow kernel is loaded before the solver's clock starts, like the start heuristic.
     """
     backend = backend or default_gsec_backend()
     if backend == "scip":
@@ -262,4 +264,5 @@ def solve_gsec_milp(
             )
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver=f"milp-gsec/{backend}")
+    prepare_separation()
     return solve_gsec(instance, backend=backend, time_limit=time_limit, seed=seed, **options)

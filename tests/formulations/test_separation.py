@@ -16,6 +16,7 @@ from eace_opt.formulations.separation import (
     cut_value,
     gsec_row,
     mincut_gsecs,
+    prepare_separation,
     separate_gsecs,
     support_components,
 )
@@ -163,3 +164,8 @@ def test_unknown_max_flow_method_is_rejected() -> None:
     tails, heads = _complete(3)
     with pytest.raises(ValueError, match="max-flow method"):
         mincut_gsecs(3, tails, heads, np.zeros(3), np.ones(3), 0, method="push")
+
+
+def test_prepare_separation_loads_the_kernel() -> None:
+    assert prepare_separation() >= 0.0
+    assert prepare_separation() < 0.5  # the second call finds the kernel loaded
