@@ -79,6 +79,11 @@ class _LazyHandler(Conshdlr):
         get = self.model.getSolVal
         return np.fromiter((get(sol, v) for v in self.vars_), float, len(self.vars_))
 
+    def _lp_point(self) -> np.ndarray:
+        """The current LP solution (``var.getLPSol``: about 4 times faster than
+        ``getSolVal(None, var)``, but only meaningful while the LP is solved)."""
+        return np.fromiter((v.getLPSol() for v in self.vars_), float, len(self.vars_))
+
     def _add(self, rows: RowBuilder) -> None:
         for expr, lb, ub in _row_exprs(self.vars_, rows):
             _add_cons(self.model, expr, lb, ub, removable=True)
@@ -104,7 +109,7 @@ class _LazyHandler(Conshdlr):
         return self._enforce()
 
     def conssepalp(self, constraints, nusefulconss, **kw):
-        rows = self.lazy(self._point(None), integral=False)
+        rows = self.lazy(self._lp_point(), integral=False)
         if not len(rows):
             return {"result": SCIP_RESULT.DIDNOTFIND}
         m = self.model
