@@ -1,15 +1,17 @@
 """Planner ablation: the paper's planner, its variants and TERRA on the same worlds and seeds.
 
-Variants of our method (``eace explore --coupling/--rewards/--lookahead``): ``paper``
-(Algorithm 2, summed gains: the default), ``value`` (collect pair by the value of both OPs),
-``value-ahead`` (the same, scoring each pair with its next-tour potential too), ``coverage``
-(each voxel counted once per tour across both robots), ``joint`` (the joint exact MILP under
-the per-tour ``coupling_time_limit``, wall clock); TERRA beside them. One folder per mission
-under ``--out`` (resumable: a mission whose ``tours.json`` exists is not run again), then
-``--report`` with, per world and variant: t_exp^80, t_exp^95, Exp@30, N_tours, planning CPU per
-tour (median of the planning step's process time), the planned / realised gain ratio (planned
-UAV + UGV gain of a tour over the voxels it newly mapped; median over tours), violations, and
-the coverage curves::
+Variants of our method (``eace explore --coupling/--rewards/--lookahead/--uav-gaze``):
+``paper`` (Algorithm 2, summed gains: the default), ``value`` (collect pair by the value of
+both OPs), ``value-ahead`` (the same, scoring each pair with its next-tour potential too),
+``coverage`` (each voxel counted once per tour across both robots), ``joint`` (the joint exact
+MILP under the per-tour ``coupling_time_limit``, wall clock), ``gaze`` and ``value-gaze`` (the
+paper's planner and the value coupling with the UAV camera turned towards unknown space in
+flight, ``--uav-gaze gain``); TERRA beside them. One folder per mission under ``--out``
+(resumable: a mission whose ``tours.json`` exists is not run again), then ``--report`` with,
+per world and variant: t_exp^80, t_exp^95, Exp@30, N_tours, planning CPU per tour (median of
+the planning step's process time plus the in-flight gaze choice), the planned / realised gain
+ratio (planned UAV + UGV gain of a tour over the voxels it newly mapped; median over tours),
+violations, and the coverage curves::
 
     .venv/bin/python benchmarks/planners.py --envs env1,env2,env3,lab --seeds 5 --jobs 2
 """
@@ -45,6 +47,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "value": {"method": "ours", "coupling": "value"},
     "value-ahead": {"method": "ours", "coupling": "value", "lookahead": 1.0},
     "joint": {"method": "ours", "coupling": "joint"},
+    "gaze": {"method": "ours", "uav_gaze": "gain"},
+    "value-gaze": {"method": "ours", "coupling": "value", "uav_gaze": "gain"},
     "coverage": {"method": "ours", "rewards": "coverage"},
     "terra": {"method": "terra"},
 }
@@ -88,7 +92,12 @@ def read_row(task: Task, out: Path) -> dict[str, Any]:
     log = json.loads((task.folder(out) / "tours.json").read_text())
     m = log["metrics"]
     tours = log["tours"]
-    plan = [float(t["comp_breakdown_s"].get("plan", 0.0)) for t in tours if t["kind"] != "idle"]
+    plan = [
+        float(t["comp_breakdown_s"].get("plan", 0.0))
+        + float(t["comp_breakdown_s"].get("gaze", 0.0))
+        for t in tours
+        if t["kind"] != "idle"
+    ]
     ratios = [
         (t["planned_uav_gain"] + t["planned_ugv_gain"]) / t["new_voxels"]
         for t in tours

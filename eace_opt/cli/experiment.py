@@ -90,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
         "lookahead": cfg.lookahead,
         "lookahead_m": cfg.lookahead_m,
         "rewards": cfg.rewards,
+        "uav_gaze": cfg.uav_gaze,
         "solver_time_limit": cfg.solver_time_limit,
         "solver_options": dict(cfg.solver_options),
         "mission": cfg.mission,

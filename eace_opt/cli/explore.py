@@ -32,6 +32,7 @@ from eace_opt.coupled.registry import COUPLINGS
 from eace_opt.coupled.value import LOOKAHEAD_M
 from eace_opt.errors import EaceError
 from eace_opt.exploration.config import METHODS, REWARDS, MissionConfig
+from eace_opt.exploration.gaze import GAZES
 
 __all__ = [
     "add_coupling_arguments",
@@ -130,12 +131,18 @@ def add_coupling_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def add_rewards_argument(p: argparse.ArgumentParser) -> None:
-    """``--rewards`` (shared by explore and experiment)."""
+    """``--rewards`` and ``--uav-gaze`` (shared by explore and experiment)."""
     p.add_argument(
         "--rewards",
         choices=REWARDS,
         default="sum",
         help="route rewards of our method: sum of node gains (the paper's) or coverage (union)",
+    )
+    p.add_argument(
+        "--uav-gaze",
+        choices=GAZES,
+        default="heading",
+        help="our UAV's camera between nodes: along its travel (the paper's) or towards gain",
     )
 
 
@@ -174,6 +181,7 @@ def config_from_args(args: argparse.Namespace) -> MissionConfig:
         lookahead=getattr(args, "lookahead", 0.0),
         lookahead_m=getattr(args, "lookahead_m", LOOKAHEAD_M),
         rewards=getattr(args, "rewards", "sum"),
+        uav_gaze=getattr(args, "uav_gaze", "heading"),
         solver_time_limit=args.time_limit,
         solver_options=options,
         mission=mission,

@@ -8,6 +8,7 @@ from typing import Any
 
 from eace_opt.coupled.registry import COUPLINGS
 from eace_opt.coupled.value import LOOKAHEAD_M
+from eace_opt.exploration.gaze import GAZES
 from eace_opt.robots import MissionParams, Scenario, UAVParams, UGVParams
 
 __all__ = ["METHODS", "REWARDS", "MissionConfig"]
@@ -41,6 +42,10 @@ class MissionConfig:
         ``coupling="value"`` only: weight of the collect pair's next-tour potential in its
         score (0: none, the plain value coupling) and its decay length in metres
         (:mod:`eace_opt.coupled.value`).
+    uav_gaze
+        Our method's UAV camera yaw between nodes: ``"heading"`` (along the direction of
+        travel, the paper's) or ``"gain"`` (towards the most unknown voxels, turning at
+        ``scan_yaw_rate_dps``; :mod:`eace_opt.exploration.gaze`).
     rewards
         ``"sum"`` (the paper's, default) or ``"coverage"`` (union of coverage sets, with
         Algorithm 2's collect choice, so only with ``coupling="utility"``); the baselines
@@ -68,6 +73,7 @@ class MissionConfig:
     coupling_time_limit: float = 2.0
     lookahead: float = 0.0
     lookahead_m: float = LOOKAHEAD_M
+    uav_gaze: str = "heading"
     rewards: str = "sum"
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     grasp_iterations: int = 30
@@ -88,6 +94,8 @@ class MissionConfig:
             raise ValueError(
                 f"coupling must be one of {', '.join(COUPLINGS)}, got {self.coupling!r}"
             )
+        if self.uav_gaze not in GAZES:
+            raise ValueError(f"uav_gaze must be one of {', '.join(GAZES)}, got {self.uav_gaze!r}")
         if self.rewards not in REWARDS:
             raise ValueError(f"rewards must be one of {', '.join(REWARDS)}, got {self.rewards!r}")
         if self.rewards == "coverage" and self.coupling != "utility":
@@ -143,6 +151,7 @@ class MissionConfig:
             "coupling_time_limit": self.coupling_time_limit,
             "lookahead": self.lookahead,
             "lookahead_m": self.lookahead_m,
+            "uav_gaze": self.uav_gaze,
             "rewards": self.rewards,
             "solver_options": dict(self.solver_options),
             "grasp_iterations": self.grasp_iterations,

@@ -47,6 +47,7 @@ from eace_opt.exploration.execution import (
     tour_motion,
 )
 from eace_opt.exploration.gains import GainState, refresh_gains, refresh_ground_gains
+from eace_opt.exploration.gaze import choose_yaw, turn_limit
 from eace_opt.exploration.invariants import Check, Limits, check_tour_log
 from eace_opt.exploration.metrics import Clocks, TracePoint
 from eace_opt.exploration.plan import TourPlan
@@ -116,6 +117,7 @@ class Mission:
         self.progress = progress
         self._changed: list[np.ndarray] = []
         self._reanchored = False
+        self._ugv_moved = False
         rewards = config.rewards if config.method == "ours" else "sum"
         self.gains = GainState.from_model(self.gain_model, rewards)
         sx, sy = (float(v) for v in world.start_xy)
@@ -433,11 +435,32 @@ class Mission:
             stop_s=cutoff,
         )
         by_robot = {"uav": 0, "ugv": 0}
+        # after a tour in which the UGV stayed, look ahead: that maps the floor it needs
+        gaze = cfg.uav_gaze == "gain" and cfg.method == "ours" and self._ugv_moved
+        last_yaw, last_t, gaze_cpu = 0.0, 0.0, 0.0
         for e in motion.events():
             if approach + e.t_s > budget + 1e-9:
                 break
-            by_robot[e.robot] += self._sense(e.robot, e.position, e.yaw)
+            yaw = e.yaw
+            if gaze and e.robot == "uav":
+                c0 = time.process_time()
+                # at a node the UAV turns freely, as in the paper's timing
+                limit = (
+                    math.pi
+                    if e.node is not None
+                    else turn_limit(e.t_s - last_t, cfg.scan_yaw_rate_dps)
+                )
+                yaw = choose_yaw(self.gain_model, self.map, e.position, last_yaw, limit, e.yaw)
+                spent = time.process_time() - c0
+                gaze_cpu += spent
+                self.clocks.comp_s += spent
+            if e.robot == "uav":
+                last_yaw, last_t = yaw, e.t_s
+            by_robot[e.robot] += self._sense(e.robot, e.position, yaw)
             self._point(extra_active_s=approach + e.t_s)
+        if gaze:
+            breakdown["gaze"] = gaze_cpu
+        self._ugv_moved = motion.ugv_length_m > 0
         previous = self.tours[-1].trajectory if self.tours else self.prologue
         checks = check_tour_log(log, self.world.boxes, self.limits, previous) + plan_checks(plan)
         self.clocks.active_s += min(approach + motion.duration_s, budget)
