@@ -95,7 +95,7 @@ def test_a_short_mission_with_gaze_keeps_every_invariant() -> None:
         uav_gaze="gain",
         mission=MissionParams(max_mission_time_s=1800.0),
         max_tours=3,
-    )  # fmt: skip (no cut-off: it would move with the CPU time charged)
+    )  # no cut-off: it would move with the CPU time charged
     runs = [Mission(make_world(3), cfg).run() for _ in range(2)]
     for res in runs:
         assert res.violations == 0, [c for t in res.tours for c in t.violations]
