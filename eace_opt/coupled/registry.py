@@ -116,8 +116,10 @@ def solve_coupled(
         ``value`` also takes ``top_k`` (candidates by eq. (1), None: all) and
         ``screen_iterations`` (GRASP iterations per OP of the other candidates), and
         ``lookahead`` / ``lookahead_m`` (weight and decay length of the next-tour potential).
-        ``joint``: ``backend`` (MILP backend, default ``highs``), ``mip_rel_gap``,
-        ``root_rounds``; other keywords are raw backend options.
+        ``joint``: ``backend`` (MILP backend: ``scip`` branch-and-cut when PySCIPOpt is
+        installed, else the ``highs`` cut loop), ``mip_rel_gap``, ``root_rounds``, the
+        branch-and-cut switches of :func:`~eace_opt.coupled.joint.solve_joint`; other keywords
+        are raw backend options.
     """
     if not isinstance(instance, CoupledInstance):
         raise TypeError(f"expected a CoupledInstance, got {type(instance).__name__}")
