@@ -96,6 +96,36 @@ def _check(num_nodes: int, tails: np.ndarray, heads: np.ndarray, x: np.ndarray) 
         raise ValueError(f"edge endpoints must lie in 0..{num_nodes - 1}")
 
 
+@njit(cache=True)
+def _component_labels(num_nodes: int, tails: np.ndarray, heads: np.ndarray) -> np.ndarray:
+    """Connected-component label of every node of the graph with edges ``tails[e]–heads[e]``
+    (union-find), numbered by smallest node as :func:`scipy.sparse.csgraph.connected_components`
+    numbers them."""
+    parent = np.arange(num_nodes)
+    for e in range(tails.size):
+        a, b = tails[e], heads[e]
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        while parent[b] != b:
+            parent[b] = parent[parent[b]]
+            b = parent[b]
+        if a != b:
+            parent[max(a, b)] = min(a, b)
+    labels = np.empty(num_nodes, np.int64)
+    count = 0
+    for v in range(num_nodes):
+        r = v
+        while parent[r] != r:
+            r = parent[r]
+        if r == v:
+            labels[v] = count
+            count += 1
+        else:
+            labels[v] = labels[r]
+    return labels
+
+
 def support_components(
     num_nodes: int,
     tails: Sequence[int] | np.ndarray,
@@ -108,11 +138,7 @@ def support_components(
     tails, heads, x = np.asarray(tails, int), np.asarray(heads, int), np.asarray(x, float)
     _check(num_nodes, tails, heads, x)
     on = x > tol
-    g = sp.coo_array(
-        (np.ones(int(on.sum())), (tails[on], heads[on])), shape=(num_nodes, num_nodes)
-    ).tocsr()
-    _, labels = connected_components(g, directed=False)
-    return labels
+    return _component_labels(num_nodes, tails[on].astype(np.int64), heads[on].astype(np.int64))
 
 
 def cut_value(
@@ -249,11 +275,13 @@ def _dense_max_flow(
 
 
 def prepare_separation() -> float:
-    """Load (or compile) the max-flow kernel once, so that a solver's clock does not pay for
-    it (about 0.2 s from numba's disk cache, 1 s to compile); returns the seconds it took."""
+    """Load (or compile) the max-flow and component kernels once, so that a solver's clock
+    does not pay for them (about 0.2 s from numba's disk cache, 1-2 s to compile); returns
+    the seconds it took."""
     t0 = time.perf_counter()
     cap = np.zeros((2, 2))
     _dense_max_flow(cap, 0, 1, 1.0, 1e-12)
+    _component_labels(2, np.zeros(1, np.int64), np.ones(1, np.int64))
     return time.perf_counter() - t0
 
 

@@ -169,3 +169,22 @@ def test_unknown_max_flow_method_is_rejected() -> None:
 def test_prepare_separation_loads_the_kernel() -> None:
     assert prepare_separation() >= 0.0
     assert prepare_separation() < 0.5  # the second call finds the kernel loaded
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(min_value=0, max_value=10_000))
+def test_support_components_number_components_like_scipy(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 30))
+    m = int(rng.integers(0, 3 * n + 1))
+    tails, heads = rng.integers(0, n, m), rng.integers(0, n, m)
+    x = np.where(rng.random(m) < 0.6, rng.random(m), 0.0)
+    on = x > 1e-6
+    graph = nx.Graph()
+    graph.add_nodes_from(range(n))
+    graph.add_edges_from(zip(tails[on].tolist(), heads[on].tolist(), strict=True))
+    labels = support_components(n, tails, heads, x)
+    expected = np.empty(n, dtype=int)
+    for lab, comp in enumerate(sorted(nx.connected_components(graph), key=min)):
+        expected[list(comp)] = lab
+    assert labels.tolist() == expected.tolist()
