@@ -314,7 +314,7 @@ def mincut_gsecs(
     (its node of largest ``y`` as ``k``). Returns the violated cuts, most violated first, at
     most ``max_cuts`` of them. ``method`` picks the max-flow code (:data:`FLOW_METHODS`; both
     return the sink side of the minimal minimum cut, so the same cuts up to round-off;
-    ``dense`` is about 20 times faster on Chao-sized graphs); ``scipy`` uses the capacities
+    ``dense`` is about 7 times faster on Chao-sized graphs); ``scipy`` uses the capacities
     ``round(x * scale)``. Every cut is re-checked with the real ``x`` before it is returned.
     """
     if method not in FLOW_METHODS:
