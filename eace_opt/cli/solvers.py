@@ -9,6 +9,7 @@ from rich.table import Table
 
 from eace_opt.cli import EXIT_OK
 from eace_opt.cli._common import console
+from eace_opt.formulations.separation import prepare_separation
 from eace_opt.solvers.grasp import warm_up
 from eace_opt.solvers.registry import available_solvers
 
@@ -22,8 +23,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--compile",
         action="store_true",
-        help="compile the heuristic's numba kernels into their on-disk cache and say how long "
-        "it took (make setup runs it, so a first solve does not pay for it)",
+        help="compile the numba kernels (heuristic, GSEC separation) into their on-disk cache "
+        "and say how long it took (make setup runs it, so a first solve does not pay for it)",
     )
     p.set_defaults(func=run)
 
@@ -31,7 +32,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Print the registry (or, with ``--compile``, build the numba kernel cache)."""
     if args.compile:
-        seconds = warm_up()
+        seconds = warm_up() + prepare_separation()
         print(f"numba kernels compiled and cached in {seconds:.1f} s")
         return EXIT_OK
     solvers = available_solvers()
