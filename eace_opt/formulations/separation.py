@@ -36,16 +36,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components, maximum_flow
 
-try:  # pragma: no cover - exercised by the import itself
-    from numba import njit
-except ImportError:  # pragma: no cover - numba is a dependency; keep a pure-Python fallback
-
-    def njit(*args, **kwargs):  # type: ignore[no-redef]
-        """Identity decorator used when numba is missing."""
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
-
+from eace_opt.jit import njit
 
 __all__ = [
     "GSEC",
