@@ -31,6 +31,8 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import os
+import platform
 import re
 import shutil
 import subprocess
@@ -82,6 +84,8 @@ COLUMNS = [
     "recorded_objective",
     "recorded_in",
     "solve_s",
+    "load_before",
+    "load_after",
     "route",
 ]
 
@@ -203,11 +207,11 @@ def resolve(root: Path, cand: Candidate, max_time: float) -> dict[str, Any] | No
         out_dir = Path(tmp) / "solutions"
         cmd = [*EACE, "solve", str(inst_path), *cand.cli_args(), "--output", str(out_dir)]
         cmd += ["--format", "json"]
-        t0 = time.perf_counter()
+        load0, t0 = os.getloadavg()[0], time.perf_counter()
         proc = subprocess.run(
             cmd, capture_output=True, text=True, timeout=max_time + 120, check=False
         )
-        seconds = time.perf_counter() - t0
+        seconds, load1 = time.perf_counter() - t0, os.getloadavg()[0]
         if proc.returncode != 0:
             print(f"  solve failed (exit {proc.returncode}): {proc.stderr.strip()[-300:]}")
             return None
@@ -260,6 +264,8 @@ def resolve(root: Path, cand: Candidate, max_time: float) -> dict[str, Any] | No
         "recorded_objective": f"{cand.objective:g}",
         "recorded_in": cand.source,
         "solve_s": f"{seconds:.1f}",
+        "load_before": f"{load0:.2f}",
+        "load_after": f"{load1:.2f}",
         "route": _route_text(ids),
     }
 
@@ -278,8 +284,32 @@ def write_csv(rows: list[dict[str, Any]]) -> None:
     atomic_write_text(CSV_PATH, buf.getvalue())
 
 
+def _machine_line(rows: list[dict[str, Any]]) -> str:
+    """The machine and the 1-min load averages around the re-solves (``solve_s`` grows with
+    load; objectives, routes and proofs under a time limit that was not reached do not)."""
+    loads = [
+        float(r[k])
+        for r in rows
+        for k in ("load_before", "load_after")
+        if r.get(k) not in ("", None)
+    ]
+    unknown = sum(r.get("load_before") in ("", None) for r in rows)
+    text = (
+        f"Machine: {os.cpu_count()} cores, {platform.machine()}, "
+        f"Python {platform.python_version()}."
+    )
+    if loads:
+        text += f" 1-min load average {min(loads):.2f}-{max(loads):.2f} around the re-solves."
+    if unknown:
+        text += f" {unknown} rows were solved before the script recorded the load."
+    return text
+
+
 def write_md(
-    rows: list[dict[str, Any]], pending: list[Candidate], best_known: dict[str, BestKnown]
+    rows: list[dict[str, Any]],
+    pending: list[Candidate],
+    best_known: dict[str, BestKnown],
+    notes: list[str] | None = None,
 ) -> None:
     """Rewrite the Markdown table atomically."""
     rows = sorted(rows, key=_sort_key)
@@ -295,6 +325,9 @@ def write_md(
         "`eace_opt.validation.validate`; `tests/test_best_known_improvements.py` re-checks "
         "the committed routes. Routes and all columns are in `best_known_improvements.csv` "
         "(OPLib node ids, depot first and last). Written by `benchmarks/best_known.py`.",
+        "",
+        _machine_line(rows),
+        *(line for note in notes or [] for line in ("", note)),
         "",
         "| instance | n | budget | best known | proven | ours | + | + % | solver | run | optimal |",
         "| --- | ---: | ---: | ---: | :---: | ---: | ---: | ---: | --- | --- | :---: |",
@@ -344,6 +377,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-time", type=float, default=600.0, help="cap per exact re-solve (s)")
     ap.add_argument("--list", action="store_true", help="print the candidates and stop")
     ap.add_argument(
+        "--report-only", action="store_true", help="rewrite the Markdown table from the CSV"
+    )
+    ap.add_argument("--note", action="append", default=[], help="extra line for the report")
+    ap.add_argument(
         "--prove",
         default=None,
         metavar="SUBSTRING",
@@ -370,6 +407,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     rows: list[dict[str, Any]] = read_done()
     done = {r["instance"] for r in rows}
+    if args.report_only:
+        write_md(rows, [c for c in cands if c.instance not in done], best_known, args.note)
+        return 0
     failed: list[Candidate] = []
     for k, cand in enumerate(cands, 1):
         old = next((r for r in rows if r["instance"] == cand.instance), None)
@@ -412,9 +452,9 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(row)
         done.add(cand.instance)
         write_csv(rows)
-        write_md(rows, [c for c in cands if c.instance not in done], best_known)
+        write_md(rows, [c for c in cands if c.instance not in done], best_known, args.note)
     write_csv(rows)
-    write_md(rows, [c for c in cands if c.instance not in done], best_known)
+    write_md(rows, [c for c in cands if c.instance not in done], best_known, args.note)
     print(f"{len(rows)} improvements recorded; {len(failed)} not reproduced")
     return 0
 
