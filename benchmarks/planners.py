@@ -27,7 +27,6 @@ import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -55,18 +54,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
 LARGE = ("env1-large", "env2-large")
 
 
-@dataclass(frozen=True)
-class Task:
-    """One mission: world, variant, seed and mission-time limit (minutes)."""
-
-    env: str
-    variant: str
-    seed: int
-    minutes: float
-
-    def folder(self, out: Path) -> Path:
-        """Where its files go."""
-        return out / self.env / self.variant / f"seed{self.seed}"
+Task = reproduction.Task
+"""One mission: world, variant (its ``method`` field), seed and mission-time limit (minutes)."""
 
 
 def run_task(task: Task, out: Path) -> str:
@@ -75,13 +64,13 @@ def run_task(task: Task, out: Path) -> str:
     cfg = MissionConfig(
         seed=task.seed,
         mission=MissionParams(max_mission_time_s=60.0 * task.minutes),
-        **VARIANTS[task.variant],
+        **VARIANTS[task.method],
     ).with_scenario(env_scenario(task.env))
     mission = Mission(world, cfg, instance_dir=None)
     result = mission.run()
     write_mission_files(result, task.folder(out), occ=mission.map, world=world)
     return (
-        f"{task.env} {task.variant} seed {task.seed}: {100 * result.trace[-1].explored:.1f} % "
+        f"{task.env} {task.method} seed {task.seed}: {100 * result.trace[-1].explored:.1f} % "
         f"in {result.trace[-1].mission_s / 60:.1f} min, {result.n_tours} tours, "
         f"{result.violations}/{result.checks} violations, {result.wall_s:.0f} s wall"
     )
@@ -106,7 +95,7 @@ def read_row(task: Task, out: Path) -> dict[str, Any]:
     checks = log["checks_by_scope"]
     return {
         "env": task.env,
-        "method": task.variant,
+        "method": task.method,
         "seed": task.seed,
         **{k: m[k] for k in ("t_exp80_min", "t_exp95_min", "n_tours", "exp_at_30_pct")},
         "plan_cpu_s": statistics.median(plan) if plan else None,
