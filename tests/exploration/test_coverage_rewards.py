@@ -100,22 +100,14 @@ def test_option_validation() -> None:
         MissionConfig(rewards="coverage", coupling="joint")
 
 
-def test_cli_accepts_rewards_and_refuses_other_couplings(tmp_path) -> None:
+def test_cli_accepts_rewards_and_refuses_other_couplings(tmp_path, mission_parser) -> None:
     from eace_opt.cli import main
+    from eace_opt.cli.explore import config_from_args
 
     assert main(["explore", "--env", "3", "--rewards", "coverage", "--coupling", "joint",
                  "--out", str(tmp_path / "a")]) == 2  # fmt: skip
     assert not (tmp_path / "a").exists() or not any((tmp_path / "a").iterdir())
-    import argparse
-
-    from eace_opt.cli.experiment import add_parser as add_experiment
-    from eace_opt.cli.explore import add_parser as add_explore
-    from eace_opt.cli.explore import config_from_args
-
-    parser = argparse.ArgumentParser()
-    sub = parser.add_subparsers()
-    add_explore(sub)
-    add_experiment(sub)
+    parser = mission_parser
     for cmd in (["explore", "--env", "3"], ["experiment"]):
         args = parser.parse_args([*cmd, "--rewards", "coverage", "--out", str(tmp_path)])
         assert config_from_args(args).rewards == "coverage"

@@ -62,21 +62,14 @@ def test_nothing_new_keeps_the_heading(model: GainModel) -> None:
     assert choose_yaw(model, m, CAM, previous_yaw=0.2, max_turn=0.0, heading=1.0) == 0.2
 
 
-def test_config_and_cli_take_the_gaze(tmp_path) -> None:
-    import argparse
-
-    from eace_opt.cli.experiment import add_parser as add_experiment
-    from eace_opt.cli.explore import add_parser as add_explore
+def test_config_and_cli_take_the_gaze(mission_parser) -> None:
     from eace_opt.cli.explore import config_from_args
     from eace_opt.exploration.config import MissionConfig
 
     with pytest.raises(ValueError, match="uav_gaze"):
         MissionConfig(uav_gaze="around")
     assert MissionConfig(uav_gaze="gain").to_dict()["uav_gaze"] == "gain"
-    parser = argparse.ArgumentParser()
-    sub = parser.add_subparsers()
-    add_explore(sub)
-    add_experiment(sub)
+    parser = mission_parser
     for cmd in (["explore", "--env", "3"], ["experiment"]):
         cfg = config_from_args(parser.parse_args([*cmd, "--uav-gaze", "gain", "--out", "x"]))
         assert cfg.uav_gaze == "gain"

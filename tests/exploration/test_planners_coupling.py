@@ -99,20 +99,13 @@ def test_short_env3_mission_keeps_every_invariant(coupling: str) -> None:
             assert t.info["bound"] >= t.planned_uav_gain + t.planned_ugv_gain - 1e-9
 
 
-def test_cli_passes_the_lookahead_and_refuses_it_without_value(tmp_path) -> None:
-    import argparse
-
+def test_cli_passes_the_lookahead_and_refuses_it_without_value(tmp_path, mission_parser) -> None:
     from eace_opt.cli import main
-    from eace_opt.cli.experiment import add_parser as add_experiment
-    from eace_opt.cli.explore import add_parser as add_explore
     from eace_opt.cli.explore import config_from_args
 
     assert main(["explore", "--env", "3", "--lookahead", "1", "--out", str(tmp_path / "a")]) == 2
     assert not (tmp_path / "a").exists() or not any((tmp_path / "a").iterdir())
-    parser = argparse.ArgumentParser()
-    sub = parser.add_subparsers()
-    add_explore(sub)
-    add_experiment(sub)
+    parser = mission_parser
     for cmd in (["explore", "--env", "3"], ["experiment"]):
         extra = ["--coupling", "value", "--lookahead", "0.5", "--lookahead-m", "3"]
         cfg = config_from_args(parser.parse_args([*cmd, *extra, "--out", str(tmp_path)]))
