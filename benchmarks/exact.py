@@ -21,12 +21,14 @@ Run: ``.venv/bin/python benchmarks/exact.py [--quick] [--sets classic|oplib|all|
 [--configs gsec:scip,flow:highs] [--jobs 2]``.
 
 ``--ablation`` measures the components of the ``milp-gsec`` branch-and-cut on SCIP instead:
-the ``--ablation-count`` (20) instances that took gsec/scip longest in the committed
-``exact_classic.csv`` and ``exact_oplib.csv`` are solved with every component on, then with
-each one off in turn (:data:`ABLATION`), under the same limits (``--time-limit`` classic,
-``--oplib-limit`` OPLib). Runs go to ``exact_ablation.csv`` (resumable like the others) and
-the table to ``exact_ablation.md``: proven count, median and max seconds and mean final gap
-per configuration. With ``--quick`` it takes 3 instances at 2 s (a check that it runs).
+the ``--ablation-count`` (20) instances that took gsec/scip longest in the
+``exact_classic.csv`` and ``exact_oplib.csv`` of ``--ablation-from`` (default ``--out``;
+``--ablation-sets classic`` ranks only the classic runs) are solved with every component on,
+then with each one off in turn (:data:`ABLATION`), under the same limits (``--time-limit``
+classic, ``--oplib-limit`` OPLib). Runs go to ``exact_ablation.csv`` (resumable like the
+others) and the table to ``exact_ablation.md``: proven count, median and max seconds and
+mean final gap per configuration. With ``--quick`` it takes 3 instances at 2 s (a check that
+it runs).
 """
 
 from __future__ import annotations
@@ -281,12 +283,15 @@ def _notes(
     ]
 
 
-def hardest_instances(results: Path, count: int) -> list[str]:
-    """The ``count`` instances gsec/scip took longest on in the committed CSVs of ``results``."""
+def hardest_instances(
+    results: Path, count: int, kinds: tuple[str, ...] = ("classic", "oplib")
+) -> list[str]:
+    """The ``count`` instances gsec/scip took longest on in the CSVs of ``results`` (the
+    ``exact_<kind>.csv`` of each kind): the ones where a component can make a difference."""
     rows = [
         r
-        for name in ("exact_classic.csv", "exact_oplib.csv")
-        for r in _read_csv(results / name)
+        for kind in kinds
+        for r in _read_csv(results / f"exact_{kind}.csv")
         if r["formulation"] == "gsec" and r["backend"] == "scip"
     ]
     rows.sort(key=lambda r: -float(r["seconds"]))
@@ -374,7 +379,11 @@ def ablation(args: argparse.Namespace, root: Path, console: Console) -> int:
     count, suffix = args.ablation_count, ""
     if args.quick:
         limits, count, suffix = {"gsec": 2.0, "oplib": 2.0}, min(count, 3), "_quick"
-    instances = hardest_instances(RESULTS, count)
+    kinds = ("classic", "oplib") if args.ablation_sets == "all" else (args.ablation_sets,)
+    instances = hardest_instances(args.ablation_from or args.out, count, kinds)
+    if not instances:
+        console.print(f"no gsec/scip runs to rank in {args.ablation_from or args.out}")
+        return 2
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / f"exact_ablation{suffix}.csv"
     load0 = os.getloadavg()[0]
@@ -424,6 +433,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--note", action="append", default=[], help="extra line for the reports")
     p.add_argument("--ablation", action="store_true", help="milp-gsec component ablation")
     p.add_argument("--ablation-count", type=int, default=20, help="hardest instances to take")
+    p.add_argument(
+        "--ablation-sets", choices=("classic", "oplib", "all"), default="all",
+        help="which runs to rank the hardest instances from",
+    )  # fmt: skip
+    p.add_argument(
+        "--ablation-from", type=Path, default=None,
+        help="results folder whose CSVs rank the instances (default: --out)",
+    )  # fmt: skip
     args = p.parse_args(argv)
     console = Console()
     root = benchmark_dir()
