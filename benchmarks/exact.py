@@ -49,6 +49,7 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
+from eace_opt.atomic import atomic_write_text
 from eace_opt.instance import OPInstance
 from eace_opt.io import read_instance
 from eace_opt.io.benchmarks import benchmark_dir, iter_benchmark_files, load_best_known
@@ -260,7 +261,7 @@ def write_report(rows: list[dict[str, Any]], path: Path, title: str, notes: list
             f"{_fmt(r['bound'])} | {r['status']} | {float(r['seconds']):.2f} | "
             f"{float(r['cpu_seconds']):.2f} | {'yes' if _truthy(r['valid']) else 'NO'} |"
         )
-    path.write_text("\n".join(lines) + "\n")
+    atomic_write_text(path, "\n".join(lines) + "\n")
 
 
 def _notes(
@@ -321,41 +322,68 @@ def _ablation_tasks(
     return tasks
 
 
+def _ratio(rows: list[dict[str, Any]], base: dict[str, dict[str, Any]], key: str) -> str:
+    """Median over instances of ``key`` in ``rows`` divided by ``key`` of the same instance's
+    ``all`` run: what turning one component off costs (> 1) or saves (< 1)."""
+    ratios = [
+        float(r[key]) / float(base[r["instance"]][key])
+        for r in rows
+        if r["instance"] in base
+        and r[key] not in ("", None)
+        and float(base[r["instance"]][key] or 0) > 0
+    ]
+    return f"{statistics.median(ratios):.2f}" if ratios else "-"
+
+
 def write_ablation(rows: list[dict[str, Any]], path: Path, notes: list[str]) -> None:
     """The ablation report: one line per configuration, then every run."""
     lines = ["# milp-gsec/scip: ablation of the branch-and-cut components", "", *notes, ""]
     lines += [
-        "| configuration | runs | proven optimal | median s | max s | mean final gap % | "
-        "median nodes |",
-        "|---|---:|---:|---:|---:|---:|---:|",
+        "| configuration | runs | proven optimal | median s | median CPU s | max s | "
+        "mean final gap % | median nodes | s / all | nodes / all |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     groups: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault(r["config"], []).append(r)
+    base = {r["instance"]: r for r in groups.get("all", [])}
     for label in [c for c in ABLATION if c in groups]:
         rs = groups[label]
         secs = [float(r["seconds"]) for r in rs]
+        cpus = [float(r["cpu_seconds"]) for r in rs if r.get("cpu_seconds") not in ("", None)]
         gaps = [0.0 if r["gap"] in ("", None) else float(r["gap"]) for r in rs]
         nodes = [float(r["nodes"]) for r in rs if r["nodes"] not in ("", None)]
         lines.append(
             f"| {label} | {len(rs)} | {sum(r['status'] == 'optimal' for r in rs)} | "
-            f"{statistics.median(secs):.2f} | {max(secs):.2f} | "
+            f"{statistics.median(secs):.2f} | "
+            f"{f'{statistics.median(cpus):.2f}' if cpus else '-'} | {max(secs):.2f} | "
             f"{100 * statistics.fmean(gaps):.3f} | "
-            f"{statistics.median(nodes) if nodes else '-'} |"
+            f"{statistics.median(nodes) if nodes else '-'} | "
+            f"{_ratio(rs, base, 'seconds')} | {_ratio(rs, base, 'nodes')} |"
         )
-    lines += ["", "## Runs", ""]
     lines += [
-        "| instance | configuration | objective | bound | status | seconds | nodes | valid |",
-        "|---|---|---:|---:|---|---:|---:|---|",
+        "",
+        "`s / all` and `nodes / all`: the median over the instances of the run's wall "
+        "seconds (search nodes) divided by those of the same instance with every component "
+        "on; above 1, the component off costs time (nodes).",
+        "",
+        "## Runs",
+        "",
+    ]
+    lines += [
+        "| instance | configuration | objective | bound | status | seconds | CPU s | nodes | "
+        "valid |",
+        "|---|---|---:|---:|---|---:|---:|---:|---|",
     ]
     rank = {c: i for i, c in enumerate(ABLATION)}
     for r in sorted(rows, key=lambda r: (r["instance"], rank.get(r["config"], 99))):
         lines.append(
             f"| {Path(r['instance']).name} | {r['config']} | {_fmt(r['objective'])} | "
             f"{_fmt(r['bound'])} | {r['status']} | {float(r['seconds']):.2f} | "
-            f"{_fmt(r['nodes'])} | {'yes' if _truthy(r['valid']) else 'NO'} |"
+            f"{_fmt(r.get('cpu_seconds'))} | {_fmt(r['nodes'])} | "
+            f"{'yes' if _truthy(r['valid']) else 'NO'} |"
         )
-    path.write_text("\n".join(lines) + "\n")
+    atomic_write_text(path, "\n".join(lines) + "\n")
 
 
 def _ablation_notes(
@@ -396,7 +424,8 @@ def ablation(args: argparse.Namespace, root: Path, console: Console) -> int:
         _run(tasks, {"ablation": path}, args.jobs, console, load0, fields=ABLATION_FIELDS)
     load = None if args.report_only else (load0, os.getloadavg()[0])
     md = args.out / f"exact_ablation{suffix}.md"
-    write_ablation(_read_csv(path), md, [*_ablation_notes(limits, load, args.jobs), *args.note])
+    notes = [*_ablation_notes(limits, load, args.jobs), *(x for n in args.note for x in ("", n))]
+    write_ablation(_read_csv(path), md, notes)
     console.print(f"wrote {md}")
     return 0
 
