@@ -18,6 +18,11 @@ recounted objective exceeds the best known go to
 instance; instances already in it are skipped, so an interrupted run resumes) and to the
 table ``best_known_improvements.md``.
 
+``--attach-proofs`` solves nothing: a row whose route is not proven optimal becomes proven
+when a committed ``milp-gsec``/SCIP run on the same instance closed its gap (status
+``optimal``, bound = objective) at exactly the row's validated objective. The row keeps its
+route and status and names that run's CSV in ``proof_in``.
+
 ``--prove SUBSTRING`` re-solves the matching instances with ``milp-gsec`` on SCIP for
 ``--max-time`` seconds instead, and keeps that row when it scores more than the recorded one,
 or as much with a proof of optimality.
@@ -52,7 +57,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 CSV_PATH = RESULTS / "best_known_improvements.csv"
 MD_PATH = RESULTS / "best_known_improvements.md"
-SOURCES = ("exact_*.csv", "heuristic_*.csv", "quiet/*.csv")
+SOURCES = ("exact_*.csv", "heuristic_*.csv", "quiet/*.csv", "quiet/*/*.csv")
 
 
 def _eace() -> list[str]:
@@ -79,6 +84,7 @@ COLUMNS = [
     "status",
     "bound",
     "proven_optimal",
+    "proof_in",
     "length",
     "validated",
     "recorded_objective",
@@ -186,6 +192,38 @@ def find_candidates(best_known: dict[str, BestKnown], max_time: float) -> list[C
     # proven values first, then the small instances
     out.sort(key=lambda c: (c.solver == "grasp", c.best.n_nodes, c.instance))
     return out
+
+
+def recorded_proofs() -> dict[str, tuple[float, str]]:
+    """Per instance, the optimum a committed ``milp-gsec``/SCIP run proved (bound equal to its
+    validated objective), with the CSV it is recorded in."""
+    out: dict[str, tuple[float, str]] = {}
+    for source, row in recorded_rows():
+        obj, bound = _float(row.get("objective")), _float(row.get("bound"))
+        if (
+            row.get("formulation") == "gsec"
+            and row.get("backend") == "scip"
+            and row.get("status") == "optimal"
+            and row.get("valid") == "True"
+            and obj is not None
+            and bound is not None
+            and bound == obj
+        ):
+            out.setdefault(row["instance"], (obj, source))
+    return out
+
+
+def attach_proofs(rows: list[dict[str, Any]], proofs: dict[str, tuple[float, str]]) -> int:
+    """Mark the rows whose validated objective a committed run proved optimal; how many."""
+    count = 0
+    for row in rows:
+        proof = proofs.get(str(row["instance"]))
+        if str(row["proven_optimal"]) == "True" or proof is None:
+            continue
+        if proof[0] == float(row["our_objective"]):
+            row.update(proven_optimal=True, bound=f"{proof[0]:g}", proof_in=proof[1])
+            count += 1
+    return count
 
 
 def read_done() -> list[dict[str, str]]:
@@ -319,7 +357,8 @@ def write_md(
         "",
         f"{len(rows)} benchmark instances where a route of ours scores above `best_known` of "
         f"the benchmark folder's `best_known.csv` ({proven} of them proven optimal by "
-        "`milp-gsec` on SCIP). Every route was re-solved with the run that found it "
+        "`milp-gsec` on SCIP, in the re-run or in the committed run named in `proof_in`). "
+        "Every route was re-solved with the run that found it "
         "(seeded `grasp` replayed with the same iteration count, or `milp-gsec` on SCIP "
         "under the time limit in `run`), checked by `eace validate` and recounted with "
         "`eace_opt.validation.validate`; `tests/test_best_known_improvements.py` re-checks "
@@ -355,8 +394,10 @@ def write_md(
         "bound where `proven` = no: the literature (Kobeaga et al. 2024) may hold higher "
         "values, so such a row beats the folder's value, not necessarily the best published "
         "one.",
-        "* `optimal` = yes only where `milp-gsec` closed the gap in the re-run (bound = "
-        "objective); the `grasp` rows are feasible routes without a proof.",
+        "* `optimal` = yes only where `milp-gsec` closed the gap (bound = objective) in the "
+        "re-run, or in a committed run (`proof_in` in the CSV) whose proven optimum equals "
+        "the route's validated objective; the other `grasp` rows are feasible routes "
+        "without a proof.",
     ]
     if rescored:
         lines.append(
@@ -380,6 +421,11 @@ def main(argv: list[str] | None = None) -> int:
         "--report-only", action="store_true", help="rewrite the Markdown table from the CSV"
     )
     ap.add_argument("--note", action="append", default=[], help="extra line for the report")
+    ap.add_argument(
+        "--attach-proofs",
+        action="store_true",
+        help="mark rows proven by a committed milp-gsec/SCIP optimum equal to their objective",
+    )
     ap.add_argument(
         "--prove",
         default=None,
@@ -407,6 +453,12 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     rows: list[dict[str, Any]] = read_done()
     done = {r["instance"] for r in rows}
+    if args.attach_proofs:
+        count = attach_proofs(rows, recorded_proofs())
+        write_csv(rows)
+        write_md(rows, [c for c in cands if c.instance not in done], best_known, args.note)
+        print(f"{count} rows proven by a committed milp-gsec/SCIP run")
+        return 0
     if args.report_only:
         write_md(rows, [c for c in cands if c.instance not in done], best_known, args.note)
         return 0

@@ -203,6 +203,14 @@ def _fmt(v: Any, digits: int = 6) -> str:
     return f"{f:.{digits}g}"
 
 
+def _final_gap(row: dict[str, Any]) -> float | None:
+    """(bound - objective) / bound of a run, or None when it reported no positive bound."""
+    bound, obj = row.get("bound"), row.get("objective")
+    if bound in ("", None) or obj in ("", None) or float(bound) <= 0:
+        return None
+    return max(0.0, float(bound) - float(obj)) / float(bound)
+
+
 def write_report(rows: list[dict[str, Any]], path: Path, title: str, notes: list[str]) -> None:
     """The Markdown report: summary per formulation × backend, then one row per run."""
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
@@ -212,13 +220,14 @@ def write_report(rows: list[dict[str, Any]], path: Path, title: str, notes: list
     lines += [
         "| formulation | backend | limit s | runs | proven optimal | = best known | "
         "above best known (of which proven) | invalid | median s | max s | median CPU s | "
-        "max CPU s |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "max CPU s | mean gap % of the open runs |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for (form, be), rs in sorted(groups.items(), key=lambda kv: (ORDER.get(kv[0][0], 9), kv[0])):
         secs = [float(r["seconds"]) for r in rs]
         cpus = [float(r["cpu_seconds"]) for r in rs]
         limits = sorted({_fmt(r["time_limit"]) for r in rs})
+        gaps = [g for r in rs if r["status"] != "optimal" and (g := _final_gap(r)) is not None]
         lines.append(
             f"| {form} | {be} | {'/'.join(limits)} | {len(rs)} | "
             f"{sum(r['status'] == 'optimal' for r in rs)} | "
@@ -227,9 +236,16 @@ def write_report(rows: list[dict[str, Any]], path: Path, title: str, notes: list
             f"({sum(_truthy(r['above_best']) and _truthy(r['proven_best']) for r in rs)}) | "
             f"{sum(not _truthy(r['valid']) for r in rs)} | "
             f"{statistics.median(secs):.2f} | {max(secs):.2f} | {statistics.median(cpus):.2f} | "
-            f"{max(cpus):.2f} |"
+            f"{max(cpus):.2f} | {f'{100 * statistics.fmean(gaps):.2f}' if gaps else '-'} |"
         )
-    lines += ["", "## Per set", ""]
+    lines += [
+        "",
+        "The gap of a run left open is (bound - objective) / bound; runs without a bound "
+        "are left out of the mean.",
+        "",
+        "## Per set",
+        "",
+    ]
     lines += [
         "| set | formulation | backend | runs | proven optimal | = best known | median s |",
         "|---|---|---|---:|---:|---:|---:|",

@@ -3,7 +3,9 @@
 Every row of ``benchmarks/results/best_known_improvements.csv`` is re-checked with
 :func:`eace_opt.validation.validate` against the instance read from the benchmark folder:
 a feasible route within the budget whose recounted reward equals ``our_objective`` and
-exceeds ``best_known``. Corrupted rows must fail the same check.
+exceeds ``best_known``. A row marked proven optimal is proven by its own re-run or by the
+committed ``milp-gsec``/SCIP run its ``proof_in`` names. Corrupted rows must fail the same
+checks.
 """
 
 from __future__ import annotations
@@ -19,9 +21,8 @@ from eace_opt.io.benchmarks import load_best_known
 from eace_opt.io.solution import route_from_ids
 from eace_opt.validation import validate
 
-CSV_PATH = (
-    Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "best_known_improvements.csv"
-)
+RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+CSV_PATH = RESULTS / "best_known_improvements.csv"
 
 
 def committed_rows() -> list[dict[str, str]]:
@@ -58,6 +59,60 @@ def check_row(instance: OPInstance, row: dict[str, str]) -> list[str]:
     return problems
 
 
+def proof_problems(row: dict[str, str], results: Path) -> list[str]:
+    """Every reason a row marked proven optimal lacks a proof (empty when it has one): its own
+    re-run closed the gap, or ``proof_in`` names a CSV under ``results`` holding a valid
+    gsec/scip run of the instance, optimal with bound = objective = ``our_objective``."""
+    if row["proven_optimal"] != "True":
+        return []
+    ours = float(row["our_objective"])
+    if float(row["bound"]) != ours:
+        return [f"bound {row['bound']} != our_objective {ours:g}"]
+    if not row.get("proof_in"):
+        return [] if row["status"] == "optimal" else [f"status {row['status']} without proof_in"]
+    path = results / row["proof_in"]
+    if not path.is_file():
+        return [f"proof_in {row['proof_in']} is not a committed file"]
+    with path.open(newline="", encoding="utf-8") as fh:
+        for run in csv.DictReader(fh):
+            if (
+                run.get("instance") == row["instance"]
+                and (run.get("formulation"), run.get("backend")) == ("gsec", "scip")
+                and run.get("status") == "optimal"
+                and run.get("valid") == "True"
+                and float(run["objective"]) == ours == float(run["bound"])
+            ):
+                return []
+    return [f"no proven gsec/scip run at {ours:g} for the instance in {row['proof_in']}"]
+
+
+def test_proof_check_fails_on_corrupted_proofs(tmp_path: Path) -> None:
+    """A proof recorded elsewhere passes only when that run proved exactly this value."""
+    run = {
+        "instance": "a.oplib", "formulation": "gsec", "backend": "scip", "status": "optimal",
+        "valid": "True", "objective": "12.0", "bound": "12.0",
+    }  # fmt: skip
+    (tmp_path / "runs.csv").write_text(",".join(run) + "\n" + ",".join(run.values()) + "\n")
+    row = {
+        "instance": "a.oplib", "our_objective": "12", "bound": "12", "status": "feasible",
+        "proven_optimal": "True", "proof_in": "runs.csv",
+    }  # fmt: skip
+    assert proof_problems(row, tmp_path) == []
+    corrupted = {
+        "other value": {**row, "our_objective": "11", "bound": "11"},
+        "bound above": {**row, "bound": "13"},
+        "missing file": {**row, "proof_in": "gone.csv"},
+        "other instance": {**row, "instance": "b.oplib"},
+        "no proof at all": {**row, "proof_in": ""},
+    }
+    for name, bad in corrupted.items():
+        assert proof_problems(bad, tmp_path), name
+    for key, value in {"status": "time_limit", "backend": "highs", "bound": "13.0"}.items():
+        text = ",".join(run) + "\n" + ",".join({**run, key: value}.values()) + "\n"
+        (tmp_path / "runs.csv").write_text(text)
+        assert proof_problems(row, tmp_path), key
+
+
 def test_the_table_is_committed() -> None:
     """The CSV exists and has rows with routes."""
     rows = committed_rows()
@@ -74,9 +129,7 @@ def test_committed_route_beats_best_known(bench_root: Path, row: dict[str, str])
     assert float(row["best_known"]) == published.best_known
     assert (row["best_known_proven"] == "True") == published.proven_optimal
     assert int(row["n_nodes"]) == instance.num_nodes
-    if row["proven_optimal"] == "True":
-        assert row["status"] == "optimal"
-        assert float(row["bound"]) == float(row["our_objective"])
+    assert proof_problems(row, RESULTS) == []
 
 
 def _longer(instance: OPInstance, row: dict[str, str]) -> dict[str, str]:
