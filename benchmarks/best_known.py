@@ -150,6 +150,15 @@ def recorded_rows() -> list[tuple[str, dict[str, str]]]:
     return out
 
 
+def _gsec_scip_optimal(row: dict[str, str]) -> bool:
+    """Whether the run is ``milp-gsec`` on SCIP ending with status ``optimal``."""
+    return (row.get("formulation"), row.get("backend"), row.get("status")) == (
+        "gsec",
+        "scip",
+        "optimal",
+    )
+
+
 def find_candidates(best_known: dict[str, BestKnown], max_time: float) -> list[Candidate]:
     """Per instance, the re-run of its best recorded objective above the best known value.
 
@@ -169,11 +178,7 @@ def find_candidates(best_known: dict[str, BestKnown], max_time: float) -> list[C
         top = max(obj for obj, _, _ in runs)
         best = [(s, r) for obj, s, r in runs if obj == top]
         exact = [(s, r) for s, r in best if "formulation" in r]
-        proven = [
-            (s, r)
-            for s, r in exact
-            if r["formulation"] == "gsec" and r["backend"] == "scip" and r["status"] == "optimal"
-        ]
+        proven = [(s, r) for s, r in exact if _gsec_scip_optimal(r)]
         heur = sorted(((s, r) for s, r in best if "seed" in r), key=lambda x: int(x[1]["seed"]))
         bk = best_known[inst]
         if proven:
@@ -201,9 +206,7 @@ def recorded_proofs() -> dict[str, tuple[float, str]]:
     for source, row in recorded_rows():
         obj, bound = _float(row.get("objective")), _float(row.get("bound"))
         if (
-            row.get("formulation") == "gsec"
-            and row.get("backend") == "scip"
-            and row.get("status") == "optimal"
+            _gsec_scip_optimal(row)
             and row.get("valid") == "True"
             and obj is not None
             and bound is not None

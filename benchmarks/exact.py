@@ -53,6 +53,7 @@ from eace_opt.atomic import atomic_write_text
 from eace_opt.instance import OPInstance
 from eace_opt.io import read_instance
 from eace_opt.io.benchmarks import benchmark_dir, iter_benchmark_files, load_best_known
+from eace_opt.result import relative_gap
 
 RESULTS = Path(__file__).resolve().parent / "results"
 CLASSIC = ("tsiligirides_1", "tsiligirides_2", "tsiligirides_3", "chao_64", "chao_66")
@@ -204,11 +205,17 @@ def _fmt(v: Any, digits: int = 6) -> str:
 
 
 def _final_gap(row: dict[str, Any]) -> float | None:
-    """(bound - objective) / bound of a run, or None when it reported no positive bound."""
-    bound, obj = row.get("bound"), row.get("objective")
-    if bound in ("", None) or obj in ("", None) or float(bound) <= 0:
-        return None
-    return max(0.0, float(bound) - float(obj)) / float(bound)
+    """The relative gap of a run's recorded bound and objective, None when either is missing."""
+    return relative_gap(_float(row.get("objective")), _float(row.get("bound")))
+
+
+def _float(text: Any) -> float | None:
+    return None if text in ("", None) else float(text)
+
+
+def _paragraphs(notes: list[str]) -> list[str]:
+    """``notes`` as Markdown paragraphs (a blank line before each)."""
+    return [x for note in notes for x in ("", note)]
 
 
 def write_report(rows: list[dict[str, Any]], path: Path, title: str, notes: list[str]) -> None:
@@ -424,9 +431,10 @@ def ablation(args: argparse.Namespace, root: Path, console: Console) -> int:
     if args.quick:
         limits, count, suffix = {"gsec": 2.0, "oplib": 2.0}, min(count, 3), "_quick"
     kinds = ("classic", "oplib") if args.ablation_sets == "all" else (args.ablation_sets,)
-    instances = hardest_instances(args.ablation_from or args.out, count, kinds)
+    ranked_from = args.ablation_from or args.out
+    instances = hardest_instances(ranked_from, count, kinds)
     if not instances:
-        console.print(f"no gsec/scip runs to rank in {args.ablation_from or args.out}")
+        console.print(f"no gsec/scip runs to rank in {ranked_from}")
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / f"exact_ablation{suffix}.csv"
@@ -440,7 +448,7 @@ def ablation(args: argparse.Namespace, root: Path, console: Console) -> int:
         _run(tasks, {"ablation": path}, args.jobs, console, load0, fields=ABLATION_FIELDS)
     load = None if args.report_only else (load0, os.getloadavg()[0])
     md = args.out / f"exact_ablation{suffix}.md"
-    notes = [*_ablation_notes(limits, load, args.jobs), *(x for n in args.note for x in ("", n))]
+    notes = [*_ablation_notes(limits, load, args.jobs), *_paragraphs(args.note)]
     write_ablation(_read_csv(path), md, notes)
     console.print(f"wrote {md}")
     return 0
@@ -536,7 +544,9 @@ def main(argv: list[str] | None = None) -> int:
         )  # fmt: skip
         md = args.out / f"exact_{k}{suffix}.md"
         load = None if args.report_only else (load0, load1)
-        write_report(rows, md, title, [*_notes(k, limits, load, args.jobs), *args.note])
+        write_report(
+            rows, md, title, [*_notes(k, limits, load, args.jobs), *_paragraphs(args.note)]
+        )
         _print_summary(console, rows, k)
         console.print(f"wrote {md}")
     return 0
