@@ -1,31 +1,35 @@
-# Set-up, tests, demo and benchmarks. Every target creates the virtualenv first when needed.
+# Set-up, tests, demo and benchmarks. Every target creates the virtualenv first when needed,
+# from the lock: uv.lock (Python packages, exact versions and hashes), requirements/uv.txt
+# (the installer itself, hashed) and requirements/debian.txt (Debian packages).
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
+UVDIR  := .uv
+UV     := $(UVDIR)/bin/uv
 STAMP  := $(VENV)/.installed
 DEMO   := demo-output
+LATEST := .venv-latest
+export UV_PYTHON_DOWNLOADS := never
 
-.PHONY: setup test demo bench lint clean
+.PHONY: setup test test-latest demo bench lint lock clean
 
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml
-	@if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1 && \
-	   ! { ldconfig -p | grep -q 'libEGL.so.1' && ldconfig -p | grep -q 'libGL.so.1' && \
-	       ldconfig -p | grep -q 'libusb-1.0.so.0' && test -x /usr/bin/chromium; }; then \
-		echo "installing the Debian libraries open3d needs (libegl1 libgl1 libusb-1.0-0)" \
-		     "and chromium for the viewer's browser test"; \
-		apt-get update -q && apt-get install -y -q --no-install-recommends \
-			libegl1 libgl1 libusb-1.0-0 chromium; \
-	fi
-	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[all]'
+$(UV): requirements/uv.txt
+	$(PYTHON) -m pip install -q --disable-pip-version-check --root-user-action=ignore --no-deps --require-hashes \
+		--target $(UVDIR) --upgrade -r requirements/uv.txt
+	@touch $(UV)
+
+$(STAMP): pyproject.toml uv.lock requirements/debian.txt $(UV)
+	@scripts/debian-packages.sh install runtime
+	$(UV) sync -q --frozen --extra all --python $(PYTHON)
 	$(BIN)/eace solvers --compile
 	@touch $(STAMP)
 
+# Every test, on both cores; the browser test needs Chromium, installed here and not for the demo.
 test: lint
-	$(BIN)/python -m pytest -q
+	@scripts/debian-packages.sh install browser
+	$(BIN)/python -m pytest -q -n 2 --durations=15
 
 # Style, layering (import-linter contracts in pyproject.toml: no cycles, layers) and types.
 lint: setup
@@ -37,6 +41,28 @@ lint: setup
 demo: setup
 	$(BIN)/python -m eace_opt.demo --out $(DEMO)
 
+# The newest releases that pyproject.toml allows, without the lock, in a throwaway virtualenv:
+# lint and every test there, so upstream breakage shows here before users meet it.
+test-latest: $(UV)
+	@scripts/debian-packages.sh install runtime
+	@scripts/debian-packages.sh install browser
+	rm -rf $(LATEST)
+	$(UV) venv -q --python $(PYTHON) $(LATEST)
+	VIRTUAL_ENV=$(LATEST) $(UV) pip install -q --upgrade --no-cache -e '.[all]'
+	VIRTUAL_ENV=$(LATEST) $(UV) pip list --format=freeze > $(LATEST)/versions.txt
+	@echo "newest packages: $(LATEST)/versions.txt"
+	$(LATEST)/bin/eace solvers --compile
+	$(LATEST)/bin/ruff check eace_opt tests benchmarks
+	$(LATEST)/bin/ruff format --check eace_opt tests benchmarks
+	$(LATEST)/bin/lint-imports
+	$(LATEST)/bin/mypy
+	$(LATEST)/bin/python -m pytest -q -n 2 --durations=15
+
+# Refresh the lock to the newest releases the ranges allow (then `make test` before committing).
+lock: $(UV)
+	$(UV) lock --upgrade
+	@scripts/debian-packages.sh refresh
+
 bench: setup
 	$(BIN)/python benchmarks/exact.py
 	$(BIN)/python benchmarks/heuristic.py
@@ -45,4 +71,4 @@ bench: setup
 	$(BIN)/python benchmarks/exploration.py
 
 clean:
-	rm -rf $(VENV) $(DEMO) .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) $(LATEST) $(UVDIR) $(DEMO) .pytest_cache .ruff_cache .hypothesis

@@ -38,7 +38,9 @@ def die_on_two(x: int) -> int:
     return x
 
 
-@pytest.mark.parametrize("executor", [SequentialExecutor(), ProcessExecutor(2)], ids=str)
+@pytest.mark.parametrize(
+    "executor", [SequentialExecutor(), ProcessExecutor(2)], ids=lambda e: type(e).__name__
+)
 def test_results_in_key_order_and_failures_kept(executor) -> None:
     seen: list[tuple[int, int]] = []
     tasks = [(k, k) for k in (5, 3, 1, 4, 2)]

@@ -11,7 +11,9 @@ flight floor block only the UGV. Construction:
    footprint (its rendezvous edge), then extra ground nodes until the UGV layer has
    ``n_ground`` nodes;
 3. edges: each node to its ``k`` nearest neighbours within ``d_max_m`` when the segment misses
-   every obstacle (3-D test on the UAV layer, footprints on the UGV layer); length = Euclidean;
+   every obstacle (3-D test on the UAV layer, footprints on the UGV layer); length = Euclidean,
+   rounded to ``LENGTH_DECIMALS`` decimals (1 nm) so that the instance does not depend on the
+   last bit of a library's norm;
 4. rewards: each node except the release pair has a positive information gain with probability
    ``reward_fraction``, an integer drawn uniformly in [1, 100].
 """
@@ -35,7 +37,10 @@ from eace_opt.coupled.result import CoupledResult
 from eace_opt.errors import InvalidInstanceError
 from eace_opt.pair import Pair
 
-__all__ = ["GENERATOR", "OPTIMA_FIELDS", "generate_coupled", "optima_row"]
+__all__ = ["GENERATOR", "LENGTH_DECIMALS", "OPTIMA_FIELDS", "generate_coupled", "optima_row"]
+
+LENGTH_DECIMALS = 9
+"""Edge lengths are rounded to this many decimals of a metre (the saved instances' precision)."""
 
 GENERATOR = "eace_opt.generate_coupled"
 """The ``metadata.generator`` tag of generated instances. It names the generator's first home
@@ -97,7 +102,8 @@ def _knn_edges(
     blocked = segments_hit_boxes(pos[pa[:, 0]], pos[pa[:, 1]], boxes)
     for (i, j), bad in zip(pa, blocked, strict=True):
         if not bad:
-            g.add_edge(ids[i], ids[j], length=float(np.linalg.norm(pos[i] - pos[j])))
+            length = round(float(np.linalg.norm(pos[i] - pos[j])), LENGTH_DECIMALS)
+            g.add_edge(ids[i], ids[j], length=length)
 
 
 def generate_coupled(

@@ -10,7 +10,7 @@ import pytest
 
 from eace_opt.boxes import Box, segments_hit_boxes
 from eace_opt.coupled import solve_coupled
-from eace_opt.coupled.generate import generate_coupled
+from eace_opt.coupled.generate import LENGTH_DECIMALS, generate_coupled
 from eace_opt.errors import InvalidInstanceError
 from eace_opt.io.coupled_json import coupled_to_dict, read_coupled_json
 
@@ -90,13 +90,46 @@ def _optima() -> list[dict[str, str]]:
     return list(csv.DictReader(path.open()))
 
 
+def _differences(a: object, b: object, where: str = "") -> list[str]:
+    """Where two JSON-like values differ, floats compared to within ``TOLERANCE``."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        if a.keys() != b.keys():
+            return [f"{where}: keys {sorted(a)} != {sorted(b)}"]
+        return [d for k in a for d in _differences(a[k], b[k], f"{where}.{k}")]
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return [f"{where}: {len(a)} != {len(b)} items"]
+        return [
+            d
+            for i, (x, y) in enumerate(zip(a, b, strict=True))
+            for d in _differences(x, y, f"{where}[{i}]")
+        ]
+    if isinstance(a, float) or isinstance(b, float):
+        ok = isinstance(a, int | float) and isinstance(b, int | float)
+        return [] if ok and abs(a - b) <= TOLERANCE else [f"{where}: {a!r} != {b!r}"]
+    return [] if a == b else [f"{where}: {a!r} != {b!r}"]
+
+
+TOLERANCE = 10.0 ** -(LENGTH_DECIMALS - 1)
+"""Saved and re-made instances agree to 10 nm: the lengths are rounded to 1 nm, and a norm that
+differs in its last bit can round the other way."""
+
+
 def test_saved_instances_are_reproducible() -> None:
     for row in _optima():
         if int(row["n_air"]) > 100:
             continue
         saved = read_coupled_json(INSTANCES / row["instance_file"])
         again = generate_coupled(int(row["n_air"]), seed=int(row["seed"]))
-        assert coupled_to_dict(saved) == coupled_to_dict(again), row["name"]
+        assert _differences(coupled_to_dict(saved), coupled_to_dict(again)) == [], row["name"]
+
+
+def test_the_comparison_sees_a_changed_length() -> None:
+    inst = coupled_to_dict(generate_coupled(10, seed=0))
+    moved = coupled_to_dict(generate_coupled(10, seed=0))
+    moved["uav"]["edges"][0][2] += 1e-6
+    assert _differences(inst, inst) == []
+    assert _differences(inst, moved) != []
 
 
 def test_small_saved_instances_resolve_to_their_recorded_optimum() -> None:

@@ -1,8 +1,6 @@
 """Mission clocks: planning is charged in CPU time, the initial scan its duration, and the
 mission-time cut-off stops sensing and counting."""
 
-import time
-
 import pytest
 
 pytest.importorskip("open3d")
@@ -21,23 +19,44 @@ def world():
     return make_world(3)
 
 
-def test_waiting_planner_costs_no_mission_time(world):
-    """A planner that sleeps (wall time, no CPU) leaves the computation clock unchanged."""
+class FakeClock:
+    """A sleep-free stand-in for the ``time`` module: both clocks move only when told."""
+
+    def __init__(self) -> None:
+        self.wall = 100.0
+        self.cpu = 10.0
+
+    def perf_counter(self) -> float:
+        return self.wall
+
+    def process_time(self) -> float:
+        return self.cpu
+
+    def advance(self, wall: float, cpu: float) -> None:
+        self.wall += wall
+        self.cpu += cpu
+
+
+@pytest.mark.parametrize(("wall", "cpu"), [(0.6, 0.0), (0.25, 0.25), (0.1, 0.3)])
+def test_planning_is_charged_its_cpu_time_not_its_wall_time(world, monkeypatch, wall, cpu):
+    """A planner that waits (wall time, no CPU) costs no mission time; one that computes is
+    charged exactly its CPU time, even when its threads exceed the wall time."""
     m = Mission(world, MissionConfig(method="ours", seed=0))
     m.initial_scan()
+    clock = FakeClock()
+    monkeypatch.setattr("eace_opt.exploration.mission.time", clock)
 
-    def sleepy(_ctx) -> TourPlan:
-        time.sleep(0.6)
+    def planner(_ctx) -> TourPlan:
+        clock.advance(wall, cpu)
         return TourPlan("idle")
 
-    before = m.clocks.comp_s
-    rec = m.tour(sleepy)
-    assert m.clocks.comp_wall_s >= 0.6
-    assert rec.info["comp_wall_s"] >= 0.6
-    # construction of the roadmap costs some CPU (its threads may even exceed its wall time),
-    # the planning step's 0.6 s of sleep none of it
-    assert m.clocks.comp_s - before == pytest.approx(rec.comp_s)
-    assert rec.comp_breakdown_s["plan"] < 0.1
+    comp_before, wall_before = m.clocks.comp_s, m.clocks.comp_wall_s
+    rec = m.tour(planner)
+    assert rec.comp_breakdown_s["plan"] == pytest.approx(cpu, abs=1e-12)
+    assert rec.comp_s == pytest.approx(cpu, abs=1e-12)
+    assert m.clocks.comp_s - comp_before == pytest.approx(cpu, abs=1e-12)
+    assert m.clocks.comp_wall_s - wall_before == pytest.approx(wall, abs=1e-12)
+    assert rec.info["comp_wall_s"] == pytest.approx(wall, abs=1e-12)
 
 
 def test_initial_scan_is_charged_its_duration(world):

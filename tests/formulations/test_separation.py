@@ -167,8 +167,11 @@ def test_unknown_max_flow_method_is_rejected() -> None:
 
 
 def test_prepare_separation_loads_the_kernel() -> None:
+    from eace_opt.formulations import separation
+
     assert prepare_separation() >= 0.0
-    assert prepare_separation() < 0.5  # the second call finds the kernel loaded
+    for kernel in (separation._dense_max_flow, separation._component_labels):
+        assert getattr(kernel, "signatures", [None])  # compiled (or plain Python without numba)
 
 
 @settings(max_examples=60, deadline=None)

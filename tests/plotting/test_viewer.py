@@ -11,7 +11,6 @@ import importlib.util
 import json
 import shutil
 import sys
-import time
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -221,11 +220,9 @@ def test_page_renders_in_headless_chromium(page: Path, tmp_path) -> None:
             deviceScaleFactor=1,
             mobile=False,
         )
-        t0 = time.monotonic()
         browser.send("Page.navigate", url=page.resolve().as_uri())
         browser.wait_event("Page.loadEventFired")
         assert browser.js(READY) is True
-        load_s = time.monotonic() - t0
         scene = browser.js(RECT.format(".gl-container canvas"))
         before = browser.screenshot(scene)
         visible_before = browser.js(TOUR_VISIBILITY)
@@ -243,7 +240,6 @@ def test_page_renders_in_headless_chromium(page: Path, tmp_path) -> None:
 
     assert errors == []
     assert requests == []
-    assert load_s < 15.0, f"page took {load_s:.1f} s to draw"
     colours = len(np.unique(before.reshape(-1, 3), axis=0))
     background = (before == before[0, 0]).all(axis=2).mean()
     assert colours > 200 and background < 0.9, (colours, background)

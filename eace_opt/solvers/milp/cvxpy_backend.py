@@ -22,6 +22,8 @@ back here.
 
 from __future__ import annotations
 
+import functools
+import operator
 import time
 import warnings
 from typing import Any
@@ -67,9 +69,9 @@ def build_problem(
             f = np.flatnonzero(np.isfinite(hi))
             cons.append(v[f] <= hi[f])
         parts.append((cols, v))
-    obj = sum(model.c[cols] @ v for cols, v in parts)
+    obj = _total([model.c[cols] @ v for cols, v in parts])
     if model.num_rows:
-        Ax = sum(sp.csr_array(A[:, cols]) @ v for cols, v in parts)
+        Ax = _total([sp.csr_array(A[:, cols]) @ v for cols, v in parts])
         lb, ub = model.row_lb, model.row_ub
         eq = np.flatnonzero(lb == ub)
         lo = np.flatnonzero(np.isfinite(lb) & (lb != ub))
@@ -81,6 +83,11 @@ def build_problem(
         if hi.size:
             cons.append(Ax[hi] <= ub[hi])
     return cp.Problem(cp.Maximize(obj), cons), xi, xc, integ, cont
+
+
+def _total(terms: list[Any]) -> Any:
+    """The sum of cvxpy expressions, itself an expression (``sum`` would start from the int 0)."""
+    return functools.reduce(operator.add, terms)
 
 
 def _solver_kwargs(solver: str, time_limit: float | None, gap: float) -> dict[str, Any]:
