@@ -58,6 +58,7 @@ __all__ = [
     "prepare_start",
     "solve_gsec",
     "start_route",
+    "warm_start_patience",
 ]
 
 GSEC_STALL_ROUNDS = 5
@@ -104,16 +105,27 @@ def prepare_start(warm_start: str = "auto") -> float:
     return time.perf_counter() - t0
 
 
+def warm_start_patience(n: int) -> int:
+    """GRASP iterations without improvement after which the warm start stops before its time
+    limit: 10 per node, at least 100. A 20-node instance then costs about 30 ms instead of the
+    whole limit; from about 100 nodes the time limit binds first, as before."""
+    return max(100, 10 * n)
+
+
 def start_route(
     instance: OPInstance, *, warm_start: str = "auto", time_limit: float = 1.0, seed: int | None = 0
 ) -> list[int]:
     """A feasible start route: ``greedy``, or the registered ``grasp`` (``"auto"`` uses grasp
-    when it is registered, within ``time_limit`` seconds, and keeps the better route)."""
+    when it is registered, within ``time_limit`` seconds or :func:`warm_start_patience`
+    iterations without improvement, and keeps the better route)."""
     route = greedy_route(instance)
     if warm_start in ("auto", "grasp"):
         info = available_solvers().get("grasp")
         if info is not None:
-            res = info.function(instance, time_limit=time_limit, seed=seed)
+            from eace_opt.solvers.grasp.stop import NoImprovement
+
+            patience = NoImprovement(warm_start_patience(instance.num_nodes))
+            res = info.function(instance, time_limit=time_limit, seed=seed, stop=patience)
             if res.is_feasible and res.objective > instance.route_objective(route):
                 route = list(res.route)
         elif warm_start == "grasp":

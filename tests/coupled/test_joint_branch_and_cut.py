@@ -63,10 +63,16 @@ def test_every_component_setting_keeps_the_exhaustive_optimum(flags: dict[str, b
         assert res.objective == pytest.approx(exh.objective)
 
 
-@pytest.mark.parametrize("backend", ["highs", "scip"])
-def test_both_backends_agree(backend: str) -> None:
+@pytest.fixture(scope="module")
+def forty_with_reference():
+    """A 40-node coupled instance and its exhaustive optimum (computed once for both backends)."""
     inst = generate_coupled(40, seed=1)
-    ref = solve_coupled(inst, coupling="exhaustive", solver="milp-mtz", time_limit=60)
+    return inst, solve_coupled(inst, coupling="exhaustive", solver="milp-mtz", time_limit=60)
+
+
+@pytest.mark.parametrize("backend", ["highs", "scip"])
+def test_both_backends_agree(backend: str, forty_with_reference) -> None:
+    inst, ref = forty_with_reference
     res = solve_coupled(inst, coupling="joint", backend=backend, time_limit=60)
     assert validate_coupled(inst, res).ok
     assert res.solver == f"joint/{backend}"

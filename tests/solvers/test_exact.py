@@ -84,7 +84,7 @@ def test_time_limited_gsec_returns_a_valid_route_and_bound(backend: str, closed:
     inst = OPInstance.from_coords(
         coords, rng.integers(1, 10, n), start=0, end=0 if closed else n - 1, budget=250.0
     )
-    limit = 2.0
+    limit = 1.0
     res = solve(inst, "milp-gsec", time_limit=limit, backend=backend, warm_start="greedy")
     assert validate(inst, res).ok
     assert res.status in (Status.OPTIMAL, Status.TIME_LIMIT)

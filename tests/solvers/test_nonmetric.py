@@ -49,7 +49,8 @@ def _rounded() -> OPInstance:
 
 @pytest.mark.parametrize("solver", (*EXACT, "grasp"))
 def test_square_tour_reaches_reward_52(solver: str) -> None:
-    res = solve(SQUARE, solver, time_limit=20, seed=0)
+    budget = {"iterations": 500} if solver == "grasp" else {"time_limit": 20}
+    res = solve(SQUARE, solver, seed=0, **budget)
     assert res.objective == 52.0
     assert validate(SQUARE, res).ok
 
