@@ -30,7 +30,16 @@ from eace_opt.errors import EaceError
 
 __all__ = ["COMMANDS", "CLIError", "Parser", "build_parser", "main"]
 
-COMMANDS = ("solve", "validate", "solvers", "compare", "explore", "experiment", "view")
+COMMANDS = (
+    "solve",
+    "validate",
+    "solvers",
+    "compare",
+    "explore",
+    "experiment",
+    "view",
+    "world",
+)
 """Subcommand modules, in the order ``eace --help`` lists them."""
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130

@@ -73,6 +73,11 @@ class World:
         Common start of both robots (must be free).
     mesh
         Triangle mesh; built from ``boxes`` when omitted.
+    occupied
+        Ground-truth occupancy on the world grid, when already known (a mesh world, see
+        :mod:`eace_opt.exploration.mesh_world`); otherwise the voxels whose centres lie in
+        ``boxes``. ``boxes`` may then be empty, and the trajectory checks test the robots'
+        bodies against the occupied voxels (:attr:`collision_boxes`).
     explorable
         Explorable voxels, when already known (e.g. loaded); otherwise computed on first
         access of :attr:`explorable` with the parameters of the world's scenario
@@ -92,8 +97,9 @@ class World:
         mesh: o3d.geometry.TriangleMesh | None = None,
         explorable: NDArray[np.bool_] | None = None,
         metadata: dict[str, Any] | None = None,
+        occupied: NDArray[np.bool_] | None = None,
     ) -> None:
-        if not boxes:
+        if not boxes and occupied is None:
             raise InvalidInstanceError("a world needs at least one box", field="boxes")
         self.name = str(name)
         self.boxes: tuple[Box, ...] = tuple(boxes)
@@ -104,9 +110,16 @@ class World:
         self.shape = template.shape
         self.start_xy = np.asarray(start_xy, dtype=np.float64).reshape(2)
         self.metadata: dict[str, Any] = dict(metadata or {})
-        self.occupied: NDArray[np.bool_] = voxelise_boxes(
-            self.boxes, self.bounds_min, self.shape, self.resolution
-        )
+        self._given_occupancy = occupied is not None
+        if occupied is None:
+            occupied = voxelise_boxes(self.boxes, self.bounds_min, self.shape, self.resolution)
+        occupied = np.asarray(occupied, dtype=bool)
+        if occupied.shape != self.shape:
+            raise InvalidInstanceError(
+                f"shape {occupied.shape} != world grid {self.shape}", field="occupied"
+            )
+        self.occupied: NDArray[np.bool_] = occupied
+        self._collision_boxes: tuple[Box, ...] | None = None
         self.mesh = mesh if mesh is not None else boxes_to_mesh(self.boxes)
         if explorable is not None:
             explorable = np.asarray(explorable, dtype=bool)
@@ -213,6 +226,18 @@ class World:
         return self._explorable
 
     # ------------------------------------------------------------------ ray casting / collisions
+    @property
+    def collision_boxes(self) -> tuple[Box, ...]:
+        """Boxes the trajectory checks test the robots' bodies against: :attr:`boxes` for a
+        box world; for a world with given occupancy, the occupied voxels merged into boxes."""
+        if not self._given_occupancy:
+            return self.boxes
+        if self._collision_boxes is None:
+            from eace_opt.exploration.voxel_boxes import voxels_to_boxes
+
+            self._collision_boxes = voxels_to_boxes(self.occupied, self.bounds_min, self.resolution)
+        return self._collision_boxes
+
     def scene(self) -> Any:
         """Open3D ``RaycastingScene`` of the mesh (built once, then cached)."""
         if self._scene is None:
@@ -245,8 +270,9 @@ class World:
 
     # ------------------------------------------------------------------ identity / io
     def definition(self) -> dict[str, Any]:
-        """JSON-able definition (everything but the mesh and the explorable set)."""
-        return {
+        """JSON-able definition (everything but the mesh and the explorable set; a given
+        occupancy enters through its SHA-256)."""
+        out = {
             "format": _FORMAT,
             "name": self.name,
             "bounds_min": self.bounds_min.tolist(),
@@ -256,6 +282,10 @@ class World:
             "boxes": [b.to_dict() for b in self.boxes],
             "metadata": self.metadata,
         }
+        if self._given_occupancy:
+            bits = np.packbits(self.occupied).tobytes()
+            out["occupancy_sha256"] = hashlib.sha256(bits).hexdigest()
+        return out
 
     def key(self) -> str:
         """Stable hash of the definition (cache key component)."""
@@ -273,6 +303,8 @@ class World:
             raise OSError(f"could not write {d / 'mesh.ply'}")
         if self._explorable is not None:
             np.savez_compressed(d / "explorable.npz", explorable=np.packbits(self._explorable))
+        if self._given_occupancy:
+            np.savez_compressed(d / "occupied.npz", occupied=np.packbits(self.occupied))
         return d
 
     @classmethod
@@ -296,7 +328,24 @@ class World:
         mesh = o3d.io.read_triangle_mesh(d / "mesh.ply")
         if len(mesh.triangles) == 0:
             raise InstanceFormatError("mesh has no triangles", path=str(d / "mesh.ply"))
-        world = cls(spec["name"], boxes, mesh=mesh, metadata=spec.get("metadata"), **kwargs)
+        occupied = None
+        occ_path = d / "occupied.npz"
+        if occ_path.exists():
+            with np.load(occ_path) as data:
+                packed = data["occupied"]
+            template = OccupancyMap(
+                kwargs["bounds_min"], kwargs["bounds_max"], kwargs["resolution"]
+            )
+            n = int(np.prod(template.shape))
+            occupied = np.unpackbits(packed)[:n].astype(bool).reshape(template.shape)
+        world = cls(
+            spec["name"],
+            boxes,
+            mesh=mesh,
+            metadata=spec.get("metadata"),
+            occupied=occupied,
+            **kwargs,
+        )
         exp_path = d / "explorable.npz"
         if exp_path.exists():
             with np.load(exp_path) as data:
