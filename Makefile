@@ -43,14 +43,17 @@ demo: setup
 
 # The newest releases that pyproject.toml allows, without the lock, in a throwaway virtualenv:
 # lint and every test there, so upstream breakage shows here before users meet it.
-test-latest: $(UV)
+test-latest: $(STAMP)
 	@scripts/debian-packages.sh install runtime
 	@scripts/debian-packages.sh install browser
 	rm -rf $(LATEST)
 	$(UV) venv -q --python $(PYTHON) $(LATEST)
-	VIRTUAL_ENV=$(LATEST) $(UV) pip install -q --upgrade --no-cache -e '.[all]'
+	VIRTUAL_ENV=$(LATEST) $(UV) pip install -q --upgrade --refresh -e '.[all]'
 	VIRTUAL_ENV=$(LATEST) $(UV) pip list --format=freeze > $(LATEST)/versions.txt
-	@echo "newest packages: $(LATEST)/versions.txt"
+	VIRTUAL_ENV=$(VENV) $(UV) pip list --format=freeze > $(LATEST)/locked.txt
+	$(PYTHON) scripts/version-table.py $(LATEST)/locked.txt $(LATEST)/versions.txt \
+		> $(LATEST)/versions.md
+	@head -1 $(LATEST)/versions.md; echo "table: $(LATEST)/versions.md"
 	$(LATEST)/bin/eace solvers --compile
 	$(LATEST)/bin/ruff check eace_opt tests benchmarks
 	$(LATEST)/bin/ruff format --check eace_opt tests benchmarks

@@ -14,7 +14,10 @@ install() {
         dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" ||
             missing+=("$pkg=$ver")
     done < <(rows "$group")
-    [ ${#missing[@]} -eq 0 ] && return 0
+    if [ ${#missing[@]} -eq 0 ]; then
+        echo "Debian packages (${group}): all present"
+        return 0
+    fi
     if [ "$(id -u)" != "0" ] || ! command -v apt-get >/dev/null 2>&1; then
         echo "not root on Debian: install these Debian packages yourself: ${missing[*]}" >&2
         return 0
