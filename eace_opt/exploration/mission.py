@@ -240,7 +240,9 @@ class Mission:
         self.counter.update(map_grid(self.map), self._changed[-1])
         self.prologue = self._scan_log(climb, turn)
         self.clocks.active_s += 2 * climb + turn
-        self.prologue_checks = check_tour_log(self.prologue, self.world.boxes, self.limits)
+        self.prologue_checks = check_tour_log(
+            self.prologue, self.world.collision_boxes, self.limits
+        )
         self._point()
 
     def _scan_log(self, climb_s: float, turn_s: float) -> TourLog:
@@ -462,7 +464,8 @@ class Mission:
             breakdown["gaze"] = gaze_cpu
         self._ugv_moved = motion.ugv_length_m > 0
         previous = self.tours[-1].trajectory if self.tours else self.prologue
-        checks = check_tour_log(log, self.world.boxes, self.limits, previous) + plan_checks(plan)
+        boxes = self.world.collision_boxes
+        checks = check_tour_log(log, boxes, self.limits, previous) + plan_checks(plan)
         self.clocks.active_s += min(approach + motion.duration_s, budget)
         flew = motion.uav_length_m > 0 and not log.truncated
         charge = cfg.mission.charge_time_s if flew else 0.0

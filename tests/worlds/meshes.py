@@ -106,6 +106,6 @@ def write_mesh(path: Path, V: np.ndarray, T: np.ndarray) -> Path:
     mesh.compute_triangle_normals()
     mesh.compute_vertex_normals()
     with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
-        ok = o3d.io.write_triangle_mesh(str(path), mesh, write_ascii=path.suffix != ".ply")
+        ok = o3d.io.write_triangle_mesh(str(path), mesh)
     assert ok, path
     return path
