@@ -9,9 +9,9 @@ Occupancy at resolution r, correct for surfaces of zero thickness and for open m
 - **surfaces**: every triangle is sampled on a barycentric lattice whose spacing is at most
   ``r / 4`` along each edge, and the voxel holding each sample is occupied. Every voxel the
   surface crosses with more than a sliver (a patch that holds a disc of radius ``r / 4``) is
-  occupied, so a wall of zero thickness is a closed layer of voxels. A sample on a voxel face
-  belongs to the voxel on the lower side: a floor at ``z = 0`` fills the floor slab below
-  ``z = 0``, as in the box worlds (:mod:`eace_opt.exploration.worlds`);
+  occupied, so a wall of zero thickness is a closed layer of voxels. Samples exactly on a
+  voxel face follow :func:`face_rule` (a floor at ``z = 0`` fills the floor slab below
+  ``z = 0``, as in the box worlds, :mod:`eace_opt.exploration.worlds`);
 - **closed solids**: each connected part of the mesh whose every edge is shared by exactly
   two triangles (watertight) is also filled inside, by Open3D's ``RaycastingScene``
   occupancy test (ray parity) at the voxel centres of that part's bounding box.
@@ -44,6 +44,7 @@ __all__ = [
     "check_memory",
     "closed_parts",
     "crop_triangles",
+    "face_rule",
     "fill_solids",
     "frame_boxes",
     "grid_shape",
@@ -244,18 +245,26 @@ def check_memory(
     need = int(np.prod(shape, dtype=np.float64)) * BYTES_PER_VOXEL
     if need <= limit:
         return need
-    fit = resolution * (need / max(limit, 1)) ** (1.0 / 3.0)
-    fit = math.ceil(fit * 100.0 - 1e-9) / 100.0
-    while (
-        np.prod(grid_shape(bounds_min, bounds_max, fit), dtype=np.float64) * BYTES_PER_VOXEL > limit
-    ):
-        fit = round(fit + 0.01, 2)
+    ext = np.asarray(bounds_max, dtype=np.float64) - np.asarray(bounds_min, dtype=np.float64)
+
+    def fits(r: float) -> bool:
+        # derived bounds grow with r (snapping, frame, headroom): allow 4 r more per axis
+        return float(np.prod(np.ceil(ext / r + 4.0))) * BYTES_PER_VOXEL <= limit
+
+    fit = math.ceil(resolution * (need / max(limit, 1)) ** (1.0 / 3.0) * 100.0 - 1e-9) / 100.0
+    while not fits(fit):
+        fit = round(fit * 1.05 + 0.01, 2)
     message = (
         f"resolution: {resolution:g} m gives {shape[0]} x {shape[1]} x {shape[2]} voxels, "
-        f"about {need / 2**30:.1f} GiB, more than the {limit / 2**30:.1f} GiB available; "
+        f"about {_size(need)}, more than the {_size(limit)} available; "
         f"resolution {fit:g} m would fit"
     )
     raise InstanceFormatError(message, path=where) if where else InvalidInstanceError(message)
+
+
+def _size(n_bytes: float) -> str:
+    """``n_bytes`` in MiB or GiB."""
+    return f"{n_bytes / 2**30:.1f} GiB" if n_bytes >= 2**30 else f"{n_bytes / 2**20:.1f} MiB"
 
 
 def _lattice(n: int) -> NDArray[np.float64]:
@@ -281,13 +290,17 @@ def surface_voxels(
     origin: ArrayLike,
     shape: tuple[int, int, int],
     resolution: float,
+    closed: NDArray[np.bool_] | None = None,
 ) -> NDArray[np.bool_]:
-    """Boolean grid of the voxels the triangles pass through (lattice spacing ``r / 4``)."""
+    """Boolean grid of the voxels the triangles pass through (lattice spacing ``r / 4``).
+
+    ``closed[t]`` marks the triangles of closed parts (see :func:`face_rule`)."""
     o = np.asarray(origin, dtype=np.float64)
     lim = np.asarray(shape, dtype=np.int64)
     occ = np.zeros(shape, dtype=bool)
     if len(T) == 0:
         return occ
+    closed = np.zeros(len(T), dtype=bool) if closed is None else np.asarray(closed, dtype=bool)
     A, B, C = V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]
     longest = np.max(
         np.stack([np.linalg.norm(B - A, axis=1), np.linalg.norm(C - A, axis=1),
@@ -296,35 +309,60 @@ def surface_voxels(
     spacing = resolution / _SAMPLES_PER_VOXEL
     n = _levels(np.ceil(longest / spacing).astype(np.int64))
     for level in np.unique(n):
-        sel = np.flatnonzero(n == level)
         W = _lattice(int(level))
         per = max(1, _CHUNK_POINTS // len(W))
-        for s in range(0, len(sel), per):
-            t = sel[s : s + per]
-            a = A[t][:, None, :]
-            P = (
-                a
-                + W[None, :, 0:1] * (B[t] - A[t])[:, None, :]
-                + W[None, :, 1:2] * (C[t] - A[t])[:, None, :]
-            )
-            _mark(occ, P.reshape(-1, 3), o, lim, resolution)
+        for is_closed in (False, True):
+            sel = np.flatnonzero((n == level) & (closed == is_closed))
+            for s in range(0, len(sel), per):
+                t = sel[s : s + per]
+                a = A[t][:, None, :]
+                P = (
+                    a
+                    + W[None, :, 0:1] * (B[t] - A[t])[:, None, :]
+                    + W[None, :, 1:2] * (C[t] - A[t])[:, None, :]
+                )
+                face_rule(occ, P.reshape(-1, 3), o, lim, resolution, closed=is_closed)
     return occ
 
 
-def _mark(
+def face_rule(
     occ: NDArray[np.bool_],
     P: NDArray[np.float64],
     origin: NDArray[np.float64],
     lim: NDArray[np.int64],
     resolution: float,
+    *,
+    closed: bool,
 ) -> None:
-    """Occupy the voxels holding points ``P`` (a point on a face goes to the lower voxel)."""
+    """Occupy the voxels holding surface points ``P``; a point on a voxel face:
+
+    - of a closed part is skipped: the inside fill decides, with the box worlds' rule (a voxel
+      is solid when its centre is), so a crate with faces on the lattice is not a voxel fat;
+    - of an open surface, on a face normal to z, goes to the voxel below (a floor at z = 0
+      fills the floor slab, and the UGV's body above it stays free); on a face normal to x or
+      y, to the voxels on both sides (a wall on the lattice is two voxels thick, never a gap
+      the sensors' map would put on the other side).
+    """
     u = (P - origin) / resolution
-    idx = np.ceil(u - 1e-6).astype(np.int64) - 1
-    idx = np.maximum(idx, np.where(u >= -1e-6, 0, -1))  # a point on the lower border stays in
-    inside = np.all((idx >= 0) & (idx < lim), axis=1)
-    idx = idx[inside]
-    occ[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+    k = np.round(u)
+    on_face = np.abs(u - k) < 1e-6
+    idx = np.where(on_face, k - 1, np.floor(u)).astype(np.int64)
+    idx[:, 2] = np.where(on_face[:, 2] & (k[:, 2] == 0), 0, idx[:, 2])  # bottom border stays in
+    if closed:
+        idx = idx[~on_face.any(axis=1)]
+        variants = [idx]
+    else:
+        variants = [idx]
+        for dx, dy in ((1, 0), (0, 1), (1, 1)):
+            sel = np.ones(len(idx), dtype=bool)
+            if dx:
+                sel &= on_face[:, 0]
+            if dy:
+                sel &= on_face[:, 1]
+            variants.append(idx[sel] + np.array([dx, dy, 0]))
+    for v in variants:
+        v = v[np.all((v >= 0) & (v < lim), axis=1)]
+        occ[v[:, 0], v[:, 1], v[:, 2]] = True
 
 
 def closed_parts(V: NDArray[np.float64], T: NDArray[np.int64]) -> list[NDArray[np.int64]]:
@@ -358,14 +396,16 @@ def fill_solids(
     origin: ArrayLike,
     shape: tuple[int, int, int],
     resolution: float,
+    parts: list[NDArray[np.int64]] | None = None,
 ) -> NDArray[np.bool_]:
-    """Boolean grid of the voxel centres inside the mesh's closed parts (ray parity)."""
+    """Boolean grid of the voxel centres inside the mesh's closed parts (ray parity);
+    ``parts`` as :func:`closed_parts` returns them (computed when omitted)."""
     import open3d as o3d
 
     o = np.asarray(origin, dtype=np.float64)
     lim = np.asarray(shape, dtype=np.int64)
     occ = np.zeros(shape, dtype=bool)
-    for tris in closed_parts(V, T):
+    for tris in closed_parts(V, T) if parts is None else parts:
         P = V[T[tris]].reshape(-1, 3)
         i0 = np.clip(np.floor((P.min(axis=0) - o) / resolution).astype(np.int64), 0, lim)
         i1 = np.clip(np.ceil((P.max(axis=0) - o) / resolution).astype(np.int64), 0, lim)

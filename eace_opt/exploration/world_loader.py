@@ -7,7 +7,8 @@ of that one mesh closed by a floor slab and bounding walls); both go through
 
 1. the meshes are read and transformed, triangles outside the crop box dropped;
 2. bounds, when not given, are the geometry's (snapped outwards to the voxel lattice, from
-   ``z = -r``, one voxel of headroom, plus a one-voxel frame when ``frame`` is set);
+   ``z = -r``, one voxel of headroom and at least room for the UAV to fly, plus a one-voxel
+   frame when ``frame`` is set);
 3. the memory of the grids is estimated before any is allocated;
 4. occupancy = the boxes' voxels (centre rule) ∪ the voxels the mesh surfaces pass through
    ∪ the inside of the closed mesh parts; the ray-casting mesh is the boxes' mesh plus the
@@ -34,6 +35,7 @@ from eace_opt.exploration.mesh_world import (
     MESH_SUFFIXES,
     MeshTransform,
     check_memory,
+    closed_parts,
     crop_triangles,
     fill_solids,
     frame_boxes,
@@ -206,15 +208,22 @@ def build_world(
         g_lo = np.maximum(g_lo, crop_lo)
         pad = r if spec.frame else 0.0
         lo = np.r_[_snap_down(g_lo[:2] - pad, r), -r]
-        hi = np.r_[_snap_up(g_hi[:2] + pad, r), _snap_up(np.array([max(g_hi[2], 0.0)]), r) + r]
+        sc = SCENARIOS[spec.scenario]
+        room = max(sc.uav.min_flight_z_m + 2 * sc.uav.body_half_m, sc.ugv.height_m)
+        top = _snap_up(np.array([max(g_hi[2], room)]), r) + r
+        hi = np.r_[_snap_up(g_hi[:2] + pad, r), top]
     check_memory(lo, hi, r, memory_limit, where=where)
     template = OccupancyMap(lo, hi, r)
     lo, hi, shape = template.bounds_min, template.bounds_max, template.shape
     boxes = list(spec.boxes) + (frame_boxes(lo, hi, r) if spec.frame else [])
     occupied = voxelise_boxes(boxes, lo, shape, r)
     if len(T_all):
-        occupied |= surface_voxels(V_all, T_all, lo, shape, r)
-        occupied |= fill_solids(V_all, T_all, lo, shape, r)
+        solid_parts = closed_parts(V_all, T_all)
+        closed = np.zeros(len(T_all), dtype=bool)
+        for tris in solid_parts:
+            closed[tris] = True
+        occupied |= surface_voxels(V_all, T_all, lo, shape, r, closed)
+        occupied |= fill_solids(V_all, T_all, lo, shape, r, solid_parts)
     mesh = _combined_mesh(boxes, V_all, T_all)
     meta: dict[str, Any] = {"scenario": spec.scenario}
     if spec.meshes:

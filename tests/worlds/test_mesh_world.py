@@ -90,6 +90,23 @@ def test_slanted_thin_wall_leaves_no_gap():
     assert lab[19, 0] != lab[0, 19]
 
 
+def test_faces_on_the_lattice_follow_the_box_rule(tmp_path):
+    # a closed crate with every face on a voxel face: exactly the box world's voxels
+    floor = quad((-2, -2, 0), (2, -2, 0), (2, 2, 0), (-2, 2, 0))
+    wall = quad((-0.4, -2, 0), (-0.4, -1, 0), (-0.4, -1, 1), (-0.4, -2, 1))  # open, x = -0.4
+    V, T = join(floor, wall, cube((0.6, 0.6, 0.0), (1.0, 1.2, 0.8)))
+    w = load_world(write_mesh(tmp_path / "lattice.ply", V, T), resolution=0.2)
+    boxes = World("b", [Box((0.6, 0.6, 0.0), (1.0, 1.2, 0.8))], w.bounds_min, w.bounds_max, 0.2)
+    crate = w.occupied.copy()
+    crate[:, :, 0] = False
+    crate[[0, -1]] = False
+    crate[:, [0, -1]] = False
+    i = round(float(-0.4 - w.bounds_min[0]) / 0.2)
+    assert crate[i - 1 : i + 1, 1:6, 1:6].all()  # the open wall on x = -0.4: both sides
+    crate[i - 1 : i + 1] = False
+    assert np.array_equal(crate, boxes.occupied)
+
+
 def test_sensors_ray_cast_against_the_mesh_not_the_voxels(room_world):
     import open3d as o3d
 
