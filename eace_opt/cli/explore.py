@@ -15,6 +15,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
@@ -77,7 +78,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     from eace_opt.exploration.layouts import ENVIRONMENTS
 
     envs = ("1", "2", "3", *ENVIRONMENTS)
-    p.add_argument("--env", choices=envs, required=True, help="test world (1, 2, 3 or a name)")
+    which = p.add_mutually_exclusive_group(required=True)
+    which.add_argument("--env", choices=envs, help="built-in test world (1, 2, 3 or a name)")
+    which.add_argument(
+        "--world", type=Path, metavar="FILE", help="world file (.json) or mesh (.ply, .obj, ...)"
+    )
     p.add_argument("--method", choices=METHODS, default="ours", help="planner")
     p.add_argument("--seed", type=non_negative_int, default=0, help="roadmap and solver seed")
     p.add_argument("--solver", default="grasp", help="OP solver (registry name, or 'exact')")
@@ -99,6 +104,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--no-instances", action="store_true", help="do not save coupled instances")
     p.add_argument("--force", action="store_true", help="write into a folder that has files")
+    from eace_opt.cli.world import add_world_arguments
+
+    add_world_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -191,6 +199,7 @@ def config_from_args(args: argparse.Namespace) -> MissionConfig:
 
 def run(args: argparse.Namespace) -> int:
     """Run the mission with a live progress display, then write its files."""
+    from eace_opt.cli.world import GEOMETRY_OPTIONS, world_from_args
     from eace_opt.exploration.mission import Mission
     from eace_opt.exploration.worlds import env_scenario, make_world
     from eace_opt.plotting.run_files import ROADMAP_FILE
@@ -198,11 +207,21 @@ def run(args: argparse.Namespace) -> int:
     from eace_opt.plotting.viewer import VIEWER_FILE, write_viewer
     from eace_opt.roadmap.persist import save_prm
 
-    cfg = config_from_args(args).with_scenario(env_scenario(args.env))
+    cfg = config_from_args(args)
+    if args.world is None:
+        given = [f"--{k.replace('_', '-')}" for k in GEOMETRY_OPTIONS if getattr(args, k, None)]
+        if given:
+            raise CLIError(f"{given[0]} applies to --world, not to --env")
+        cfg = cfg.with_scenario(env_scenario(args.env))
     check_empty_dir(args.out, args.force)
     con = console()
     with explorable_progress() as progress:
-        world = make_world(args.env, progress=progress)
+        if args.world is None:
+            world = make_world(args.env, progress=progress)
+        else:
+            world = world_from_args(args.world, args)
+            cfg = cfg.with_scenario(world.scenario)
+            world.explorable_for(cfg.uav, cfg.ugv, progress=progress)
     out: Path = args.out
     inst_dir = None if args.no_instances or cfg.method != "ours" else out / "instances"
     limit_min = cfg.mission.max_mission_time_s / 60.0
@@ -237,7 +256,7 @@ def run(args: argparse.Namespace) -> int:
         return "—" if x is None else f"{x:.2f} {unit}"
 
     con.print(
-        f"[bold]{world.name}[/] {cfg.method} seed {cfg.seed}: stop = {result.stop_reason}, "
+        f"[bold]{escape(world.name)}[/] {cfg.method} seed {cfg.seed}: stop = {result.stop_reason}, "
         f"{m.final_explored_pct:.1f} % explored, {result.n_tours} tours "
         f"({result.n_flights} flights), mission {m.mission_min:.2f} min, wall {result.wall_s:.1f} s"
     )

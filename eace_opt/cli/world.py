@@ -75,11 +75,13 @@ def add_world_arguments(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     g.add_argument(
         "--crop", type=_crop, default=None, metavar="XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX",
-        help="drop geometry outside this box (m, after the transform)",
+        help="drop geometry outside this box (m, after the transform); write --crop=-5,... "
+        "when xmin is negative",
     )  # fmt: skip
     g.add_argument(
         "--start", type=_numbers(2, "--start x,y"), default=None, metavar="X,Y",
-        help="start of both robots (default: the free place nearest the centre)",
+        help="start of both robots (default: the free place nearest the centre where the UGV "
+        "fits); write --start=-1,2 when x is negative",
     )  # fmt: skip
     g.add_argument(
         "--resolution", type=positive_float, default=None, help="voxel size in m (default 0.1)"

@@ -14,6 +14,7 @@ the voxel size) until the count fits, and the markers grow accordingly. The floo
 
 from __future__ import annotations
 
+import html
 from collections.abc import Hashable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -343,8 +344,9 @@ def _layout(fig: go.Figure, files: RunFiles, tours: Sequence[Mapping[str, Any]])
     log = files.log
     cfg = log.get("config", {})
     final = 100.0 * float(files.explored[-1]) if len(files.explored) else 0.0
+    world = html.escape(str(log.get("world", "?")))  # a user's file names it: show it as text
     title = (
-        f"{log.get('world', '?')} · {cfg.get('method', '?')} · seed {cfg.get('seed', '?')} · "
+        f"{world} · {cfg.get('method', '?')} · seed {cfg.get('seed', '?')} · "
         f"{final:.1f} % explored · {len(tours)} tours"
     )
     if files.roadmap is None:
