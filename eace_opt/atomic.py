@@ -2,7 +2,8 @@
 
 The data goes to a temporary file in the target's folder, which is moved over the target
 (:func:`os.replace`) only once it is complete. A write that fails midway (disk full, file-size
-limit, Ctrl-C) leaves the previous file as it was and no temporary file behind.
+limit, Ctrl-C) leaves the previous file as it was and no temporary file behind, and the
+:class:`OSError` it raises names the target file (a failed ``write`` names no file by itself).
 """
 
 from __future__ import annotations
@@ -40,18 +41,32 @@ def atomic_path(path: PathLike, *, force: bool = True) -> Iterator[Path]:
     ``force=False`` an existing ``path`` raises :class:`OutputExistsError` first.
     """
     target = check_writable(path, force=force)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(
-        prefix=f".{target.name}.", suffix=f".tmp{target.suffix}", dir=target.parent
-    )
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(
+            prefix=f".{target.name}.", suffix=f".tmp{target.suffix}", dir=target.parent
+        )
+    except OSError as exc:
+        raise _naming(exc, target, None) from exc
     tmp = Path(name)
     try:
         os.fchmod(fd, 0o666 & ~_UMASK)
         os.close(fd)
         yield tmp
         os.replace(tmp, target)
+    except OSError as exc:
+        raise _naming(exc, target, tmp) from exc
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def _naming(exc: OSError, target: Path, tmp: Path | None) -> OSError:
+    """``exc`` naming ``target``, unless it names a file other than the temporary one
+    (``tmp=None``: the temporary file was being created, whatever it names)."""
+    other = tmp is not None and exc.filename not in (None, str(tmp), tmp)
+    if exc.errno is None or other:
+        return exc
+    return OSError(exc.errno, exc.strerror or str(exc), str(target))
 
 
 @contextmanager

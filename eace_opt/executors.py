@@ -11,6 +11,13 @@ task never stops the others. The three executors:
   address such as ``tcp://host:8786``) or a ``LocalCluster`` it starts and stops. A task whose
   worker died is run again on another worker.
 
+A run that is stopped (Ctrl-C, SIGTERM as :class:`~eace_opt.interrupts.Stopped`, or an
+exception raised by ``on_done``) stops its workers before the exception goes on: the local
+pool's processes are terminated and joined (they ignore Ctrl-C, which the parent handles,
+and end at once on SIGTERM), the Dask tasks not finished are cancelled (and a
+``LocalCluster`` started for the run is closed), so nothing keeps writing after the caller
+has returned.
+
 The exception of a task is caught where the task runs and returned as text, so it travels
 back from any worker and Dask's retries are spent on lost workers only, not on tasks that
 fail the same way every time.
@@ -20,12 +27,14 @@ from __future__ import annotations
 
 import io
 import logging
+import signal
 import tarfile
 import traceback
 import uuid
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Hashable, Iterator, Sequence
+from collections.abc import Callable, Generator, Hashable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import closing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Generic, TypeVar
@@ -113,13 +122,14 @@ class Executor(ABC):
             raise ValueError("task keys must be distinct")
         results: dict[Any, R] = {}
         failures: list[TaskFailure] = []
-        for k, (key, value) in enumerate(self._iterate(fn, tasks), start=1):
-            if isinstance(value, TaskFailure):
-                failures.append(value)
-            else:
-                results[key] = value
-            if on_done is not None:
-                on_done(key, value, k, len(tasks))
+        with closing(self._iterate(fn, tasks)) as finishing:  # closed (workers stopped) on a raise
+            for k, (key, value) in enumerate(finishing, start=1):
+                if isinstance(value, TaskFailure):
+                    failures.append(value)
+                else:
+                    results[key] = value
+                if on_done is not None:
+                    on_done(key, value, k, len(tasks))
         ordered = {key: results[key] for key in sorted(results, key=_sort_key)}
         failures.sort(key=lambda f: _sort_key(f.key))
         return Outcome(ordered, failures)
@@ -127,7 +137,7 @@ class Executor(ABC):
     @abstractmethod
     def _iterate(
         self, fn: Callable[[Any], R], tasks: Sequence[tuple[Hashable, Any]]
-    ) -> Iterator[tuple[Any, Any]]:
+    ) -> Generator[tuple[Any, Any], None, None]:
         """``(key, result or TaskFailure)`` as the tasks finish."""
 
     @property
@@ -147,7 +157,7 @@ class SequentialExecutor(Executor):
 
     def _iterate(
         self, fn: Callable[[Any], R], tasks: Sequence[tuple[Hashable, Any]]
-    ) -> Iterator[tuple[Any, Any]]:
+    ) -> Generator[tuple[Any, Any], None, None]:
         for key, arg in tasks:
             yield key, _unwrap(key, _guarded(fn, arg))
 
@@ -168,8 +178,9 @@ class ProcessExecutor(Executor):
 
     def _iterate(
         self, fn: Callable[[Any], R], tasks: Sequence[tuple[Hashable, Any]]
-    ) -> Iterator[tuple[Any, Any]]:
-        with ProcessPoolExecutor(max_workers=self.jobs) as pool:
+    ) -> Generator[tuple[Any, Any], None, None]:
+        pool = ProcessPoolExecutor(max_workers=self.jobs, initializer=_worker_signals)
+        try:
             futures = {pool.submit(_guarded, fn, arg): key for key, arg in tasks}
             for fut in as_completed(futures):
                 key = futures[fut]
@@ -177,6 +188,34 @@ class ProcessExecutor(Executor):
                     yield key, _unwrap(key, fut.result())
                 except Exception as exc:  # the pool broke: a worker process died
                     yield key, TaskFailure(key, f"{type(exc).__name__}: {exc}")
+        except BaseException:
+            _stop_pool(pool)
+            raise
+        pool.shutdown(wait=True)
+
+
+def _worker_signals() -> None:
+    """In a pool's worker: Ctrl-C is left to the parent, which stops the pool; SIGTERM ends
+    the worker at once (the parent sends it and cleans up what the task left)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _stop_pool(pool: ProcessPoolExecutor, grace_s: float = 5.0) -> None:
+    """Cancel the tasks not started and end the worker processes (SIGTERM, then SIGKILL).
+
+    ``shutdown`` alone would wait for every queued task; the processes are terminated and
+    joined so none of them writes after this returns.
+    """
+    procs = list((pool._processes or {}).values())  # the pool keeps no public list of them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        proc.terminate()
+    for proc in procs:
+        proc.join(grace_s)
+        if proc.is_alive():
+            proc.kill()
+            proc.join()
 
 
 def dask_available() -> bool:
@@ -262,10 +301,11 @@ class DaskExecutor(Executor):
 
     def _iterate(
         self, fn: Callable[[Any], R], tasks: Sequence[tuple[Hashable, Any]]
-    ) -> Iterator[tuple[Any, Any]]:
+    ) -> Generator[tuple[Any, Any], None, None]:
         from distributed import as_completed as dask_completed
 
         client, close = self._connect()
+        futures: dict[Any, Any] = {}
         try:
             self._seen_workers = len(client.scheduler_info().get("workers", {}))
             token = uuid.uuid4().hex[:8]
@@ -279,6 +319,9 @@ class DaskExecutor(Executor):
                 key = futures[fut]
                 yield key, self._collect(key, fut)
                 fut.release()
+        except BaseException:
+            client.cancel([f for f in futures if not f.done()], force=True)
+            raise
         finally:
             close()
 

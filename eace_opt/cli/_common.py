@@ -150,11 +150,14 @@ def check_output_dir(path: Path, option: str = "--output") -> Path:
     return path
 
 
-def check_empty_dir(path: Path, force: bool, option: str = "--out") -> Path:
-    """:func:`check_output_dir`, and refuse a folder with files in it unless ``force``."""
+def check_empty_dir(
+    path: Path, force: bool, option: str = "--out", hint: str = "use --force to overwrite"
+) -> Path:
+    """:func:`check_output_dir`, and refuse a folder with files in it unless ``force``;
+    ``hint`` says what to do instead."""
     check_output_dir(path, option)
     if path.is_dir() and any(path.iterdir()) and not force:
-        raise CLIError(f"{option}: {path} exists and is not empty (use --force to overwrite)")
+        raise CLIError(f"{option}: {path} exists and is not empty ({hint})")
     return path
 
 

@@ -4,24 +4,33 @@ Writes into ``--out`` one folder per mission (as ``eace explore`` does) plus ``r
 ``table2.md/.csv`` (our method, shaped like the paper's Table II), ``table3.md/.csv`` (the
 three methods, Table III) and ``coverage.png`` (mean and ±1 sd band of explored % over
 mission time, one panel per environment). A folder that already holds files is refused before
-any work unless ``--force``; ``--jobs`` is capped by the missions and the CPUs. ``--executor`` /
-``--scheduler`` send the missions to a Dask cluster. A mission that fails is named with its
-parameters and the rest are kept. Exit code 1 when any invariant was violated or any mission
-failed.
+any work unless ``--force`` (start again) or ``--resume`` (keep the missions finished there with
+the same parameters and package version, run the rest, rebuild the tables; a mission made
+differently is refused in one line, exit 2). ``--jobs`` is capped by the missions and the CPUs.
+``--executor`` / ``--scheduler`` send the missions to a Dask cluster. A mission that fails is
+named with its parameters and the rest are kept. Exit code 1 when any invariant was violated
+or any mission failed.
+
+SIGINT and SIGTERM stop the workers, keep every finished mission and exit 130 / 143 with the
+command that resumes; a failed write (disk full, file-size limit) names the file, keeps the
+finished missions and exits 2 with the same hint.
 """
 
 from __future__ import annotations
 
 import argparse
+import shlex
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from eace_opt.cli import EXIT_FAILED, EXIT_OK
+from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
 from eace_opt.cli._common import (
     check_empty_dir,
+    check_output_dir,
     clamp_jobs,
     console,
     name_list,
@@ -32,9 +41,12 @@ from eace_opt.cli._common import (
 from eace_opt.cli._executor import add_executor_arguments, executor_from_args
 from eace_opt.cli.explore import add_coupling_arguments, add_rewards_argument, config_from_args
 from eace_opt.exploration.config import METHODS
+from eace_opt.exploration.resume import GridWriteError
 from eace_opt.exploration.worlds import ENV_NAMES, env_name
+from eace_opt.interrupts import exit_code, signal_name, stop_on_signals
 
 if TYPE_CHECKING:
+    from eace_opt.executors import Executor
     from eace_opt.exploration.experiment import ExperimentResult
 
 __all__ = ["add_parser", "run"]
@@ -73,16 +85,44 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="solver option")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--force", action="store_true", help="write into a folder that has files")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the missions finished in --out (same parameters and version), run the rest",
+    )
     p.set_defaults(func=run)
+
+
+def _check_out(args: argparse.Namespace) -> None:
+    """Refuse a folder with files unless ``--force`` or, for ``--resume``, a grid's folder."""
+    if args.resume and args.force:
+        raise CLIError("--resume keeps the finished missions, --force starts again: give one")
+    if not args.resume:
+        hint = "use --force to overwrite, or --resume to finish the grid in it"
+        check_empty_dir(args.out, args.force, hint=hint)
+        return
+    check_output_dir(args.out, "--out")
+    grid_file = args.out / "experiment.json"
+    if args.out.is_dir() and any(args.out.iterdir()) and not grid_file.is_file():
+        raise CLIError(
+            f"--resume: {grid_file} not found, so {args.out} is not an experiment folder"
+        )
+
+
+def resume_command(args: argparse.Namespace) -> str:
+    """The command line that resumes this grid (``--force`` dropped, ``--resume`` added)."""
+    argv = getattr(args, "command_line", None)
+    if argv is None:
+        return f"the same command with --resume (--out {args.out})"
+    argv = [a for a in argv if a != "--force"]
+    return shlex.join(["eace", *argv, *([] if "--resume" in argv else ["--resume"])])
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the grid with a progress bar, then print the two tables."""
-    from eace_opt.plotting.runs import run_experiment
-
     methods: list[str] = list(args.methods)
     cfg = config_from_args(args)
-    check_empty_dir(args.out, args.force)
+    _check_out(args)
     overrides = {
         "solver": cfg.solver,
         "coupling": cfg.coupling,
@@ -100,6 +140,46 @@ def run(args: argparse.Namespace) -> int:
     total = len(args.envs) * len(methods) * args.seeds
     jobs = clamp_jobs(args.jobs, total)
     executor = executor_from_args(args, jobs)
+    if args.resume:  # a mission made differently is refused before any work
+        from eace_opt.exploration.experiment import finished_rows, grid_keys
+
+        finished_rows(args.out, grid_keys(args.envs, methods, range(args.seeds)), overrides)
+    try:
+        with stop_on_signals():
+            res = _run_grid(args, con, methods, overrides, jobs, executor, total)
+    except KeyboardInterrupt as exc:
+        print(
+            f"eace: stopped by {signal_name(exit_code(exc) - 128)}; {_finished(args)} of "
+            f"{total} missions finished and kept in {args.out}; resume with: "
+            f"{resume_command(args)}",
+            file=sys.stderr,
+        )
+        return exit_code(exc)
+    except GridWriteError as exc:
+        raise CLIError(f"{exc}; resume with: {resume_command(args)}") from exc
+    return _report(con, res)
+
+
+def _finished(args: argparse.Namespace) -> int:
+    """How many missions of the grid are finished in ``--out``."""
+    from eace_opt.exploration.experiment import count_finished, grid_keys
+
+    return count_finished(args.out, grid_keys(args.envs, args.methods, range(args.seeds)))
+
+
+def _run_grid(
+    args: argparse.Namespace,
+    con: Console,
+    methods: list[str],
+    overrides: dict,
+    jobs: int,
+    executor: Executor,
+    total: int,
+) -> ExperimentResult:
+    """The grid under a progress bar (missions kept from before count as done)."""
+    from eace_opt.plotting.runs import run_experiment
+
+    kept_before = [0]
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -117,13 +197,18 @@ def run(args: argparse.Namespace) -> int:
                 world_task.append(bar.add_task("explorable set", total=n, last=""))
             bar.update(world_task[0], completed=done, total=n)
 
+        def kept(n_kept: int, n: int) -> None:
+            kept_before[0] = n_kept
+            if n_kept:
+                bar.update(task, completed=n_kept, last=f"{n_kept} finished before, kept")
+
         def done(row: dict, k: int, n: int) -> None:
             last = (
                 f"env {row['env']} {row['method']} seed {row['seed']}: "
                 f"{row['final_explored_pct']:.1f} % in {row['mission_min']:.1f} min, "
                 f"{row['wall_s']:.0f} s wall, {row['violations']} violations"
             )
-            bar.update(task, completed=k, last=last)
+            bar.update(task, completed=kept_before[0] + k, last=last)
 
         def failed(fail: dict, k: int, n: int) -> None:
             con.print(
@@ -131,7 +216,7 @@ def run(args: argparse.Namespace) -> int:
                 markup=False,
                 highlight=False,
             )
-            bar.update(task, completed=k)
+            bar.update(task, completed=kept_before[0] + k)
 
         res = run_experiment(
             args.envs,
@@ -144,8 +229,10 @@ def run(args: argparse.Namespace) -> int:
             progress=progress,
             executor=executor,
             on_failed=failed,
+            resume=args.resume,
+            on_kept=kept,
         )
-    return _report(con, res)
+    return res
 
 
 def _report(con: Console, res: ExperimentResult) -> int:
@@ -155,7 +242,8 @@ def _report(con: Console, res: ExperimentResult) -> int:
     violations = sum(int(r["violations"]) for r in res.runs)
     slowest = max((r["wall_s"] for r in res.runs), default=0.0)
     con.print(
-        f"{len(res.runs)} missions in {res.wall_s / 60:.1f} min wall; "
+        f"{len(res.runs)} missions ({res.kept} finished before, kept) in "
+        f"{res.wall_s / 60:.1f} min wall; "
         f"max {slowest:.1f} s per mission; {violations} invariant violations"
     )
     for fail in res.failures:

@@ -4,9 +4,14 @@
 :mod:`eace_opt.exploration.outputs`); :func:`run_experiment` runs a grid on a process pool and
 writes ``runs.csv`` (one row per mission), ``table2.{md,csv}`` (our method per environment,
 shaped like the paper's Table II), ``table3.{md,csv}`` (the three methods, Table III) and
-``experiment.json`` (grid, jobs, wall time). Figures are not drawn here: the runners take
-writers (defaults write data only), and :mod:`eace_opt.plotting.runs` passes ones that add
-each mission's top view and the coverage figure.
+``experiment.json`` (grid, jobs, wall time). Each mission of a grid is finished only once its
+folder holds the marker ``done.json`` (:mod:`eace_opt.exploration.resume`); with
+``resume=True`` the finished missions are kept and only the others run, and the tables are
+rebuilt from every mission of the grid. A failed write stops the grid with
+:class:`~eace_opt.exploration.resume.GridWriteError`, keeping what was finished. Figures are
+not drawn here: the runners take writers (defaults write data only), and
+:mod:`eace_opt.plotting.runs` passes ones that add each mission's top view and the coverage
+figure.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import json
 import os
 import tempfile
 import time
+import uuid
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,13 +38,28 @@ from eace_opt.exploration.metrics import mean_sd, read_trace_csv, trace_on_grid
 from eace_opt.exploration.mission import Mission
 from eace_opt.exploration.outputs import write_mission_outputs
 from eace_opt.exploration.records import MissionResult
+from eace_opt.exploration.resume import (
+    MARKER,
+    STAGING,
+    GridWriteError,
+    clear_staging,
+    clear_stale_temps,
+    publish,
+    read_finished,
+    write_marker,
+)
 from eace_opt.exploration.worlds import ENV_NAMES, env_name, env_scenario, make_world
 from eace_opt.solvers.registry import available_solvers
 
 __all__ = [
     "ExperimentResult",
+    "count_finished",
     "coverage_curves",
+    "finished_rows",
     "format_cell",
+    "grid_keys",
+    "mission_config",
+    "mission_params",
     "read_runs_csv",
     "run_experiment",
     "run_one",
@@ -85,6 +106,34 @@ def _env_order(env: int | str) -> int:
     return ENV_NAMES.index(env_name(env))
 
 
+SUMMARY_FILES = (
+    "runs.csv",
+    "table2.md",
+    "table2.csv",
+    "table3.md",
+    "table3.csv",
+    "coverage.png",
+    "experiment.json",
+)
+"""The grid-level files (their stale temporary files are removed before a run)."""
+
+
+def mission_config(
+    env: int | str, method: str, seed: int, overrides: Mapping[str, Any] | None = None
+) -> MissionConfig:
+    """The configuration one mission of a grid runs with (the world's scenario applied)."""
+    cfg = MissionConfig(method=method, seed=int(seed), **dict(overrides or {}))
+    return cfg.with_scenario(env_scenario(env))
+
+
+def mission_params(
+    env: int | str, method: str, seed: int, overrides: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """What decides a mission, as its marker records it: world, method, seed, full config."""
+    cfg = mission_config(env, method, seed, overrides)
+    return {"env": env_name(env), "method": method, "seed": int(seed), "config": cfg.to_dict()}
+
+
 def run_one(
     env: int | str,
     method: str,
@@ -97,8 +146,7 @@ def run_one(
 ) -> dict[str, Any]:
     """Run one mission and write its folder with ``writer``; returns the row of ``runs.csv``."""
     world = make_world(env)
-    cfg = MissionConfig(method=method, seed=int(seed), **dict(overrides or {}))
-    cfg = cfg.with_scenario(env_scenario(env))
+    cfg = mission_config(env, method, seed, overrides)
     folder = run_dir(out, env, method, seed)
     inst_dir = folder / "instances" if save_instances and method == "ours" else None
     mission = Mission(world, cfg, instance_dir=inst_dir)
@@ -174,15 +222,47 @@ def read_runs_csv(path: str | Path) -> list[dict[str, Any]]:
     return rows
 
 
-def _run_task(args: tuple) -> tuple[dict[str, Any], bytes | None]:
-    """One mission of a grid: its row, and with ``ship`` its folder packed (the mission ran in
-    a temporary folder, for workers that do not see ``out``)."""
-    env, method, seed, out, overrides, writer, ship = args
-    if not ship:
-        return run_one(env, method, seed, out, overrides, writer=writer), None
-    with tempfile.TemporaryDirectory(prefix="eace-mission-") as tmp:
-        row = run_one(env, method, seed, tmp, overrides, writer=writer)
-        return row, pack_folder(Path(tmp) / row["dir"])
+@dataclass(frozen=True)
+class WriteFailure:
+    """A mission whose files could not be written: the file (as placed in the grid's folder)
+    and the system's reason. Returned, not raised, so it travels back from any worker."""
+
+    filename: str
+    reason: str
+
+
+def _placed(exc: OSError, root: Path, out: Path) -> WriteFailure:
+    """The failure of a write under ``root`` (staging or a worker's folder) named as in
+    ``out``."""
+    name = Path(exc.filename or root)
+    if name.is_relative_to(root):
+        name = out / name.relative_to(root)
+    return WriteFailure(str(name), exc.strerror or str(exc))
+
+
+def _run_task(args: tuple) -> tuple[dict[str, Any], bytes | None] | WriteFailure:
+    """One mission of a grid, run in ``staging``: its marker is written last and the folder
+    moved into ``out``; returns its row. With ``ship`` (workers that do not see ``out``) the
+    mission runs in a temporary folder and comes back packed. An :class:`OSError` is returned
+    as a :class:`WriteFailure`."""
+    env, method, seed, out, staging, params, overrides, writer, ship = args
+    out, staging = Path(out), Path(staging)
+    if ship:
+        with tempfile.TemporaryDirectory(prefix="eace-mission-") as tmp:
+            try:
+                row = run_one(env, method, seed, tmp, overrides, writer=writer)
+                folder = Path(tmp) / row["dir"]
+                write_marker(folder, params, row)
+            except OSError as exc:
+                return _placed(exc, Path(tmp), out)
+            return row, pack_folder(folder)
+    try:
+        row = run_one(env, method, seed, staging, overrides, writer=writer)
+        write_marker(staging / row["dir"], params, row)
+        publish(staging / row["dir"], out / row["dir"])
+    except OSError as exc:
+        return _placed(exc, staging, out)
+    return row, None
 
 
 def _failure_row(failure: TaskFailure) -> dict[str, Any]:
@@ -196,39 +276,77 @@ def _failure_row(failure: TaskFailure) -> dict[str, Any]:
     }
 
 
+def grid_keys(
+    envs: Sequence[int | str], methods: Sequence[str], seeds: Sequence[int]
+) -> list[tuple[int | str, str, int]]:
+    """The (env, method, seed) of every mission of a grid, in the order they are sent."""
+    return [(e, m, int(s)) for e, m, s in itertools.product(envs, methods, seeds)]
+
+
+def finished_rows(
+    out: str | Path,
+    keys: Sequence[tuple[int | str, str, int]],
+    overrides: Mapping[str, Any] | None = None,
+) -> dict[tuple[int | str, str, int], dict[str, Any]]:
+    """The rows of the missions finished in ``out`` with these parameters (the resume check:
+    raises :class:`~eace_opt.exploration.resume.ResumeMismatch` for one made differently)."""
+    kept = {}
+    for key in keys:
+        row = read_finished(run_dir(out, *key), mission_params(*key, overrides))
+        if row is not None:
+            kept[key] = row
+    return kept
+
+
+def count_finished(out: str | Path, keys: Iterable[tuple[int | str, str, int]]) -> int:
+    """How many of the missions ``keys`` have a finished folder (a marker) in ``out``."""
+    return sum((run_dir(out, *key) / MARKER).exists() for key in keys)
+
+
 def _dispatch(
     executor: Executor,
     tasks: Sequence[tuple[tuple[int | str, str, int], tuple]],
     out: Path,
+    staging: Path,
     on_done: Callable[[dict[str, Any], int, int], None] | None,
     on_failed: Callable[[dict[str, Any], int, int], None] | None,
+    stop: Callable[[WriteFailure], GridWriteError],
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-    """Run the missions on ``executor``: rows and failures in (env, method, seed) order."""
+    """Run the missions on ``executor``: rows and failures in (env, method, seed) order. The
+    first :class:`WriteFailure` stops the run (the executor stops its workers)."""
 
     def finished(key: Any, value: Any, k: int, n: int) -> None:
         if isinstance(value, TaskFailure):
             if on_failed:
                 on_failed(_failure_row(value), k, n)
             return
+        if isinstance(value, WriteFailure):
+            raise stop(value)
         row, blob = value
         if blob is not None:
-            unpack_folder(blob, out / row["dir"])
+            try:
+                unpack_folder(blob, staging / row["dir"])
+                publish(staging / row["dir"], out / row["dir"])
+            except OSError as exc:
+                raise stop(_placed(exc, staging, out)) from exc
         if on_done:
             on_done(row, k, n)
 
     outcome = executor.run(_run_task, tasks, finished)
-    runs = [row for row, _ in outcome.results.values()]
+    runs = [value[0] for value in outcome.results.values() if isinstance(value, tuple)]
     return runs, [_failure_row(f) for f in outcome.failures]
 
 
 @dataclass
 class ExperimentResult:
-    """Rows of every mission and the files written."""
+    """Rows of every mission and the files written; ``kept``: missions finished before, not
+    run again."""
 
     runs: list[dict[str, Any]]
     files: dict[str, Path] = field(default_factory=dict)
     wall_s: float = 0.0
     failures: list[dict[str, Any]] = field(default_factory=list)
+    kept: int = 0
 
 
 def format_cell(values: Iterable[float | None], digits: int = 2, n_total: int | None = None) -> str:
@@ -374,6 +492,8 @@ def run_experiment(
     summary_writer: SummaryWriter = write_tables,
     executor: Executor | None = None,
     on_failed: Callable[[dict[str, Any], int, int], None] | None = None,
+    resume: bool = False,
+    on_kept: Callable[[int, int], None] | None = None,
 ) -> ExperimentResult:
     """Run every (env, method, seed) mission, ``jobs`` at a time, and write the summaries.
 
@@ -383,43 +503,104 @@ def run_experiment(
     ``on_done(row, k, n)`` and ``on_failed(failure, k, n)`` are called as missions finish. A
     failed mission is left out of the tables and listed in ``failures`` and
     ``experiment.json``.
+
+    With ``resume`` the missions already finished in ``out`` with the same parameters and
+    package version are kept (``on_kept(kept, total)`` is told how many) and the others run;
+    one made differently raises :class:`~eace_opt.exploration.resume.ResumeMismatch` before
+    any work. A write that fails raises :class:`~eace_opt.exploration.resume.GridWriteError`
+    once the workers are stopped; a stop (Ctrl-C, SIGTERM) goes on as it came. Either way the
+    finished missions stay and nothing half-written is left.
     """
     for m in methods:
         if m not in METHODS:
             raise ValueError(f"unknown method {m!r}; expected one of {', '.join(METHODS)}")
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    keys = grid_keys(envs, methods, seeds)
+    params = {key: mission_params(*key, overrides) for key in keys}
+    kept = finished_rows(out, keys, overrides) if resume else {}
+    if on_kept:
+        on_kept(len(kept), len(keys))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        clear_staging(out)
+        clear_stale_temps(out, SUMMARY_FILES)
+        grid = {
+            "envs": [env_name(e) for e in envs],
+            "methods": list(methods),
+            "seeds": [int(s) for s in seeds],
+        }
+        atomic_write_text(
+            out / "experiment.json", json.dumps({"status": "running", **grid}, indent=1)
+        )
+    except OSError as exc:
+        raise GridWriteError(_write_message(exc, out, kept, keys)) from exc
     _preload()
     for e in envs:  # build and cache each world once before the workers need it
         make_world(e, progress=progress)
     executor = executor or make_executor(jobs)
     ship = not executor.shares_files
+    staging = out / STAGING / uuid.uuid4().hex[:12]
     tasks = [
         (
-            (e, m, int(s)),
-            (e, m, int(s), str(out), dict(overrides or {}), mission_writer, ship),
+            key,
+            (
+                *key,
+                str(out),
+                str(staging),
+                params[key],
+                dict(overrides or {}),
+                mission_writer,
+                ship,
+            ),
         )
-        for e, m, s in itertools.product(envs, methods, seeds)
+        for key in keys
+        if key not in kept
     ]
+
+    def stop(failure: WriteFailure) -> GridWriteError:
+        return GridWriteError(
+            f"{failure.filename}: {failure.reason}; "
+            f"{count_finished(out, keys)} of {len(keys)} missions finished and kept"
+        )
+
     t0 = time.perf_counter()
-    runs, failures = _dispatch(executor, tasks, out, on_done, on_failed)
+    try:
+        runs, failures = _dispatch(executor, tasks, out, staging, on_done, on_failed, stop)
+    finally:
+        clear_staging(out)
     wall = time.perf_counter() - t0
-    files = summary_writer(out, runs, list(envs), list(methods))
-    files["experiment"] = out / "experiment.json"
-    atomic_write_text(
-        files["experiment"],
-        json.dumps(
-            {
-                "envs": [env_name(e) for e in envs],
-                "methods": list(methods),
-                "seeds": [int(s) for s in seeds],
-                "jobs": int(jobs),
-                **executor.describe(),
-                "wall_s": wall,
-                "failures": failures,
-                "load_avg_at_end": list(os.getloadavg()),
-            },
-            indent=1,
-        ),
+    runs = [*kept.values(), *runs]
+    try:
+        files = summary_writer(out, runs, list(envs), list(methods))
+        files["experiment"] = out / "experiment.json"
+        atomic_write_text(
+            files["experiment"],
+            json.dumps(
+                {
+                    "status": "finished",
+                    **grid,
+                    "jobs": int(jobs),
+                    **executor.describe(),
+                    "kept": len(kept),
+                    "wall_s": wall,
+                    "failures": failures,
+                    "load_avg_at_end": list(os.getloadavg()),
+                },
+                indent=1,
+            ),
+        )
+    except OSError as exc:
+        raise GridWriteError(_write_message(exc, out, kept, keys)) from exc
+    return ExperimentResult(runs=runs, files=files, wall_s=wall, failures=failures, kept=len(kept))
+
+
+def _write_message(
+    exc: OSError, out: Path, kept: Mapping[Any, Any], keys: Sequence[tuple[int | str, str, int]]
+) -> str:
+    """One line for a failed grid-level write: the file, the reason, what is kept."""
+    where = exc.filename or out
+    return (
+        f"{where}: {exc.strerror or exc}; "
+        f"{count_finished(out, keys) if out.is_dir() else len(kept)} of {len(keys)} "
+        "missions finished and kept"
     )
-    return ExperimentResult(runs=runs, files=files, wall_s=wall, failures=failures)

@@ -70,6 +70,8 @@ def run_experiment(
     progress: Callable[[int, int], None] | None = None,
     executor: Executor | None = None,
     on_failed: Callable[[dict[str, Any], int, int], None] | None = None,
+    resume: bool = False,
+    on_kept: Callable[[int, int], None] | None = None,
 ) -> experiment.ExperimentResult:
     """:func:`eace_opt.exploration.experiment.run_experiment` writing the figures too."""
     return experiment.run_experiment(
@@ -83,6 +85,8 @@ def run_experiment(
         progress=progress,
         executor=executor,
         on_failed=on_failed,
+        resume=resume,
+        on_kept=on_kept,
         mission_writer=write_mission_files,
         summary_writer=write_tables_and_figure,
     )
