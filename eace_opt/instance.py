@@ -17,6 +17,11 @@ infeasibility test, reachability pruning of the formulations, the validator's ch
 never ``dist`` itself. An instance has a route exactly when ``d*(start, end) <= budget``: a
 shortest path is a route. On a metric ``dist``, ``d*`` equals ``dist``.
 
+**Several vehicles (the team orienteering problem).** ``vehicles`` (``m``, default 1) vehicles
+each drive one route from ``start`` to ``end`` within the same ``budget`` (a per-vehicle
+limit, as in Chao, Golden & Wasil 1996); a node's reward counts once, for the one vehicle that
+visits it. At ``m = 1`` the instance is the single-vehicle OP, exactly as before.
+
 Instances built from a roadmap graph (:meth:`OPInstance.from_roadmap`) keep the graph: the
 solvers work on the metric closure of the reward nodes plus start and end, and
 :meth:`OPInstance.expand` maps a closure route back to a walk on roadmap node ids along
@@ -94,7 +99,9 @@ class OPInstance:
     start, end
         Node indices; equal for a closed tour.
     budget
-        Maximum route length (same unit as ``dist``), ``>= 0``.
+        Maximum route length (same unit as ``dist``), ``>= 0``; per vehicle.
+    vehicles
+        Number of vehicles ``m >= 1``, each with its own route and ``budget`` (1: the OP).
     name
         A label used in tables and file names.
     coords
@@ -113,6 +120,7 @@ class OPInstance:
     end: int
     budget: float
     name: str = "instance"
+    vehicles: int = 1
     coords: np.ndarray | None = None
     node_ids: tuple[Hashable, ...] | None = None
     roadmap: Roadmap | None = None
@@ -159,6 +167,16 @@ class OPInstance:
         budget = float(self.budget)
         if not np.isfinite(budget) or budget < 0:
             raise InvalidInstanceError(f"{self.budget} must be finite and >= 0", field="budget")
+        m = self.vehicles
+        if isinstance(m, bool) or not isinstance(m, int | np.integer) or int(m) < 1:
+            raise InvalidInstanceError(f"must be an integer >= 1, got {m!r}", field="vehicles")
+        object.__setattr__(self, "vehicles", int(m))
+        if self.vehicles > 1 and self.roadmap is not None:
+            raise InvalidInstanceError(
+                "roadmap instances have one vehicle; several vehicles need a matrix or "
+                "coordinate instance",
+                field="vehicles",
+            )
         object.__setattr__(self, "rewards", _readonly(rewards))
         object.__setattr__(self, "dist", _readonly(dist))
         object.__setattr__(self, "start", int(self.start))
@@ -330,6 +348,11 @@ class OPInstance:
         return int(self.rewards.size)
 
     @property
+    def is_team(self) -> bool:
+        """True with several vehicles (a team orienteering instance)."""
+        return self.vehicles > 1
+
+    @property
     def is_tour(self) -> bool:
         """True when start equals end (a closed tour)."""
         return self.start == self.end
@@ -447,9 +470,10 @@ class OPInstance:
 
     def __repr__(self) -> str:
         kind = "tour" if self.is_tour else "path"
+        team = f", vehicles={self.vehicles}" if self.is_team else ""
         return (
             f"OPInstance(name={self.name!r}, n={self.num_nodes}, {kind} "
-            f"{self.start}->{self.end}, budget={self.budget:g})"
+            f"{self.start}->{self.end}, budget={self.budget:g}{team})"
         )
 
 

@@ -56,6 +56,11 @@ class Result:
     instances); ``walk`` is the expanded roadmap walk (node ids) on roadmap instances, else
     None. ``objective`` is the recounted reward of the route (of the walk on roadmap
     instances); ``bound`` an upper bound on the optimum or None; ``gap`` is derived from them.
+
+    ``routes`` holds one route per vehicle. A single-vehicle result has ``routes ==
+    (route,)`` (or ``()`` without a route); a team result (:meth:`from_routes`, instances
+    with ``vehicles > 1``) has one route per vehicle, ``route == ()``, ``objective`` the
+    reward of the distinct nodes of all routes and ``length`` the sum of their lengths.
     """
 
     route: tuple[int, ...]
@@ -67,9 +72,14 @@ class Result:
     length: float = 0.0
     walk: tuple[Hashable, ...] | None = None
     stats: Mapping[str, Any] = field(default_factory=dict)
+    routes: tuple[tuple[int, ...], ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "route", tuple(int(i) for i in self.route))
+        routes = tuple(tuple(int(i) for i in r) for r in self.routes)
+        if not routes and self.route:
+            routes = (self.route,)
+        object.__setattr__(self, "routes", routes)
         object.__setattr__(self, "status", Status(self.status))
         object.__setattr__(self, "objective", float(self.objective))
         if self.bound is not None:
@@ -86,7 +96,47 @@ class Result:
     @property
     def is_feasible(self) -> bool:
         """True when the result carries a route (any status but infeasible and error)."""
-        return self.status not in (Status.INFEASIBLE, Status.ERROR) and len(self.route) > 0
+        carries = any(len(r) > 0 for r in self.routes)
+        return self.status not in (Status.INFEASIBLE, Status.ERROR) and carries
+
+    @property
+    def is_team(self) -> bool:
+        """True for a result with one route per vehicle of a team (:meth:`from_routes`)."""
+        return bool(self.routes) and not self.route
+
+    @classmethod
+    def from_routes(
+        cls,
+        instance: OPInstance,
+        routes: Sequence[Sequence[int]],
+        *,
+        status: Status,
+        solver: str,
+        runtime_s: float,
+        bound: float | None = None,
+        stats: Mapping[str, Any] | None = None,
+    ) -> Result:
+        """A team result, one route per vehicle: recounts the reward of the distinct visited
+        nodes and sums the lengths (each route's length is in ``stats['route_lengths']``)."""
+        if instance.roadmap is not None:
+            raise ValueError("team results are defined on matrix and coordinate instances")
+        rs = tuple(tuple(int(i) for i in r) for r in routes)
+        visited = sorted({i for r in rs for i in r})
+        objective = instance.route_objective(visited)
+        lengths = [instance.route_length(r) for r in rs]
+        if bound is not None and bound < objective:
+            bound = objective
+        return cls(
+            route=(),
+            objective=objective,
+            status=status,
+            solver=solver,
+            runtime_s=runtime_s,
+            bound=bound,
+            length=float(sum(lengths)),
+            stats=dict(stats or {}, route_lengths=lengths),
+            routes=rs,
+        )
 
     @classmethod
     def from_route(
@@ -151,8 +201,13 @@ class Result:
             f"gap       {'-' if gap is None else f'{100 * gap:.2f} %'}",
             f"length    {self.length:.6g}",
             f"runtime   {self.runtime_s:.3f} s",
-            f"route     {' '.join(map(str, self.route)) or '(none)'}",
         ]
+        if self.is_team:
+            lines += [
+                f"route {k + 1:<3} {' '.join(map(str, r))}" for k, r in enumerate(self.routes)
+            ]
+        else:
+            lines.append(f"route     {' '.join(map(str, self.route)) or '(none)'}")
         return summary_text(lines, self.stats)
 
     def __str__(self) -> str:
@@ -171,4 +226,4 @@ class Result:
             "route": list(self.route),
             "walk": None if self.walk is None else [to_jsonable(u) for u in self.walk],
             "stats": {k: to_jsonable(v) for k, v in self.stats.items()},
-        }
+        } | ({"routes": [list(r) for r in self.routes]} if self.is_team else {})

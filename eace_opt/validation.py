@@ -7,6 +7,11 @@ and length equal the recomputed ones. An ``infeasible`` claim is checked too: it
 when the shortest-path distance ``d*(start, end)`` exceeds the budget (a shortest path is a
 route, and on a non-metric ``dist`` it can be shorter than the direct move). Claimed objectives,
 lengths and bounds must be finite numbers.
+
+On an instance with several vehicles (the team OP) a result carries one route per vehicle:
+there must be exactly ``vehicles`` of them, each a feasible start→end route within the
+per-vehicle budget, no node but start and end on two routes, the objective the reward of the
+distinct visited nodes, the length the sum of the route lengths.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ import itertools
 import math
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 import networkx as nx
 import numpy as np
@@ -56,29 +62,27 @@ class ValidationReport:
         return "infeasible:\n" + "\n".join(f"  - {v}" for v in self.violations)
 
 
-def validate(instance: OPInstance, solution: Result | Sequence[int]) -> ValidationReport:
-    """Check a result (or a bare route of node indices) against ``instance``.
+def validate(
+    instance: OPInstance, solution: Result | Sequence[int] | Sequence[Sequence[int]]
+) -> ValidationReport:
+    """Check a result (or a bare route of node indices; on a team instance, a list of routes)
+    against ``instance``.
 
     A :class:`Result` with status ``infeasible`` is valid when its route is empty and the
     instance really has ``d*(start, end) > budget`` (shortest-path distance). For any other
     result the route must be a feasible route and ``objective`` and ``length`` must match the
     recomputed values.
     """
+    if instance.is_team or (isinstance(solution, Result) and solution.is_team):
+        return _validate_team(instance, solution)
     if isinstance(solution, Result):
         result: Result | None = solution
         route = list(solution.route)
     else:
-        result, route = None, [int(i) for i in solution]
+        result, route = None, [int(i) for i in cast(Sequence[int], solution)]
     v: list[str] = []
     if result is not None and result.status is Status.INFEASIBLE:
-        if route:
-            v.append("status is infeasible but a route is given")
-        if not instance.is_trivially_infeasible:
-            v.append(
-                "status is infeasible but the shortest start->end path "
-                f"({instance.shortest_start_end:g}) fits the budget {instance.budget:g}"
-            )
-        return ValidationReport(tuple(v), 0.0, 0.0, instance.budget)
+        return _infeasible_claim(instance, bool(route))
     if result is not None and result.status is Status.ERROR:
         return ValidationReport(("solver reported an error",), 0.0, 0.0, instance.budget)
 
@@ -112,19 +116,88 @@ def validate(instance: OPInstance, solution: Result | Sequence[int]) -> Validati
     if not instance.fits(length):
         v.append(f"length {length:.9g} exceeds the budget {instance.budget:.9g}")
     if result is not None:
-        for label, claim in (("objective", result.objective), ("length", result.length)):
-            if not math.isfinite(claim):
-                v.append(f"reported {label} {claim} is not a finite number")
-        if result.bound is not None and not math.isfinite(result.bound):
-            v.append(f"reported bound {result.bound} is not a finite number")
-        tol = OBJECTIVE_TOL * max(1.0, abs(objective))
-        if abs(result.objective - objective) > tol:
-            v.append(f"reported objective {result.objective:g} != recomputed {objective:g}")
-        if not close(result.length, length):
-            v.append(f"reported length {result.length:.9g} != recomputed {length:.9g}")
-        if result.bound is not None and result.bound < objective - tol:
-            v.append(f"bound {result.bound:g} is below the objective {objective:g}")
+        _check_claims(result, objective, length, v)
     return ValidationReport(tuple(v), objective, length, instance.budget)
+
+
+def _infeasible_claim(instance: OPInstance, carries_route: bool) -> ValidationReport:
+    """Check an ``infeasible`` status: no route given, and none exists."""
+    v = []
+    if carries_route:
+        v.append("status is infeasible but a route is given")
+    if not instance.is_trivially_infeasible:
+        v.append(
+            "status is infeasible but the shortest start->end path "
+            f"({instance.shortest_start_end:g}) fits the budget {instance.budget:g}"
+        )
+    return ValidationReport(tuple(v), 0.0, 0.0, instance.budget)
+
+
+def _validate_team(
+    instance: OPInstance, solution: Result | Sequence[int] | Sequence[Sequence[int]]
+) -> ValidationReport:
+    """The team rules: ``vehicles`` routes, each feasible, disjoint but for start and end."""
+    if isinstance(solution, Result):
+        result: Result | None = solution
+        routes = [list(r) for r in solution.routes]
+    else:
+        result = None
+        routes = [[int(i) for i in r] for r in cast(Sequence[Sequence[int]], solution)]
+    if result is not None and result.status is Status.INFEASIBLE:
+        return _infeasible_claim(instance, any(routes))
+    if result is not None and result.status is Status.ERROR:
+        return ValidationReport(("solver reported an error",), 0.0, 0.0, instance.budget)
+    v: list[str] = []
+    m, n = instance.vehicles, instance.num_nodes
+    if len(routes) != m:
+        v.append(f"{len(routes)} routes for {m} vehicles")
+    total = 0.0
+    owner: dict[int, int] = {}
+    for k, route in enumerate(routes, start=1):
+        if not route:
+            v.append(f"route {k} is empty")
+            continue
+        bad = sorted({i for i in route if not 0 <= i < n})
+        if bad:
+            v.append(f"route {k}: node ids out of range 0..{n - 1}: {bad}")
+            continue
+        if route[0] != instance.start:
+            v.append(f"route {k} starts at {route[0]}, not at start {instance.start}")
+        if route[-1] != instance.end:
+            v.append(f"route {k} ends at {route[-1]}, not at end {instance.end}")
+        inner = route[1:-1] if len(route) > 1 else []
+        repeated = _repeated([*inner, route[0]]) if instance.is_tour else _repeated(route)
+        if repeated:
+            v.append(f"route {k} visits nodes more than once: {repeated}")
+        length = instance.route_length(route)
+        total += length
+        if not instance.fits(length):
+            v.append(f"route {k}: length {length:.9g} exceeds the budget {instance.budget:.9g}")
+        for i in set(route) - {instance.start, instance.end}:
+            if i in owner and owner[i] != k:
+                v.append(f"node {i} is on routes {owner[i]} and {k}")
+            owner.setdefault(i, k)
+    visited = sorted({i for r in routes for i in r if 0 <= i < n})
+    objective = instance.route_objective(visited)
+    if result is not None:
+        _check_claims(result, objective, total, v)
+    return ValidationReport(tuple(v), objective, total, instance.budget)
+
+
+def _check_claims(result: Result, objective: float, length: float, v: list[str]) -> None:
+    """Reported objective, length and bound against the recomputed ones."""
+    for label, claim in (("objective", result.objective), ("length", result.length)):
+        if not math.isfinite(claim):
+            v.append(f"reported {label} {claim} is not a finite number")
+    if result.bound is not None and not math.isfinite(result.bound):
+        v.append(f"reported bound {result.bound} is not a finite number")
+    tol = OBJECTIVE_TOL * max(1.0, abs(objective))
+    if abs(result.objective - objective) > tol:
+        v.append(f"reported objective {result.objective:g} != recomputed {objective:g}")
+    if not close(result.length, length):
+        v.append(f"reported length {result.length:.9g} != recomputed {length:.9g}")
+    if result.bound is not None and result.bound < objective - tol:
+        v.append(f"bound {result.bound:g} is below the objective {objective:g}")
 
 
 def _repeated(nodes: Sequence[int]) -> list[int]:

@@ -1,7 +1,8 @@
 """Instance and solution readers and writers.
 
 :func:`read_instance` detects the format of a file: the classic OP text format (Tsiligirides,
-Chao), OPLib (TSPLIB-like), eace JSON (``"format": "eace-op"``) or a coupled UAV/UGV instance
+Chao), the Chao team orienteering format (``n`` / ``m`` / ``tmax`` header), OPLib
+(TSPLIB-like), eace JSON (``"format": "eace-op"``) or a coupled UAV/UGV instance
 (``"format": "eace-coupled"``). Writers never overwrite a file unless ``force=True``.
 """
 
@@ -29,6 +30,7 @@ from eace_opt.io.solution import (
     solution_to_dict,
     write_solution,
 )
+from eace_opt.io.top import looks_like_top, read_top, write_top
 
 if TYPE_CHECKING:
     from eace_opt.coupled.instance import CoupledInstance
@@ -45,6 +47,7 @@ __all__ = [
     "read_oplib",
     "read_oplib_solution",
     "read_solution",
+    "read_top",
     "result_from_dict",
     "route_from_ids",
     "solution_to_dict",
@@ -53,21 +56,23 @@ __all__ = [
     "write_json_instance",
     "write_oplib",
     "write_solution",
+    "write_top",
 ]
 
-FORMATS = ("classic", "oplib", "json", "coupled")
+FORMATS = ("classic", "top", "oplib", "json", "coupled")
 """Format names accepted by :func:`read_instance` / :func:`write_instance`."""
 
 _SUFFIXES = {".txt": "classic", ".op": "classic", ".oplib": "oplib", ".json": "json"}
 
 
 def detect_format(path: PathLike) -> str:
-    """The format of an instance file: ``classic``, ``oplib``, ``json`` or ``coupled``.
+    """The format of an instance file: ``classic``, ``top``, ``oplib``, ``json`` or ``coupled``.
 
     The content decides (the suffix is not trusted): JSON starts with ``{``; a TSPLIB-like
     header starts with ``KEY :`` or a section name; a first line of two numbers is the
     classic format (so is a first line starting with a digit, whose numbers the classic reader
-    then checks). JSON objects with ``"format": "eace-coupled"`` are coupled instances.
+    then checks); a first line ``n <count>`` opens the Chao TOP format. JSON objects with
+    ``"format": "eace-coupled"`` are coupled instances.
     """
     lines = read_lines(path)
     first_line, first = next((i + 1, s.strip()) for i, s in enumerate(lines) if s.strip())
@@ -80,6 +85,8 @@ def detect_format(path: PathLike) -> str:
     if ":" in first or (head.isupper() and head.isidentifier()):
         return "oplib"
     fields = first.split()
+    if looks_like_top(fields):
+        return "top"
     if all(is_number(t) for t in fields) or fields[0][:1].isdigit() or fields[0][:1] in "+-.":
         return "classic"
     raise InstanceFormatError(
@@ -95,6 +102,8 @@ def read_instance(path: PathLike) -> OPInstance | CoupledInstance:
     fmt = detect_format(path)
     if fmt == "classic":
         return read_classic(path)
+    if fmt == "top":
+        return read_top(path)
     if fmt == "oplib":
         return read_oplib(path)
     if fmt == "coupled":
@@ -109,7 +118,8 @@ def write_instance(
 ) -> Path:
     """Write ``instance`` to ``path`` in ``format`` (default: from the suffix, else JSON).
 
-    ``.txt`` / ``.op`` -> classic, ``.oplib`` -> OPLib, anything else -> JSON. A
+    ``.txt`` / ``.op`` -> classic (the TOP format for an instance read from one), ``.oplib``
+    -> OPLib, anything else -> JSON. A
     :class:`~eace_opt.coupled.instance.CoupledInstance` is always written as coupled JSON.
     Never overwrites an existing file unless ``force``.
     """
@@ -118,10 +128,14 @@ def write_instance(
 
         return write_coupled_json(instance, Path(path), force=force)
     fmt = format or _SUFFIXES.get(Path(path).suffix.lower(), "json")
+    if fmt == "classic" and format is None and instance.metadata.get("format") == "top":
+        fmt = "top"
+    if fmt == "top":
+        return write_top(instance, path, force=force)
     if fmt == "classic":
         return write_classic(instance, path, force=force)
     if fmt == "oplib":
         return write_oplib(instance, path, force=force)
     if fmt == "json":
         return write_json_instance(instance, path, force=force)
-    raise ValueError(f"unknown format {fmt!r}; known: classic, oplib, json")
+    raise ValueError(f"unknown format {fmt!r}; known: classic, top, oplib, json")

@@ -2,7 +2,9 @@
 
 The folder is ``$EACE_BENCHMARKS`` when set, else ``../shared/benchmarks/op`` next to the
 repository root. It holds the Tsiligirides and Chao sets, the OPLib gen1-3 instances,
-``best_known.csv`` and ``verified_routes.csv`` (see the folder's README).
+``best_known.csv`` and ``verified_routes.csv`` (see the folder's README). The team
+orienteering set of Chao, Golden & Wasil (387 files, ``Set_*/p*.txt``, with its own
+``best_known.csv``) lies beside it in ``top/`` (:func:`top_benchmark_dir`).
 """
 
 from __future__ import annotations
@@ -20,12 +22,15 @@ from eace_opt.instance import OPInstance
 __all__ = [
     "BENCHMARK_SETS",
     "BestKnown",
+    "TopBestKnown",
     "VerifiedRoute",
     "benchmark_dir",
     "benchmark_set",
     "iter_benchmark_files",
     "load_best_known",
+    "load_top_best_known",
     "load_verified_routes",
+    "top_benchmark_dir",
 ]
 
 BENCHMARK_SETS = {
@@ -83,6 +88,46 @@ def benchmark_dir() -> Path | None:
     else:
         p = Path(__file__).resolve().parents[2].parent / "shared" / "benchmarks" / "op"
     return p if p.is_dir() else None
+
+
+def top_benchmark_dir() -> Path | None:
+    """The team orienteering folder (``top/`` beside the OP folder), or None when absent."""
+    env = os.environ.get("EACE_BENCHMARKS")
+    shared = Path(__file__).resolve().parents[2].parent / "shared" / "benchmarks"
+    p = (Path(env).parent if env else shared) / "top"
+    return p if p.is_dir() else None
+
+
+@dataclass(frozen=True)
+class TopBestKnown:
+    """One row of the team orienteering ``best_known.csv``."""
+
+    set: str
+    instance_file: str
+    n_nodes: int
+    vehicles: int
+    tmax: float
+    best_known: float
+    proven_optimal: bool
+    source: str
+
+
+def load_top_best_known(root: Path) -> dict[str, TopBestKnown]:
+    """The team orienteering ``best_known.csv`` keyed by ``instance_file``."""
+    return _keyed_rows(Path(root) / "best_known.csv", _top_best_known)
+
+
+def _top_best_known(row: dict[str, str]) -> TopBestKnown:
+    return TopBestKnown(
+        set=row["set"],
+        instance_file=row["instance_file"],
+        n_nodes=int(row["n_nodes"]),
+        vehicles=int(row["vehicles"]),
+        tmax=float(row["tmax"]),
+        best_known=float(row["best_known"]),
+        proven_optimal=row["proven_optimal"].strip().lower() == "true",
+        source=row["source"],
+    )
 
 
 def benchmark_set(root: Path, path: Path) -> str | None:

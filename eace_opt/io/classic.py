@@ -2,7 +2,8 @@
 
 ::
 
-    Tmax  P        budget and number of paths (1: the single-vehicle OP)
+    Tmax  P        budget of each path and number of paths (1: the single-vehicle OP; more:
+                   the team OP, one vehicle per path)
     x  y  S        one line per point: coordinates and score
     ...
 
@@ -48,11 +49,9 @@ def read_classic(path: PathLike, *, name: str | None = None) -> OPInstance:
     if budget < 0:
         raise InstanceFormatError(f"budget: {head[0]} is negative", path=str(path), line=head_line)
     paths = parse_int(head[1], path=path, line=head_line, what="number of paths")
-    if paths != 1:
+    if paths < 1:
         raise InstanceFormatError(
-            f"number of paths: {paths} (only the single-path OP, P = 1, is supported)",
-            path=str(path),
-            line=head_line,
+            f"number of paths: {paths} (at least 1)", path=str(path), line=head_line
         )
     points = rows[1:]
     if len(points) < 2:
@@ -93,6 +92,7 @@ def read_classic(path: PathLike, *, name: str | None = None) -> OPInstance:
             end=1,
             budget=budget,
             name=label,
+            vehicles=paths,
             coords=coords,
             metadata={"format": "classic", "distance": "euclidean"},
         )
@@ -122,7 +122,7 @@ def write_classic(instance: OPInstance, path: PathLike, *, force: bool = False) 
         )
     s, t = instance.start, instance.end
     order = [s, t, *(k for k in range(instance.num_nodes) if k not in (s, t))]
-    lines = [f"{format_number(instance.budget)}\t1"]
+    lines = [f"{format_number(instance.budget)}\t{instance.vehicles}"]
     lines += [
         "\t".join(
             (

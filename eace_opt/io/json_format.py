@@ -9,7 +9,10 @@ One JSON object describes one instance of one of three kinds (see ``docs/formats
 ``kind`` is ``"coordinates"`` (distances computed by the ``distance`` convention: real
 ``euclidean`` or a TSPLIB type), ``"matrix"`` (an explicit ``dist`` matrix, optional
 ``coords`` for plots) or ``"roadmap"`` (a graph with node rewards; ``start``/``end`` are
-roadmap node ids and the instance is its metric closure).
+roadmap node ids and the instance is its metric closure). ``vehicles`` (coordinates and
+matrix kinds, default 1) is the number of vehicles of a team orienteering instance, each with
+its own route within ``budget``; it is written only when it is not 1, so single-vehicle files
+are unchanged.
 """
 
 from __future__ import annotations
@@ -49,8 +52,8 @@ KINDS = ("coordinates", "matrix", "roadmap")
 DISTANCES = ("euclidean", *COORD_TYPES)
 _COMMON_KEYS = ("format", "version", "name", "kind", "budget", "start", "end", "metadata")
 KEYS = {
-    "coordinates": (*_COMMON_KEYS, "coords", "distance", "rewards", "node_ids"),
-    "matrix": (*_COMMON_KEYS, "dist", "coords", "rewards", "node_ids"),
+    "coordinates": (*_COMMON_KEYS, "coords", "distance", "rewards", "node_ids", "vehicles"),
+    "matrix": (*_COMMON_KEYS, "dist", "coords", "rewards", "node_ids", "vehicles"),
     "roadmap": (*_COMMON_KEYS, "graph"),
 }
 """The keys an ``eace-op`` object of each kind may hold; any other key is an error."""
@@ -279,6 +282,9 @@ def _table_from_dict(
             raise f.error("node_ids", "ids must be unique")
         node_ids = tuple(node_ids)
     metadata.setdefault("format", "json")
+    vehicles = f.get("vehicles", 1)
+    if isinstance(vehicles, bool) or not isinstance(vehicles, int) or vehicles < 1:
+        raise f.error("vehicles", f"{vehicles!r} is not an integer >= 1")
     return OPInstance(
         rewards=rewards,
         dist=dist,
@@ -286,6 +292,7 @@ def _table_from_dict(
         end=end,
         budget=budget,
         name=name,
+        vehicles=vehicles,
         coords=coords,
         node_ids=node_ids,
         metadata=metadata,
@@ -413,6 +420,8 @@ def instance_to_dict(instance: OPInstance) -> dict[str, Any]:
         if instance.node_ids is not None:
             out["node_ids"] = [_json_id(i) for i in instance.node_ids]
     out["budget"] = instance.budget
+    if instance.is_team:
+        out["vehicles"] = instance.vehicles
     out["metadata"] = to_jsonable(meta)
     return out
 

@@ -4,7 +4,9 @@ A solution file is ``Result.to_dict()`` with ``"format": "eace-solution"``, ``"v
 the instance name and, for instances with external node ids (OPLib), ``route_ids``. A
 coupled solution is the record ``eace solve`` writes (``CoupledResult.to_dict()`` with the
 instance name). Readers refuse claims they cannot check: a wrong format, version or instance
-name, a non-finite or missing number, ``route_ids`` that contradict ``route``.
+name, a non-finite or missing number, ``route_ids`` that contradict ``route``. A team
+solution (several vehicles) has ``"route": []`` and ``"routes"``, one list of node indices per
+vehicle.
 """
 
 from __future__ import annotations
@@ -52,7 +54,12 @@ def solution_to_dict(result: Result, instance: OPInstance | None = None) -> dict
     if instance is not None:
         out["instance"] = instance.name
     out.update(result.to_dict())
-    if instance is not None and instance.node_ids is not None and instance.roadmap is None:
+    if (
+        instance is not None
+        and instance.node_ids is not None
+        and instance.roadmap is None
+        and not result.is_team
+    ):
         out["route_ids"] = [to_jsonable(instance.node_ids[i]) for i in result.route]
     return out
 
@@ -96,8 +103,17 @@ def read_solution(path: PathLike) -> dict[str, Any]:
         )
     if "instance" in data and not isinstance(data["instance"], str):
         raise InstanceFormatError("field 'instance': must be a string", path=str(path))
-    if "route" not in data and "route_ids" not in data and "uav_walk" not in data:
+    if not {"route", "route_ids", "uav_walk", "routes"} & set(data):
         raise InstanceFormatError("field 'route': missing", path=str(path))
+    if "routes" in data:
+        routes = data["routes"]
+        if not isinstance(routes, list) or not all(
+            isinstance(r, list) and all(isinstance(i, int) and not isinstance(i, bool) for i in r)
+            for r in routes
+        ):
+            raise InstanceFormatError(
+                "field 'routes': must be a list of routes of integer indices", path=str(path)
+            )
     for key in ("route", "route_ids"):
         if key in data and not isinstance(data[key], list):
             raise InstanceFormatError(f"field '{key}': must be a list", path=str(path))
@@ -128,7 +144,7 @@ def route_from_ids(
 
 def result_from_dict(
     data: Mapping[str, Any], instance: OPInstance, *, path: PathLike | None = None
-) -> Result | list[int]:
+) -> Result | list[int] | list[list[int]]:
     """The :class:`Result` a solution dict claims, or the bare route when it claims nothing.
 
     A dict with only ``route`` / ``route_ids`` gives the route (to validate on its own); one
@@ -137,6 +153,8 @@ def result_from_dict(
     """
     where = None if path is None else str(path)
     _check_instance_name(data, instance.name, where)
+    if data.get("routes") is not None:
+        return _team_result(data, where)
     if "route" in data:
         route = [int(i) for i in data["route"]]
         huge = [i for i in route if abs(i) >= 2**63]
@@ -176,6 +194,38 @@ def result_from_dict(
         else instance.route_length(route),
         walk=None if walk is None else tuple(walk),
         stats=dict(data.get("stats") or {}),
+    )
+
+
+def _team_result(data: Mapping[str, Any], where: str | None) -> Result | list[list[int]]:
+    """A team solution's routes, or the Result it claims (objective, length, bound)."""
+    routes = [[int(i) for i in r] for r in data["routes"]]
+    huge = [i for r in routes for i in r if abs(i) >= 2**63]
+    if huge:
+        raise InstanceFormatError(
+            f"field 'routes': index {huge[0]} is not a node index", path=where
+        )
+    if "objective" not in data:
+        return routes
+    try:
+        status = Status(data.get("status", "feasible"))
+    except ValueError:
+        raise InstanceFormatError(
+            f"field 'status': unknown status {data.get('status')!r}", path=where
+        ) from None
+    _finite(data, "objective", where, required=True)
+    for key in ("length", "bound", "runtime_s"):
+        _finite(data, key, where)
+    return Result(
+        route=(),
+        objective=float(data["objective"]),
+        status=status,
+        solver=str(data.get("solver", "?")),
+        runtime_s=float(data.get("runtime_s") or 0.0),
+        bound=data.get("bound"),
+        length=float(data.get("length") or 0.0),
+        stats=dict(data.get("stats") or {}),
+        routes=tuple(tuple(r) for r in routes),
     )
 
 

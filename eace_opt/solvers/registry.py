@@ -55,6 +55,8 @@ class SolverInfo:
     description: str
     options: tuple[str, ...] = ()
     check: OptionCheck | None = None
+    team: bool = False
+    """Whether it solves instances with several vehicles (the team OP)."""
 
 
 _REGISTRY: dict[str, SolverInfo] = {}
@@ -76,13 +78,15 @@ def register(
     description: str,
     options: tuple[str, ...] = (),
     check: OptionCheck | None = None,
+    team: bool = False,
 ) -> Callable[[SolverFunction], SolverFunction]:
-    """Decorator registering ``function`` under ``name``; ``check`` validates option values."""
+    """Decorator registering ``function`` under ``name``; ``check`` validates option values;
+    ``team`` says it solves instances with several vehicles."""
 
     def deco(function: SolverFunction) -> SolverFunction:
         if name in _REGISTRY and _REGISTRY[name].function is not function:
             raise ValueError(f"solver {name!r} is registered twice")
-        _REGISTRY[name] = SolverInfo(name, function, exact, description, options, check)
+        _REGISTRY[name] = SolverInfo(name, function, exact, description, options, check, team)
         return function
 
     return deco
@@ -158,9 +162,18 @@ def solve(
 
     The arguments are checked first (:func:`check_arguments`). An instance whose direct
     start→end move already exceeds the budget gets an ``infeasible`` result without calling
-    the solver.
+    the solver. A single-vehicle solver refuses an instance with several vehicles
+    (:class:`InvalidParameterError` naming the solvers that take one).
     """
     info = check_arguments(solver, time_limit=time_limit, seed=seed, options=options)
+    if instance.is_team and not info.team:
+        teams = [s.name for s in available_solvers().values() if s.team]
+        error = InvalidParameterError(
+            f"solver {info.name!r} solves the single-vehicle OP and the instance has "
+            f"{instance.vehicles} vehicles; solvers for teams: {', '.join(teams) or 'none'}"
+        )
+        error.field = "vehicles"
+        raise error
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver=solver)
     return info.function(instance, time_limit=time_limit, seed=seed, **options)
