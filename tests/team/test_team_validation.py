@@ -63,3 +63,15 @@ def test_an_infeasible_claim_holds_only_when_no_route_fits() -> None:
     far = TEAM.replace(budget=3.0)
     assert validate(far, Result.infeasible(far, solver="t")).ok
     assert not validate(TEAM, Result.infeasible(TEAM, solver="t")).ok
+
+
+def test_the_team_oracle_on_a_hand_solved_instance() -> None:
+    from tests.oracles import brute_force_optimum, brute_force_team_optimum
+
+    # one vehicle takes the upper pair or the lower pair (7 or 11); two take both (18); node 6
+    # (reward 50) is out of every budget-5 route
+    assert brute_force_optimum(TEAM.replace(vehicles=1)) == 11.0
+    assert brute_force_team_optimum(TEAM) == 18.0
+    assert brute_force_team_optimum(TEAM.replace(vehicles=3)) == 18.0
+    assert brute_force_team_optimum(TEAM.replace(budget=3.0)) is None
+    assert brute_force_team_optimum(TEAM.replace(budget=4.0)) == 0.0
