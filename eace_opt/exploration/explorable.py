@@ -33,6 +33,7 @@ import hashlib
 import json
 import math
 import os
+import re
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -436,7 +437,14 @@ def cache_path(
     """Where :func:`cached_explorable` stores the explorable set of these inputs."""
     key = cache_key(world, uav, ugv, **options)
     base = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    return base / "explorable" / f"{world.name}-{key[:20]}.npz"
+    return base / "explorable" / f"{_file_stem(world.name)}-{key[:20]}.npz"
+
+
+def _file_stem(name: str) -> str:
+    """``name`` as a file name part: letters, digits, ``.-_`` only (a world file names its
+    world; no separator or ``..`` may reach the cache path), at most 60 characters."""
+    stem = re.sub(r"[^A-Za-z0-9._-]", "_", str(name)).strip("._")[:60]
+    return stem or "world"
 
 
 def _read_cache(path: Path, key: str, shape: tuple[int, ...]) -> ExplorableParts | None:
