@@ -11,7 +11,8 @@ solver module (an import-linter contract keeps it so). Per tour it checks:
   tour's rendezvous; 0 for TERRA, whose UGV waits);
 - ``uav_collision_free`` / ``ugv_collision_free``: the UAV body (cube of half-extent
   ``body_half_m``) at every airborne pose, and the UGV body (footprint box from the floor to
-  ``height_m``) at every pose, overlap no ground-truth box;
+  ``height_m``) at every pose, overlap no ground-truth box and, in a mesh world, no triangle
+  of the model (exact separating-axis test, :mod:`eace_opt.exploration.box_triangle`);
 - ``takeoff_on_carrier`` / ``landing_on_carrier``: the first and last airborne pose of each
   flight lies above the carrier's logged pose at that time, within the projection radius
   horizontally; every docked pose rides on the carrier;
@@ -33,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from eace_opt.boxes import Box
+from eace_opt.exploration.box_triangle import boxes_hit_triangles
 from eace_opt.exploration.trajectory import TourLog, Track
 from eace_opt.robots import UAVParams, UGVParams
 
@@ -44,6 +46,9 @@ __all__ = [
     "check_logs",
     "check_tour_log",
 ]
+
+Tris = NDArray[np.float64] | None
+"""A mesh world's triangles ``(m, 3, 3)``, or None for a box world."""
 
 TIME_TOL = 1e-6
 POS_TOL = 1e-3
@@ -158,29 +163,37 @@ def _ugv_in_flight(log: TourLog, lim: Limits) -> Check | None:
     return Check("ugv_time_in_flight", ok, f"{worst:.3f} s {sign} {lim.max_flight_time_s:g} s")
 
 
-def _collisions(name: str, xyz: NDArray[np.float64], lo_off, hi_off, boxes) -> Check:
+def _collisions(
+    name: str, xyz: NDArray[np.float64], lo_off, hi_off, boxes, triangles=None
+) -> Check:
     if len(xyz) == 0:
         return Check(name, True, "no pose")
     hit = boxes_overlap(xyz + lo_off, xyz + hi_off, boxes)
+    if triangles is not None:
+        hit |= boxes_hit_triangles(xyz + lo_off, xyz + hi_off, triangles)
     if hit.any():
         first = np.round(xyz[np.flatnonzero(hit)[0]], 3).tolist()
         return Check(name, False, f"{int(hit.sum())} of {len(xyz)} poses collide, first at {first}")
     return Check(name, True, f"{len(xyz)} poses free")
 
 
-def _uav_collisions(log: TourLog, boxes: Sequence[Box], lim: Limits) -> Check:
+def _uav_collisions(
+    log: TourLog, boxes: Sequence[Box], lim: Limits, triangles: Tris = None
+) -> Check:
     airborne = np.array([m != "docked" for m in log.uav.mode], dtype=bool)
     h = np.full(3, lim.uav_half_m)
-    return _collisions("uav_collision_free", log.uav.xyz[airborne], -h, h, boxes)
+    return _collisions("uav_collision_free", log.uav.xyz[airborne], -h, h, boxes, triangles)
 
 
-def _ugv_collisions(log: TourLog, boxes: Sequence[Box], lim: Limits) -> Check | None:
+def _ugv_collisions(
+    log: TourLog, boxes: Sequence[Box], lim: Limits, triangles: Tris = None
+) -> Check | None:
     if log.ugv is None:
         return None
     f = lim.ugv_footprint_half_m
     lo = np.array([-f, -f, -lim.ugv_sensor_z_m])
     hi = np.array([f, f, lim.ugv_height_m - lim.ugv_sensor_z_m])
-    return _collisions("ugv_collision_free", log.ugv.xyz, lo, hi, boxes)
+    return _collisions("ugv_collision_free", log.ugv.xyz, lo, hi, boxes, triangles)
 
 
 def _on_carrier(log: TourLog, lim: Limits, k: int) -> str:
@@ -264,14 +277,19 @@ def _continuity(log: TourLog, previous: TourLog) -> Check:
 
 
 def check_tour_log(
-    log: TourLog, boxes: Sequence[Box], limits: Limits, previous: TourLog | None = None
+    log: TourLog,
+    boxes: Sequence[Box],
+    limits: Limits,
+    previous: TourLog | None = None,
+    triangles: Tris = None,
 ) -> list[Check]:
-    """Every trajectory invariant of one tour (``previous``: the log before it, if any)."""
+    """Every trajectory invariant of one tour (``previous``: the log before it, if any;
+    ``triangles`` ``(m, 3, 3)``: a mesh world's model, tested besides ``boxes``)."""
     checks: list[Check | None] = [
         _airborne(log, limits),
         _ugv_in_flight(log, limits),
-        _uav_collisions(log, boxes, limits),
-        _ugv_collisions(log, boxes, limits),
+        _uav_collisions(log, boxes, limits, triangles),
+        _ugv_collisions(log, boxes, limits, triangles),
         *_takeoff_landing(log, limits),
         _speeds(log, limits),
         _clock(log, previous),
@@ -280,11 +298,13 @@ def check_tour_log(
     return [c for c in checks if c is not None]
 
 
-def check_logs(logs: Sequence[TourLog], boxes: Sequence[Box], limits: Limits) -> list[Check]:
+def check_logs(
+    logs: Sequence[TourLog], boxes: Sequence[Box], limits: Limits, triangles: Tris = None
+) -> list[Check]:
     """The checks of a whole mission's logs in order (each tour against the one before)."""
     out: list[Check] = []
     prev: TourLog | None = None
     for log in logs:
-        out += check_tour_log(log, boxes, limits, prev)
+        out += check_tour_log(log, boxes, limits, prev, triangles)
         prev = log
     return out

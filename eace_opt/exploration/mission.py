@@ -91,6 +91,7 @@ class Mission:
         progress: ProgressFn | None = None,
     ) -> None:
         self.world = world
+        self._triangles = getattr(world, "collision_triangles", None)
         self.cfg = config
         self.rng = np.random.default_rng(config.seed)
         self.map = world.new_map()
@@ -241,7 +242,7 @@ class Mission:
         self.prologue = self._scan_log(climb, turn)
         self.clocks.active_s += 2 * climb + turn
         self.prologue_checks = check_tour_log(
-            self.prologue, self.world.collision_boxes, self.limits
+            self.prologue, self.world.boxes, self.limits, triangles=self._triangles
         )
         self._point()
 
@@ -464,8 +465,10 @@ class Mission:
             breakdown["gaze"] = gaze_cpu
         self._ugv_moved = motion.ugv_length_m > 0
         previous = self.tours[-1].trajectory if self.tours else self.prologue
-        boxes = self.world.collision_boxes
-        checks = check_tour_log(log, boxes, self.limits, previous) + plan_checks(plan)
+        checks = check_tour_log(
+            log, self.world.boxes, self.limits, previous, triangles=self._triangles
+        )
+        checks += plan_checks(plan)
         self.clocks.active_s += min(approach + motion.duration_s, budget)
         flew = motion.uav_length_m > 0 and not log.truncated
         charge = cfg.mission.charge_time_s if flew else 0.0

@@ -243,6 +243,7 @@ def build_world(
             mesh=mesh,
             metadata=meta,
             occupied=occupied if spec.meshes else None,
+            collision_triangles=V_all[T_all] if spec.meshes else None,
         )
     except InvalidInstanceError as exc:
         raise InstanceFormatError(str(exc), path=where) from None

@@ -76,8 +76,10 @@ class World:
     occupied
         Ground-truth occupancy on the world grid, when already known (a mesh world, see
         :mod:`eace_opt.exploration.mesh_world`); otherwise the voxels whose centres lie in
-        ``boxes``. ``boxes`` may then be empty, and the trajectory checks test the robots'
-        bodies against the occupied voxels (:attr:`collision_boxes`).
+        ``boxes``. ``boxes`` may then be empty.
+    collision_triangles
+        ``(m, 3, 3)`` triangles of a mesh world's model, which the trajectory checks test the
+        robots' bodies against besides ``boxes`` (:attr:`collision_triangles`).
     explorable
         Explorable voxels, when already known (e.g. loaded); otherwise computed on first
         access of :attr:`explorable` with the parameters of the world's scenario
@@ -98,6 +100,7 @@ class World:
         explorable: NDArray[np.bool_] | None = None,
         metadata: dict[str, Any] | None = None,
         occupied: NDArray[np.bool_] | None = None,
+        collision_triangles: NDArray[np.float64] | None = None,
     ) -> None:
         if not boxes and occupied is None:
             raise InvalidInstanceError("a world needs at least one box", field="boxes")
@@ -119,7 +122,12 @@ class World:
                 f"shape {occupied.shape} != world grid {self.shape}", field="occupied"
             )
         self.occupied: NDArray[np.bool_] = occupied
-        self._collision_boxes: tuple[Box, ...] | None = None
+        self._occupied_boxes: tuple[Box, ...] | None = None
+        self._triangles = (
+            None
+            if collision_triangles is None
+            else np.asarray(collision_triangles, dtype=np.float64).reshape(-1, 3, 3)
+        )
         self.mesh = mesh if mesh is not None else boxes_to_mesh(self.boxes)
         if explorable is not None:
             explorable = np.asarray(explorable, dtype=bool)
@@ -227,16 +235,22 @@ class World:
 
     # ------------------------------------------------------------------ ray casting / collisions
     @property
-    def collision_boxes(self) -> tuple[Box, ...]:
-        """Boxes the trajectory checks test the robots' bodies against: :attr:`boxes` for a
-        box world; for a world with given occupancy, the occupied voxels merged into boxes."""
+    def collision_triangles(self) -> NDArray[np.float64] | None:
+        """The model's triangles ``(m, 3, 3)`` the trajectory checks test bodies against
+        besides :attr:`boxes` (None for a box world)."""
+        return self._triangles
+
+    @property
+    def occupied_boxes(self) -> tuple[Box, ...]:
+        """The ground-truth occupied voxels merged into a few boxes (:attr:`boxes` for a box
+        world)."""
         if not self._given_occupancy:
             return self.boxes
-        if self._collision_boxes is None:
+        if self._occupied_boxes is None:
             from eace_opt.exploration.voxel_boxes import voxels_to_boxes
 
-            self._collision_boxes = voxels_to_boxes(self.occupied, self.bounds_min, self.resolution)
-        return self._collision_boxes
+            self._occupied_boxes = voxels_to_boxes(self.occupied, self.bounds_min, self.resolution)
+        return self._occupied_boxes
 
     def scene(self) -> Any:
         """Open3D ``RaycastingScene`` of the mesh (built once, then cached)."""
@@ -305,6 +319,8 @@ class World:
             np.savez_compressed(d / "explorable.npz", explorable=np.packbits(self._explorable))
         if self._given_occupancy:
             np.savez_compressed(d / "occupied.npz", occupied=np.packbits(self.occupied))
+        if self._triangles is not None:
+            np.save(d / "collision_triangles.npy", self._triangles)
         return d
 
     @classmethod
@@ -338,12 +354,15 @@ class World:
             )
             n = int(np.prod(template.shape))
             occupied = np.unpackbits(packed)[:n].astype(bool).reshape(template.shape)
+        tri_path = d / "collision_triangles.npy"
+        triangles = np.load(tri_path, allow_pickle=False) if tri_path.exists() else None
         world = cls(
             spec["name"],
             boxes,
             mesh=mesh,
             metadata=spec.get("metadata"),
             occupied=occupied,
+            collision_triangles=triangles,
             **kwargs,
         )
         exp_path = d / "explorable.npz"

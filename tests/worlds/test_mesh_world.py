@@ -177,7 +177,7 @@ def test_world_file_with_meshes_and_boxes(tmp_path, room_world):
     extra = w.occupied & ~room_world.occupied
     assert extra.sum() == 4 * 4 * 8
     # the trajectory checks see the same solid space as the occupancy
-    boxes = w.collision_boxes
+    boxes = w.occupied_boxes
     assert len(boxes) < int(w.occupied.sum()) // 10
     regrid = World("again", boxes, w.bounds_min, w.bounds_max, R)
     assert np.array_equal(regrid.occupied, w.occupied)
@@ -199,7 +199,7 @@ def test_voxel_runs_cover_exactly_the_occupied_voxels():
 def test_world_with_given_occupancy_keeps_the_box_path(tmp_path):
     w = make_world("lab", explorable=False)
     again = World("lab", w.boxes, w.bounds_min, w.bounds_max, w.resolution, metadata=w.metadata)
-    assert again.key() == w.key() and again.collision_boxes == w.boxes
+    assert again.key() == w.key() and again.occupied_boxes == w.boxes
     given = World(
         "lab", w.boxes, w.bounds_min, w.bounds_max, w.resolution,
         metadata=w.metadata, occupied=w.occupied.copy(),

@@ -40,7 +40,7 @@ def test_export_reads_back_identical(tmp_path, env, capsys):
     assert got.scenario == want.scenario
     assert got.boxes == want.boxes
     assert got.key() == want.key()  # same explorable cache entry
-    assert got.collision_boxes == want.boxes
+    assert got.occupied_boxes == want.boxes and got.collision_triangles is None
 
 
 def test_exported_file_follows_the_schema(tmp_path):
