@@ -9,8 +9,8 @@
   file and the field) when it is not.
 
 The geometry options (:func:`add_world_arguments`: ``--up``, ``--scale``, ``--translate``,
-``--crop``, ``--start``, ``--resolution``, ``--max-memory-gb``) are the same here and for
-``eace explore --world``, and go to the same loader
+``--crop``, ``--start``, ``--resolution``, ``--scenario``, ``--max-memory-gb``) are the same
+here and for ``eace explore --world``, and go to the same loader
 (:func:`eace_opt.exploration.world_loader.load_world`).
 """
 
@@ -36,7 +36,16 @@ __all__ = [
 ]
 
 
-GEOMETRY_OPTIONS = ("up", "scale", "translate", "crop", "start", "resolution", "max_memory_gb")
+GEOMETRY_OPTIONS = (
+    "up",
+    "scale",
+    "translate",
+    "crop",
+    "start",
+    "resolution",
+    "scenario",
+    "max_memory_gb",
+)
 """Destinations of the options :func:`add_world_arguments` adds."""
 
 
@@ -86,6 +95,12 @@ def add_world_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--resolution", type=positive_float, default=None, help="voxel size in m (default 0.1)"
     )
+    from eace_opt.robots import SCENARIOS
+
+    g.add_argument(
+        "--scenario", choices=tuple(SCENARIOS), default=None,
+        help="robot parameters (default: the world file's, else simulation)",
+    )  # fmt: skip
     g.add_argument(
         "--max-memory-gb", type=positive_float, default=None,
         help="refuse worlds whose grids need more (default: half the available memory)",
@@ -111,6 +126,7 @@ def world_from_args(path: Path, args: argparse.Namespace) -> Any:
         crop=args.crop,
         start_xy=args.start,
         resolution=args.resolution,
+        scenario=args.scenario,
         memory_limit=limit,
     )
 

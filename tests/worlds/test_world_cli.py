@@ -37,6 +37,8 @@ def test_info_json_figures(room_file, capsys):
     assert info["free_m3"] == pytest.approx(info["free_voxels"] * 0.2**3, abs=1e-3)
     assert 0 < info["ugv_clear_floor_m2"] < 4.4 * 4.4
     assert info["scenario"] == "simulation"
+    assert main(["world", "info", str(room_file), "--json", "--scenario", "lab"]) == 0
+    assert json.loads(capsys.readouterr().out)["scenario"] == "lab"
 
 
 def test_check_ok_and_geometry_flags(tmp_path, capsys):
