@@ -179,6 +179,8 @@ def world_summary(world: Any) -> dict[str, Any]:
         "meshes": list(world.metadata.get("meshes", [])),
         "mesh_triangles": int(world.metadata.get("mesh_triangles", 0)),
         "raycast_triangles": len(world.mesh.triangles),
+        "closed_parts": int(world.metadata.get("closed_parts", 0)),
+        "closed_part_triangles": int(world.metadata.get("closed_part_triangles", 0)),
         "boxes": len(world.boxes),
         "resolution_m": r,
         "bounds_min": [round(float(v), 6) for v in world.bounds_min],
@@ -208,6 +210,8 @@ def _print_summary(path: Path, s: dict[str, Any]) -> None:
         f"[bold]{escape(s['name'])}[/] ({escape(str(path))}), scenario {s['scenario']}",
         f"  meshes      {escape(', '.join(s['meshes']) or '—')}: {s['mesh_triangles']:,} "
         f"triangles kept, {s['raycast_triangles']:,} ray-cast (with {s['boxes']} boxes)",
+        f"  solids      {s['closed_parts']:,} closed parts ({s['closed_part_triangles']:,} "
+        "triangles) filled inside; the rest is surface only",
         f"  bounds      x [{b0[0]:g}, {b1[0]:g}]  y [{b0[1]:g}, {b1[1]:g}]  "
         f"z [{b0[2]:g}, {b1[2]:g}] m ({' x '.join(f'{v:g}' for v in s['extent_m'])} m)",
         f"  grid        {' x '.join(str(v) for v in s['grid'])} = {s['voxels']:,} voxels "

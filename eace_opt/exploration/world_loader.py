@@ -217,6 +217,7 @@ def build_world(
     lo, hi, shape = template.bounds_min, template.bounds_max, template.shape
     boxes = list(spec.boxes) + (frame_boxes(lo, hi, r) if spec.frame else [])
     occupied = voxelise_boxes(boxes, lo, shape, r)
+    solid_parts: list[NDArray[np.int64]] = []
     if len(T_all):
         solid_parts = closed_parts(V_all, T_all)
         closed = np.zeros(len(T_all), dtype=bool)
@@ -229,6 +230,8 @@ def build_world(
     if spec.meshes:
         meta["meshes"] = [m.path for m in spec.meshes]
         meta["mesh_triangles"] = len(T_all)
+        meta["closed_parts"] = len(solid_parts)
+        meta["closed_part_triangles"] = int(sum(len(p) for p in solid_parts))
     if spec.metadata:
         meta["file_metadata"] = spec.metadata
     start = _start(spec, occupied, lo, hi, r, where)

@@ -37,6 +37,7 @@ def test_info_json_figures(room_file, capsys):
     assert info["free_m3"] == pytest.approx(info["free_voxels"] * 0.2**3, abs=1e-3)
     assert 0 < info["ugv_clear_floor_m2"] < 4.4 * 4.4
     assert info["scenario"] == "simulation"
+    assert info["closed_parts"] == 1 and info["closed_part_triangles"] == 12  # the crate
     assert main(["world", "info", str(room_file), "--json", "--scenario", "lab"]) == 0
     assert json.loads(capsys.readouterr().out)["scenario"] == "lab"
 
