@@ -59,14 +59,16 @@ MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off", ".gltf", ".glb")
 UP_AXES = ("z", "y")
 """Up axis of a model: ``z`` (kept) or ``y`` (turned so that +y becomes +z)."""
 
-BYTES_PER_VOXEL = 24
-"""Estimated peak bytes per voxel of a mission (ground truth, map, explorable parts, caches)."""
+BYTES_PER_VOXEL = 160
+"""Assumed peak bytes per voxel of loading a world and exploring it (ground truth, map,
+explorable parts, summed-area tables, caches). Measured: loading the MORSE apartment model at
+0.05 m and computing its explorable set took about 140 bytes per voxel more than at 0.1 m."""
 
 MAX_COORD_M = 1.0e5
 """Largest coordinate accepted after the transform (100 km: anything beyond is a unit error)."""
 
 _SAMPLES_PER_VOXEL = 4  # lattice spacing r / 4
-_CHUNK_POINTS = 2_000_000
+_CHUNK_POINTS = 1_000_000
 _Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 
 

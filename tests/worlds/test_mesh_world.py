@@ -224,7 +224,7 @@ def test_memory_estimate_names_a_resolution_that_fits():
     text = str(err.value)
     fit = float(text.rsplit("resolution ", 1)[1].split(" m")[0])
     assert check_memory(lo, hi, fit, limit) <= limit
-    assert fit > 0.05 and check_memory(lo, hi, 0.2, limit) > 0
+    assert fit > 0.05 and check_memory(lo, hi, 0.5, limit) > 0
     assert grid_shape(lo, hi, 0.1) == (400, 400, 101)
 
 
