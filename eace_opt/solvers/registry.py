@@ -65,6 +65,7 @@ _SOLVER_MODULES = (
     "eace_opt.solvers.greedy",
     "eace_opt.solvers.exact",
     "eace_opt.solvers.grasp",
+    "eace_opt.solvers.team_exact",
 )
 """Modules whose import registers solvers; loaded on first use of the registry."""
 

@@ -1,0 +1,249 @@
+"""``milp-top``: the team orienteering problem solved exactly by branch-and-cut on SCIP.
+
+The model is the vehicle-indexed GSEC model of :mod:`eace_opt.formulations.team_gsec` (one
+copy of the single-vehicle ``milp-gsec`` model per vehicle, coupling rows, symmetry-breaking
+rows). SCIP separates the GSECs of each vehicle's block inside its tree with the
+single-vehicle separator (:class:`~eace_opt.solvers.cutloop.GSECLazy`: max-flow on fractional
+points, components on integer ones, the logical rows ``x_e <= y_v``), with the same SCIP
+settings as ``milp-gsec`` (generic cut separators off, the root cut loop run to convergence).
+
+The start solution gives one route per vehicle in turn: the single-vehicle start heuristic
+(``grasp`` with its no-improvement stop, or ``greedy``) on the nodes the earlier vehicles left.
+It is the fallback when the limit leaves no time for SCIP. Every answer carries a bound: the
+SCIP dual bound, or before any LP the sum of the rewards of the reachable nodes; status
+``optimal`` once the routes meet it, else ``time_limit``. The model is built, and the start
+routes found, inside the time limit; the numba kernels are loaded before the clock starts.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from eace_opt.errors import InvalidInstanceError
+from eace_opt.formulations.model import MILPModel, RowBuilder
+from eace_opt.formulations.separation import prepare_separation
+from eace_opt.formulations.team_gsec import TeamGSECModel, build_team_gsec, shift_rows
+from eace_opt.instance import OPInstance
+from eace_opt.result import Result, Status
+from eace_opt.solvers.cutengine import PROOF_TOL, integer_valued, safe_bound
+from eace_opt.solvers.cutloop import (
+    MIN_SOLVE_S,
+    SCIP_GSEC_PARAMS,
+    SCIP_ROOT_CONVERGE,
+    GSECLazy,
+    prepare_start,
+    start_route,
+)
+from eace_opt.solvers.exact import GSEC_SEPA_FREQ, check_exact_options
+from eace_opt.solvers.milp.base import get_backend
+from eace_opt.solvers.options import check_flag
+from eace_opt.solvers.registry import register
+
+__all__ = ["TeamIncumbent", "TeamLazy", "sequential_start", "solve_top"]
+
+TOP_OPTIONS = (
+    "mip_rel_gap", "warm_start", "frac_tol", "max_cuts", "sepa_freq", "reachability",
+    "symmetry",
+)  # fmt: skip
+"""The options of ``milp-top``."""
+
+
+def check_top_options(options: Mapping[str, Any]) -> None:
+    """The exact solvers' option checks, plus ``symmetry`` (a flag)."""
+    check_exact_options(options)
+    if "symmetry" in options:
+        check_flag(options["symmetry"], "symmetry")
+
+
+class TeamLazy:
+    """The lazy rows of the team model: the single-vehicle rows of each vehicle's block."""
+
+    def __init__(self, tm: TeamGSECModel, single: GSECLazy) -> None:
+        self.tm, self.single = tm, single
+
+    @property
+    def calls(self) -> int:
+        """Calls of the single-vehicle separator (one per vehicle and point)."""
+        return self.single.calls
+
+    def __call__(self, x: np.ndarray, *, integral: bool) -> RowBuilder:
+        """The violated rows at ``x``, every vehicle's block in turn."""
+        tm = self.tm
+        rows = RowBuilder(tm.num_vars)
+        for k in range(tm.vehicles):
+            found = self.single(tm.part(x, k), integral=integral)
+            shift_rows(found, k * tm.block, rows)
+        return rows
+
+
+class TeamIncumbent:
+    """The best set of routes so far: one per vehicle, each within the budget, disjoint but
+    for start and end (checked on every offer)."""
+
+    def __init__(self, instance: OPInstance, tm: TeamGSECModel) -> None:
+        self.instance, self.tm = instance, tm
+        self.routes: list[list[int]] = []
+        self.objective = -np.inf
+
+    def offer(self, routes: Sequence[Sequence[int]]) -> bool:
+        """Keep ``routes`` when feasible and better; True when kept."""
+        inst = self.instance
+        rs = [list(r) for r in routes]
+        if len(rs) != inst.vehicles or not all(inst.fits(inst.route_length(r)) for r in rs):
+            return False
+        inner = [v for r in rs for v in set(r) - {inst.start, inst.end}]
+        if len(inner) != len(set(inner)):
+            return False
+        obj = inst.route_objective(sorted({v for r in rs for v in r}))
+        if obj > self.objective + 1e-9:
+            self.routes, self.objective = rs, obj
+            return True
+        return False
+
+    def offer_point(self, x: np.ndarray) -> None:
+        """The routes of an integer point (the root cycle of each vehicle's block)."""
+        try:
+            self.offer(self.tm.decode(x))
+        except ValueError:
+            return
+
+    @property
+    def x(self) -> np.ndarray | None:
+        """The incumbent as a model point (ordered for the symmetry rows), None without one."""
+        try:
+            return self.tm.encode(self.routes) if self.routes else None
+        except (KeyError, ValueError):
+            return None
+
+
+def sequential_start(
+    instance: OPInstance, *, warm_start: str, time_limit: float, seed: int | None
+) -> list[list[int]]:
+    """One route per vehicle, in turn: the single-vehicle start heuristic on the nodes the
+    earlier vehicles left (``time_limit`` seconds in all)."""
+    s, t = instance.start, instance.end
+    ends = [s] if s == t else [s, t]
+    left = [v for v in range(instance.num_nodes) if v not in ends]
+    routes: list[list[int]] = []
+    for _ in range(instance.vehicles):
+        keep = np.array([*ends, *left], dtype=int)
+        sub = OPInstance.from_matrix(
+            instance.dist[np.ix_(keep, keep)],
+            instance.rewards[keep],
+            start=0,
+            end=0 if s == t else 1,
+            budget=instance.budget,
+            name=f"{instance.name}-vehicle",
+        )
+        route = [int(keep[p]) for p in start_route(
+            sub, warm_start=warm_start, time_limit=time_limit / instance.vehicles, seed=seed
+        )]  # fmt: skip
+        routes.append(route)
+        used = set(route)
+        left = [v for v in left if v not in used]
+    return routes
+
+
+def _scip_options(sepa_freq: int) -> dict[str, Any]:
+    """SCIP settings of the team branch-and-cut: those of ``milp-gsec``."""
+    return {"sepa_freq": sepa_freq, "params": {**SCIP_GSEC_PARAMS, **SCIP_ROOT_CONVERGE}}
+
+
+@register(
+    "milp-top",
+    exact=True,
+    team=True,
+    description="team OP: vehicle-indexed GSEC model with symmetry breaking (Dang, El-Hajj & "
+    "Moukrim 2013), branch-and-cut on scip",
+    options=TOP_OPTIONS,
+    check=check_top_options,
+)
+def solve_top(
+    instance: OPInstance,
+    *,
+    time_limit: float | None = None,
+    seed: int | None = None,
+    mip_rel_gap: float = 1e-6,
+    warm_start: str = "auto",
+    frac_tol: float = 1e-3,
+    max_cuts: int = 100,
+    sepa_freq: int = GSEC_SEPA_FREQ,
+    reachability: bool = True,
+    symmetry: bool = True,
+    **options: Any,
+) -> Result:
+    """Solve the team instance ``instance`` exactly; see the module docstring.
+
+    ``reachability=False`` and ``symmetry=False`` switch off the reductions and the
+    symmetry-breaking rows (ablations); ``sepa_freq`` is the depth frequency of the
+    fractional separation (0: root only). Asymmetric distances are refused.
+    """
+    if options:
+        raise TypeError(f"unknown option(s) of milp-top: {', '.join(sorted(options))}")
+    name = "milp-top/scip"
+    if not np.allclose(instance.dist, instance.dist.T, rtol=1e-9, atol=1e-9):
+        raise InvalidInstanceError(
+            "milp-top needs symmetric distances (an undirected model); the matrix is asymmetric",
+            field="dist",
+        )
+    if instance.is_trivially_infeasible:
+        return Result.infeasible(instance, solver=name)
+    compile_s = prepare_start(warm_start) + prepare_separation()
+    t0 = time.perf_counter()
+    deadline = np.inf if time_limit is None else t0 + float(time_limit)
+    model, tm = build_team_gsec(instance, reachability=reachability, symmetry=symmetry)
+    lazy = TeamLazy(tm, GSECLazy(tm.base, frac_tol=frac_tol, max_cuts=max_cuts, logical=True))
+    inc = TeamIncumbent(instance, tm)
+    warm = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
+    inc.offer(sequential_start(instance, warm_start=warm_start, time_limit=warm, seed=seed))
+    stats: dict[str, Any] = {"start_objective": inc.objective, "compile_s": compile_s}
+    integer = integer_valued(instance.rewards)
+    bound = safe_bound(_reward_bound(model, tm), integer=integer)
+    left = deadline - time.perf_counter()
+    proven = False
+    if left <= MIN_SOLVE_S:
+        stats.update(message="no time left for a MILP solve after the start routes")
+    else:
+        sol = get_backend("scip")(
+            model,
+            time_limit=None if time_limit is None else left,
+            mip_rel_gap=mip_rel_gap,
+            initial=inc.x,
+            lazy=lazy,
+            **_scip_options(sepa_freq),
+        )
+        if sol.status is Status.INFEASIBLE:
+            return Result.from_routes(
+                instance, [], status=Status.ERROR, solver=name,
+                runtime_s=time.perf_counter() - t0,
+                stats=dict(stats, message="the model is infeasible although d*(start, end) fits"),
+            )  # fmt: skip
+        if sol.x is not None and not len(lazy(sol.x, integral=True)):
+            inc.offer_point(sol.x)
+        if sol.bound is not None:
+            bound = min(bound, safe_bound(sol.bound, integer=integer, rel=1e-6))
+        proven = sol.status is Status.OPTIMAL
+        stats.update({k: v for k, v in sol.stats.items() if k != "feasible_x"})
+    proven = proven or inc.objective >= bound - PROOF_TOL
+    stats.update(
+        rows=model.num_rows, vars=model.num_vars, lazy_calls=lazy.calls,
+        separated={k: v for k, v in lazy.single.found.items() if v},
+    )  # fmt: skip
+    return Result.from_routes(
+        instance,
+        inc.routes,
+        status=Status.OPTIMAL if proven else Status.TIME_LIMIT,
+        solver=name,
+        runtime_s=time.perf_counter() - t0,
+        bound=inc.objective if proven else bound,
+        stats=stats,
+    )
+
+
+def _reward_bound(model: MILPModel, tm: TeamGSECModel) -> float:
+    """Every reachable node's reward once: a bound before any LP is solved."""
+    return model.offset + float(np.clip(model.c[: tm.block], 0, None).sum())
