@@ -150,8 +150,9 @@ def write_topview(
     """Save the final map ``occ`` seen from above with every tour of ``result`` (PNG)."""
     fig, ax = plt.subplots(figsize=(7, 7))
     m = result.metrics()
+    world = str(result.world).replace("$", r"\$")  # a user's name: no mathtext
     title = (
-        f"{result.world} · {result.config['method']} · seed {result.config['seed']} · "
+        f"{world} · {result.config['method']} · seed {result.config['seed']} · "
         f"{m.final_explored_pct:.1f} % in {m.mission_min:.1f} min, {result.n_tours} tours"
     )
     plot_topview(

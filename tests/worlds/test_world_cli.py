@@ -68,7 +68,7 @@ def test_explore_a_world_file_and_escape_its_name(tmp_path, capsys, monkeypatch)
     V, T = join(quad((-1.5, -1.5, 0), (1.5, -1.5, 0), (1.5, 1.5, 0), (-1.5, 1.5, 0)),
                 cube((0.6, 0.6, 0.0), (1.0, 1.0, 0.8)))  # fmt: skip
     write_mesh(tmp_path / "tiny.ply", V, T)
-    hostile = "<script>alert(1)</script>[red]x/../../../up"
+    hostile = "<script>alert(1)</script>[red]x/../../../up $\\frac{$"
     doc = {
         "format": "eace-world",
         "version": 1,
@@ -90,7 +90,7 @@ def test_explore_a_world_file_and_escape_its_name(tmp_path, capsys, monkeypatch)
     assert "&lt;script&gt;alert" in page
     cached = list((tmp_path / "cache").rglob("*.npz"))
     assert len(cached) == 1 and cached[0].parent == tmp_path / "cache" / "explorable"
-    assert cached[0].name.startswith("script_alert_1___script__red_x_.._.._.._up-")
+    assert cached[0].name.startswith("script_alert_1___script__red_x_.._.._.._up___frac-")
 
 
 # ---------------------------------------------------------------------------- bad input
