@@ -13,6 +13,7 @@ import argparse
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 
 from rich.markup import escape
@@ -221,6 +222,8 @@ def run(args: argparse.Namespace) -> int:
         else:
             world = world_from_args(args.world, args)
             cfg = cfg.with_scenario(world.scenario)
+            if world.resolution != cfg.mission.resolution_m:  # the roadmap's voxel size too
+                cfg = replace(cfg, mission=replace(cfg.mission, resolution_m=world.resolution))
             world.explorable_for(cfg.uav, cfg.ugv, progress=progress)
     out: Path = args.out
     inst_dir = None if args.no_instances or cfg.method != "ours" else out / "instances"

@@ -85,6 +85,7 @@ def test_explore_a_world_file_and_escape_its_name(tmp_path, capsys, monkeypatch)
     assert "0 violations" in text and "[red]x" in text
     log = json.loads((out / "tours.json").read_text())
     assert log["world"] == hostile
+    assert log["config"]["mission"]["resolution_m"] == 0.2  # the roadmap uses the world's voxels
     page = (out / "viewer.html").read_text()
     assert "<script>alert" not in page and "\\u003cscript\\u003ealert" not in page
     assert "&lt;script&gt;alert" in page
