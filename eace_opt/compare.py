@@ -337,7 +337,10 @@ def _summarise(
 
 
 def _lp_bound(instance: OPInstance, time_limit: float | None) -> float | None:
-    """The LP relaxation bound when the exact side provides it (``None`` otherwise)."""
+    """The LP relaxation bound when the exact side provides it (``None`` otherwise; none for
+    a team instance, whose relaxation is not the single-vehicle one)."""
+    if instance.is_team:
+        return None
     try:
         from eace_opt.solvers.bounds import lp_bound
     except ImportError:

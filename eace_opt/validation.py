@@ -44,6 +44,8 @@ class ValidationReport:
     length: float = 0.0
     budget: float = 0.0
     notes: tuple[str, ...] = field(default=())
+    longest: float | None = None
+    """The longest route of a team solution (``length`` is then the sum), else None."""
 
     @property
     def ok(self) -> bool:
@@ -54,6 +56,11 @@ class ValidationReport:
         return self.ok
 
     def __str__(self) -> str:
+        if self.ok and self.longest is not None:
+            return (
+                f"feasible: objective {self.objective:g}, "
+                f"longest route {self.longest:.6g} <= {self.budget:g}"
+            )
         if self.ok:
             return (
                 f"feasible: objective {self.objective:g}, "
@@ -151,7 +158,7 @@ def _validate_team(
     m, n = instance.vehicles, instance.num_nodes
     if len(routes) != m:
         v.append(f"{len(routes)} routes for {m} vehicles")
-    total = 0.0
+    total = longest = 0.0
     owner: dict[int, int] = {}
     for k, route in enumerate(routes, start=1):
         if not route:
@@ -171,6 +178,7 @@ def _validate_team(
             v.append(f"route {k} visits nodes more than once: {repeated}")
         length = instance.route_length(route)
         total += length
+        longest = max(longest, length)
         if not instance.fits(length):
             v.append(f"route {k}: length {length:.9g} exceeds the budget {instance.budget:.9g}")
         for i in set(route) - {instance.start, instance.end}:
@@ -181,7 +189,7 @@ def _validate_team(
     objective = instance.route_objective(visited)
     if result is not None:
         _check_claims(result, objective, total, v)
-    return ValidationReport(tuple(v), objective, total, instance.budget)
+    return ValidationReport(tuple(v), objective, total, instance.budget, longest=longest)
 
 
 def _check_claims(result: Result, objective: float, length: float, v: list[str]) -> None:

@@ -116,6 +116,13 @@ def _check_options(
         raise CLIError(f"{flag}: {exc}") from None
 
 
+def _length(r: dict[str, Any]) -> str:
+    """``length / budget``; for a team the longest route against the per-vehicle budget."""
+    if r.get("route_lengths"):
+        return f"{max(r['route_lengths']):.6g} / {r['budget']:g} ×{r['vehicles']}"
+    return f"{r['length']:.6g} / {r['budget']:g}"
+
+
 def result_line(instance: OPInstance, result: Result, path: str) -> dict[str, Any]:
     """The JSON-lines record of one solved OP instance."""
     line: dict[str, Any] = {
@@ -131,6 +138,10 @@ def result_line(instance: OPInstance, result: Result, path: str) -> dict[str, An
         "budget": instance.budget,
         "route": list(result.route),
     }
+    if result.is_team:
+        line["routes"] = [list(r) for r in result.routes]
+        line["route_lengths"] = [float(x) for x in result.stats.get("route_lengths", [])]
+        line["vehicles"] = instance.vehicles
     sol = solution_to_dict(result, instance)
     if "route_ids" in sol:
         line["route_ids"] = sol["route_ids"]
@@ -269,12 +280,17 @@ def _print_table(records: list[dict[str, Any]]) -> None:
             _fmt(r["objective"]),
             _fmt(r["bound"]),
             _fmt(gap, ".2f"),
-            f"{r['length']:.6g} / {r['budget']:g}",
+            _length(r),
             f"{r['runtime_s']:.3f}",
         )
     out = console()
     out.print(table)
     for r in records:
+        if "routes" in r:
+            for k, team_route in enumerate(r["routes"], start=1):
+                line = " ".join(map(str, team_route)) or "(none)"
+                out.print(f"{r['instance']}: route {k} {line}", soft_wrap=True, highlight=False)
+            continue
         ids = r.get("route_ids", r.get("walk", r["route"]))
         route = " ".join(map(str, ids)) or "(none)"
         out.print(f"{r['instance']}: route {route}", soft_wrap=True, highlight=False)

@@ -12,6 +12,7 @@ from eace_opt.cli._common import console
 from eace_opt.formulations.separation import prepare_separation
 from eace_opt.solvers.grasp import warm_up
 from eace_opt.solvers.registry import available_solvers
+from eace_opt.solvers.team_grasp import warm_up_team
 
 __all__ = ["add_parser", "run"]
 
@@ -23,7 +24,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--compile",
         action="store_true",
-        help="compile the numba kernels (heuristic, GSEC separation) into their on-disk cache "
+        help="compile the numba kernels (heuristics, GSEC separation) into their on-disk cache "
         "and say how long it took (make setup runs it, so a first solve does not pay for it)",
     )
     p.set_defaults(func=run)
@@ -32,7 +33,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Print the registry (or, with ``--compile``, build the numba kernel cache)."""
     if args.compile:
-        seconds = warm_up() + prepare_separation()
+        seconds = warm_up() + prepare_separation() + warm_up_team()
         print(f"numba kernels compiled and cached in {seconds:.1f} s")
         return EXIT_OK
     solvers = available_solvers()

@@ -125,6 +125,10 @@ def lp_bound(
     """
     if formulation not in FORMULATIONS:
         raise ValueError(f"unknown formulation {formulation!r}; use one of {FORMULATIONS}")
+    if instance.is_team:
+        raise ValueError(
+            "lp_bound relaxes the single-vehicle OP; the instance has several vehicles"
+        )
     if instance.is_trivially_infeasible:
         return 0.0
     t0 = time.perf_counter()

@@ -66,6 +66,7 @@ _SOLVER_MODULES = (
     "eace_opt.solvers.exact",
     "eace_opt.solvers.grasp",
     "eace_opt.solvers.team_exact",
+    "eace_opt.solvers.team_grasp",
 )
 """Modules whose import registers solvers; loaded on first use of the registry."""
 

@@ -189,3 +189,17 @@ def test_all_chao_top_files_read_as_the_table_says() -> None:
             inner = range(1, inst.num_nodes - 1)
             assert row.best_known == 0
             assert all(not inst.fits(inst.from_start[k] + inst.to_end[k]) for k in inner)
+
+
+def test_no_single_vehicle_bound_is_claimed_for_a_team(top_file: Path, tmp_path: Path) -> None:
+    from eace_opt.compare import compare
+    from eace_opt.solvers.bounds import lp_bound
+
+    inst = read_top(top_file)
+    with pytest.raises(ValueError, match="several vehicles"):
+        lp_bound(inst)
+    report = compare(
+        [inst], ["grasp-top"], time_limit=None, seeds=1, options={"grasp-top": {"iterations": 5}}
+    )
+    (summary,) = report.instances
+    assert summary.bound is None
