@@ -14,6 +14,9 @@ After the GRASP-PR of Souffriau, Vansteenwegen, Vanden Berghe & Van Oudheusden (
   insert, exchange, insert-and-drop, remove-and-refill) with one visited set for the whole
   team, and moves between routes that shorten the pair (relocate one node, swap two), which
   frees budget for the next insertions; until neither improves.
+* **Route recombination** (our addition, a fifth of the iterations once the pool holds two
+  members): a team assembled from the elite's routes, greedily the route with the most
+  reward from nodes not yet taken (with those nodes removed), then refilled.
 * **Path relinking** from the new local optimum towards a random elite member (guiding nodes
   inserted by best ratio over all routes; over-budget routes shortened, then lose their
   worst initiating-only nodes); the best feasible intermediate gets the local search.
@@ -56,6 +59,9 @@ __all__ = ["DEFAULT_ITERATIONS", "check_team_grasp_options", "solve_grasp_top", 
 
 DEFAULT_ITERATIONS = 300
 """Iterations when neither a time limit, an iteration count nor a stop rule is given."""
+
+RECOMBINE = 0.2
+"""Share of the iterations that start from a team recombined from the elite's routes."""
 
 
 class _Pool:
@@ -144,7 +150,7 @@ def solve_grasp_top(
     criteria = _criteria(total, time_limit, iterations, target, stop)
     pool = _Pool(elite_size)
     best: TeamSolution | None = None
-    it = best_it = relinks = perturbations = 0
+    it = best_it = relinks = perturbations = recombinations = 0
     time_to_best = 0.0
     while it == 0 or not criteria.should_stop(
         SearchState(
@@ -156,7 +162,11 @@ def solve_grasp_top(
         )
     ):
         rng = ws.rng
-        if it and perturb > 0 and pool.members and rng.random() < perturb:
+        draw = rng.random()
+        if it and len(pool.members) >= 2 and draw < RECOMBINE:
+            start = ws.recombine(pool.members)
+            recombinations += 1
+        elif it and perturb > 0 and pool.members and rng.random() < perturb:
             start = ws.perturb(pool.members[int(rng.integers(len(pool.members)))])
             perturbations += 1
         else:
@@ -182,6 +192,7 @@ def solve_grasp_top(
         "time_to_best_s": time_to_best,
         "relinks": relinks,
         "perturbations": perturbations,
+        "recombinations": recombinations,
         "seed": seed,
         "cpu_s": time.process_time() - c0,
         "compile_s": compile_s,

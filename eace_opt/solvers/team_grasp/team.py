@@ -231,6 +231,36 @@ class TeamWorkspace:
                     best = cur
         return None if best is None else self.local_search(best)
 
+    # -------------------------------------------------------------- route recombination
+    def recombine(self, members: list[TeamSolution]) -> TeamSolution:
+        """A team built from the elite's routes: repeatedly take the route that collects the
+        most reward from nodes no chosen route has (those removed from it, when it then still
+        fits the budget), ties broken at random; the team is refilled in parallel."""
+        p = self.prob
+        d, _, rewards, limit, _ = p.arrays
+        pool = [r for sol in members for r in sol.routes]
+        taken = np.zeros(p.n, dtype=np.bool_)
+        taken[[p.start, p.end]] = True
+        routes: list[np.ndarray] = []
+        while len(routes) < self.m and pool:
+            best_gain, best_k, best_r = 0.0, -1, None
+            for k in self.rng.permutation(len(pool)):
+                r = pool[k]
+                keep = np.concatenate([r[:1], r[1:-1][~taken[r[1:-1]]], r[-1:]])
+                gain = float(rewards[keep[1:-1]].sum())
+                if gain > best_gain and route_length(keep, keep.size, d) <= limit:
+                    best_gain, best_k, best_r = gain, int(k), keep
+            if best_r is None:
+                break
+            routes.append(best_r)
+            taken[best_r] = True
+            pool.pop(best_k)
+        routes += [p.base.copy() for _ in range(self.m - len(routes))]
+        visited = taken.copy()
+        visited[p.base] = True
+        routes = self.fill(routes, visited, 0.0, None)
+        return self.solution(routes)
+
     # -------------------------------------------------------------- perturbation
     def perturb(self, sol: TeamSolution, share: float = 0.3) -> TeamSolution:
         """Remove nodes from ``sol`` and refill in parallel without them: with even odds a
