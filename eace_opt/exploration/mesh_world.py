@@ -240,8 +240,10 @@ def check_memory(
     limit_bytes: int | None = None,
     *,
     where: str | None = None,
+    hint: str = "",
 ) -> int:
-    """Estimated bytes of the world's grids; raise naming a resolution that fits if too many."""
+    """Estimated bytes of the world's grids; raise naming a resolution that fits if too many
+    (``hint`` is appended to the message)."""
     limit = memory_limit_bytes() if limit_bytes is None else int(limit_bytes)
     shape = grid_shape(bounds_min, bounds_max, resolution)
     need = int(np.prod(shape, dtype=np.float64)) * BYTES_PER_VOXEL
@@ -259,7 +261,7 @@ def check_memory(
     message = (
         f"resolution: {resolution:g} m gives {shape[0]} x {shape[1]} x {shape[2]} voxels, "
         f"about {_size(need)}, more than the {_size(limit)} available; "
-        f"resolution {fit:g} m would fit"
+        f"resolution {fit:g} m would fit{hint}"
     )
     raise InstanceFormatError(message, path=where) if where else InvalidInstanceError(message)
 

@@ -48,9 +48,20 @@ from eace_opt.exploration.worlds import World, env_name, world_boxes
 from eace_opt.mapping.occupancy import FREE, OCCUPIED, OccupancyMap
 from eace_opt.robots import SCENARIOS
 
-__all__ = ["build_world", "env_spec", "load_world", "mesh_spec", "spec_overrides"]
+__all__ = [
+    "FLOOR_TOLERANCE_M",
+    "build_world",
+    "env_spec",
+    "load_world",
+    "mesh_spec",
+    "spec_overrides",
+]
 
 _MESH_COLOUR = (0.72, 0.70, 0.66)
+
+FLOOR_TOLERANCE_M = 0.05
+"""Without given bounds, geometry lower than this (or one voxel, if coarser) below z = 0 is
+dropped; what lies between the map's bottom and that depth stays in the ray-casting mesh."""
 
 
 def env_spec(env: int | str, resolution: float = 0.1) -> WorldSpec:
@@ -168,7 +179,9 @@ def build_world(
         crop_lo = b_lo if crop_lo is None else np.maximum(crop_lo, b_lo)
         crop_hi = b_hi if crop_hi is None else np.minimum(crop_hi, b_hi)
     else:
-        floor = np.array([-np.inf, -np.inf, -r])
+        # geometry down to 5 cm (or a voxel) below the floor is kept, whatever the resolution:
+        # a ground plane a little below z = 0 does not come and go with r (nor the bounds)
+        floor = np.array([-np.inf, -np.inf, -max(r, FLOOR_TOLERANCE_M)])
         crop_lo = floor if crop_lo is None else np.maximum(crop_lo, floor)
     parts: list[tuple[NDArray[np.float64], NDArray[np.int64]]] = []
     n_read = 0
@@ -212,7 +225,11 @@ def build_world(
         room = max(sc.uav.min_flight_z_m + 2 * sc.uav.body_half_m, sc.ugv.height_m)
         top = _snap_up(np.array([max(g_hi[2], room)]), r) + r
         hi = np.r_[_snap_up(g_hi[:2] + pad, r), top]
-    check_memory(lo, hi, r, memory_limit, where=where)
+    hint = ""
+    if spec.meshes and spec.bounds_min is None:
+        ext = " x ".join(f"{v:g}" for v in np.round(hi - lo, 1))
+        hint = f" (the world spans {ext} m: crop it to the part to explore?)"
+    check_memory(lo, hi, r, memory_limit, where=where, hint=hint)
     template = OccupancyMap(lo, hi, r)
     lo, hi, shape = template.bounds_min, template.bounds_max, template.shape
     boxes = list(spec.boxes) + (frame_boxes(lo, hi, r) if spec.frame else [])

@@ -248,3 +248,15 @@ def test_read_mesh_merges_the_vertices_of_stl(tmp_path):
 def test_read_mesh_refuses_bad_files(tmp_path):
     with pytest.raises(InstanceFormatError, match="no such mesh file"):
         read_mesh(tmp_path / "none.ply")
+
+
+def test_a_ground_plane_just_below_the_floor_is_kept_at_any_resolution(tmp_path):
+    crate = join(cube((-1.5, -1.5, 0.0), (-1.0, -1.0, 0.5)), cube((1.0, 1.0, 0.0), (1.5, 1.5, 0.5)))
+    for depth, kept in ((-0.04, True), (-0.2, False)):
+        plane = quad((-2, -2, depth), (2, -2, depth), (2, 2, depth), (-2, 2, depth))
+        path = write_mesh(tmp_path / f"g{kept}.ply", *join(plane, crate))
+        for r in (0.03, 0.1):
+            w = load_world(path, resolution=r)
+            wide = w.bounds_max[0] - w.bounds_min[0] > 4.0
+            assert wide == kept, (depth, r)
+            assert w.metadata["mesh_triangles"] == 24 + (2 if kept else 0)

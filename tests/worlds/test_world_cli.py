@@ -204,8 +204,10 @@ def test_model_below_the_floor_leaves_nothing(tmp_path, capsys):
 
 def test_world_too_large_for_memory(room_file, tmp_path, capsys):
     assert main(["world", "check", str(room_file), "--max-memory-gb", "0.0001"]) == 2
-    line = _one_line_error(capsys, "room.ply", "resolution: 0.1 m gives 42 x 42 x 17 voxels")
-    fit = line.rsplit("resolution ", 1)[1].split(" m")[0]
+    line = _one_line_error(
+        capsys, "room.ply", "resolution: 0.1 m gives 42 x 42 x 17 voxels", "crop it"
+    )
+    fit = line.rsplit("resolution ", 1)[1].split(" m ")[0]
     args = ["world", "check", str(room_file), "--max-memory-gb", "0.0001", "--resolution", fit]
     assert main(args) == 0
     capsys.readouterr()
