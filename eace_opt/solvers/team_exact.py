@@ -8,9 +8,11 @@ points, components on integer ones, the logical rows ``x_e <= y_v``), with the s
 settings as ``milp-gsec`` (generic cut separators off, the root cut loop run to convergence)
 and branching on node variables first.
 
-The start solution gives one route per vehicle in turn: the single-vehicle start heuristic
-(``grasp`` with its no-improvement stop, or ``greedy``) on the nodes the earlier vehicles left.
-It is the fallback when the limit leaves no time for SCIP. Every answer carries a bound: the
+The start solution is the better of the registered team heuristic's routes (``grasp-top``,
+short run with a no-improvement stop) and one route per vehicle in turn, each by the
+single-vehicle start heuristic (``grasp``, or ``greedy``) on the nodes the earlier vehicles
+left; ``warm_start="greedy"`` takes only the latter, greedy. It is the fallback when the limit
+leaves no time for SCIP. Every answer carries a bound: the
 SCIP dual bound, or before any LP the sum of the rewards of the reachable nodes; status
 ``optimal`` once the routes meet it, else ``time_limit``. The model is built, and the start
 routes found, inside the time limit; the numba kernels are loaded before the clock starts.
@@ -39,13 +41,17 @@ from eace_opt.solvers.cutloop import (
     GSECLazy,
     prepare_start,
     start_route,
+    warm_start_patience,
 )
 from eace_opt.solvers.exact import GSEC_SEPA_FREQ, check_exact_options
 from eace_opt.solvers.milp.base import get_backend
 from eace_opt.solvers.options import check_flag
-from eace_opt.solvers.registry import register
+from eace_opt.solvers.registry import available_solvers, register
 
-__all__ = ["TeamIncumbent", "TeamLazy", "sequential_start", "solve_top"]
+__all__ = [
+    "TeamIncumbent", "TeamLazy", "prepare_team_start", "sequential_start", "solve_top",
+    "start_candidates",
+]  # fmt: skip
 
 TOP_OPTIONS = (
     "mip_rel_gap", "warm_start", "frac_tol", "max_cuts", "sepa_freq", "reachability",
@@ -150,6 +156,47 @@ def sequential_start(
     return routes
 
 
+TEAM_HEURISTIC = "grasp-top"
+"""The registered team heuristic whose routes start the search (``warm_start`` ``auto`` or
+``grasp``) when it is registered: on Chao p1.3.m and p3.2.j it found the optimum in under
+half a second where the vehicle-by-vehicle start stayed 3-4 % below it."""
+
+_TINY_TEAM = OPInstance.from_coords(
+    [[0, 0], [1, 0], [0, 1], [2, 0]], [0, 1, 1, 0], start=0, end=3, budget=4.0, vehicles=2,
+    name="warm-up",
+)  # fmt: skip
+"""The instance :func:`prepare_team_start` runs the team heuristic on."""
+
+
+def prepare_team_start(warm_start: str) -> float:
+    """Load the kernels of the start heuristics before the solver's clock starts; returns
+    the seconds it took."""
+    t0 = time.perf_counter()
+    prepare_start(warm_start)
+    info = available_solvers().get(TEAM_HEURISTIC)
+    if warm_start in ("auto", "grasp") and info is not None:
+        info.function(_TINY_TEAM, seed=0, iterations=1)
+    return time.perf_counter() - t0
+
+
+def start_candidates(
+    instance: OPInstance, *, warm_start: str, time_limit: float, seed: int | None
+) -> list[list[list[int]]]:
+    """Start routes to offer the incumbent: the team heuristic's (within ``time_limit`` or
+    its no-improvement stop) and the greedy vehicle-by-vehicle routes when the team heuristic
+    is registered and ``warm_start`` allows it, else the vehicle-by-vehicle routes of the
+    single-vehicle heuristic (:func:`sequential_start`)."""
+    info = available_solvers().get(TEAM_HEURISTIC)
+    if warm_start not in ("auto", "grasp") or info is None:
+        return [sequential_start(instance, warm_start=warm_start, time_limit=time_limit, seed=seed)]
+    from eace_opt.solvers.grasp.stop import NoImprovement
+
+    floor = sequential_start(instance, warm_start="greedy", time_limit=time_limit, seed=seed)
+    patience = NoImprovement(warm_start_patience(instance.num_nodes))
+    res = info.function(instance, time_limit=time_limit, seed=seed, stop=patience)
+    return [floor, [list(r) for r in res.routes]] if res.is_feasible else [floor]
+
+
 def _scip_options(tm: TeamGSECModel, sepa_freq: int) -> dict[str, Any]:
     """SCIP settings of the team branch-and-cut: those of ``milp-gsec``, and branching on the
     node variables ``y`` before the edges (which vehicle takes a node decides more than one
@@ -205,14 +252,15 @@ def solve_top(
         )
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver=name)
-    compile_s = prepare_start(warm_start) + prepare_separation()
+    compile_s = prepare_team_start(warm_start) + prepare_separation()
     t0 = time.perf_counter()
     deadline = np.inf if time_limit is None else t0 + float(time_limit)
     model, tm = build_team_gsec(instance, reachability=reachability, symmetry=symmetry)
     lazy = TeamLazy(tm, GSECLazy(tm.base, frac_tol=frac_tol, max_cuts=max_cuts, logical=True))
     inc = TeamIncumbent(instance, tm)
     warm = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
-    inc.offer(sequential_start(instance, warm_start=warm_start, time_limit=warm, seed=seed))
+    for routes in start_candidates(instance, warm_start=warm_start, time_limit=warm, seed=seed):
+        inc.offer(routes)
     stats: dict[str, Any] = {"start_objective": inc.objective, "compile_s": compile_s}
     integer = integer_valued(instance.rewards)
     bound = safe_bound(_reward_bound(model, tm), integer=integer)
