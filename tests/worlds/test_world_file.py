@@ -194,3 +194,21 @@ def test_unreadable_files_name_the_file_and_line(tmp_path):
     binary.write_bytes(b"\xff\xfe\x00")
     with pytest.raises(InstanceFormatError, match="not a UTF-8 text file"):
         read_world_file(binary)
+
+
+SCHEMA_EXPRESSES = ("unknown key", "must be 'eace-world'", "unsupported version", "missing",
+                    "must be > 0", "must be a number", "must be a list", "must be true or false",
+                    "must be an object", "must be one of z, y", "give either rotation or up",
+                    "must be a non-empty string", "unknown scenario", "must be 3 rows")  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("where", "value", "message"),
+    [c for c in CORRUPTIONS if any(k in c[2] for k in SCHEMA_EXPRESSES)],
+)
+def test_the_schema_refuses_what_it_can_express(where, value, message):
+    jsonschema = pytest.importorskip("jsonschema")
+    schema = json.loads(SCHEMA.read_text())
+    jsonschema.validate(_mesh_doc(), schema)
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(_set(_mesh_doc(), where, value), schema)
