@@ -7,12 +7,16 @@ Runs (or resumes) the grid
 - the large worlds env1-large, env2-large × {ours, TERRA} at twice the limit (60 minutes),
 
 one folder per mission under ``--out`` (``<env>/<method>/seed<k>/``: coverage.csv,
-tours.json with the trajectory logs and every check, map.npz, topview.png). A mission whose
-``tours.json`` exists with the same mission-time limit is not run again, so an interrupted
-grid resumes. Then it writes ``--report`` with every cell of the paper's tables (read from
-``benchmarks/paper_tables.json``) beside ours (mean ± sd over seeds, ratio of the means),
-the coverage-vs-mission-time figure (mean ± 1 sd per method and environment), the Env 1
-tours figure (top and side view), the lab section, the large worlds and the check counts.
+tours.json with the trajectory logs and every check, map.npz, topview.png, and ``done.json``,
+the marker written last). The grid always resumes: a mission whose folder holds its marker is
+not run again; one whose marker records other parameters or another package version is
+refused in one line (exit 2); a folder without a marker runs again. SIGINT / SIGTERM stop the
+workers, keep the finished missions and exit 130 / 143 (run the same command to resume); a
+failed write names the file and exits 2. Then it writes ``--report`` with every cell of the
+paper's tables (read from ``benchmarks/paper_tables.json``) beside ours (mean ± sd over seeds,
+ratio of the means), the coverage-vs-mission-time figure (mean ± 1 sd per method and
+environment), the Env 1 tours figure (top and side view), the lab section, the large worlds
+and the check counts.
 
     .venv/bin/python benchmarks/reproduction.py --seeds 5 --jobs 2          # the full grid
     .venv/bin/python benchmarks/reproduction.py --envs env3 --seeds 1 --max-minutes 3 \\
@@ -27,19 +31,29 @@ import json
 import os
 import sys
 import time
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from eace_opt.errors import EaceError
+from eace_opt.executors import TaskFailure, make_executor
 from eace_opt.exploration.config import MissionConfig
 from eace_opt.exploration.metrics import mean_sd, read_trace_csv, trace_on_grid
 from eace_opt.exploration.mission import Mission
+from eace_opt.exploration.resume import (
+    STAGING,
+    ResumeMismatch,
+    clear_staging,
+    publish,
+    read_finished,
+    write_marker,
+)
 from eace_opt.exploration.trajectory import TourLog
 from eace_opt.exploration.worlds import env_name, env_scenario, make_world, world_boxes
+from eace_opt.interrupts import exit_code, signal_name, stop_on_signals
 from eace_opt.plotting.exploration import write_coverage_figure
 from eace_opt.plotting.reproduction import write_tours_figure
 from eace_opt.plotting.runs import write_mission_files
@@ -79,26 +93,33 @@ def grid(envs: Sequence[str], seeds: int, minutes: float) -> list[Task]:
     return tasks
 
 
-def is_done(task: Task, out: Path) -> bool:
-    """The mission's log exists and was run with the same mission-time limit."""
-    path = task.folder(out) / "tours.json"
-    if not path.exists():
-        return False
-    try:
-        cfg = json.loads(path.read_text())["config"]
-    except (OSError, ValueError, KeyError):
-        return False
-    return abs(float(cfg["mission"]["max_mission_time_s"]) - 60.0 * task.minutes) < 1e-6
+def mission_config(task: Task) -> MissionConfig:
+    """The configuration of one mission (the paper's method at the task's time limit)."""
+    return MissionConfig(
+        method=task.method,
+        seed=task.seed,
+        mission=MissionParams(max_mission_time_s=60.0 * task.minutes),
+    ).with_scenario(env_scenario(task.env))
+
+
+ConfigOf = Callable[[Task], MissionConfig]
+
+
+def task_params(task: Task, config: ConfigOf = mission_config) -> dict[str, Any]:
+    """What decides a mission, as its marker records it."""
+    return {"task": asdict(task), "config": config(task).to_dict()}
+
+
+def is_done(task: Task, out: Path, config: ConfigOf = mission_config) -> bool:
+    """The mission's folder holds its marker, made with the same parameters and version
+    (:class:`~eace_opt.exploration.resume.ResumeMismatch` when made differently)."""
+    return read_finished(task.folder(out), task_params(task, config)) is not None
 
 
 def run_task(task: Task, out: Path) -> str:
     """Run one mission and write its folder; returns a one-line summary."""
     world = make_world(task.env)
-    cfg = MissionConfig(
-        method=task.method,
-        seed=task.seed,
-        mission=MissionParams(max_mission_time_s=60.0 * task.minutes),
-    ).with_scenario(env_scenario(task.env))
+    cfg = mission_config(task)
     folder = task.folder(out)
     mission = Mission(world, cfg, instance_dir=None)
     t0 = time.perf_counter()
@@ -111,20 +132,77 @@ def run_task(task: Task, out: Path) -> str:
     )
 
 
-def run_grid(tasks: Sequence[Task], out: Path, jobs: int) -> int:
-    """Run the missions not done yet, ``jobs`` at a time; returns how many ran."""
-    todo = [t for t in tasks if not is_done(t, out)]
+def _run_staged(args: tuple) -> str:
+    """One mission in the staging folder, its marker written last, then moved into ``out``."""
+    run, task, out, staging, params = args
+    line = run(task, staging)
+    write_marker(task.folder(staging), params, {"summary": line})
+    publish(task.folder(staging), task.folder(out))
+    return line
+
+
+def run_missions(
+    tasks: Sequence[Task],
+    out: Path,
+    jobs: int,
+    run: Callable[[Task, Path], str] = run_task,
+    config: ConfigOf = mission_config,
+) -> int:
+    """Run the missions not finished in ``out``, ``jobs`` at a time; returns how many ran.
+
+    ``run(task, folder_root)`` writes one mission. Raises on the first failed mission (its
+    folder stays unfinished, the finished ones are kept); a signal stops the workers.
+    """
+    todo = [t for t in tasks if not is_done(t, out, config)]
     print(f"{len(tasks) - len(todo)} of {len(tasks)} missions already done", flush=True)
     for env in sorted({t.env for t in todo}):
         make_world(env)  # build and cache each explorable set before the workers need it
-    if jobs <= 1:
-        for t in todo:
-            print(run_task(t, out), flush=True)
-        return len(todo)
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        for line in pool.map(run_task, todo, [out] * len(todo)):
-            print(line, flush=True)
+    clear_staging(out)
+    staging = out / STAGING / f"{os.getpid()}"
+    work = [(k, (run, t, out, staging, task_params(t, config))) for k, t in enumerate(todo)]
+
+    def done(key: int, value: Any, k: int, n: int) -> None:
+        if isinstance(value, TaskFailure):
+            raise EaceError(f"{todo[key].folder(out)}: {value.error}")
+        print(value, flush=True)
+
+    try:
+        make_executor(jobs).run(_run_staged, work, done)
+    finally:
+        clear_staging(out)
     return len(todo)
+
+
+def run_grid(
+    tasks: Sequence[Task],
+    out: Path,
+    jobs: int,
+    argv: Sequence[str] | None,
+    run: Callable[[Task, Path], str] = run_task,
+    config: ConfigOf = mission_config,
+) -> tuple[int, int]:
+    """:func:`run_missions` as a command runs it: ``(exit code, missions run)``. SIGINT /
+    SIGTERM stop the grid (130 / 143, with the command that resumes); a refused resume, a
+    failed mission or a failed write is one line (exit 2)."""
+    command = " ".join(["python", sys.argv[0], *(sys.argv[1:] if argv is None else argv)])
+    try:
+        with stop_on_signals():
+            return 0, run_missions(tasks, out, jobs, run, config)
+    except KeyboardInterrupt as exc:
+        print(
+            f"stopped by {signal_name(exit_code(exc) - 128)}; the finished missions are kept; "
+            f"resume with: {command}",
+            file=sys.stderr,
+        )
+        return exit_code(exc), 0
+    except ResumeMismatch as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2, 0
+    except (EaceError, OSError) as exc:
+        where = f"{exc.filename}: " if isinstance(exc, OSError) and exc.filename else ""
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        print(f"error: {where}{reason}; resume with: {command}", file=sys.stderr)
+        return 2, 0
 
 
 # ---------------------------------------------------------------------- rows and cells
@@ -369,7 +447,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     tasks = grid(envs, args.seeds, args.max_minutes)
     args.out.mkdir(parents=True, exist_ok=True)
     load0, t0, c0 = os.getloadavg(), time.perf_counter(), _children_cpu()
-    ran = run_grid(tasks, args.out, args.jobs)
+    code, ran = run_grid(tasks, args.out, args.jobs, argv)
+    if code:
+        return code
     run = GridRun(ran, time.perf_counter() - t0, _children_cpu() - c0, load0, os.getloadavg())
     rows = [read_row(t, args.out) for t in tasks]
     args.report.parent.mkdir(parents=True, exist_ok=True)

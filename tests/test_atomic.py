@@ -70,3 +70,35 @@ def test_write_text_over_a_file_size_limit_keeps_the_old_file(tmp_path: Path) ->
         resource.setrlimit(resource.RLIMIT_FSIZE, old)
         signal.signal(signal.SIGXFSZ, handler)
     assert path.read_text() == "good" and list(tmp_path.iterdir()) == [path]
+
+
+def test_a_write_over_a_file_size_limit_names_the_target(tmp_path: Path) -> None:
+    resource = pytest.importorskip("resource")
+    import errno
+    import signal
+
+    path = tmp_path / "big.txt"
+    old = resource.getrlimit(resource.RLIMIT_FSIZE)
+    handler = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (100, old[1]))
+    try:
+        with pytest.raises(OSError) as err:
+            atomic_write_text(path, "x" * 10_000)
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, old)
+        signal.signal(signal.SIGXFSZ, handler)
+    assert (err.value.errno, err.value.filename) == (errno.EFBIG, str(path))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_full_disk_names_the_target(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import errno
+
+    def full(fd: int) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", full)
+    path = tmp_path / "a.csv"
+    with pytest.raises(OSError, match="No space left") as err:
+        atomic_write_text(path, "a,b\n")
+    assert err.value.filename == str(path) and list(tmp_path.iterdir()) == []

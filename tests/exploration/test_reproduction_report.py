@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from eace_opt.exploration.resume import MARKER, STAGING, ResumeMismatch, write_marker
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -36,9 +38,27 @@ def test_grid_and_resume(repro, tmp_path):
     t.folder(tmp_path).mkdir(parents=True)
     log = {"config": {"mission": {"max_mission_time_s": 1800.0}}}
     (t.folder(tmp_path) / "tours.json").write_text(json.dumps(log))
+    assert not repro.is_done(t, tmp_path)  # no marker: killed before it finished
+    write_marker(t.folder(tmp_path), repro.task_params(t), {})
     assert repro.is_done(t, tmp_path)
     other = repro.Task(t.env, t.method, t.seed, 3.0)
-    assert not repro.is_done(other, tmp_path)  # a different limit runs again
+    with pytest.raises(ResumeMismatch, match=r"params\.config\.mission\.max_mission_time_s"):
+        repro.is_done(other, tmp_path)  # a different limit is refused, not overwritten
+
+
+def _fake_mission(task, root: Path) -> str:
+    task.folder(root).mkdir(parents=True)
+    (task.folder(root) / "tours.json").write_text("{}")
+    return f"{task.env} {task.method} seed {task.seed}"
+
+
+def test_missions_are_finished_once_and_stale_staging_removed(repro, tmp_path):
+    tasks = repro.grid(["env3"], 2, 1.0)[:2]
+    (tmp_path / STAGING / "old").mkdir(parents=True)
+    assert repro.run_missions(tasks, tmp_path, 1, run=_fake_mission) == 2
+    assert all((t.folder(tmp_path) / MARKER).exists() for t in tasks)
+    assert not (tmp_path / STAGING).exists()
+    assert repro.run_missions(tasks, tmp_path, 1, run=_fake_mission) == 0
 
 
 def test_cells(repro):
