@@ -35,15 +35,17 @@ from eace_opt.result import Result, Status
 from eace_opt.solvers.cutengine import PROOF_TOL, integer_valued, safe_bound
 from eace_opt.solvers.cutloop import (
     BRANCH_PRIORITY_Y,
+    DEFAULT_CUTS,
     MIN_SOLVE_S,
     SCIP_GSEC_PARAMS,
     SCIP_ROOT_CONVERGE,
     GSECLazy,
+    parse_cuts,
     prepare_start,
     start_route,
     warm_start_patience,
 )
-from eace_opt.solvers.exact import GSEC_SEPA_FREQ, check_exact_options
+from eace_opt.solvers.exact import check_exact_options
 from eace_opt.solvers.milp.base import get_backend
 from eace_opt.solvers.options import check_flag
 from eace_opt.solvers.registry import available_solvers, register
@@ -55,7 +57,7 @@ __all__ = [
 
 TOP_OPTIONS = (
     "mip_rel_gap", "warm_start", "frac_tol", "max_cuts", "sepa_freq", "reachability",
-    "symmetry",
+    "symmetry", "cuts",
 )  # fmt: skip
 """The options of ``milp-top``."""
 
@@ -156,6 +158,12 @@ def sequential_start(
     return routes
 
 
+TOP_SEPA_FREQ = 4
+"""Default depth frequency of the fractional separation in SCIP's tree. On Chao p1.3.m,
+p3.2.j and p1.2.h (a loaded machine, CPU seconds) depth frequency 4 took 7.8, 2.2 and 1.8 s;
+8 (``milp-gsec``'s default) 8.5, 3.7 and 2.2 s; 1 10.2, 2.6 and 2.5 s; root only 10.3, 5.8
+and 2.6 s."""
+
 TEAM_HEURISTIC = "grasp-top"
 """The registered team heuristic whose routes start the search (``warm_start`` ``auto`` or
 ``grasp``) when it is registered: on Chao p1.3.m and p3.2.j it found the optimum in under
@@ -231,14 +239,17 @@ def solve_top(
     warm_start: str = "auto",
     frac_tol: float = 1e-3,
     max_cuts: int = 100,
-    sepa_freq: int = GSEC_SEPA_FREQ,
+    sepa_freq: int = TOP_SEPA_FREQ,
     reachability: bool = True,
     symmetry: bool = True,
+    cuts: str | Sequence[str] = DEFAULT_CUTS,
     **options: Any,
 ) -> Result:
     """Solve the team instance ``instance`` exactly; see the module docstring.
 
-    ``reachability=False`` and ``symmetry=False`` switch off the reductions and the
+    ``cuts`` names the cut families of each vehicle's block as for ``milp-gsec``
+    (:data:`~eace_opt.solvers.cutloop.CUT_FAMILIES`; GSECs on integer points are always
+    separated); ``reachability=False`` and ``symmetry=False`` switch off the reductions and the
     symmetry-breaking rows (ablations); ``sepa_freq`` is the depth frequency of the
     fractional separation (0: root only). Asymmetric distances are refused.
     """
@@ -255,8 +266,17 @@ def solve_top(
     compile_s = prepare_team_start(warm_start) + prepare_separation()
     t0 = time.perf_counter()
     deadline = np.inf if time_limit is None else t0 + float(time_limit)
-    model, tm = build_team_gsec(instance, reachability=reachability, symmetry=symmetry)
-    lazy = TeamLazy(tm, GSECLazy(tm.base, frac_tol=frac_tol, max_cuts=max_cuts, logical=True))
+    families = parse_cuts(cuts)
+    logical = "lazy" if "logical" in families else False
+    model, tm = build_team_gsec(
+        instance, logical=logical, conflicts="conflict" in families,
+        reachability=reachability, symmetry=symmetry,
+    )  # fmt: skip
+    single = GSECLazy(
+        tm.base, frac_tol=frac_tol, max_cuts=max_cuts, logical=bool(logical),
+        gsec="gsec" in families, blossom="blossom" in families, cover="cover" in families,
+    )  # fmt: skip
+    lazy = TeamLazy(tm, single)
     inc = TeamIncumbent(instance, tm)
     warm = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
     for routes in start_candidates(instance, warm_start=warm_start, time_limit=warm, seed=seed):

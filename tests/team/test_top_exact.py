@@ -63,6 +63,13 @@ def test_without_symmetry_rows_or_reductions_the_optimum_is_the_same(inst: OPIns
     _checked(inst, warm_start="greedy", symmetry=False, reachability=False)
 
 
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(inst=team_instances(max_n=9, max_vehicles=3))
+def test_with_every_cut_family_or_none_the_optimum_is_the_same(inst: OPInstance) -> None:
+    _checked(inst, cuts="gsec,logical,conflict,blossom,cover", sepa_freq=1)
+    _checked(inst, warm_start="greedy", cuts="none")
+
+
 def test_an_instance_without_routes_is_infeasible_called_directly() -> None:
     inst = OPInstance.from_coords(
         [[0, 0], [5, 0], [0, 1]], [0, 0, 3], start=0, end=1, budget=4.0, vehicles=2
