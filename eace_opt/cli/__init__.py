@@ -39,6 +39,7 @@ COMMANDS = (
     "experiment",
     "view",
     "world",
+    "map",
 )
 """Subcommand modules, in the order ``eace --help`` lists them."""
 

@@ -3,8 +3,9 @@
 Writes into ``--out``: ``coverage.csv`` (coverage trace), ``tours.json`` (per-tour log with
 both routes, times, gains and invariant checks), ``topview.png`` (final map and tours) and,
 for our method, ``instances/tour-NNN.json`` (every tour's coupled instance, readable by
-``eace solve``). A folder that already holds files is refused before any work unless
-``--force``. Exit code 1 when any invariant was violated.
+``eace solve``); ``--export-map ply,bt`` adds ``map.ply`` and ``map.bt``. A folder that
+already holds files is refused before any work unless ``--force``. Exit code 1 when any
+invariant was violated.
 """
 
 from __future__ import annotations
@@ -105,10 +106,24 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--no-instances", action="store_true", help="do not save coupled instances")
     p.add_argument("--force", action="store_true", help="write into a folder that has files")
+    p.add_argument(
+        "--export-map", type=_map_formats, default=(), metavar="FORMATS",
+        help="also write the final map as map.ply (occupied voxel centres) and/or map.bt "
+        "(OctoMap), e.g. ply,bt",
+    )  # fmt: skip
     from eace_opt.cli.world import add_world_arguments
 
     add_world_arguments(p)
     p.set_defaults(func=run)
+
+
+def _map_formats(text: str) -> tuple[str, ...]:
+    from eace_opt.mapping.map_export import MapExportError, parse_map_formats
+
+    try:
+        return parse_map_formats(text)
+    except MapExportError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def add_coupling_arguments(p: argparse.ArgumentParser) -> None:
@@ -214,6 +229,10 @@ def run(args: argparse.Namespace) -> int:
         if given:
             raise CLIError(f"{given[0]} applies to --world, not to --env")
         cfg = cfg.with_scenario(env_scenario(args.env))
+    if "bt" in args.export_map:  # before the mission, not after it
+        from eace_opt.mapping.map_export import require_octomap
+
+        require_octomap()
     check_empty_dir(args.out, args.force)
     con = console()
     with explorable_progress() as progress:
@@ -253,6 +272,12 @@ def run(args: argparse.Namespace) -> int:
     files = write_mission_files(result, out, occ=mission.map, world=world)
     files["roadmap"] = save_prm(mission.prm, out / ROADMAP_FILE)
     files["viewer"] = write_viewer(out, out / VIEWER_FILE, force=True)
+    if args.export_map:
+        from eace_opt.mapping.map_export import export_maps
+
+        files.update(
+            {f"map.{f}": p for f, p in export_maps(mission.map, out, args.export_map).items()}
+        )
     m = result.metrics()
 
     def fmt(x: float | None, unit: str) -> str:
