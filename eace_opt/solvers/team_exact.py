@@ -286,7 +286,9 @@ def solve_top(
     bound = safe_bound(_reward_bound(model, tm), integer=integer)
     left = deadline - time.perf_counter()
     proven = False
-    if left <= MIN_SOLVE_S:
+    if inc.objective >= bound - PROOF_TOL:
+        stats.update(message="the start routes take every reachable reward")
+    elif left <= MIN_SOLVE_S:
         stats.update(message="no time left for a MILP solve after the start routes")
     else:
         sol = get_backend("scip")(
@@ -298,16 +300,17 @@ def solve_top(
             **_scip_options(tm, sepa_freq),
         )
         if sol.status is Status.INFEASIBLE:
-            return Result.from_routes(
-                instance, [], status=Status.ERROR, solver=name,
-                runtime_s=time.perf_counter() - t0,
-                stats=dict(stats, message="the model is infeasible although d*(start, end) fits"),
-            )  # fmt: skip
+            return _no_team_routes(instance, name, time.perf_counter() - t0, stats)
         if sol.x is not None and not len(lazy(sol.x, integral=True)):
             inc.offer_point(sol.x)
         if sol.bound is not None:
             bound = min(bound, safe_bound(sol.bound, integer=integer, rel=1e-6))
-        proven = sol.status is Status.OPTIMAL
+        found = sol.objective
+        proven = (
+            sol.status is Status.OPTIMAL
+            and found is not None
+            and inc.objective >= found - 1e-6 * max(1.0, abs(found))
+        )
         stats.update({k: v for k, v in sol.stats.items() if k != "feasible_x"})
     proven = proven or inc.objective >= bound - PROOF_TOL
     stats.update(
@@ -323,6 +326,23 @@ def solve_top(
         bound=inc.objective if proven else bound,
         stats=stats,
     )
+
+
+def _no_team_routes(
+    instance: OPInstance, name: str, runtime_s: float, stats: dict[str, Any]
+) -> Result:
+    """The answer when SCIP proves the model infeasible. With a direct start->end move
+    within the budget every vehicle can take it, so that is an error; without one (a
+    non-metric matrix) the vehicles need disjoint detours and there may be too few."""
+    inst = instance
+    if inst.fits(float(inst.dist[inst.start, inst.end])):
+        msg = "the model is infeasible although the direct start->end move fits"
+        return Result.from_routes(
+            inst, [], status=Status.ERROR, solver=name, runtime_s=runtime_s,
+            stats=dict(stats, message=msg),
+        )  # fmt: skip
+    reason = f"no {inst.vehicles} start->end routes without a shared node fit the budget"
+    return Result.infeasible(inst, solver=name, runtime_s=runtime_s, reason=reason)
 
 
 def _reward_bound(model: MILPModel, tm: TeamGSECModel) -> float:

@@ -48,6 +48,7 @@ def _checked(inst: OPInstance, **options: object) -> float | None:
     assert len(res.routes) == inst.vehicles
     assert res.objective == pytest.approx(best, abs=1e-6)
     assert res.bound is not None and res.bound >= res.objective - 1e-6
+    assert res.stats.get("start_accepted", True), "the ordered start routes break a row"
     return res.objective
 
 
@@ -77,6 +78,20 @@ def test_an_instance_without_routes_is_infeasible_called_directly() -> None:
     res = get_solver("milp-top").function(inst)
     assert res.status is Status.INFEASIBLE and res.routes == ()
     assert validate(inst, res).ok
+
+
+def test_too_few_disjoint_detours_on_a_non_metric_matrix_is_infeasible() -> None:
+    # the direct move 0 -> 3 is over the budget; the detours via 1 and via 2 fit, one each
+    d = np.array([[0, 2, 2, 10], [2, 0, 9, 2], [2, 9, 0, 2], [10, 2, 2, 0]], dtype=float)
+    two = OPInstance.from_matrix(d, [0, 1, 1, 0], start=0, end=3, budget=5.0, vehicles=2)
+    res = solve(two, "milp-top", warm_start="greedy")
+    assert res.status is Status.OPTIMAL and sorted(res.routes) == [(0, 1, 3), (0, 2, 3)]
+    assert validate(two, res).ok
+    three = two.replace(vehicles=3)
+    res = solve(three, "milp-top", warm_start="greedy")
+    assert brute_force_team_optimum(three) is None
+    assert res.status is Status.INFEASIBLE and res.routes == ()
+    assert "without a shared node" in res.stats["message"]
 
 
 def test_nodes_are_shared_out_between_two_vehicles() -> None:
