@@ -31,7 +31,38 @@ from eace_opt.io.common import (
     write_text,
 )
 
-__all__ = ["read_classic", "write_classic"]
+__all__ = ["read_classic", "read_points", "write_classic"]
+
+
+def read_points(
+    points: list[tuple[int, list[str]]], path: PathLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Coordinates, scores and real Euclidean distances of ``x y score`` point lines given as
+    (line number, fields); errors name the file and the line (shared with the TOP format)."""
+    check_node_count(len(points), path=path)
+    coords = np.empty((len(points), 2))
+    scores = np.empty(len(points))
+    for k, (line, fields) in enumerate(points):
+        if len(fields) != 3:
+            raise InstanceFormatError(
+                f"point line must be 'x y score' (3 fields), got {len(fields)}",
+                path=str(path),
+                line=line,
+            )
+        coords[k, 0] = parse_float(fields[0], path=path, line=line, what="x")
+        coords[k, 1] = parse_float(fields[1], path=path, line=line, what="y")
+        scores[k] = parse_score(fields[2], path=path, line=line)
+    with np.errstate(all="ignore"):
+        dist = euclidean_matrix(coords)
+    too_far = np.argwhere(~np.isfinite(dist))
+    if too_far.size:
+        i, j = (int(x) for x in too_far[0])
+        raise InstanceFormatError(
+            f"coordinates too large: the distance of points {i} and {j} overflows",
+            path=str(path),
+            line=points[i][0],
+        )
+    return coords, scores, dist
 
 
 def read_classic(path: PathLike, *, name: str | None = None) -> OPInstance:
@@ -60,30 +91,8 @@ def read_classic(path: PathLike, *, name: str | None = None) -> OPInstance:
             path=str(path),
             line=points[-1][0] if points else head_line,
         )
-    check_node_count(len(points), path=path)
-    coords = np.empty((len(points), 2))
-    scores = np.empty(len(points))
-    for k, (line, fields) in enumerate(points):
-        if len(fields) != 3:
-            raise InstanceFormatError(
-                f"point line must be 'x y score' (3 fields), got {len(fields)}",
-                path=str(path),
-                line=line,
-            )
-        coords[k, 0] = parse_float(fields[0], path=path, line=line, what="x")
-        coords[k, 1] = parse_float(fields[1], path=path, line=line, what="y")
-        scores[k] = parse_score(fields[2], path=path, line=line)
     label = name or Path(path).stem
-    with np.errstate(all="ignore"):
-        dist = euclidean_matrix(coords)
-    too_far = np.argwhere(~np.isfinite(dist))
-    if too_far.size:
-        i, j = (int(x) for x in too_far[0])
-        raise InstanceFormatError(
-            f"coordinates too large: the distance of points {i} and {j} overflows",
-            path=str(path),
-            line=points[i][0],
-        )
+    coords, scores, dist = read_points(points, path)
     try:
         return OPInstance(
             rewards=scores,

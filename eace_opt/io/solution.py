@@ -170,15 +170,7 @@ def result_from_dict(
         route = route_from_ids(instance, data["route_ids"], path=path)
     if "objective" not in data:
         return route
-    try:
-        status = Status(data.get("status", "feasible"))
-    except ValueError:
-        raise InstanceFormatError(
-            f"field 'status': unknown status {data.get('status')!r}", path=where
-        ) from None
-    _finite(data, "objective", where, required=True)
-    for key in ("length", "bound", "runtime_s"):
-        _finite(data, key, where)
+    status = _claimed_status(data, where)
     walk = data.get("walk")
     if walk is not None and not (isinstance(walk, list) and all(_is_node_id(u) for u in walk)):
         raise InstanceFormatError("field 'walk': must be a list of node ids or null", path=where)
@@ -207,15 +199,7 @@ def _team_result(data: Mapping[str, Any], where: str | None) -> Result | list[li
         )
     if "objective" not in data:
         return routes
-    try:
-        status = Status(data.get("status", "feasible"))
-    except ValueError:
-        raise InstanceFormatError(
-            f"field 'status': unknown status {data.get('status')!r}", path=where
-        ) from None
-    _finite(data, "objective", where, required=True)
-    for key in ("length", "bound", "runtime_s"):
-        _finite(data, key, where)
+    status = _claimed_status(data, where)
     return Result(
         route=(),
         objective=float(data["objective"]),
@@ -227,6 +211,20 @@ def _team_result(data: Mapping[str, Any], where: str | None) -> Result | list[li
         stats=dict(data.get("stats") or {}),
         routes=tuple(tuple(r) for r in routes),
     )
+
+
+def _claimed_status(data: Mapping[str, Any], where: str | None) -> Status:
+    """The status a solution claims, after checking its numbers are finite where given."""
+    try:
+        status = Status(data.get("status", "feasible"))
+    except ValueError:
+        raise InstanceFormatError(
+            f"field 'status': unknown status {data.get('status')!r}", path=where
+        ) from None
+    _finite(data, "objective", where, required=True)
+    for key in ("length", "bound", "runtime_s"):
+        _finite(data, key, where)
+    return status
 
 
 def _is_node_id(u: Any) -> bool:

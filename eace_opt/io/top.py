@@ -22,13 +22,12 @@ import numpy as np
 
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError
 from eace_opt.instance import OPInstance, euclidean_matrix
+from eace_opt.io.classic import read_points
 from eace_opt.io.common import (
     PathLike,
-    check_node_count,
     format_number,
     parse_float,
     parse_int,
-    parse_score,
     read_lines,
     write_text,
 )
@@ -82,28 +81,7 @@ def read_top(path: PathLike, *, name: str | None = None) -> OPInstance:
             path=str(path),
             line=points[-1][0] if points else rows[2][0],
         )
-    check_node_count(n, path=path)
-    coords = np.empty((n, 2))
-    scores = np.empty(n)
-    for k, (line, fields) in enumerate(points):
-        if len(fields) != 3:
-            raise InstanceFormatError(
-                f"point line must be 'x y score' (3 fields), got {len(fields)}",
-                path=str(path),
-                line=line,
-            )
-        coords[k, 0] = parse_float(fields[0], path=path, line=line, what="x")
-        coords[k, 1] = parse_float(fields[1], path=path, line=line, what="y")
-        scores[k] = parse_score(fields[2], path=path, line=line, node=k)
-    with np.errstate(all="ignore"):
-        dist = euclidean_matrix(coords)
-    if not np.all(np.isfinite(dist)):
-        i = int(np.argwhere(~np.isfinite(dist))[0][0])
-        raise InstanceFormatError(
-            f"coordinates too large: a distance from point {i} overflows",
-            path=str(path),
-            line=points[i][0],
-        )
+    coords, scores, dist = read_points(points, path)
     try:
         return OPInstance(
             rewards=scores,

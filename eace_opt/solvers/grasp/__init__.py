@@ -104,6 +104,7 @@ __all__ = [
     "TargetObjective",
     "check_grasp_options",
     "solve_grasp",
+    "stopping_rule",
     "warm_up",
 ]
 
@@ -234,7 +235,7 @@ def warm_up() -> float:
     return time.perf_counter() - t0
 
 
-def _criteria(
+def stopping_rule(
     instance: OPInstance,
     time_limit: float | None,
     iterations: int | None,
@@ -313,7 +314,7 @@ def solve_grasp(
     compile_s = warm_up()
     run = _Run()
     _check_options(alpha, construction, elite_size, perturb)
-    criteria = _criteria(instance, time_limit, iterations, target, stop)
+    criteria = stopping_rule(instance, time_limit, iterations, target, stop)
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver="grasp")
     prob = Problem.of(instance)

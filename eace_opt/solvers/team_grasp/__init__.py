@@ -41,10 +41,8 @@ import numpy as np
 from eace_opt.errors import InvalidParameterError
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
-from eace_opt.solvers.grasp import warm_up
+from eace_opt.solvers.grasp import stopping_rule, warm_up
 from eace_opt.solvers.grasp.stop import (
-    MaxIterations,
-    MaxRuntime,
     MultipleCriteria,
     SearchState,
     StoppingCriterion,
@@ -55,10 +53,7 @@ from eace_opt.solvers.options import check_flag, check_int, check_number
 from eace_opt.solvers.registry import SolverFunction, register
 from eace_opt.solvers.team_grasp.team import TeamSolution, TeamWorkspace
 
-__all__ = ["DEFAULT_ITERATIONS", "check_team_grasp_options", "solve_grasp_top", "warm_up_team"]
-
-DEFAULT_ITERATIONS = 300
-"""Iterations when neither a time limit, an iteration count nor a stop rule is given."""
+__all__ = ["check_team_grasp_options", "solve_grasp_top", "warm_up_team"]
 
 RECOMBINE = 0.2
 """Share of the iterations that start from a team recombined from the elite's routes."""
@@ -94,27 +89,6 @@ class _Pool:
         self.members[min(worse, key=lambda j: dists[j])] = sol
 
 
-def _criteria(
-    total: float,
-    time_limit: float | None,
-    iterations: int | None,
-    target: float | None,
-    stop: StoppingCriterion | None,
-) -> MultipleCriteria:
-    crit: list[StoppingCriterion] = [TargetObjective(total)]
-    if time_limit is not None:
-        crit.append(MaxRuntime(float(time_limit)))
-    if iterations is not None:
-        crit.append(MaxIterations(iterations))
-    if target is not None:
-        crit.append(TargetObjective(float(target)))
-    if stop is not None:
-        crit.append(stop)
-    if time_limit is None and iterations is None and stop is None:
-        crit.append(MaxIterations(DEFAULT_ITERATIONS))
-    return MultipleCriteria(tuple(crit))
-
-
 def _reachable(instance: OPInstance, prob: Problem) -> Problem:
     """``prob`` with only the nodes some route can visit left insertable."""
     fits = instance.from_start + instance.to_end <= prob.arrays.limit
@@ -147,7 +121,8 @@ def solve_grasp_top(
     prob = _reachable(instance, Problem.of(instance))
     ws = TeamWorkspace(prob, instance.vehicles, np.random.default_rng(seed))
     total = ws.fixed + float(prob.arrays.rewards[prob.allowed].sum())
-    criteria = _criteria(total, time_limit, iterations, target, stop)
+    base = stopping_rule(instance, time_limit, iterations, target, stop)
+    criteria = MultipleCriteria((base, TargetObjective(total)))
     pool = _Pool(elite_size)
     best: TeamSolution | None = None
     it = best_it = relinks = perturbations = recombinations = 0
