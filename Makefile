@@ -26,9 +26,13 @@ $(STAMP): pyproject.toml uv.lock requirements/debian.txt $(UV)
 	$(BIN)/eace solvers --compile
 	@touch $(STAMP)
 
-# Every test, on both cores; the browser test needs Chromium, installed here and not for the demo.
-test: lint
-	@scripts/debian-packages.sh install browser
+# Every test, on both cores, after the lint; the browser test needs Chromium, installed here
+# (not for the demo) while the lint runs.
+test: setup
+	@scripts/debian-packages.sh install browser > $(VENV)/browser.log 2>&1 & apt=$$!; \
+	$(MAKE) --no-print-directory lint; lint=$$?; \
+	wait $$apt; apt=$$?; cat $(VENV)/browser.log; \
+	test $$lint -eq 0 && test $$apt -eq 0
 	$(BIN)/python -m pytest -q -n 2 --durations=15
 
 # Style, layering (import-linter contracts in pyproject.toml: no cycles, layers) and types.

@@ -40,8 +40,7 @@ PHASES: dict[str, list[tuple[str, str]]] = {
         ("demo itself", r"-m eace_opt\.demo"),
     ],
     "test": [
-        ("lint (ruff, import contracts, mypy)", r"bin/ruff check"),
-        ("Debian packages (browser)", r"^(installing Debian packages|Debian packages) \(browser\)"),
+        ("lint (ruff, import contracts, mypy) beside the Chromium install", r"bin/ruff check"),
         ("pytest (2 workers)", r"-m pytest"),
     ],
 }
