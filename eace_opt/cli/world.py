@@ -6,7 +6,10 @@
   triangles, voxel counts, free and occupied volume, start, memory estimate (``--json`` for
   scripts);
 * ``eace world check FILE`` loads it and exits 0 when it is usable, 2 (one line naming the
-  file and the field) when it is not.
+  file and the field) when it is not;
+* ``eace world view FILE`` draws it before any mission: a top-view PNG (``-o``, default
+  ``STEM-topview.png`` here) of the occupied voxels by height, the bounds and the start, and
+  with ``--html`` the offline 3-D page; ``eace world info --png OUT`` writes the same PNG.
 
 The geometry options (:func:`add_world_arguments`: ``--up``, ``--scale``, ``--translate``,
 ``--crop``, ``--start``, ``--resolution``, ``--scenario``, ``--max-memory-gb``) are the same
@@ -133,7 +136,9 @@ def world_from_args(path: Path, args: argparse.Namespace) -> Any:
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``eace world`` and its subcommands."""
-    p = subparsers.add_parser("world", help="world files and mesh worlds: export, info, check")
+    p = subparsers.add_parser(
+        "world", help="world files and mesh worlds: export, info, check, view"
+    )
     sub = p.add_subparsers(dest="world_command", metavar="SUBCOMMAND", required=True)
     ex = sub.add_parser("export", help="write a built-in world as a world file")
     from eace_opt.exploration.layouts import ENVIRONMENTS
@@ -148,11 +153,29 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     for name, text in (
         ("info", "load a world file or mesh and print what was loaded"),
         ("check", "load a world file or mesh: exit 0 if usable, 2 (one line) if not"),
+        ("view", "draw a world file or mesh: top-view PNG, optionally the 3-D page"),
     ):
         q = sub.add_parser(name, help=text)
         q.add_argument("file", type=Path, metavar="FILE", help="world file (.json) or mesh")
         add_world_arguments(q)
-        q.add_argument("--json", action="store_true", help="print the figures as JSON")
+        if name == "view":
+            q.add_argument(
+                "-o", "--out", type=Path, default=None, metavar="OUT.png",
+                help="top view to write (default: STEM-topview.png in the current folder)",
+            )  # fmt: skip
+            q.add_argument(
+                "--html", type=Path, default=None, metavar="OUT.html",
+                help="also write the offline 3-D viewer of the world",
+            )  # fmt: skip
+            q.add_argument("--force", action="store_true", help="overwrite existing files")
+        else:
+            q.add_argument("--json", action="store_true", help="print the figures as JSON")
+        if name == "info":
+            q.add_argument(
+                "--png", type=Path, default=None, metavar="OUT.png",
+                help="also write the top view (as 'eace world view')",
+            )  # fmt: skip
+            q.add_argument("--force", action="store_true", help="overwrite an existing --png")
         q.set_defaults(func=run)
 
 
@@ -236,9 +259,18 @@ def run(args: argparse.Namespace) -> int:
         path = write_world_file(env_spec(args.env, args.resolution), args.out, force=args.force)
         print(f"wrote {path}")
         return EXIT_OK
-    if args.world_command not in ("info", "check"):
+    if args.world_command not in ("info", "check", "view"):
         raise CLIError(f"unknown world subcommand {args.world_command!r}")
+    if args.world_command == "view":
+        return _view(args)
+    png = getattr(args, "png", None)
+    if png is not None:
+        _check_outputs([png], args.force)
     world = world_from_args(args.file, args)
+    if png is not None:
+        from eace_opt.plotting.world_view import write_world_topview
+
+        write_world_topview(world, png, force=args.force)
     summary = world_summary(world)
     if args.json:
         json.dump(summary, sys.stdout, indent=1)
@@ -251,4 +283,28 @@ def run(args: argparse.Namespace) -> int:
             f"{summary['mesh_triangles']:,} mesh triangles, start "
             f"({summary['start_xy'][0]:g}, {summary['start_xy'][1]:g}))"
         )
+    return EXIT_OK
+
+
+def _check_outputs(paths: list[Path], force: bool) -> None:
+    """Refuse (before loading) outputs that exist without ``force`` or that name the input."""
+    from eace_opt.atomic import check_writable
+
+    for p in paths:
+        check_writable(p, force=force)
+
+
+def _view(args: argparse.Namespace) -> int:
+    from eace_opt.plotting.world_view import write_world_topview, write_world_viewer
+
+    png = args.out if args.out is not None else Path(f"{args.file.stem}-topview.png")
+    outputs = [png] + ([args.html] if args.html is not None else [])
+    for p in outputs:
+        if p.resolve() == args.file.resolve():
+            raise CLIError(f"{p}: is the world being viewed; choose another output file")
+    _check_outputs(outputs, args.force)
+    world = world_from_args(args.file, args)
+    print(f"top view {write_world_topview(world, png, force=args.force)}")
+    if args.html is not None:
+        print(f"viewer {write_world_viewer(world, args.html, force=args.force)}")
     return EXIT_OK
