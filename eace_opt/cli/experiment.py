@@ -65,8 +65,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``eace experiment``."""
     p = subparsers.add_parser("experiment", help="run the paper's exploration experiments")
     p.add_argument(
-        "--envs", type=_env_list, default=["env1", "env2", "env3"], help="e.g. 1,2,3,lab"
-    )
+        "--envs", type=_env_list, default=None,
+        help="built-in worlds, e.g. 1,2,3,lab (default 1,2,3 unless --worlds is given)",
+    )  # fmt: skip
+    p.add_argument(
+        "--worlds", type=_file_list, default=None, metavar="A,B",
+        help="world files or meshes, with the geometry options below applied to each; named in "
+        "runs.csv and as folders by their file names without suffix",
+    )  # fmt: skip
     p.add_argument(
         "--methods",
         type=name_list(METHODS, "method"),
@@ -90,7 +96,55 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="keep the missions finished in --out (same parameters and version), run the rest",
     )
+    from eace_opt.cli.world import add_world_arguments
+
+    add_world_arguments(p)
     p.set_defaults(func=run)
+
+
+def _file_list(text: str) -> list[Path]:
+    """A non-empty comma-separated list of files."""
+    paths = [Path(s.strip()) for s in text.split(",") if s.strip()]
+    if not paths:
+        raise argparse.ArgumentTypeError("expected a comma-separated list of files")
+    return paths
+
+
+def grid_worlds(args: argparse.Namespace) -> list:
+    """The grid's worlds: ``--envs`` (default 1,2,3 without ``--worlds``) then ``--worlds``,
+    each file checked to load (once, before any mission) with the geometry options."""
+    from eace_opt.cli.world import GEOMETRY_OPTIONS
+    from eace_opt.exploration.grid_worlds import FileWorld, grid_name
+
+    files = args.worlds or []
+    if not files:
+        given = [f"--{k.replace('_', '-')}" for k in GEOMETRY_OPTIONS if getattr(args, k, None)]
+        if given:
+            raise CLIError(f"{given[0]} applies to --worlds, not to --envs")
+    envs: list = list(args.envs if args.envs is not None else ([] if files else ENVS[:3]))
+    envs = [env_name(e) for e in envs]
+    limit = None if args.max_memory_gb is None else int(args.max_memory_gb * 2**30)
+    for path in files:
+        if not path.is_file():
+            raise CLIError(f"--worlds: {path}: no such file")
+        envs.append(
+            FileWorld(
+                str(path), up=args.up, scale=args.scale, translate=args.translate,
+                crop=args.crop, start=args.start, resolution=args.resolution,
+                scenario=args.scenario, memory_limit=limit,
+            )
+        )  # fmt: skip
+    names = [grid_name(e) for e in envs]
+    for name in names:
+        if names.count(name) > 1:
+            raise CLIError(
+                f"--envs/--worlds: two worlds named {name!r} (a file world is named by its "
+                "file name without suffix); rename one file"
+            )
+    for e in envs:  # a file that does not load is refused before anything is written
+        if isinstance(e, FileWorld):
+            e.world()
+    return envs
 
 
 def _check_out(args: argparse.Namespace) -> None:
@@ -122,6 +176,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the grid with a progress bar, then print the two tables."""
     methods: list[str] = list(args.methods)
     cfg = config_from_args(args)
+    args.envs = grid_worlds(args)
     _check_out(args)
     overrides = {
         "solver": cfg.solver,

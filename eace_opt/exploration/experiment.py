@@ -34,6 +34,13 @@ import numpy as np
 from eace_opt.atomic import atomic_open, atomic_write_text
 from eace_opt.executors import Executor, TaskFailure, make_executor, pack_folder, unpack_folder
 from eace_opt.exploration.config import METHODS, MissionConfig
+from eace_opt.exploration.grid_worlds import (
+    FileWorld,
+    GridWorld,
+    grid_config,
+    grid_name,
+    grid_world,
+)
 from eace_opt.exploration.metrics import mean_sd, read_trace_csv, trace_on_grid
 from eace_opt.exploration.mission import Mission
 from eace_opt.exploration.outputs import write_mission_outputs
@@ -48,7 +55,7 @@ from eace_opt.exploration.resume import (
     read_finished,
     write_marker,
 )
-from eace_opt.exploration.worlds import ENV_NAMES, env_name, env_scenario, make_world
+from eace_opt.exploration.worlds import ENV_NAMES
 from eace_opt.solvers.registry import available_solvers
 
 __all__ = [
@@ -97,13 +104,16 @@ RUN_FIELDS = [
 ]
 
 
-def run_dir(out: str | Path, env: int | str, method: str, seed: int) -> Path:
-    """Folder of one mission inside an experiment folder (``env1``, ..., ``lab``)."""
-    return Path(out) / env_name(env) / method / f"seed{seed}"
+def run_dir(out: str | Path, env: GridWorld, method: str, seed: int) -> Path:
+    """Folder of one mission inside an experiment folder (``env1``, ..., ``lab``, or a file
+    world's label)."""
+    return Path(out) / grid_name(env) / method / f"seed{seed}"
 
 
-def _env_order(env: int | str) -> int:
-    return ENV_NAMES.index(env_name(env))
+def _env_order(env: GridWorld) -> tuple[int, str]:
+    """Built-in worlds in their order, then file worlds by name."""
+    name = grid_name(env)
+    return (ENV_NAMES.index(name), "") if name in ENV_NAMES else (len(ENV_NAMES), name)
 
 
 SUMMARY_FILES = (
@@ -119,23 +129,28 @@ SUMMARY_FILES = (
 
 
 def mission_config(
-    env: int | str, method: str, seed: int, overrides: Mapping[str, Any] | None = None
+    env: GridWorld, method: str, seed: int, overrides: Mapping[str, Any] | None = None
 ) -> MissionConfig:
-    """The configuration one mission of a grid runs with (the world's scenario applied)."""
+    """The configuration one mission of a grid runs with (the world's scenario applied; a
+    file world's voxel size too)."""
     cfg = MissionConfig(method=method, seed=int(seed), **dict(overrides or {}))
-    return cfg.with_scenario(env_scenario(env))
+    return grid_config(env, cfg)
 
 
 def mission_params(
-    env: int | str, method: str, seed: int, overrides: Mapping[str, Any] | None = None
+    env: GridWorld, method: str, seed: int, overrides: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
-    """What decides a mission, as its marker records it: world, method, seed, full config."""
+    """What decides a mission, as its marker records it: world, method, seed, full config
+    (and, for a file world, its file and geometry options)."""
     cfg = mission_config(env, method, seed, overrides)
-    return {"env": env_name(env), "method": method, "seed": int(seed), "config": cfg.to_dict()}
+    params = {"env": grid_name(env), "method": method, "seed": int(seed), "config": cfg.to_dict()}
+    if isinstance(env, FileWorld):
+        params["world"] = env.describe()
+    return params
 
 
 def run_one(
-    env: int | str,
+    env: GridWorld,
     method: str,
     seed: int,
     out: str | Path,
@@ -145,7 +160,7 @@ def run_one(
     writer: MissionWriter = write_mission_outputs,
 ) -> dict[str, Any]:
     """Run one mission and write its folder with ``writer``; returns the row of ``runs.csv``."""
-    world = make_world(env)
+    world = grid_world(env)
     cfg = mission_config(env, method, seed, overrides)
     folder = run_dir(out, env, method, seed)
     inst_dir = folder / "instances" if save_instances and method == "ours" else None
@@ -156,12 +171,12 @@ def run_one(
 
 
 def run_row(
-    result: MissionResult, env: int | str, method: str, seed: int, folder: Path
+    result: MissionResult, env: GridWorld, method: str, seed: int, folder: Path
 ) -> dict[str, Any]:
     """The ``runs.csv`` row of one finished mission (``folder`` relative to the grid's)."""
     m = result.metrics()
     return {
-        "env": env_name(env),
+        "env": grid_name(env),
         "method": method,
         "seed": int(seed),
         "t_exp50_min": m.t_exp50_min,
@@ -363,10 +378,10 @@ def format_cell(values: Iterable[float | None], digits: int = 2, n_total: int | 
 
 
 def _select(
-    runs: Sequence[Mapping[str, Any]], env: int | str, method: str
+    runs: Sequence[Mapping[str, Any]], env: GridWorld, method: str
 ) -> list[Mapping[str, Any]]:
-    name = env_name(env)
-    return [r for r in runs if env_name(r["env"]) == name and r["method"] == method]
+    name = grid_name(env)
+    return [r for r in runs if grid_name(r["env"]) == name and r["method"] == method]
 
 
 def table2_rows(runs: Sequence[Mapping[str, Any]], envs: Sequence[int | str]) -> list[list[str]]:
@@ -378,7 +393,7 @@ def table2_rows(runs: Sequence[Mapping[str, Any]], envs: Sequence[int | str]) ->
             continue
         rows.append(
             [
-                env_name(env),
+                grid_name(env),
                 format_cell([r["t_exp80_min"] for r in rs]),
                 format_cell([r["t_exp95_min"] for r in rs]),
                 format_cell([r["t_comp95_s"] for r in rs]),
@@ -397,7 +412,7 @@ def table3_rows(
         head += [f"{m} t_exp^80% (min)", f"{m} t_exp^95% (min)", f"{m} Exp@30 (%)", f"{m} N_tours"]
     rows = [head]
     for env in envs:
-        row = [env_name(env)]
+        row = [grid_name(env)]
         for m in methods:
             rs = _select(runs, env, m)
             missed = [r["exp_at_30_pct"] for r in rs if r["t_exp95_min"] in (None, "")]
@@ -524,11 +539,14 @@ def run_experiment(
         out.mkdir(parents=True, exist_ok=True)
         clear_staging(out)
         clear_stale_temps(out, SUMMARY_FILES)
-        grid = {
-            "envs": [env_name(e) for e in envs],
+        grid: dict[str, Any] = {
+            "envs": [grid_name(e) for e in envs],
             "methods": list(methods),
             "seeds": [int(s) for s in seeds],
         }
+        files_ = {e.label: e.describe() for e in envs if isinstance(e, FileWorld)}
+        if files_:
+            grid["worlds"] = files_
         atomic_write_text(
             out / "experiment.json", json.dumps({"status": "running", **grid}, indent=1)
         )
@@ -536,7 +554,7 @@ def run_experiment(
         raise GridWriteError(_write_message(exc, out, kept, keys)) from exc
     _preload()
     for e in envs:  # build and cache each world once before the workers need it
-        make_world(e, progress=progress)
+        grid_world(e, progress=progress)
     executor = executor or make_executor(jobs)
     ship = not executor.shares_files
     staging = out / STAGING / uuid.uuid4().hex[:12]
@@ -571,7 +589,8 @@ def run_experiment(
     wall = time.perf_counter() - t0
     runs = [*kept.values(), *runs]
     try:
-        files = summary_writer(out, runs, list(envs), list(methods))
+        names = [e.label if isinstance(e, FileWorld) else e for e in envs]
+        files = summary_writer(out, runs, names, list(methods))
         files["experiment"] = out / "experiment.json"
         atomic_write_text(
             files["experiment"],
