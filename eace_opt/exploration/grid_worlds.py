@@ -61,6 +61,12 @@ class FileWorld:
         if not self.label:
             object.__setattr__(self, "label", file_label(self.path))
 
+    def __lt__(self, other: object) -> bool:
+        return _rank(self) < _rank(other)
+
+    def __gt__(self, other: object) -> bool:
+        return _rank(self) > _rank(other)
+
     def describe(self) -> dict[str, Any]:
         """What decides this world, as a grid's records keep it."""
         d = {k: v for k, v in self.__dict__.items() if k not in ("label", "memory_limit")}
@@ -80,6 +86,11 @@ class FileWorld:
     def scenario_and_resolution(self) -> tuple[Scenario, float]:
         """The robot parameters and voxel size the world is explored with (no mesh read)."""
         return _scenario_and_resolution(self)
+
+
+def _rank(world: object) -> tuple[int, str]:
+    """Order of a grid's worlds in its keys: built-in worlds, then file worlds by label."""
+    return (1, world.label) if isinstance(world, FileWorld) else (0, str(world))
 
 
 GridWorld = int | str | FileWorld
