@@ -587,7 +587,10 @@ def run_experiment(
     finally:
         clear_staging(out)
     wall = time.perf_counter() - t0
-    runs = [*kept.values(), *runs]
+    order = {(grid_name(e), m, s): k for k, (e, m, s) in enumerate(keys)}
+    runs = sorted(
+        [*kept.values(), *runs], key=lambda r: order[(grid_name(r["env"]), r["method"], r["seed"])]
+    )
     try:
         names = [e.label if isinstance(e, FileWorld) else e for e in envs]
         files = summary_writer(out, runs, names, list(methods))
