@@ -8,8 +8,11 @@ After the GRASP-PR of Souffriau, Vansteenwegen, Vanden Berghe & Van Oudheusden (
   iteration from U[0, 1], 0 at iteration 0: pure greedy), then every route is shortened and
   filling resumes while shortening frees budget.
 * **Elite perturbation** (``perturb``, default 0.9): once the elite pool is filled, an
-  iteration starts with this probability from a random elite member with a random segment of
-  every route removed and refilled without those nodes (as the single-vehicle GRASP does).
+  iteration starts with this probability from a random elite member that loses, with even
+  odds, a random segment of every route (up to 60 % of its interior) or up to 60 % of all its
+  visited nodes drawn at random, and is refilled without them. Up to 60 % rather than the
+  single-vehicle GRASP's 30 %: on the 100-node p4 instances at 2 s the mean gap to the best
+  known fell from 1.1 % to 0.1 % (8 runs, a loaded machine; 15 % gave 2.0 %, 90 % 0.2 %).
 * **Local search** alternates the single-vehicle local search on each route (2-opt, or-opt,
   insert, exchange, insert-and-drop, remove-and-refill) with one visited set for the whole
   team, and moves between routes that shorten the pair (relocate one node, swap two), which

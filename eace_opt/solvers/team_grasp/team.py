@@ -262,7 +262,7 @@ class TeamWorkspace:
         return self.solution(routes)
 
     # -------------------------------------------------------------- perturbation
-    def perturb(self, sol: TeamSolution, share: float = 0.3) -> TeamSolution:
+    def perturb(self, sol: TeamSolution, share: float = 0.6) -> TeamSolution:
         """Remove nodes from ``sol`` and refill in parallel without them: with even odds a
         random segment (up to ``share`` of its interior) of every route, or up to ``share``
         of all visited nodes picked at random."""
