@@ -1,0 +1,521 @@
+"""File-world benchmark: round trip of the built-in worlds, a real building model, load scale.
+
+Three sections, written as one Markdown report (``--out``, by default
+``benchmarks/results/file-worlds.md``) with the machine's ``uptime`` before and after:
+
+1. **Round trip**: each built-in world (``--envs``, default env1, env2, env3, lab) exported to
+   a world file (as ``eace world export`` writes it) and run as a file world gives the
+   ``runs.csv`` rows of the built-in world, every column but the measured times
+   (``--methods`` × ``--seeds``, ``--max-tours`` to shorten the missions).
+2. **A real model** (``--model``, default ``morse-apartment.ply`` in ``$EACE_WORLDS`` or in
+   ``../shared/worlds`` next to the repository; skipped, saying why, when absent): ``eace
+   world info``'s figures, its top view, and ours / TERRA / UAV-only × ``--model-seeds``
+   with t_exp^80/95, Exp@30, tours and the violations of the independent trajectory checks.
+   The geometry flags of ``--world`` (``--up``, ``--scale``, ``--crop``, ``--start``,
+   ``--resolution``, ...) apply to the model.
+3. **Scale**: synthetic buildings (a floor, a lattice of thin walls with doors, crates) of
+   growing extent and triangle count (``--sizes X×Y×Z:TRIANGLES,...``), each loaded in a
+   fresh process: time to read the mesh, to build the occupancy (load minus read), to compute
+   the explorable set, and the process's peak memory; the cost model fitted in one line.
+
+Timings mean something on a quiet machine only: run it there.
+
+    .venv/bin/python benchmarks/file_worlds.py
+    .venv/bin/python benchmarks/file_worlds.py --envs env3 --seeds 1 --max-tours 1 \\
+        --model-seeds 1 --model-max-tours 1 --sizes 4x4x2:400 --out /tmp/fw.md --work /tmp/fw
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+MODEL_NAME = "morse-apartment.ply"
+CLOCKS = {"wall_s", "cpu_s", "mission_min", "t_exp50_min", "t_exp80_min", "t_exp95_min"}
+CLOCKS |= {"t_comp95_s"}
+"""Columns of runs.csv that carry measured time (mission time charges planning CPU time)."""
+DEFAULT_SIZES = "10x10x3:2000,20x20x5:12000,30x30x8:40000,40x40x10:100000"
+
+
+# ----------------------------------------------------------------------------- helpers
+def uptime() -> str:
+    """The ``uptime`` line (or the load average when the command is missing)."""
+    try:
+        return subprocess.run(["uptime"], capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "load average: " + ", ".join(f"{v:.2f}" for v in os.getloadavg())
+
+
+def md_table(head: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
+    """A Markdown table."""
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return out
+
+
+def runs_without_clocks(path: Path) -> list[dict[str, str]]:
+    """The rows of a runs.csv without the measured-time columns, sorted."""
+    with open(path, newline="") as fh:
+        rows = [{k: v for k, v in r.items() if k not in CLOCKS} for r in csv.DictReader(fh)]
+    return sorted(rows, key=lambda r: (r["env"], r["method"], r["seed"]))
+
+
+def find_model(given: Path | None) -> tuple[Path | None, str]:
+    """The real model's path, or None and why it is not there."""
+    if given is not None:
+        return (given, "") if given.is_file() else (None, f"{given} not found")
+    places = []
+    if os.environ.get("EACE_WORLDS"):
+        places.append(Path(os.environ["EACE_WORLDS"]) / MODEL_NAME)
+    places.append(ROOT.parent / "shared" / "worlds" / MODEL_NAME)
+    for p in places:
+        if p.is_file():
+            return p, ""
+    names = " or ".join(str(p) for p in places)
+    return None, f"{MODEL_NAME} not found ({names}); set EACE_WORLDS or give --model"
+
+
+def _grid(worlds: list[Any], methods: list[str], seeds: list[int], out: Path, args) -> Any:
+    from eace_opt.plotting.runs import run_experiment
+
+    overrides: dict[str, Any] = {}
+    if args.max_tours_value is not None:
+        overrides["max_tours"] = args.max_tours_value
+    return run_experiment(worlds, methods, seeds, out, jobs=args.jobs, overrides=overrides)
+
+
+# ----------------------------------------------------------------------------- round trip
+def round_trip(args: argparse.Namespace, work: Path) -> list[str]:
+    """Section 1: built-in worlds against their exported world files."""
+    from eace_opt.exploration.grid_worlds import FileWorld
+    from eace_opt.exploration.world_file import write_world_file
+    from eace_opt.exploration.world_loader import env_spec
+    from eace_opt.exploration.worlds import env_name
+
+    envs = [env_name(e) for e in args.envs.split(",") if e.strip()]
+    methods = args.methods.split(",")
+    seeds = list(range(args.seeds))
+    args.max_tours_value = args.max_tours
+    rows, all_equal = [], True
+    for env in envs:
+        path = write_world_file(env_spec(env), work / "worlds" / f"{env}.json", force=True)
+        built = _grid([env], methods, seeds, work / "round-trip" / "env" / env, args)
+        filed = _grid(
+            [FileWorld(str(path))], methods, seeds, work / "round-trip" / "file" / env, args
+        )
+        a, b = runs_without_clocks(built.files["runs"]), runs_without_clocks(filed.files["runs"])
+        differ = sorted({k for ra, rb in zip(a, b, strict=False) for k in ra if ra[k] != rb.get(k)})
+        same = a == b
+        all_equal &= same
+        rows.append([env, len(a), "yes" if same else "**no**", ", ".join(differ) or "—"])
+    tours = "full missions" if args.max_tours is None else f"at most {args.max_tours} tours"
+    lines = [
+        "## Round trip: built-in worlds as world files",
+        "",
+        f"Methods {', '.join(methods)}, seeds 0..{args.seeds - 1}, {tours}. Each world exported",
+        "(`eace world export`) and run as a file world; `runs.csv` compared without the",
+        f"measured-time columns ({', '.join(sorted(CLOCKS))}).",
+        "",
+        *md_table(["world", "missions", "same rows", "columns that differ"], rows),
+        "",
+        f"All identical: **{'yes' if all_equal else 'no'}**.",
+        "",
+    ]
+    return lines
+
+
+# ----------------------------------------------------------------------------- real model
+def real_model(args: argparse.Namespace, work: Path, out_md: Path) -> list[str]:
+    """Section 2: the shared real model, three methods."""
+    head = ["## A real model", ""]
+    path, why = find_model(args.model)
+    if path is None:
+        return [*head, f"Skipped: {why}.", ""]
+    from eace_opt.cli.world import world_summary
+    from eace_opt.exploration.grid_worlds import FileWorld
+
+    limit = None if args.max_memory_gb is None else int(args.max_memory_gb * 2**30)
+    ref = FileWorld(
+        str(path),
+        up=args.up,
+        scale=args.scale,
+        translate=args.translate,
+        crop=args.crop,
+        start=args.start,
+        resolution=args.resolution,
+        scenario=args.scenario,
+        memory_limit=limit,
+    )
+    t0 = time.perf_counter()
+    world = ref.world()
+    load_s = time.perf_counter() - t0
+    s = world_summary(world)
+    from eace_opt.plotting.world_view import write_world_topview
+
+    top = write_world_topview(
+        world, out_md.with_name(f"file-worlds-{ref.label}-topview.png"), force=True
+    )
+    info = [
+        ["triangles kept / ray-cast", f"{s['mesh_triangles']:,} / {s['raycast_triangles']:,}"],
+        ["closed parts (triangles)", f"{s['closed_parts']} ({s['closed_part_triangles']:,})"],
+        ["extent (m)", " × ".join(f"{v:g}" for v in s["extent_m"])],
+        ["grid", " × ".join(str(v) for v in s["grid"]) + f" = {s['voxels']:,} voxels"],
+        ["resolution (m)", f"{s['resolution_m']:g}"],
+        ["occupied / free (m³)", f"{s['occupied_m3']:,.2f} / {s['free_m3']:,.2f}"],
+        ["UGV-clear floor (m²)", f"{s['ugv_clear_floor_m2']:,.2f}"],
+        ["free in the UAV's flight band (m³)", f"{s['uav_band_free_m3']:,.2f}"],
+        ["start", f"({s['start_xy'][0]:g}, {s['start_xy'][1]:g})"],
+        ["load time (s)", f"{load_s:.1f}"],
+    ]
+    args.max_tours_value = args.model_max_tours
+    methods = args.model_methods.split(",")
+    res = _grid([ref], methods, list(range(args.model_seeds)), work / "model", args)
+    from eace_opt.exploration.experiment import format_cell, read_runs_csv
+
+    runs = read_runs_csv(res.files["runs"])
+    rows = []
+    for m in methods:
+        rs = [r for r in runs if r["method"] == m]
+        rows.append(
+            [
+                m,
+                len(rs),
+                format_cell([r["t_exp80_min"] for r in rs]),
+                format_cell([r["t_exp95_min"] for r in rs]),
+                format_cell([r["exp_at_30_pct"] for r in rs], digits=1),
+                format_cell([r["n_tours"] for r in rs], digits=1),
+                sum(int(r["violations"]) for r in rs),
+            ]
+        )
+    shot = _screenshot(work / "model" / ref.label / "ours" / "seed0", out_md, ref.label)
+    tours = "" if args.model_max_tours is None else f", at most {args.model_max_tours} tour(s)"
+    return [
+        *head,
+        f"`{path.name}` (given: {_options(args) or 'no geometry flags'}).",
+        "",
+        *md_table(["eace world info", ""], info),
+        "",
+        f"Top view: `{top.name}`." + (f" Viewer screenshot: `{shot}`." if shot else ""),
+        "",
+        f"Missions: seeds 0..{args.model_seeds - 1}{tours}; times in mission minutes; "
+        "violations of the independent trajectory checks.",
+        "",
+        *md_table(
+            [
+                "method",
+                "runs",
+                "t_exp^80 (min)",
+                "t_exp^95 (min)",
+                "Exp@30 (%)",
+                "tours",
+                "violations",
+            ],
+            rows,
+        ),
+        "",
+    ]
+
+
+def _options(args: argparse.Namespace) -> str:
+    from eace_opt.cli.world import GEOMETRY_OPTIONS
+
+    given = []
+    for k in GEOMETRY_OPTIONS:
+        v = getattr(args, k, None)
+        if v is not None:
+            given.append(f"--{k.replace('_', '-')} {v}")
+    return ", ".join(given)
+
+
+def _screenshot(run_dir: Path, out_md: Path, label: str) -> str | None:
+    """A screenshot of the run's viewer through benchmarks/viewer.py (None if it fails)."""
+    shot = out_md.with_name(f"file-worlds-{label}-viewer.png")
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [
+            sys.executable,
+            str(ROOT / "benchmarks" / "viewer.py"),
+            str(run_dir),
+            "--out",
+            str(Path(tmp) / "viewer.md"),
+            "--screenshot",
+            str(shot),
+            "--repeats",
+            "1",
+        ]
+        try:
+            done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+        except (OSError, subprocess.TimeoutExpired):
+            return None
+    return shot.name if done.returncode == 0 and shot.is_file() else None
+
+
+# ----------------------------------------------------------------------------- scale
+def building(extent: tuple[float, float, float], triangles: int) -> tuple[np.ndarray, np.ndarray]:
+    """A synthetic building: walls every 4 m (zero thickness, a 1 m door in each), crates, and
+    a floor subdivided until the mesh has about ``triangles`` triangles."""
+    X, Y, H = extent
+    V: list[np.ndarray] = []
+    T: list[np.ndarray] = []
+    n = 0
+
+    def quad(a, b, c, d) -> None:
+        nonlocal n
+        V.append(np.array([a, b, c, d], float))
+        T.append(np.array([[0, 1, 2], [0, 2, 3]]) + n)
+        n += 4
+
+    wall_h = min(H - 0.5, 2.5)
+    for x in np.arange(4.0, X - 0.5, 4.0):  # walls normal to x, a door every 4 m
+        for y0 in np.arange(0.0, Y, 4.0):
+            y1 = min(y0 + 4.0, Y)
+            quad((x, y0, 0), (x, y0 + 1.5, 0), (x, y0 + 1.5, wall_h), (x, y0, wall_h))
+            quad((x, y0 + 2.5, 0), (x, y1, 0), (x, y1, wall_h), (x, y0 + 2.5, wall_h))
+    for y in np.arange(4.0, Y - 0.5, 4.0):
+        for x0 in np.arange(0.0, X, 4.0):
+            x1 = min(x0 + 4.0, X)
+            quad((x0, y, 0), (x0 + 1.5, y, 0), (x0 + 1.5, y, wall_h), (x0, y, wall_h))
+            quad((x0 + 2.5, y, 0), (x1, y, 0), (x1, y, wall_h), (x0 + 2.5, y, wall_h))
+    for cx in np.arange(2.7, X, 8.0):  # a closed crate in every other room
+        for cy in np.arange(2.7, Y, 8.0):
+            lo, hi = np.array([cx, cy, 0.0]), np.array([cx + 0.6, cy + 0.6, 0.8])
+            c = np.array(
+                [
+                    [
+                        lo[0] if i & 1 == 0 else hi[0],
+                        lo[1] if i & 2 == 0 else hi[1],
+                        lo[2] if i & 4 == 0 else hi[2],
+                    ]
+                    for i in range(8)
+                ]
+            )
+            f = [
+                [0, 2, 1],
+                [1, 2, 3],
+                [4, 5, 6],
+                [5, 7, 6],
+                [0, 1, 4],
+                [1, 5, 4],
+                [2, 6, 3],
+                [3, 6, 7],
+                [0, 4, 2],
+                [2, 4, 6],
+                [1, 3, 5],
+                [3, 7, 5],
+            ]
+            V.append(c)
+            T.append(np.array(f) + n)
+            n += 8
+    used = sum(len(t) for t in T)
+    k = max(1, int(np.sqrt(max(triangles - used, 2) / 2.0)))  # floor of k × k cells
+    xs, ys = np.linspace(0, X, k + 1), np.linspace(0, Y, k + 1)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    V.append(np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], axis=1))
+    i, j = np.meshgrid(np.arange(k), np.arange(k), indexing="ij")
+    a = (i * (k + 1) + j).ravel()
+    cells = np.stack([a, a + k + 1, a + k + 2, a + 1], axis=1)
+    T.append(np.concatenate([cells[:, [0, 1, 2]], cells[:, [0, 2, 3]]]) + n)
+    return np.concatenate(V), np.concatenate(T).astype(np.int64)
+
+
+def write_ply(path: Path, V: np.ndarray, T: np.ndarray) -> Path:
+    """A binary little-endian PLY triangle mesh."""
+    head = (
+        f"ply\nformat binary_little_endian 1.0\nelement vertex {len(V)}\n"
+        "property float x\nproperty float y\nproperty float z\n"
+        f"element face {len(T)}\nproperty list uchar int vertex_indices\nend_header\n"
+    )
+    faces = np.empty(len(T), dtype=[("n", "u1"), ("v", "<i4", (3,))])
+    faces["n"], faces["v"] = 3, T
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "wb") as fh:
+        fh.write(head.encode("ascii"))
+        fh.write(np.asarray(V, "<f4").tobytes())
+        fh.write(faces.tobytes())
+    return path
+
+
+def scale_one(path: Path, resolution: float) -> dict[str, Any]:
+    """Load one mesh (in this process) phase by phase; times and peak memory."""
+    from eace_opt.exploration.mesh_world import read_mesh
+    from eace_opt.exploration.world_loader import load_world
+
+    with tempfile.TemporaryDirectory() as tmp:  # imports and compilation, not timed
+        small = write_ply(Path(tmp) / "warm-up.ply", *building((4.0, 4.0, 2.0), 300))
+        warm = load_world(small, resolution=resolution)
+        warm.compute_explorable(warm.scenario.uav, warm.scenario.ugv, use_cache=False)
+    read_mesh(path)
+    base_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    t0 = time.perf_counter()
+    _, T = read_mesh(path)
+    t1 = time.perf_counter()
+    world = load_world(path, resolution=resolution)
+    t2 = time.perf_counter()
+    scenario = world.scenario
+    world.compute_explorable(scenario.uav, scenario.ugv, use_cache=False)
+    t3 = time.perf_counter()
+    return {
+        "triangles": len(T),
+        "voxels": int(world.occupied.size),
+        "grid": [int(v) for v in world.shape],
+        "read_s": t1 - t0,
+        "occupancy_s": (t2 - t1) - (t1 - t0),  # load = read again + occupancy and start
+        "explorable_s": t3 - t2,
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "base_rss_mb": base_mb,
+    }
+
+
+def scale(args: argparse.Namespace, work: Path) -> list[str]:
+    """Section 3: load cost against triangles and voxels, one fresh process per size."""
+    rows, data = [], []
+    for item in args.sizes.split(","):
+        dims, tri = item.split(":")
+        extent = tuple(float(v) for v in dims.lower().replace("×", "x").split("x"))
+        V, T = building(extent, int(tri))  # type: ignore[arg-type]
+        path = write_ply(work / "scale" / f"building-{dims}-{tri}.ply", V, T)
+        cmd = [
+            sys.executable,
+            __file__,
+            "--scale-one",
+            str(path),
+            "--resolution",
+            str(args.resolution or 0.1),
+        ]
+        env = {**os.environ, "EACE_CACHE": str(work / "scale" / "cache")}
+        done = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        if done.returncode != 0:
+            why = done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed"
+            rows.append([dims, f"{len(T):,}", "—", "—", "—", "—", "—", "—", why])
+            continue
+        d = json.loads(done.stdout.strip().splitlines()[-1])
+        data.append(d)
+        total = d["read_s"] + d["occupancy_s"] + d["explorable_s"]
+        rows.append(
+            [
+                dims,
+                f"{d['triangles']:,}",
+                f"{d['voxels']:,}",
+                f"{d['read_s']:.2f}",
+                f"{d['occupancy_s']:.2f}",
+                f"{d['explorable_s']:.2f}",
+                f"{total:.2f}",
+                f"{d['peak_rss_mb']:,.0f}",
+                f"{d['peak_rss_mb'] - d['base_rss_mb']:,.0f}",
+            ]
+        )
+    model = "—"
+    if len(data) < 3:
+        model = "needs three sizes or more"
+    else:
+        A = np.array([[d["triangles"], d["voxels"], 1.0] for d in data])
+        y = np.array([d["read_s"] + d["occupancy_s"] + d["explorable_s"] for d in data])
+        from scipy.optimize import nnls
+
+        (a, b, c), _ = nnls(A, y)  # no negative cost per triangle or voxel
+        m = np.array([[d["voxels"], 1.0] for d in data])
+        grown = np.array([d["peak_rss_mb"] - d["base_rss_mb"] for d in data])
+        (mb, mc), _ = nnls(m, grown)
+        model = (
+            f"load ≈ {a * 1e6:.2f} µs × triangles + {b * 1e6:.3f} µs × voxels + {c:.2f} s; "
+            f"memory growth ≈ {mb * 2**20:.0f} B × voxels + {mc:.0f} MiB"
+        )
+    return [
+        "## Scale: loading cost",
+        "",
+        f"Synthetic buildings at {args.resolution or 0.1:g} m, each loaded in a fresh process: "
+        "after an untimed warm-up (imports, compilation, a first read): mesh read, occupancy "
+        "(the load minus the read), explorable set (not cached); the process's peak resident "
+        "memory and its growth over the resident memory after the warm-up. The UGV drives on "
+        "the floor at z = 0 (no traversability map in version 1): no traversability phase.",
+        "",
+        *md_table(
+            [
+                "extent (m)",
+                "triangles",
+                "voxels",
+                "read (s)",
+                "occupancy (s)",
+                "explorable (s)",
+                "total (s)",
+                "peak RSS (MiB)",
+                "growth (MiB)",
+            ],
+            rows,
+        ),
+        "",
+        f"Cost model: {model}.",
+        "",
+    ]
+
+
+# ----------------------------------------------------------------------------- main
+def main(argv: list[str] | None = None) -> int:
+    from eace_opt.cli.world import add_world_arguments
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--envs", default="env1,env2,env3,lab", help="round-trip worlds ('' none)")
+    ap.add_argument("--methods", default="ours,terra,uav-only", help="round-trip methods")
+    ap.add_argument("--seeds", type=int, default=3, help="round-trip seeds 0..N-1")
+    ap.add_argument("--max-tours", type=int, default=None, help="round-trip tours per mission")
+    ap.add_argument("--model", type=Path, default=None, help=f"real model (default {MODEL_NAME})")
+    ap.add_argument("--model-methods", default="ours,terra,uav-only")
+    ap.add_argument("--model-seeds", type=int, default=5)
+    ap.add_argument("--model-max-tours", type=int, default=None)
+    ap.add_argument("--sizes", default=DEFAULT_SIZES, help="scale cases XxYxZ:TRIANGLES ('' none)")
+    ap.add_argument("--jobs", type=int, default=1, help="missions in parallel")
+    ap.add_argument("--work", type=Path, default=None, help="folder for the runs (default: temp)")
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/file-worlds.md")
+    ap.add_argument("--scale-one", type=Path, default=None, help=argparse.SUPPRESS)
+    add_world_arguments(ap)
+    args = ap.parse_args(argv)
+    if args.scale_one is not None:
+        print(json.dumps(scale_one(args.scale_one, args.resolution or 0.1)))
+        return 0
+    from eace_opt import __version__
+
+    before = uptime()
+    with tempfile.TemporaryDirectory(prefix="eace-file-worlds-") as tmp:
+        work = args.work or Path(tmp)
+        os.environ.setdefault("EACE_CACHE", str(work / "cache"))
+        sections: list[str] = []
+        if args.envs:
+            sections += round_trip(args, work)
+        sections += real_model(args, work, args.out)
+        if args.sizes:
+            sections += scale(args, work)
+    lines = [
+        "# File worlds: round trip, a real model, loading scale",
+        "",
+        f"eace-opt {__version__}, Python {platform.python_version()}, {os.cpu_count()} CPUs; "
+        f"`python benchmarks/file_worlds.py {' '.join(sys.argv[1:] if argv is None else argv)}`",
+        "",
+        f"- uptime before: `{before}`",
+        f"- uptime after: `{uptime()}`",
+        "",
+        *sections,
+    ]
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    from eace_opt.atomic import atomic_write_text
+
+    atomic_write_text(args.out, "\n".join(lines))
+    print("\n".join(lines))
+    print(f"wrote {args.out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
