@@ -60,6 +60,17 @@ def uptime() -> str:
         return "load average: " + ", ".join(f"{v:.2f}" for v in os.getloadavg())
 
 
+def md_text(text: str) -> str:
+    """Text from a user's file as inert Markdown (no code spans, table cells or HTML)."""
+    return (
+        text.replace("&", "&amp;")
+        .replace("<", "&lt;")
+        .replace(">", "&gt;")
+        .replace("|", "\\|")
+        .replace("`", "'")
+    )
+
+
 def md_table(head: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
     """A Markdown table."""
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -77,7 +88,7 @@ def runs_without_clocks(path: Path) -> list[dict[str, str]]:
 def find_model(given: Path | None) -> tuple[Path | None, str]:
     """The real model's path, or None and why it is not there."""
     if given is not None:
-        return (given, "") if given.is_file() else (None, f"{given} not found")
+        return (given, "") if given.is_file() else (None, f"{md_text(str(given))} not found")
     places = []
     if os.environ.get("EACE_WORLDS"):
         places.append(Path(os.environ["EACE_WORLDS"]) / MODEL_NAME)
@@ -205,11 +216,12 @@ def real_model(args: argparse.Namespace, work: Path, out_md: Path) -> list[str]:
     tours = "" if args.model_max_tours is None else f", at most {args.model_max_tours} tour(s)"
     return [
         *head,
-        f"`{path.name}` (given: {_options(args) or 'no geometry flags'}).",
+        f"{md_text(path.name)} (given: {_options(args) or 'no geometry flags'}).",
         "",
         *md_table(["eace world info", ""], info),
         "",
-        f"Top view: `{top.name}`." + (f" Viewer screenshot: `{shot}`." if shot else ""),
+        f"Top view: {md_text(top.name)}."
+        + (f" Viewer screenshot: {md_text(shot)}." if shot else ""),
         "",
         f"Missions: seeds 0..{args.model_seeds - 1}{tours}; times in mission minutes; "
         "violations of the independent trajectory checks.",
@@ -501,7 +513,8 @@ def main(argv: list[str] | None = None) -> int:
         "# File worlds: round trip, a real model, loading scale",
         "",
         f"eace-opt {__version__}, Python {platform.python_version()}, {os.cpu_count()} CPUs; "
-        f"`python benchmarks/file_worlds.py {' '.join(sys.argv[1:] if argv is None else argv)}`",
+        "python benchmarks/file_worlds.py "
+        + md_text(" ".join(sys.argv[1:] if argv is None else argv)),
         "",
         f"- uptime before: `{before}`",
         f"- uptime after: `{uptime()}`",

@@ -46,3 +46,11 @@ def test_the_report_says_what_was_skipped(bench, tmp_path):
     assert bench.main(args) == 0
     text = out.read_text()
     assert "uptime before" in text and "Skipped: " in text and "none.ply not found" in text
+
+
+def test_the_report_escapes_a_model_name(bench, tmp_path):
+    out = tmp_path / "report.md"
+    model = tmp_path / "<script>x|`y.ply"
+    assert bench.main(["--envs", "", "--sizes", "", "--model", str(model), "--out", str(out)]) == 0
+    text = out.read_text()
+    assert "<script>" not in text and "&lt;script&gt;x\\|'y.ply not found" in text
