@@ -91,3 +91,17 @@ def test_worlds_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys):
     assert main([*base, "--worlds", f"{a},{b}"]) == 2
     _one_line_error(capsys, "env3")
     assert not out.exists()
+
+
+def test_file_world_names_and_order(tmp_path):
+    from eace_opt.exploration.grid_worlds import FileWorld, file_label, grid_name
+
+    assert file_label("a/../My Model (v2).ply") == "My_Model__v2_"
+    assert file_label(".hidden.json") == "hidden" and file_label("...json") == "world"
+    a, b = FileWorld(str(tmp_path / "b.json")), FileWorld(str(tmp_path / "a.ply"))
+    keys = [(a, "ours", 0), ("env3", "ours", 0), (b, "ours", 1), (b, "ours", 0)]
+    assert [(grid_name(e), s) for e, _, s in sorted(keys)] == [
+        ("env3", 0), ("a", 0), ("a", 1), ("b", 0)
+    ]  # fmt: skip
+    assert grid_name(3) == "env3" and grid_name("row-name") == "row-name"
+    assert a.describe() == {"path": str(tmp_path / "b.json")}
