@@ -1,7 +1,8 @@
 """Time the two set-up commands as a new user meets them: a fresh clone, `make demo`, `make test`.
 
 The clone goes into a new folder beside this repository (so that `../shared/benchmarks` is
-found as from the repository itself), with empty pip, uv and explorable-set caches of its own
+found as from the repository itself, as in CI), with empty pip, uv and explorable-set caches
+of its own in a temporary folder
 (``PIP_CACHE_DIR``, ``UV_CACHE_DIR``, ``EACE_CACHE``); the numba kernel cache lives in the
 clone and starts empty. ``--purge-debian`` (root only) first removes the Debian packages of
 ``requirements/debian.txt`` and apt's downloaded archives, so apt's share is a fresh machine's.
@@ -185,8 +186,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--keep", action="store_true", help="keep the clone")
     ap.add_argument("--targets", default="demo,test", help="make targets in order")
     args = ap.parse_args(argv)
-    where = Path(tempfile.mkdtemp(prefix="eace-fresh-", dir=ROOT.parent))
-    clone = where / ROOT.name
+    where = Path(tempfile.mkdtemp(prefix="eace-fresh-caches-"))
+    clone = Path(tempfile.mkdtemp(prefix="eace-fresh-", dir=ROOT.parent))
+    clone.rmdir()
     notes = [f"uptime before: {_uptime()}"]
     if args.purge_debian:
         removed = _purge_debian()
@@ -216,6 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     _write(args.out, runs, notes)
     if not args.keep:
         shutil.rmtree(where, ignore_errors=True)
+        shutil.rmtree(clone, ignore_errors=True)
     print(f"report: {args.out.with_suffix('.md')}")
     return max(r.code for r in runs)
 
