@@ -34,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 PHASES: dict[str, list[tuple[str, str]]] = {
     "demo": [
-        ("installer (uv, hashed)", r"-m pip install .*--target \.uv"),
+        ("installer (uv, hashed)", r"-m pip install "),
         ("Debian packages (runtime)", r"^(installing Debian packages|Debian packages) \(runtime\)"),
         ("Python packages (uv sync --frozen)", r"uv sync "),
         ("numba kernels", r"eace solvers --compile"),
