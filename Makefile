@@ -48,6 +48,7 @@ demo: setup
 # The newest releases that pyproject.toml allows, without the lock, in a throwaway virtualenv:
 # lint and every test there, so upstream breakage shows here before users meet it.
 test-latest: $(STAMP)
+	@uptime > $(VENV)/latest-uptime-before.txt
 	@scripts/debian-packages.sh install runtime
 	@scripts/debian-packages.sh install browser
 	rm -rf $(LATEST)
@@ -64,6 +65,7 @@ test-latest: $(STAMP)
 	$(LATEST)/bin/lint-imports
 	$(LATEST)/bin/mypy
 	$(LATEST)/bin/python -m pytest -q -n 2 --durations=15
+	@echo "uptime before: $$(cat $(VENV)/latest-uptime-before.txt)"; echo "uptime after: $$(uptime)"
 
 # Refresh the lock to the newest releases the ranges allow (then `make test` before committing).
 lock: $(UV)

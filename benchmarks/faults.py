@@ -225,6 +225,11 @@ def _account(kill: Kill, finished: dict, after: dict) -> None:
     kill.rerun_after = len(finished) - kill.kept_after
 
 
+def uptime() -> str:
+    """The machine's ``uptime`` line (its load averages go into the report)."""
+    return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+
+
 def write_report(kills: Sequence[Kill], summary: dict, args: argparse.Namespace) -> None:
     """``faults.md`` and ``faults.csv``."""
     fields = [k for k in asdict(kills[0]) if k != "extra_delay_s"]
@@ -245,8 +250,9 @@ def write_report(kills: Sequence[Kill], summary: dict, args: argparse.Namespace)
         "until 1 or 2 more missions are finished, then a further random delay (seeded), so it "
         "lands anywhere in a mission or a write.",
         "",
-        "This report counts missions; it is not a speed benchmark and gives no times, so it "
-        "was run on a machine shared with other work.",
+        "This report counts missions; it is not a speed benchmark and gives no times. "
+        f"Machine load: `{summary['uptime_before']}` before, `{summary['uptime_after']}` "
+        "after (the grid's two workers are its own load).",
         "",
         "| kill | waited for missions | finished before the kill | caught writing (staging "
         "folders) | half-written outside the staging area | finished ones kept by the next "
@@ -294,7 +300,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--max-tours", type=int, default=3)
     p.add_argument("--jobs", type=int, default=2)
     args = p.parse_args(argv)
+    before = uptime()
     kills, summary = run(args)
+    summary.update(uptime_before=before, uptime_after=uptime())
     write_report(kills, summary, args)
     print(f"{args.report} written; runs.csv equal: {summary['runs_equal']}")
     return 0 if summary["runs_equal"] and summary["final_exit"] == 0 else 1
