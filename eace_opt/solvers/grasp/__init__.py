@@ -186,7 +186,9 @@ def _rule(run: _Run, rng: np.random.Generator, opts: _Options) -> tuple[str, flo
     return name, float(rng.random()) if opts.alpha is None else float(opts.alpha)
 
 
-def _iteration(run: _Run, ws: Workspace, pool: ElitePool, opts: _Options) -> list[Solution]:
+def _iteration(
+    run: _Run, ws: Workspace, pool: ElitePool[Solution], opts: _Options
+) -> list[Solution]:
     """One GRASP iteration: construct or perturb, local search, relink with an elite member."""
     rng = ws.rng
     name, a = _rule(run, rng, opts)
@@ -319,7 +321,7 @@ def solve_grasp(
         return Result.infeasible(instance, solver="grasp")
     prob = Problem.of(instance)
     ws = Workspace(prob, np.random.default_rng(seed))
-    pool = ElitePool(elite_size)
+    pool: ElitePool[Solution] = ElitePool(elite_size)
     opts = _Options(alpha, construction, relink, perturb, time_limit)
     detour = closure_route(instance)
     while run.iterations == 0 or not criteria.should_stop(run.state()):

@@ -45,6 +45,7 @@ from eace_opt.errors import InvalidParameterError
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.grasp import stopping_rule, warm_up
+from eace_opt.solvers.grasp.pool import ElitePool
 from eace_opt.solvers.grasp.stop import (
     MultipleCriteria,
     SearchState,
@@ -60,36 +61,6 @@ __all__ = ["check_team_grasp_options", "solve_grasp_top", "warm_up_team"]
 
 RECOMBINE = 0.2
 """Share of the iterations that start from a team recombined from the elite's routes."""
-
-
-class _Pool:
-    """Elite team solutions by quality and diversity (symmetric difference of node sets)."""
-
-    def __init__(self, size: int, min_distance: int = 2) -> None:
-        self.size, self.min_distance = size, min_distance
-        self.members: list[TeamSolution] = []
-
-    def add(self, sol: TeamSolution) -> None:
-        """Admit ``sol`` when it beats the best, or beats the worst and differs from all."""
-        if self.size <= 0:
-            return
-        dists = [int(np.count_nonzero(sol.nodes != e.nodes)) for e in self.members]
-        for i, dd in enumerate(dists):
-            if dd == 0:
-                if sol.key() > self.members[i].key():
-                    self.members[i] = sol
-                return
-        if len(self.members) < self.size:
-            self.members.append(sol)
-            return
-        worst = min(self.members, key=TeamSolution.key)
-        best = max(self.members, key=TeamSolution.key)
-        if sol.key() <= worst.key():
-            return
-        if sol.key() <= best.key() and min(dists) < self.min_distance:
-            return
-        worse = [i for i, e in enumerate(self.members) if e.key() < sol.key()]
-        self.members[min(worse, key=lambda j: dists[j])] = sol
 
 
 def _reachable(instance: OPInstance, prob: Problem) -> Problem:
@@ -126,7 +97,7 @@ def solve_grasp_top(
     total = ws.fixed + float(prob.arrays.rewards[prob.allowed].sum())
     base = stopping_rule(instance, time_limit, iterations, target, stop)
     criteria = MultipleCriteria((base, TargetObjective(total)))
-    pool = _Pool(elite_size)
+    pool: ElitePool[TeamSolution] = ElitePool(elite_size)
     best: TeamSolution | None = None
     it = best_it = relinks = perturbations = recombinations = 0
     time_to_best = 0.0
