@@ -5,6 +5,14 @@ metres and ``reward``; edge attribute ``length`` in metres). ``projection`` maps
 to its ground projection π (the rendezvous edges). ``release`` is the pair
 ``(v_rel, v'_rel)``: the ground node and the air node where the tour starts, with
 ``π(v'_rel) = v_rel``. The budgets are derived, never stored: ``τ̄·v_uav`` and ``τ̄·v_ugv``.
+
+**Several UAVs** (``uavs`` = k > 1, one UGV): every UAV takes off at the release pair and
+lands at the collect pair, each within τ̄; their paths are a team orienteering problem on the
+UAV layer over one reward set. They take off one after another, ``takeoff_interval_s`` apart,
+while the UGV waits at v_rel; the UGV's budget is therefore ``(τ̄ - (k-1)·Δ)·v_ugv``. Any two
+airborne UAVs must stay ``separation_m`` apart (body size plus margin). ``charging`` names the
+charging model between tours: ``"sequential"`` (one pad, k·τ_c) or ``"parallel"`` (k pads,
+τ_c). At k = 1 none of these fields changes anything.
 """
 
 from __future__ import annotations
@@ -25,7 +33,26 @@ from eace_opt.robots import MissionParams, UAVParams, UGVParams
 
 TABLE_I_UAV, TABLE_I_UGV, TABLE_I_MISSION = UAVParams(), UGVParams(), MissionParams()
 
-__all__ = ["CoupledInstance"]
+__all__ = [
+    "CHARGING",
+    "SEPARATION_MARGIN_M",
+    "TAKEOFF_INTERVAL_S",
+    "TEAM_PARAMS",
+    "CoupledInstance",
+]
+
+CHARGING = ("sequential", "parallel")
+"""Charging models of a team: one pad charging the UAVs one after another, or one pad each."""
+
+SEPARATION_MARGIN_M = 0.2
+"""Margin (m) added to the body size (twice ``body_half_m``) for the default separation."""
+
+TAKEOFF_INTERVAL_S = 3.0
+"""Default time (s) between two take-offs: at 0.25 m/s the first UAV is 0.75 m away when the
+next one leaves, more than the default separation of 0.6 m."""
+
+TEAM_PARAMS = ("charging", "separation_m", "takeoff_interval_s")
+"""The team fields besides ``uavs`` (written to files only when ``uavs > 1``)."""
 
 LENGTH = "length"
 REWARD = "reward"
@@ -50,6 +77,15 @@ class CoupledInstance:
         reward that has a projection.
     max_flight_time_s, v_uav, v_ugv, lambda_, charge_time_s
         τ̄ (s), average speeds (m/s), the utility weight λ (1/m) and τ_c (s), Table I defaults.
+    uavs
+        Number k of UAVs carried by the UGV (default 1: the paper's problem).
+    charging
+        ``"sequential"`` (one pad: k·τ_c between tours) or ``"parallel"`` (k pads: τ_c).
+    separation_m
+        Least distance (m) between two airborne UAVs: the body size (2·``body_half_m``) plus
+        :data:`SEPARATION_MARGIN_M`.
+    takeoff_interval_s
+        Δ (s) between consecutive take-offs; the UGV leaves v_rel after the last one.
     """
 
     uav_graph: nx.Graph
@@ -64,6 +100,10 @@ class CoupledInstance:
     charge_time_s: float = TABLE_I_MISSION.charge_time_s
     name: str = "coupled"
     metadata: Mapping[str, Any] = field(default_factory=dict)
+    uavs: int = 1
+    charging: str = "sequential"
+    separation_m: float = 2 * TABLE_I_UAV.body_half_m + SEPARATION_MARGIN_M
+    takeoff_interval_s: float = TAKEOFF_INTERVAL_S
 
     def __post_init__(self) -> None:
         for label, g in (("uav_graph", self.uav_graph), ("ugv_graph", self.ugv_graph)):
@@ -109,7 +149,22 @@ class CoupledInstance:
             raise InvalidInstanceError(
                 f"air node {va_rel!r} does not project to ground node {v_rel!r}", field="release"
             )
-        for label in ("max_flight_time_s", "v_uav", "v_ugv", "lambda_", "charge_time_s"):
+        k = self.uavs
+        if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+            raise InvalidInstanceError(f"must be an integer >= 1, got {k!r}", field="uavs")
+        if self.charging not in CHARGING:
+            raise InvalidInstanceError(
+                f"{self.charging!r} is not one of {', '.join(CHARGING)}", field="charging"
+            )
+        for label in (
+            "max_flight_time_s",
+            "v_uav",
+            "v_ugv",
+            "lambda_",
+            "charge_time_s",
+            "separation_m",
+            "takeoff_interval_s",
+        ):
             x = getattr(self, label)
             if not isinstance(x, int | float) or not math.isfinite(x) or x < 0:
                 raise InvalidInstanceError(f"{x!r} must be a finite number >= 0", field=label)
@@ -135,8 +190,28 @@ class CoupledInstance:
 
     @property
     def ugv_budget_m(self) -> float:
-        """UGV distance budget τ̄·v_ugv (m), the rendezvous window."""
-        return float(self.max_flight_time_s * self.v_ugv)
+        """UGV distance budget τ̄·v_ugv (m), the rendezvous window; with k UAVs the take-off
+        window is reserved: ``(τ̄ - (k-1)·Δ)·v_ugv`` (never below 0)."""
+        if self.uavs == 1:
+            return float(self.max_flight_time_s * self.v_ugv)
+        window = max(self.max_flight_time_s - self.takeoff_window_s, 0.0)
+        return float(window * self.v_ugv)
+
+    @property
+    def is_team(self) -> bool:
+        """True with several UAVs."""
+        return self.uavs > 1
+
+    @property
+    def takeoff_window_s(self) -> float:
+        """Time (s) the UGV waits at v_rel for the take-offs, ``(k-1)·Δ``."""
+        return float((self.uavs - 1) * self.takeoff_interval_s)
+
+    @property
+    def charge_cycle_s(self) -> float:
+        """Time (s) between landing and the next release: τ_c per UAV on one pad, or τ_c."""
+        factor = self.uavs if self.charging == "sequential" else 1
+        return float(factor * self.charge_time_s)
 
     def uav_reward(self, node: Hashable) -> float:
         """S^uav of an air node."""
@@ -185,5 +260,6 @@ class CoupledInstance:
         return (
             f"CoupledInstance(name={self.name!r}, uav={self.uav_graph.number_of_nodes()} nodes, "
             f"ugv={self.ugv_graph.number_of_nodes()} nodes, rendezvous={len(self.projection)}, "
-            f"budgets={self.uav_budget_m:g}/{self.ugv_budget_m:g} m)"
+            f"budgets={self.uav_budget_m:g}/{self.ugv_budget_m:g} m"
+            f"{f', uavs={self.uavs}' if self.is_team else ''})"
         )

@@ -6,10 +6,19 @@ v_rel to v_col, and the collect pair ``Pair(v_col, v'_col)``. In the fallback of
 the UAV stays on the UGV (``uav_walk == ()``, ``collect is None``) and the UGV walk is a
 free repositioning move. Always build results with :meth:`CoupledResult.from_walks`, which
 recounts rewards, lengths and times from the instance.
+
+With several UAVs (:meth:`CoupledResult.from_team_walks`) the result carries one walk per
+UAV (``uav_walks``; ``()`` for a UAV that stays on the UGV), each UAV's take-off and landing
+times (``takeoff_s``, ``landing_s``, s from the start of the tour) and the reward credited to
+each UAV (``uav_route_rewards``: a node visited by several UAVs is credited to the first, so
+the credits sum to ``uav_reward``, the reward of the union). ``uav_walk`` is then the first
+UAV's walk, ``uav_length_m`` the sum of the walks' lengths and ``uav_time_s`` the longest
+flight. A one-UAV result has none of these fields set and is written exactly as before.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -19,13 +28,24 @@ from eace_opt.jsonable import to_jsonable
 from eace_opt.pair import Pair
 from eace_opt.result import Status, relative_gap, summary_text
 
-__all__ = ["CoupledResult", "walk_reward"]
+__all__ = ["CoupledResult", "credited_rewards", "walk_reward"]
 
 
 def walk_reward(graph: Any, walk: Sequence[Hashable]) -> float:
     """Reward of the distinct rewarded nodes a walk passes (each node counts once)."""
     nodes = graph.nodes
     return float(sum(float(nodes[u].get("reward", 0.0)) for u in set(walk)))
+
+
+def credited_rewards(graph: Any, walks: Sequence[Sequence[Hashable]]) -> tuple[float, ...]:
+    """Reward credited to each walk: a node counts once, for the first walk that visits it."""
+    seen: set[Hashable] = set()
+    out = []
+    for walk in walks:
+        fresh = set(walk) - seen
+        seen |= fresh
+        out.append(walk_reward(graph, list(fresh)))
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -57,8 +77,19 @@ class CoupledResult:
     runtime_s: float
     bound: float | None = None
     stats: Mapping[str, Any] = field(default_factory=dict)
+    uavs: int = 1
+    uav_walks: tuple[tuple[Hashable, ...], ...] = ()
+    takeoff_s: tuple[float, ...] = ()
+    landing_s: tuple[float, ...] = ()
+    uav_route_rewards: tuple[float, ...] = ()
+    dwell_s: tuple[tuple[float, ...], ...] = ()
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "uav_walks", tuple(tuple(w) for w in self.uav_walks))
+        object.__setattr__(self, "dwell_s", tuple(tuple(float(x) for x in d) for d in self.dwell_s))
+        for name in ("takeoff_s", "landing_s", "uav_route_rewards"):
+            object.__setattr__(self, name, tuple(float(x) for x in getattr(self, name)))
+        object.__setattr__(self, "uavs", int(self.uavs))
         object.__setattr__(self, "uav_walk", tuple(self.uav_walk))
         object.__setattr__(self, "ugv_walk", tuple(self.ugv_walk))
         if self.collect is not None:
@@ -130,7 +161,79 @@ class CoupledResult:
             stats=dict(stats or {}),
         )
 
+    @classmethod
+    def from_team_walks(
+        cls,
+        instance: CoupledInstance,
+        uav_walks: Sequence[Sequence[Hashable]],
+        ugv_walk: Sequence[Hashable],
+        *,
+        takeoff_s: Sequence[float],
+        landing_s: Sequence[float],
+        dwell_s: Sequence[Sequence[float]] = (),
+        collect: Pair | tuple[Hashable, Hashable] | None,
+        status: Status,
+        coupling: str,
+        solver: str,
+        runtime_s: float,
+        bound: float | None = None,
+        stats: Mapping[str, Any] | None = None,
+    ) -> CoupledResult:
+        """Build a result with one walk per UAV (``()``: stays on the UGV), recounting.
+
+        ``collect is None`` marks the fallback (every walk empty). ``dwell_s[i][j]`` is the
+        hover of UAV ``i`` at the ``j``-th node of its walk (default: none). Rewards count each
+        distinct node once over all UAVs; ``uav_length_m`` is the sum of the walks' lengths.
+        """
+        walks = tuple(tuple(w) for w in uav_walks)
+        if len(walks) != instance.uavs:
+            raise ValueError(f"expected {instance.uavs} UAV walks, got {len(walks)}")
+        base = cls.from_walks(
+            instance,
+            walks[0],
+            ugv_walk,
+            collect=collect,
+            status=status,
+            coupling=coupling,
+            solver=solver,
+            runtime_s=runtime_s,
+            bound=None,
+            stats=stats,
+        )
+        lengths = [instance.path_length("uav", w) for w in walks]
+        union = [u for w in walks for u in w]
+        uav_rew = walk_reward(instance.uav_graph, union)
+        objective = uav_rew + base.ugv_reward
+        if bound is not None and bound < objective:
+            bound = objective
+        return dataclasses.replace(
+            base,
+            uav_reward=uav_rew,
+            objective=objective,
+            uav_length_m=float(sum(lengths)),
+            uav_time_s=max((_time(x, instance.v_uav) for x in lengths), default=0.0),
+            bound=bound,
+            uavs=instance.uavs,
+            uav_walks=walks,
+            takeoff_s=tuple(takeoff_s),
+            landing_s=tuple(landing_s),
+            uav_route_rewards=credited_rewards(instance.uav_graph, walks),
+            dwell_s=tuple(tuple(d) for d in dwell_s) or tuple((0.0,) * len(w) for w in walks),
+        )
+
     # ------------------------------------------------------------------ views
+    @property
+    def is_team(self) -> bool:
+        """True for a result with several UAVs."""
+        return self.uavs > 1
+
+    @property
+    def flying(self) -> tuple[int, ...]:
+        """Indices of the UAVs that fly this tour (one UAV: ``(0,)`` unless fallback)."""
+        if not self.is_team:
+            return () if not self.uav_walk else (0,)
+        return tuple(i for i, w in enumerate(self.uav_walks) if w)
+
     @property
     def gap(self) -> float | None:
         """Relative gap between ``bound`` and ``objective``; None without a bound."""
@@ -138,8 +241,12 @@ class CoupledResult:
 
     @property
     def tour_time_s(self) -> float:
-        """Duration of the tour: the slower robot's travel time (charging excluded)."""
-        return max(self.uav_time_s, self.ugv_time_s)
+        """Duration of the tour: the slower robot's travel time (charging excluded); with
+        several UAVs the last landing (the UGV's arrival when no UAV flies)."""
+        if not self.is_team:
+            return max(self.uav_time_s, self.ugv_time_s)
+        depart = max((self.takeoff_s[i] for i in self.flying), default=0.0)
+        return max([depart + self.ugv_time_s, *(self.landing_s[i] for i in self.flying)])
 
     def summary(self) -> str:
         """A few human-readable lines describing the result."""
@@ -160,6 +267,14 @@ class CoupledResult:
             f"walk {' '.join(map(str, self.ugv_walk))}",
             f"runtime   {self.runtime_s:.3f} s",
         ]
+        if self.is_team:
+            lines[5:6] = [
+                f"uav {i}     up {self.takeoff_s[i]:.4g} s, down {self.landing_s[i]:.4g} s, "
+                f"walk {' '.join(map(str, w))}"
+                if w
+                else f"uav {i}     (stays on the UGV)"
+                for i, w in enumerate(self.uav_walks)
+            ]
         return summary_text(lines, self.stats)
 
     def __str__(self) -> str:
@@ -188,7 +303,18 @@ class CoupledResult:
             "uav_walk": [to_jsonable(u) for u in self.uav_walk],
             "ugv_walk": [to_jsonable(u) for u in self.ugv_walk],
             "stats": {k: to_jsonable(v) for k, v in self.stats.items()},
-        }
+        } | (
+            {
+                "uavs": self.uavs,
+                "uav_walks": [[to_jsonable(u) for u in w] for w in self.uav_walks],
+                "takeoff_s": list(self.takeoff_s),
+                "landing_s": list(self.landing_s),
+                "uav_route_rewards": list(self.uav_route_rewards),
+                "dwell_s": [list(d) for d in self.dwell_s],
+            }
+            if self.is_team
+            else {}
+        )
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> CoupledResult:
@@ -214,6 +340,12 @@ class CoupledResult:
                 runtime_s=d.get("runtime_s", 0.0),
                 bound=d.get("bound"),
                 stats=dict(d.get("stats") or {}),
+                uavs=int(d.get("uavs", 1)),
+                uav_walks=tuple(tuple(w) for w in d.get("uav_walks", ())),
+                takeoff_s=tuple(d.get("takeoff_s", ())),
+                landing_s=tuple(d.get("landing_s", ())),
+                uav_route_rewards=tuple(d.get("uav_route_rewards", ())),
+                dwell_s=tuple(tuple(x) for x in d.get("dwell_s", ())),
             )
         except KeyError as exc:
             raise KeyError(f"coupled solution is missing field {exc.args[0]!r}") from None

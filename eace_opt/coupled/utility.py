@@ -20,6 +20,7 @@ from eace_opt.coupled.fallback import Reach, fallback_target, feasible_candidate
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.coupled.layers import LayerGraph
 from eace_opt.coupled.result import CoupledResult
+from eace_opt.coupled.team import solve_air_team, team_result
 from eace_opt.pair import Pair
 from eace_opt.result import Result, Status
 from eace_opt.solvers.registry import solve as solve_op
@@ -142,6 +143,27 @@ def fallback_result(
     """Algorithm 2 lines 14-20: UAV stays on the UGV, UGV moves towards the max-gain node."""
     target, reason, node = fallback_target(instance, reach)
     walk = reach.ugv_walk_to(instance, target)
+    stats = dict(
+        stats,
+        message="no candidate reachable by both robots within the flight time; fallback",
+        fallback_reason=reason,
+        fallback_node=node,
+    )
+    if instance.is_team:
+        k = instance.uavs
+        return CoupledResult.from_team_walks(
+            instance,
+            ((),) * k,
+            walk,
+            takeoff_s=(0.0,) * k,
+            landing_s=(0.0,) * k,
+            collect=None,
+            status=Status.FEASIBLE,
+            coupling=coupling,
+            solver=solver,
+            runtime_s=time.perf_counter() - t0,
+            stats=stats,
+        )
     return CoupledResult.from_walks(
         instance,
         (),
@@ -151,12 +173,7 @@ def fallback_result(
         coupling=coupling,
         solver=solver,
         runtime_s=time.perf_counter() - t0,
-        stats=dict(
-            stats,
-            message="no candidate reachable by both robots within the flight time; fallback",
-            fallback_reason=reason,
-            fallback_node=node,
-        ),
+        stats=stats,
     )
 
 
@@ -170,6 +187,11 @@ def solve_utility(
     **options: Any,
 ) -> CoupledResult:
     """Algorithm 2 with ``solver`` for both OPs; ``time_limit`` is shared by the two OPs.
+
+    With several UAVs the collect pair is chosen by eq. (1) as for one (it is the shared end
+    of every UAV path), the UGV-OP is solved as before and the UAV-OP becomes the air TOP
+    (:func:`~eace_opt.coupled.team.solve_air_team`), whose walks are then timed for
+    separation (:mod:`eace_opt.coupled.schedule`).
 
     ``solver_options`` and any other keyword go to both OP solves. With ``solver="grasp"`` and
     no time limit or iteration budget, each OP gets :data:`ONLINE_GRASP_ITERATIONS` iterations.
@@ -187,11 +209,29 @@ def solve_utility(
     ugv_walk, _, s_g = solve_layer_op(
         instance, "ugv", reach, collect.ground, solver, time_limit=half, seed=seed, options=options
     )
-    uav_walk, uav_res, s_a = solve_layer_op(
-        instance, "uav", reach, collect.air, solver, time_limit=half, seed=seed, options=options
-    )
+    if instance.is_team:
+        uav_walks, uav_res, s_a = solve_air_team(
+            instance, reach, collect.air, solver, time_limit=half, seed=seed, options=options
+        )
+        uav_walk = uav_walks[0]
+    else:
+        uav_walk, uav_res, s_a = solve_layer_op(
+            instance, "uav", reach, collect.air, solver, time_limit=half, seed=seed, options=options
+        )
     stats.update(s_g)
     stats.update(s_a)
+    if instance.is_team:
+        return team_result(
+            instance,
+            uav_walks,
+            ugv_walk,
+            collect,
+            status=Status.FEASIBLE,
+            coupling="utility",
+            solver=stats["uav_team_solver"],
+            t0=t0,
+            stats=stats,
+        )
     solver_name = uav_res.solver if uav_res is not None else solver
     return CoupledResult.from_walks(
         instance,

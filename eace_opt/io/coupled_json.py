@@ -18,7 +18,7 @@ import networkx as nx
 import numpy as np
 
 from eace_opt.atomic import atomic_write_text
-from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.coupled.instance import TEAM_PARAMS, CoupledInstance
 from eace_opt.errors import InstanceFormatError, InvalidInstanceError, OutputExistsError
 from eace_opt.io.common import check_node_count
 from eace_opt.io.json_format import load_json, unknown_key_error
@@ -51,8 +51,11 @@ KEYS = (
     "ugv",
     "projection",
     "metadata",
+    "uavs",
+    "team",
 )
-"""The top-level keys of a coupled instance object; any other key is an error."""
+"""The top-level keys of a coupled instance object; any other key is an error. ``uavs`` and
+``team`` are written only with several UAVs (a one-UAV file is unchanged)."""
 
 
 def is_coupled_dict(d: Any) -> bool:
@@ -117,7 +120,18 @@ def coupled_to_dict(instance: CoupledInstance) -> dict[str, Any]:
             for a, g in instance.projection.items()
         ],
         "metadata": _json_value(dict(instance.metadata)),
-    }
+    } | (
+        {
+            "uavs": instance.uavs,
+            "team": {
+                "charging": instance.charging,
+                "separation_m": float(instance.separation_m),
+                "takeoff_interval_s": float(instance.takeoff_interval_s),
+            },
+        }
+        if instance.is_team
+        else {}
+    )
 
 
 class _Reader:
@@ -244,6 +258,7 @@ def coupled_from_dict(d: Mapping[str, Any], path: str | Path | None = None) -> C
     metadata = d.get("metadata") or {}
     if not isinstance(metadata, dict):
         raise r.fail("metadata", "expected an object")
+    kwargs.update(_team_kwargs(r, d))
     try:
         instance = CoupledInstance(
             uav,
@@ -264,6 +279,27 @@ def coupled_from_dict(d: Mapping[str, Any], path: str | Path | None = None) -> C
                 f"the budget max_flight_time_s * v_{robot} = {budget} is not finite",
             )
     return instance
+
+
+def _team_kwargs(r: _Reader, d: Mapping[str, Any]) -> dict[str, Any]:
+    """``uavs`` and the ``team`` object's fields as instance keywords (absent: one UAV)."""
+    out: dict[str, Any] = {}
+    if "uavs" in d:
+        k = d["uavs"]
+        if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+            raise r.fail("uavs", f"expected an integer >= 1, got {k!r}")
+        out["uavs"] = k
+    if "team" in d:
+        team = r.get(d, "team", "team", dict)
+        extra = unknown_key_error(team, TEAM_PARAMS, r.path, "team.")
+        if extra is not None:
+            raise extra
+        if "charging" in team:
+            out["charging"] = r.get(team, "charging", "team.charging", str)
+        for key in ("separation_m", "takeoff_interval_s"):
+            if key in team:
+                out[key] = r.number(team[key], f"team.{key}")
+    return out
 
 
 def read_coupled_json(path: str | Path) -> CoupledInstance:

@@ -1,0 +1,151 @@
+"""The air layer of a tour with several UAVs: a team orienteering problem (TOP).
+
+Given the collect pair, the k UAV paths v'_rel -> v'_col share one reward set: they are the
+TOP on the UAV layer's pruned closure (the same nodes and distances as the one-UAV OP of
+:meth:`~eace_opt.coupled.layers.LayerGraph.op_instance`) with ``vehicles = k`` and the
+per-UAV budget τ̄·v_uav, solved by a registered team solver (``grasp-top``, or ``milp-top``
+when an exact solver is asked for). Each route is expanded to a walk on the layer along
+shortest paths; a route that collects nothing beyond its ends is dropped (that UAV stays on
+the UGV) unless every route is such, and :func:`~eace_opt.coupled.schedule.schedule_flights`
+then times the take-offs so that the flights keep their separation.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Hashable, Mapping, Sequence
+from typing import Any
+
+from eace_opt.coupled.fallback import Reach
+from eace_opt.coupled.instance import CoupledInstance
+from eace_opt.coupled.result import CoupledResult
+from eace_opt.coupled.schedule import schedule_flights
+from eace_opt.instance import OPInstance
+from eace_opt.pair import Pair
+from eace_opt.result import Result, Status
+from eace_opt.solvers.registry import available_solvers
+from eace_opt.solvers.registry import solve as solve_op
+
+__all__ = ["ONLINE_TEAM_ITERATIONS", "solve_air_team", "team_result", "team_solver"]
+
+ONLINE_TEAM_ITERATIONS = 50
+"""grasp-top iterations per TOP when neither a time limit nor an iteration budget is given
+(the same online budget as one UAV's GRASP)."""
+
+Walk = tuple[Hashable, ...]
+
+
+def team_solver(solver: str) -> str:
+    """The team solver standing for ``solver``: itself when it solves the TOP, ``milp-top``
+    for another exact solver, ``grasp-top`` otherwise."""
+    infos = available_solvers()
+    info = infos.get(solver)
+    if info is not None and info.team:
+        return solver
+    if info is not None and info.exact and "milp-top" in infos:
+        return "milp-top"
+    return "grasp-top"
+
+
+def team_options(name: str, time_limit: float | None, options: Mapping[str, Any]) -> dict[str, Any]:
+    """``options`` for the team solver ``name`` (single-vehicle-only keys dropped);
+    ``grasp-top`` without a limit gets :data:`ONLINE_TEAM_ITERATIONS` iterations."""
+    known = set(available_solvers()[name].options)
+    out = {k: v for k, v in options.items() if k in known}
+    if name == "grasp-top" and time_limit is None and not {"iterations", "stop"} & set(out):
+        out["iterations"] = ONLINE_TEAM_ITERATIONS
+    return out
+
+
+def solve_air_team(
+    instance: CoupledInstance,
+    reach: Reach,
+    end: Hashable,
+    solver: str,
+    *,
+    time_limit: float | None,
+    seed: int | None,
+    options: Mapping[str, Any],
+) -> tuple[tuple[Walk, ...], Result | None, dict[str, Any]]:
+    """The k UAV walks v'_rel -> ``end`` of the air TOP, the TOP result and stats.
+
+    Without routes from the solver (error, time limit without incumbent) the first UAV takes
+    the shortest path and the others stay on the UGV.
+    """
+    lg = reach.uav
+    t0 = time.perf_counter()
+    op = lg.op_instance(
+        lg.index[instance.release[1]],
+        lg.index[end],
+        instance.uav_budget_m,
+        d_start=reach.d_uav,
+        name=f"{instance.name}-uav",
+    )
+    top = OPInstance(
+        rewards=op.rewards,
+        dist=op.dist,
+        start=op.start,
+        end=op.end,
+        budget=op.budget,
+        vehicles=instance.uavs,
+        name=f"{instance.name}-uav-top",
+        coords=op.coords,
+        node_ids=op.node_ids,
+    )
+    name = team_solver(solver)
+    res = solve_op(
+        top, name, time_limit=time_limit, seed=seed, **team_options(name, time_limit, options)
+    )
+    stats: dict[str, Any] = {
+        "uav_op_nodes": top.num_nodes,
+        "uav_op_status": res.status.value,
+        "uav_op_s": time.perf_counter() - t0,
+        "uav_team_solver": name,
+    }
+    if res.bound is not None:
+        stats["uav_op_bound"] = res.bound
+    k = instance.uavs
+    if not (res.is_feasible and res.routes):
+        stats["uav_op_message"] = str(res.stats.get("message", "no routes; shortest path kept"))
+        return (reach.uav_walk_to(instance, end),) + ((),) * (k - 1), res, stats
+    routes = [tuple(r) for r in res.routes] + [()] * (k - len(res.routes))
+    useful = [r for r in routes if r and len(set(r) - {op.start, op.end}) > 0]
+    if not useful:
+        useful = [routes[0] or (op.start, op.end)]
+    walks = tuple(op.expand(r) for r in useful) + ((),) * (k - len(useful))
+    return walks, res, stats
+
+
+def team_result(
+    instance: CoupledInstance,
+    walks: Sequence[Walk],
+    ugv_walk: Walk,
+    collect: Pair,
+    *,
+    status: Status,
+    coupling: str,
+    solver: str,
+    t0: float,
+    stats: dict[str, Any],
+    bound: float | None = None,
+) -> CoupledResult:
+    """The team result of ``walks``: take-offs scheduled and repaired for separation."""
+    ugv_time = instance.path_length("ugv", ugv_walk) / instance.v_ugv if instance.v_ugv else 0.0
+    sched = schedule_flights(instance, walks, ugv_time)
+    stats = dict(stats, grounded=sched.grounded, schedule_delays=sched.delays)
+    if sched.grounded and status is Status.OPTIMAL:
+        status = Status.FEASIBLE
+    return CoupledResult.from_team_walks(
+        instance,
+        sched.walks,
+        ugv_walk,
+        takeoff_s=sched.takeoff_s,
+        landing_s=sched.landing_s,
+        collect=collect,
+        status=status,
+        coupling=coupling,
+        solver=solver,
+        runtime_s=time.perf_counter() - t0,
+        bound=bound,
+        stats=stats,
+    )
