@@ -70,7 +70,12 @@ class UAVParams:
 @dataclass(frozen=True)
 class UGVParams:
     """UGV: spinning LiDAR (``lidar_channels`` rings over ``vfov_deg``; one ring at 0° is a
-    planar scanner), footprint, average speed; ``slab_m`` as for :class:`UAVParams`."""
+    planar scanner), footprint, average speed; ``slab_m`` as for :class:`UAVParams`.
+
+    ``max_step_m`` and ``max_slope_deg`` bound the floor it drives on (the traversability map
+    of :mod:`eace_opt.exploration.traversability`): a floor more than ``max_step_m`` off
+    ``z = 0``, or steeper, is not driven (a wheeled base of the Table I size).
+    """
 
     speed_mps: float = 0.17
     sensor_range_m: float = 5.0
@@ -82,11 +87,15 @@ class UGVParams:
     lidar_channels: int = 32
     lidar_azimuths: int = 360
     slab_m: tuple[float, float] = (0.0, 0.0)
+    max_step_m: float = 0.05
+    max_slope_deg: float = 20.0
 
     def __post_init__(self) -> None:
         if self.speed_mps <= 0:
             raise ValueError("speed_mps must be > 0")
         _check_slab(self.slab_m)
+        if not (self.max_step_m >= 0 and 0 <= self.max_slope_deg < 90):
+            raise ValueError("max_step_m must be >= 0 and max_slope_deg in [0, 90)")
         if self.lidar_channels < 1 or self.lidar_azimuths < 1:
             raise ValueError("lidar_channels and lidar_azimuths must be >= 1")
 

@@ -179,9 +179,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         q.set_defaults(func=run)
 
 
-def world_summary(world: Any) -> dict[str, Any]:
-    """Figures of a loaded world that cost little to compute."""
+def world_summary(world: Any, *, explorable: bool = False, progress: Any = None) -> dict[str, Any]:
+    """Figures of a loaded world; with ``explorable``, also its explorable set (computed, or
+    read from the cache) and the shares only one robot observes."""
     import numpy as np
+
+    from eace_opt.exploration.mesh_world import BYTES_PER_VOXEL
+    from eace_opt.exploration.traversability import floor_map
 
     r = float(world.resolution)
     occ = world.occupied
@@ -189,14 +193,10 @@ def world_summary(world: Any) -> dict[str, Any]:
     n_occ = int(occ.sum())
     scenario = world.scenario
     ugv, uav = scenario.ugv, scenario.uav
-    # columns whose floor voxel is solid and whose voxels up to the UGV's height are free
-    k1 = min(occ.shape[2], 1 + math.ceil(ugv.height_m / r - 1e-9))
-    clear = occ[:, :, 0] & ~occ[:, :, 1:k1].any(axis=2)
     zc = world.bounds_min[2] + (np.arange(occ.shape[2]) + 0.5) * r
     band = (zc >= uav.min_flight_z_m) & (zc <= min(uav.max_flight_z_m, world.bounds_max[2]))
-    from eace_opt.exploration.mesh_world import BYTES_PER_VOXEL
-
-    return {
+    floor = floor_map(world, ugv)
+    out = {
         "name": world.name,
         "scenario": scenario.name,
         "meshes": list(world.metadata.get("meshes", [])),
@@ -215,11 +215,36 @@ def world_summary(world: Any) -> dict[str, Any]:
         "free_voxels": n - n_occ,
         "occupied_m3": round(n_occ * r**3, 3),
         "free_m3": round((n - n_occ) * r**3, 3),
-        "ugv_clear_floor_m2": round(float(clear.sum()) * r * r, 3),
+        "floor": {
+            **floor.summary(),
+            "max_step_m": floor.max_step_m,
+            "max_slope_deg": floor.max_slope_deg,
+        },
+        "ugv_reachable_floor_m2": floor.summary()["reachable_m2"],
         "uav_band_free_m3": round(float((~occ[:, :, band]).sum()) * r**3, 3),
         "start_xy": [float(v) for v in world.start_xy],
         "memory_estimate_bytes": n * BYTES_PER_VOXEL,
     }
+    if explorable:
+        seen = world.compute_explorable(progress=progress)
+        parts = world.explorable_parts
+        n_seen = int(seen.sum())
+        out["explorable_voxels"] = n_seen
+        out["explorable_m3"] = round(n_seen * r**3, 3)
+        if parts is not None and n_seen:
+            out["only_uav_share"] = round(float(parts.only_air.sum()) / n_seen, 6)
+            out["only_ugv_share"] = round(float(parts.only_ground.sum()) / n_seen, 6)
+    return out
+
+
+def _summary_with_progress(world: Any, *, explorable: bool) -> dict[str, Any]:
+    """:func:`world_summary`, with a progress bar while the explorable set is computed."""
+    if not explorable:
+        return world_summary(world)
+    from eace_opt.cli.explore import explorable_progress
+
+    with explorable_progress() as progress:
+        return world_summary(world, explorable=True, progress=progress)
 
 
 def _print_summary(path: Path, s: dict[str, Any]) -> None:
@@ -229,6 +254,7 @@ def _print_summary(path: Path, s: dict[str, Any]) -> None:
 
     con = console()
     b0, b1 = s["bounds_min"], s["bounds_max"]
+    f = s["floor"]
     lines = [
         f"[bold]{escape(s['name'])}[/] ({escape(str(path))}), scenario {s['scenario']}",
         f"  meshes      {escape(', '.join(s['meshes']) or '—')}: {s['mesh_triangles']:,} "
@@ -242,10 +268,24 @@ def _print_summary(path: Path, s: dict[str, Any]) -> None:
         "for a mission)",
         f"  occupied    {s['occupied_voxels']:,} voxels, {s['occupied_m3']:,.2f} m³",
         f"  free        {s['free_voxels']:,} voxels, {s['free_m3']:,.2f} m³",
-        f"  UGV-clear floor {s['ugv_clear_floor_m2']:,.2f} m² · free in the UAV's flight band "
-        f"{s['uav_band_free_m3']:,.2f} m³",
-        f"  start       ({s['start_xy'][0]:g}, {s['start_xy'][1]:g})",
+        f"  floor       {f['floor_m2']:,.2f} m², {f['supported_m2']:,.2f} m² level under the "
+        f"footprint (within {f['max_step_m']:g} m of z = 0, {f['max_slope_deg']:g}°)",
+        f"  UGV         its body fits on {f['traversable_m2']:,.2f} m² of it, "
+        f"{f['reachable_m2']:,.2f} m² connected to the start",
+        f"  UAV band    {s['uav_band_free_m3']:,.2f} m³ free between its flight heights",
     ]
+    if "explorable_m3" in s:
+        share = ""
+        if "only_uav_share" in s:
+            share = (
+                f": only the UAV observes {100 * s['only_uav_share']:.1f} %, only the UGV "
+                f"{100 * s['only_ugv_share']:.1f} %"
+            )
+        lines.append(
+            f"  explorable  {s['explorable_voxels']:,} voxels, {s['explorable_m3']:,.2f} m³"
+            + share
+        )
+    lines.append(f"  start       ({s['start_xy'][0]:g}, {s['start_xy'][1]:g})")
     for line in lines:
         con.print(line, highlight=False)
 
@@ -271,7 +311,7 @@ def run(args: argparse.Namespace) -> int:
         from eace_opt.plotting.world_view import write_world_topview
 
         write_world_topview(world, png, force=args.force)
-    summary = world_summary(world)
+    summary = _summary_with_progress(world, explorable=args.world_command == "info")
     if args.json:
         json.dump(summary, sys.stdout, indent=1)
         sys.stdout.write("\n")

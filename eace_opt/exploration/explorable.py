@@ -5,9 +5,10 @@
 solids, the far side of walls, a tunnel interior beyond the camera's reach when only the UAV
 flies). It is computed by brute force on the ground truth:
 
-1. Feasible configurations: UAV body boxes free between the flight heights; UGV bodies
-   free on the floor. Only the connected component containing the start counts (a closed
-   room is not reachable).
+1. Feasible configurations: UAV body boxes free between the flight heights; UGV poses where
+   the traversability map lets it drive (body free, floor within the step and slope limits,
+   :mod:`eace_opt.exploration.traversability`). Only the connected component containing the
+   start counts (a closed room is not reachable).
 2. Poses on a lattice (``stride_xy``, ``stride_z``) of those configurations; the UAV levels
    run from the lowest to the highest feasible voxel layer (both included), the top bounded
    by the world's own height. The UAV camera is taken as a panorama (every yaw: the union of
@@ -44,6 +45,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from eace_opt.errors import InvalidInstanceError
+from eace_opt.exploration.traversability import floor_map
 from eace_opt.mapping.occupancy import OccupancyMap
 from eace_opt.mapping.sensors import (
     LidarModel,
@@ -70,9 +72,10 @@ __all__ = [
     "panorama_directions",
 ]
 
-ALGORITHM_VERSION = 3
+ALGORITHM_VERSION = 4
 """Version of the construction below; part of the cache key (2: top UAV level counted,
-planar UAV scanner, per-robot parts; 3: planar rays mark their sensor's slab)."""
+planar UAV scanner, per-robot parts; 3: planar rays mark their sensor's slab; 4: UGV poses
+from the traversability map)."""
 ProgressFn = Callable[[int, int], None]
 """Called with (work done, total work) while the explorable set is computed."""
 
@@ -179,21 +182,14 @@ def feasible_uav_poses(world: GroundTruth, uav: UAVParams) -> NDArray[np.bool_]:
 
 
 def feasible_ugv_poses(world: GroundTruth, ugv: UGVParams) -> NDArray[np.bool_]:
-    """2-D ``(nx, ny)`` grid: the UGV body fits on the floor there and is reachable from start.
+    """2-D ``(nx, ny)`` grid: the UGV can drive there from the start.
 
-    The body spans the footprint from half a voxel above the floor to ``height_m``.
+    The reachable cells of the world's traversability map
+    (:func:`eace_opt.exploration.traversability.floor_map`): the body (the footprint from
+    half a voxel above the floor to ``height_m``) fits, a floor within the step and slope
+    limits lies under the footprint, and the cell connects to the start.
     """
-    truth = world.ground_truth_map()
-    r = world.resolution
-    ii, jj = np.meshgrid(np.arange(world.shape[0]), np.arange(world.shape[1]), indexing="ij")
-    xy = truth.origin[:2] + (np.stack([ii.ravel(), jj.ravel()], axis=1) + 0.5) * r
-    bottom = 0.5 * r
-    half_z = (ugv.height_m - bottom) / 2 - 1e-6
-    centers = np.column_stack([xy, np.full(len(xy), bottom + half_z)])
-    half = (ugv.footprint_half_m, ugv.footprint_half_m, half_z)
-    ok = np.asarray(truth.boxes_are_free(centers, half), dtype=bool).reshape(world.shape[:2])
-    sx, sy = truth.world_to_index([world.start_xy[0], world.start_xy[1], 0.0])[:2]
-    return _start_component(ok, (int(sx), int(sy)))
+    return floor_map(world, ugv).reachable
 
 
 def _lattice(

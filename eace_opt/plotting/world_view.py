@@ -64,8 +64,14 @@ def _title(world: World) -> str:
     return f"{name} · {grid} voxels of {world.resolution:g} m · {n_occ:,} occupied"
 
 
+REACH_COLOR = "#3b8bd0"
+
+
 def plot_world_topview(world: World, *, ax: Axes | None = None) -> Axes:
-    """Top view of ``world``'s ground truth by height, its bounds and its start."""
+    """Top view of ``world``'s ground truth by height, the floor the UGV can reach from the
+    start (its traversability map), the bounds and the start."""
+    from eace_opt.exploration.traversability import floor_map
+
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 7))
     r = float(world.resolution)
@@ -80,6 +86,9 @@ def plot_world_topview(world: World, *, ax: Axes | None = None) -> Axes:
     shown = ax.imshow(tall.T, origin="lower", extent=extent, cmap="viridis", vmin=0.0,
                       vmax=max(top, r), interpolation="nearest")  # fmt: skip
     plt.colorbar(shown, ax=ax, shrink=0.75, label="top of the highest occupied voxel (m)")
+    reach = floor_map(world).reachable
+    ax.imshow(np.where(reach, 1.0, np.nan).T, origin="lower", extent=extent, cmap="Blues",
+              vmin=0.0, vmax=1.4, alpha=0.35, interpolation="nearest")  # fmt: skip
     ax.add_patch(Rectangle((lo[0], lo[1]), hi[0] - lo[0], hi[1] - lo[1], fill=False,
                            ec="#555555", lw=1.0, ls="--"))  # fmt: skip
     sx, sy = (float(v) for v in world.start_xy)
@@ -88,6 +97,8 @@ def plot_world_topview(world: World, *, ax: Axes | None = None) -> Axes:
         Line2D([], [], marker="*", ls="", color=START_COLOR, ms=10, label="start"),
         Line2D([], [], color="#555555", ls="--", label="map bounds"),
         Line2D([], [], marker="s", ls="", color="#d0d0d0", label="floor only"),
+        Line2D([], [], marker="s", ls="", color=REACH_COLOR, alpha=0.5,
+               label="UGV-reachable floor"),
     ]
     ax.legend(handles=handles, loc="upper right", fontsize=8)
     pad = 0.02 * float(max(hi[0] - lo[0], hi[1] - lo[1]))

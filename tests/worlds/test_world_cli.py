@@ -35,7 +35,10 @@ def test_info_json_figures(room_file, capsys):
     assert info["grid"] == [22, 22, 10] and info["mesh_triangles"] == 18
     assert info["voxels"] == info["free_voxels"] + info["occupied_voxels"]
     assert info["free_m3"] == pytest.approx(info["free_voxels"] * 0.2**3, abs=1e-3)
-    assert 0 < info["ugv_clear_floor_m2"] < 4.4 * 4.4
+    assert 0 < info["ugv_reachable_floor_m2"] < 4.4 * 4.4
+    assert info["floor"]["reachable_m2"] <= info["floor"]["traversable_m2"]
+    assert 0 < info["explorable_m3"] <= info["free_m3"] + info["occupied_m3"]
+    assert 0 <= info["only_uav_share"] <= 1 and 0 <= info["only_ugv_share"] <= 1
     assert info["scenario"] == "simulation"
     assert info["closed_parts"] == 1 and info["closed_part_triangles"] == 12  # the crate
     assert main(["world", "info", str(room_file), "--json", "--scenario", "lab"]) == 0
