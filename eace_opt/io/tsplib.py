@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from eace_opt.memory import check_fits, dense_matrix_bytes
+
 __all__ = [
     "COORD_TYPES",
     "EXPLICIT_FORMATS",
@@ -27,8 +29,8 @@ _GEO_PI = 3.141592
 _GEO_RRR = 6378.388
 
 
-def _euclid(coords: np.ndarray) -> np.ndarray:
-    diff = coords[:, None, :2] - coords[None, :, :2]
+def _euclid(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    diff = a[:, None, :2] - b[None, :, :2]
     return np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
 
 
@@ -38,29 +40,51 @@ def _geo_radians(x: np.ndarray) -> np.ndarray:
     return _GEO_PI * (deg + 5.0 * minutes / 3.0) / 180.0
 
 
-def coord_distances(coords: np.ndarray, edge_weight_type: str) -> np.ndarray:
-    """Integer TSPLIB distance matrix (as floats) of ``coords`` for ``edge_weight_type``."""
-    pts = np.asarray(coords, dtype=float)
-    kind = edge_weight_type.upper()
+CHUNK_BYTES = 32 * 2**20
+"""Size of the temporaries of one row block of :func:`coord_distances`."""
+
+
+def _block(pts: np.ndarray, lo: int, hi: int, kind: str) -> np.ndarray:
+    """Rows ``lo:hi`` of the distance matrix of ``pts`` for ``kind`` (TSPLIB rounding)."""
+    a = pts[lo:hi]
     if kind == "EUC_2D":
-        d = np.floor(_euclid(pts) + 0.5)
-    elif kind == "CEIL_2D":
-        d = np.ceil(_euclid(pts))
-    elif kind == "ATT":
-        diff = pts[:, None, :2] - pts[None, :, :2]
+        return np.floor(_euclid(a, pts) + 0.5)
+    if kind == "CEIL_2D":
+        return np.ceil(_euclid(a, pts))
+    if kind == "ATT":
+        diff = a[:, None, :2] - pts[None, :, :2]
         r = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff) / 10.0)
         t = np.floor(r + 0.5)
-        d = np.where(t < r, t + 1.0, t)
-    elif kind == "GEO":
-        lat = _geo_radians(pts[:, 0])
-        lon = _geo_radians(pts[:, 1])
-        q1 = np.cos(lon[:, None] - lon[None, :])
-        q2 = np.cos(lat[:, None] - lat[None, :])
-        q3 = np.cos(lat[:, None] + lat[None, :])
-        arg = np.clip(0.5 * ((1.0 + q1) * q2 - (1.0 - q1) * q3), -1.0, 1.0)
-        d = np.floor(_GEO_RRR * np.arccos(arg) + 1.0)
-    else:
+        return np.where(t < r, t + 1.0, t)
+    lat = _geo_radians(pts[:, 0])
+    lon = _geo_radians(pts[:, 1])
+    q1 = np.cos(lon[lo:hi, None] - lon[None, :])
+    q2 = np.cos(lat[lo:hi, None] - lat[None, :])
+    q3 = np.cos(lat[lo:hi, None] + lat[None, :])
+    arg = np.clip(0.5 * ((1.0 + q1) * q2 - (1.0 - q1) * q3), -1.0, 1.0)
+    return np.floor(_GEO_RRR * np.arccos(arg) + 1.0)
+
+
+def coord_distances(
+    coords: np.ndarray, edge_weight_type: str, *, chunk_bytes: int = CHUNK_BYTES
+) -> np.ndarray:
+    """Integer TSPLIB distance matrix (as floats) of ``coords`` for ``edge_weight_type``.
+
+    The matrix is filled in row blocks whose temporaries stay near ``chunk_bytes``, so the
+    peak is the float64 matrix itself plus one block; its size is checked against the free
+    memory first (:class:`eace_opt.memory.InsufficientMemoryError`). Every entry is computed
+    by the same expression whatever the block size."""
+    pts = np.asarray(coords, dtype=float)
+    kind = edge_weight_type.upper()
+    if kind not in COORD_TYPES:
         raise ValueError(f"unsupported EDGE_WEIGHT_TYPE {edge_weight_type!r}")
+    n = pts.shape[0]
+    check_fits(dense_matrix_bytes(n) + int(chunk_bytes), f"a {n} x {n} {kind} distance matrix")
+    d = np.empty((n, n))
+    rows = max(1, int(chunk_bytes) // max(1, 4 * 8 * n))
+    for lo in range(0, n, rows):
+        hi = min(n, lo + rows)
+        d[lo:hi] = _block(pts, lo, hi, kind)
     np.fill_diagonal(d, 0.0)
     return d
 
@@ -79,6 +103,7 @@ def expected_weight_count(n: int, fmt: str) -> int:
 def matrix_from_weights(weights: np.ndarray, n: int, fmt: str) -> np.ndarray:
     """The ``n × n`` matrix of an explicit weight list (its length must already be checked)."""
     w = np.asarray(weights, dtype=float)
+    check_fits(dense_matrix_bytes(n), f"a {n} x {n} explicit distance matrix")
     if fmt == "FULL_MATRIX":
         return w.reshape(n, n).copy()
     d = np.zeros((n, n))

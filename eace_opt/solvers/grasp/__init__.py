@@ -76,6 +76,7 @@ import numpy as np
 
 from eace_opt.errors import InvalidParameterError
 from eace_opt.instance import OPInstance
+from eace_opt.memory import check_fits
 from eace_opt.result import Result, Status
 from eace_opt.solvers.grasp.pool import ElitePool
 from eace_opt.solvers.grasp.stop import (
@@ -87,14 +88,27 @@ from eace_opt.solvers.grasp.stop import (
     StoppingCriterion,
     TargetObjective,
 )
-from eace_opt.solvers.grasp.workspace import Problem, Solution, Workspace
+from eace_opt.solvers.grasp.workspace import (
+    DEFAULT_NEIGHBOURS,
+    GRANULAR_MIN_NODES,
+    GranularProblem,
+    GranularWorkspace,
+    Problem,
+    Solution,
+    Workspace,
+    dense_memory_bytes,
+    granular_memory_bytes,
+)
 from eace_opt.solvers.greedy import closure_route
 from eace_opt.solvers.options import check_flag, check_int, check_number
 from eace_opt.solvers.registry import SolverFunction, register
+from eace_opt.validation import validate
 
 __all__ = [
     "CONSTRUCTIONS",
     "DEFAULT_ITERATIONS",
+    "DEFAULT_NEIGHBOURS",
+    "GRANULAR_MIN_NODES",
     "MaxIterations",
     "MaxRuntime",
     "MultipleCriteria",
@@ -103,6 +117,8 @@ __all__ = [
     "StoppingCriterion",
     "TargetObjective",
     "check_grasp_options",
+    "checked",
+    "memory_estimate",
     "solve_grasp",
     "stopping_rule",
     "warm_up",
@@ -135,6 +151,7 @@ class _Run:
     best: Solution | None = None
     best_iter: int = 0
     time_to_best: float = 0.0
+    time_to_first: float | None = None
     iterations: int = 0
     relinks: int = 0
     perturbations: int = 0
@@ -156,6 +173,8 @@ class _Run:
 
     def offer(self, sol: Solution) -> None:
         """Keep ``sol`` if it is the best so far (an improvement counts when reward rises)."""
+        if self.time_to_first is None:
+            self.time_to_first = self.elapsed()
         if self.best is None or sol.key() > self.best.key():
             if self.best is None or sol.reward > self.best.reward:
                 self.best_iter = self.iterations
@@ -168,6 +187,7 @@ class _Run:
             "iterations": self.iterations,
             "best_iteration": self.best_iter,
             "time_to_best_s": self.time_to_best,
+            "time_to_first_s": self.time_to_first,
             "relinks": self.relinks,
             "perturbations": self.perturbations,
             "constructions": self.constructions,
@@ -187,7 +207,7 @@ def _rule(run: _Run, rng: np.random.Generator, opts: _Options) -> tuple[str, flo
 
 
 def _iteration(
-    run: _Run, ws: Workspace, pool: ElitePool[Solution], opts: _Options
+    run: _Run, ws: Workspace | GranularWorkspace, pool: ElitePool[Solution], opts: _Options
 ) -> list[Solution]:
     """One GRASP iteration: construct or perturb, local search, relink with an elite member."""
     rng = ws.rng
@@ -234,6 +254,7 @@ def warm_up() -> float:
             inst = OPInstance.from_matrix(dist, [0, 1, 2, 1, 3], start=0, end=end, budget=3.5)
             solve_grasp(inst, iterations=4, seed=0, construction="segment")
             solve_grasp(inst, iterations=4, seed=0)
+            solve_grasp(inst, iterations=6, seed=0, granular=True, neighbours=2)
     return time.perf_counter() - t0
 
 
@@ -261,8 +282,19 @@ def stopping_rule(
     return MultipleCriteria(tuple(crit))
 
 
-def _check_options(alpha: float | None, construction: str, elite_size: int, perturb: float) -> None:
+def _check_options(
+    alpha: float | None,
+    construction: str,
+    elite_size: int,
+    perturb: float,
+    granular: bool | None = None,
+    neighbours: int = DEFAULT_NEIGHBOURS,
+) -> None:
     """Raise :class:`InvalidParameterError` for an option out of range."""
+    if granular is not None and not isinstance(granular, bool):
+        raise InvalidParameterError(f"granular must be True, False or None, got {granular!r}")
+    if isinstance(neighbours, bool) or not isinstance(neighbours, int) or neighbours < 1:
+        raise InvalidParameterError(f"neighbours must be an integer >= 1, got {neighbours!r}")
     if alpha is not None and not (isinstance(alpha, int | float) and 0.0 <= alpha <= 1.0):
         raise InvalidParameterError(f"alpha must be in [0, 1] or None, got {alpha!r}")
     if construction != "mixed" and construction not in CONSTRUCTIONS:
@@ -287,6 +319,8 @@ def solve_grasp(
     target: float | None = None,
     relink: bool = True,
     perturb: float = 0.9,
+    granular: bool | None = None,
+    neighbours: int = DEFAULT_NEIGHBOURS,
 ) -> Result:
     """Solve ``instance`` with GRASP and path relinking.
 
@@ -312,15 +346,31 @@ def solve_grasp(
         Whether to run path relinking.
     perturb
         Probability in [0, 1] that an iteration starts from a perturbed elite route.
+    granular
+        Use the granular kernels (neighbour lists, no matrix copy, no relinking); ``None``
+        chooses them from :data:`GRANULAR_MIN_NODES` nodes on, so smaller instances run
+        exactly the dense kernels.
+    neighbours
+        Neighbour-list length of the granular kernels.
     """
     compile_s = warm_up()
     run = _Run()
-    _check_options(alpha, construction, elite_size, perturb)
+    _check_options(alpha, construction, elite_size, perturb, granular, neighbours)
     criteria = stopping_rule(instance, time_limit, iterations, target, stop)
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver="grasp")
-    prob = Problem.of(instance)
-    ws = Workspace(prob, np.random.default_rng(seed))
+    use_granular = instance.num_nodes >= GRANULAR_MIN_NODES if granular is None else granular
+    need = memory_estimate(instance.num_nodes, use_granular, neighbours, elite_size)
+    check_fits(need, f"grasp ({'granular' if use_granular else 'dense'}, n={instance.num_nodes})")
+    prob: Problem | GranularProblem
+    ws: Workspace | GranularWorkspace
+    if use_granular:
+        prob = GranularProblem.of(instance, neighbours)
+        ws = GranularWorkspace(prob, np.random.default_rng(seed))
+        relink = False
+    else:
+        prob = Problem.of(instance)
+        ws = Workspace(prob, np.random.default_rng(seed))
     pool: ElitePool[Solution] = ElitePool(elite_size)
     opts = _Options(alpha, construction, relink, perturb, time_limit)
     detour = closure_route(instance)
@@ -331,10 +381,13 @@ def solve_grasp(
                 run.offer(sol)
         run.iterations += 1
     route = [int(v) for v in prob.base] if run.best is None else [int(v) for v in run.best.route]
-    stats = dict(run.stats(seed), compile_s=compile_s)
+    stats = dict(run.stats(seed), compile_s=compile_s, granular=use_granular)
+    if use_granular:
+        stats["neighbours"] = int(cast(GranularProblem, prob).arrays.nb.shape[1])
+    stats["memory_estimate_bytes"] = need
     if detour is not None and instance.route_objective(detour) > instance.route_objective(route):
         route, stats["closure_route"] = detour, True
-    return Result.from_route(
+    result = Result.from_route(
         instance,
         route,
         status=Status.FEASIBLE,
@@ -342,6 +395,26 @@ def solve_grasp(
         runtime_s=run.elapsed(),
         stats=stats,
     )
+    return checked(instance, result)
+
+
+def memory_estimate(
+    n: int, granular: bool, neighbours: int = DEFAULT_NEIGHBOURS, elite_size: int = 10
+) -> int:
+    """Bytes GRASP allocates on ``n`` nodes beyond the instance itself (an upper estimate for
+    symmetric distances; the dense path adds one more matrix when they are asymmetric)."""
+    if granular:
+        return granular_memory_bytes(n, neighbours, elite_size)
+    return dense_memory_bytes(n)
+
+
+def checked(instance: OPInstance, result: Result) -> Result:
+    """``result`` once the validator accepts it; raises ``RuntimeError`` naming the first
+    violation otherwise (a GRASP answer is never returned unchecked)."""
+    report = validate(instance, result)
+    if not report.ok:
+        raise RuntimeError(f"grasp produced an invalid route: {report.violations[0]}")
+    return result
 
 
 def check_grasp_options(options: Mapping[str, Any]) -> None:
@@ -360,6 +433,8 @@ def check_grasp_options(options: Mapping[str, Any]) -> None:
         options.get("construction", "mixed"),
         options.get("elite_size", 10),
         options.get("perturb", 0.9),
+        options.get("granular"),
+        options.get("neighbours", DEFAULT_NEIGHBOURS),
     )
 
 
@@ -377,5 +452,7 @@ register(
         "target",
         "relink",
         "perturb",
+        "granular",
+        "neighbours",
     ),
 )(cast(SolverFunction, solve_grasp))
