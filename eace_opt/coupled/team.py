@@ -141,6 +141,7 @@ def team_result(
         ugv_walk,
         takeoff_s=sched.takeoff_s,
         landing_s=sched.landing_s,
+        dwell_s=sched.dwell_s,
         collect=collect,
         status=status,
         coupling=coupling,

@@ -16,10 +16,26 @@
 Reachability and the fallback target are recomputed here with networkx shortest paths on
 the instance's layers; nothing is shared with the solvers' code, so a bug in their fallback
 rule is not mirrored in its check.
+
+With several UAVs (``instance.uavs`` = k > 1) the result must carry k walks, take-off and
+landing times and per-node holds, and the timeline of
+:mod:`eace_opt.coupled.schedule` is re-derived here from the instance alone (never with the
+planner's code):
+
+- every flying UAV's walk uses UAV-layer edges from v'_rel to v'_col and its flight length
+  fits τ̄·v_uav; its airborne time (landing - take-off) fits τ̄; its landing equals take-off
+  + length/v_uav + its holds, and is not before the UGV reaches the collect (the UGV leaves
+  v_rel at the last take-off); a UAV with an empty walk stays on the UGV;
+- rewards: S^uav counts each distinct air node once over all UAVs, and the per-UAV credits
+  must add up to exactly that (no reward counted twice);
+- separation: for every pair of flying UAVs, the least distance between their
+  piecewise-linear flights while both are airborne is at least ``separation_m``, found
+  exactly (the minimum of the squared distance on every common linear piece).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 
@@ -52,6 +68,8 @@ def validate_coupled(instance: CoupledInstance, result: CoupledResult) -> Valida
     v: list[str] = []
     if result.status is Status.ERROR:
         return ValidationReport(("solver reported an error",), 0.0, 0.0, instance.uav_budget_m)
+    if instance.is_team or result.is_team:
+        return _validate_team(instance, result)
     v_rel = instance.release[0]
     uav_walk, ugv_walk = list(result.uav_walk), list(result.ugv_walk)
     if not ugv_walk:
@@ -231,3 +249,234 @@ def _first_max(items: Iterable[tuple[Hashable, float]]) -> tuple[Hashable | None
         if value > val:
             best, val = node, value
     return best, val
+
+
+# ---------------------------------------------------------------------- several UAVs
+SEPARATION_TOL = 1e-6
+"""Distances this close to the separation are accepted (m)."""
+
+
+def _validate_team(instance: CoupledInstance, result: CoupledResult) -> ValidationReport:
+    """The rules of a tour with several UAVs (module docstring)."""
+    v: list[str] = []
+    k = instance.uavs
+    budget = instance.uav_budget_m
+    if result.uavs != k:
+        v.append(f"result has {result.uavs} UAVs, the instance {k}")
+        return ValidationReport(tuple(v), 0.0, 0.0, budget)
+    walks = [list(w) for w in result.uav_walks]
+    for label, seq in (
+        ("uav_walks", walks),
+        ("takeoff_s", result.takeoff_s),
+        ("landing_s", result.landing_s),
+        ("dwell_s", result.dwell_s),
+    ):
+        if len(seq) != k:
+            v.append(f"{label} has {len(seq)} entries, expected one per UAV ({k})")
+    if v:
+        return ValidationReport(tuple(v), 0.0, 0.0, budget)
+    ugv_walk = list(result.ugv_walk)
+    if not ugv_walk:
+        v.append("UGV walk is empty (it must contain at least the release node)")
+        return ValidationReport(tuple(v), 0.0, 0.0, budget)
+    if ugv_walk[0] != instance.release[0]:
+        v.append(f"UGV walk starts at {ugv_walk[0]!r}, not at the release node")
+    ugv_len = _walk_length(instance.ugv_graph, ugv_walk, "ugv", v)
+    lengths = [
+        _walk_length(instance.uav_graph, w, f"uav {i}", v) if w else 0.0
+        for i, w in enumerate(walks)
+    ]
+    flying = [i for i, w in enumerate(walks) if w]
+    if result.fallback or result.collect is None:
+        if flying:
+            v.append(f"fallback result has UAV walks (UAVs {flying}); every UAV stays on the UGV")
+        _check_fallback(instance, _as_one_uav(result), ugv_walk, v)
+    else:
+        _check_team_tour(instance, result, walks, ugv_walk, lengths, ugv_len, v)
+    union = [u for w in walks for u in w if u in instance.uav_graph]
+    uav_rew = walk_reward(instance.uav_graph, union)
+    ugv_rew = walk_reward(instance.ugv_graph, [u for u in ugv_walk if u in instance.ugv_graph])
+    objective = uav_rew + ugv_rew
+    tol = OBJECTIVE_TOL * max(1.0, abs(objective))
+    credits = list(result.uav_route_rewards)
+    if len(credits) != k:
+        v.append(f"uav_route_rewards has {len(credits)} entries, expected {k}")
+    elif not all(math.isfinite(c) for c in credits):
+        v.append("a per-UAV reward is not a finite number")
+    elif abs(sum(credits) - uav_rew) > tol:
+        v.append(
+            f"per-UAV rewards sum to {sum(credits):g}, the distinct nodes of all walks hold "
+            f"{uav_rew:g} (a reward counted twice or not at all)"
+        )
+    for label, reported, actual in (
+        ("uav_reward", result.uav_reward, uav_rew),
+        ("ugv_reward", result.ugv_reward, ugv_rew),
+        ("objective", result.objective, objective),
+    ):
+        if not math.isfinite(reported):
+            v.append(f"reported {label} {reported} is not a finite number")
+        elif abs(reported - actual) > tol:
+            v.append(f"reported {label} {reported:g} != recomputed {actual:g}")
+    if not close(result.uav_length_m, sum(lengths)):
+        v.append(f"reported uav_length_m {result.uav_length_m:.9g} != sum {sum(lengths):.9g}")
+    if not close(result.ugv_length_m, ugv_len):
+        v.append(f"reported ugv_length_m {result.ugv_length_m:.9g} != recomputed {ugv_len:.9g}")
+    if result.bound is not None and not math.isfinite(result.bound):
+        v.append(f"reported bound {result.bound} is not a finite number")
+    elif result.bound is not None and result.bound < objective - tol:
+        v.append(f"bound {result.bound:g} is below the objective {objective:g}")
+    longest = max(lengths, default=0.0)
+    notes = (f"ugv length {ugv_len:.6g} (budget {instance.ugv_budget_m:g})",)
+    return ValidationReport(tuple(v), objective, sum(lengths), budget, notes, longest=longest)
+
+
+def _as_one_uav(result: CoupledResult) -> CoupledResult:
+    """``result`` seen as a one-UAV fallback (its first walk), for the fallback rule."""
+    first = result.uav_walks[0] if result.uav_walks else ()
+    return CoupledResult(**{**result.__dict__, "uav_walk": tuple(first), "uavs": 1})
+
+
+def _check_team_tour(
+    instance: CoupledInstance,
+    result: CoupledResult,
+    walks: list[list[Hashable]],
+    ugv_walk: list[Hashable],
+    lengths: list[float],
+    ugv_len: float,
+    v: list[str],
+) -> None:
+    """Release, collect, budgets, timeline and separation of a tour with several UAVs."""
+    assert result.collect is not None
+    col_g, col_a = result.collect
+    va_rel = instance.release[1]
+    if instance.projection.get(col_a) != col_g:
+        v.append(f"collect pair ({col_g!r}, {col_a!r}) has no rendezvous edge")
+    if col_a not in (instance.candidates or ()):
+        v.append(f"collect air node {col_a!r} is not a candidate")
+    if ugv_walk[-1] != col_g:
+        v.append(f"UGV walk ends at {ugv_walk[-1]!r}, not at the collect ground node {col_g!r}")
+    if not fits_budget(ugv_len, instance.ugv_budget_m):
+        v.append(
+            f"UGV drive length {ugv_len:.9g} exceeds its budget {instance.ugv_budget_m:.9g} "
+            "(τ̄ less the take-off window, times v_ugv)"
+        )
+    flying = [i for i, w in enumerate(walks) if w]
+    if not flying:
+        v.append("no UAV flies but a collect pair is given (not a fallback)")
+        return
+    times_ok = True
+    for i in flying:
+        w = walks[i]
+        if w[0] != va_rel:
+            v.append(f"UAV {i} walk starts at {w[0]!r}, not at the release air node {va_rel!r}")
+        if w[-1] != col_a:
+            v.append(f"UAV {i} walk ends at {w[-1]!r}, not at the collect air node {col_a!r}")
+        if not fits_budget(lengths[i], instance.uav_budget_m):
+            v.append(
+                f"UAV {i} flight length {lengths[i]:.9g} exceeds τ̄·v_uav = "
+                f"{instance.uav_budget_m:.9g}"
+            )
+        dwell = result.dwell_s[i]
+        numbers = [result.takeoff_s[i], result.landing_s[i], *dwell]
+        if len(dwell) != len(w):
+            v.append(f"UAV {i} has {len(dwell)} holds for {len(w)} walk nodes")
+            times_ok = False
+        elif not all(math.isfinite(x) for x in numbers) or min(numbers) < 0:
+            v.append(f"UAV {i} times must be finite and >= 0, got {numbers[:4]}...")
+            times_ok = False
+    if not times_ok:
+        return
+    depart = max(result.takeoff_s[i] for i in flying)
+    ugv_arrival = depart + (ugv_len / instance.v_ugv if instance.v_ugv > 0 else math.inf)
+    for i in flying:
+        up, down = result.takeoff_s[i], result.landing_s[i]
+        expected = up + lengths[i] / instance.v_uav + sum(result.dwell_s[i])
+        if not close(down, expected):
+            v.append(
+                f"UAV {i} lands at {down:.9g} s, but take-off + flight + holds give "
+                f"{expected:.9g} s"
+            )
+        if down < ugv_arrival - 1e-7:
+            v.append(
+                f"UAV {i} lands at {down:.6g} s, before the UGV reaches the collect "
+                f"({ugv_arrival:.6g} s)"
+            )
+        if not fits_budget(down - up, instance.max_flight_time_s):
+            v.append(
+                f"UAV {i} is airborne {down - up:.6g} s, more than τ̄ = "
+                f"{instance.max_flight_time_s:g} s"
+            )
+    tracks = {i: _track(instance, walks[i], result.takeoff_s[i], result.dwell_s[i]) for i in flying}
+    if any(t is None for t in tracks.values()):
+        v.append("a UAV walk passes a node without a position; separation cannot be checked")
+        return
+    for i, j in itertools.combinations(flying, 2):
+        ti, tj = tracks[i], tracks[j]
+        assert ti is not None and tj is not None
+        dist, when = _closest(ti, tj)
+        if dist < instance.separation_m - SEPARATION_TOL:
+            v.append(
+                f"UAVs {i} and {j} come {dist:.4g} m apart at t = {when:.4g} s, less than the "
+                f"separation {instance.separation_m:g} m"
+            )
+
+
+Track = list[tuple[float, tuple[float, float, float]]]
+
+
+def _track(
+    instance: CoupledInstance, walk: list[Hashable], up: float, dwell: Sequence[float]
+) -> Track | None:
+    """(time, position) corners of one UAV's flight; None when a node has no position."""
+    g = instance.uav_graph
+    out: Track = []
+    t = float(up)
+    for j, u in enumerate(walk):
+        pos = g.nodes[u].get("pos")
+        if pos is None:
+            return None
+        p = (float(pos[0]), float(pos[1]), float(pos[2]))
+        if j and walk[j - 1] != u:
+            t += float(g.edges[walk[j - 1], u]["length"]) / instance.v_uav
+        out.append((t, p))
+        if dwell[j] > 0:
+            t += float(dwell[j])
+            out.append((t, p))
+    return out
+
+
+def _position(track: Track, t: float) -> tuple[float, float, float]:
+    """Position on ``track`` at time ``t`` (inside its time span)."""
+    for (t0, p0), (t1, p1) in itertools.pairwise(track):
+        if t0 <= t <= t1:
+            if t1 == t0:
+                return p1
+            f = (t - t0) / (t1 - t0)
+            return (
+                p0[0] + f * (p1[0] - p0[0]),
+                p0[1] + f * (p1[1] - p0[1]),
+                p0[2] + f * (p1[2] - p0[2]),
+            )
+    return track[-1][1] if t >= track[-1][0] else track[0][1]
+
+
+def _closest(a: Track, b: Track) -> tuple[float, float]:
+    """Least distance between two tracks while both are airborne, and when."""
+    lo, hi = max(a[0][0], b[0][0]), min(a[-1][0], b[-1][0])
+    if lo > hi:
+        return math.inf, math.nan
+    cuts = sorted({lo, hi, *(t for t, _ in a if lo < t < hi), *(t for t, _ in b if lo < t < hi)})
+    best, when = math.inf, math.nan
+    for t0, t1 in itertools.pairwise(cuts) if len(cuts) > 1 else [(lo, hi)]:
+        pa0, pa1 = _position(a, t0), _position(a, t1)
+        pb0, pb1 = _position(b, t0), _position(b, t1)
+        d0 = [pa0[c] - pb0[c] for c in range(3)]
+        d1 = [pa1[c] - pb1[c] for c in range(3)]
+        e = [d1[c] - d0[c] for c in range(3)]
+        ee = sum(x * x for x in e)
+        s = 0.0 if ee == 0 else min(max(-sum(d0[c] * e[c] for c in range(3)) / ee, 0.0), 1.0)
+        for frac in (0.0, s, 1.0):
+            dist = math.sqrt(sum((d0[c] + frac * e[c]) ** 2 for c in range(3)))
+            if dist < best:
+                best, when = dist, t0 + frac * (t1 - t0)
+    return best, when
