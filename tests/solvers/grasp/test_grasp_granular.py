@@ -1,0 +1,195 @@
+"""The granular GRASP path for large instances: neighbour lists, kernels that keep their
+invariants, valid answers, the size gate that leaves small instances on the dense kernels,
+memory estimates checked before allocating, and the validation of every answer."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import eace_opt.memory as memory
+from eace_opt.errors import InvalidParameterError
+from eace_opt.instance import OPInstance
+from eace_opt.io import read_instance
+from eace_opt.io.benchmarks import benchmark_dir
+from eace_opt.memory import InsufficientMemoryError, check_fits
+from eace_opt.result import Result, Status
+from eace_opt.solvers.grasp import GRANULAR_MIN_NODES, checked, memory_estimate, solve_grasp
+from eace_opt.solvers.grasp.arrays import Uniforms
+from eace_opt.solvers.grasp.granular import local_search_g, neighbour_lists, reverse_lists
+from eace_opt.solvers.grasp.workspace import GranularProblem, GranularWorkspace
+from eace_opt.validation import validate
+
+
+def _random_instance(n: int, seed: int, *, path: bool = False, frac: float = 0.3) -> OPInstance:
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(0, 100, size=(n, 2))
+    rewards = rng.integers(1, 10, size=n).astype(float)
+    rewards[0] = 0.0
+    end = n - 1 if path else 0
+    if path:
+        rewards[end] = 0.0
+    return OPInstance.from_coords(pts, rewards, start=0, end=end, budget=frac * 100 * n**0.5)
+
+
+def _clusters(n_per: int, seed: int) -> OPInstance:
+    """Two tight clusters far apart, depot in the first: the second is nobody's neighbour."""
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(0, 1, size=(n_per, 2))
+    b = rng.uniform(0, 1, size=(n_per, 2)) + 50.0
+    pts = np.vstack([a, b])
+    rewards = np.ones(2 * n_per)
+    rewards[0] = 0.0
+    return OPInstance.from_coords(pts, rewards, budget=200.0)
+
+
+def test_neighbour_lists_are_the_k_nearest() -> None:
+    inst = _random_instance(40, 0)
+    nb = neighbour_lists(np.ascontiguousarray(inst.dist), 5, True)
+    for u in range(40):
+        row = inst.dist[u].copy()
+        row[u] = np.inf
+        assert list(nb[u]) == list(np.argsort(row, kind="stable")[:5])
+
+
+def test_reverse_lists_invert_the_neighbour_lists() -> None:
+    nb = neighbour_lists(np.ascontiguousarray(_random_instance(30, 1).dist), 4, True)
+    ptr, idx = reverse_lists(nb)
+    for v in range(30):
+        owners = sorted(int(u) for u in idx[ptr[v] : ptr[v + 1]])
+        assert owners == sorted(int(u) for u in range(30) if v in nb[u])
+
+
+def test_local_search_keeps_positions_and_visited_consistent() -> None:
+    inst = _random_instance(80, 2)
+    prob = GranularProblem.of(inst, 6)
+    ws = GranularWorkspace(prob, np.random.default_rng(0))
+    sol = ws.construct(0, 0.3)
+    m = ws._load(sol.route)
+    rs = Uniforms(np.random.default_rng(1).random(500), np.zeros(1, np.int64))
+    m, length = local_search_g(
+        ws.route, m, prob.arrays, ws.visited, prob.allowed, ws.pos, rs, ws.buf, ws.bufs
+    )
+    route = ws.route[:m]
+    for p, v in enumerate(route[:-1]):
+        assert ws.pos[v] == p
+    assert set(np.flatnonzero(ws.visited)) == set(int(v) for v in route)
+    assert set(np.flatnonzero(ws.pos >= 0)) == set(int(v) for v in route)
+    assert length == pytest.approx(inst.route_length(route))
+    assert inst.fits(length)
+
+
+@pytest.mark.parametrize("path", [False, True])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_granular_answers_are_valid(path: bool, seed: int) -> None:
+    inst = _random_instance(70, seed, path=path)
+    res = solve_grasp(inst, iterations=15, seed=seed, granular=True, neighbours=5)
+    assert validate(inst, res).ok
+    assert res.stats["granular"] is True
+    assert res.stats["time_to_first_s"] is not None
+    assert res.objective > 0
+
+
+def test_granular_handles_asymmetric_distances() -> None:
+    base = _random_instance(50, 3)
+    skew = base.dist + np.triu(np.full_like(base.dist, 3.0), 1)
+    inst = base.replace(dist=skew)
+    res = solve_grasp(inst, iterations=10, seed=0, granular=True, neighbours=4)
+    assert validate(inst, res).ok
+    assert res.objective > 0
+
+
+def test_granular_route_reaches_a_cluster_outside_every_neighbour_list() -> None:
+    inst = _clusters(15, 0)
+    res = solve_grasp(inst, iterations=5, seed=0, granular=True, neighbours=4)
+    assert validate(inst, res).ok
+    assert any(v >= 15 for v in res.route), "the rescue scan should reach the far cluster"
+
+
+def test_same_seed_same_granular_route() -> None:
+    inst = _random_instance(60, 4)
+    a = solve_grasp(inst, iterations=12, seed=5, granular=True, neighbours=5)
+    b = solve_grasp(inst, iterations=12, seed=5, granular=True, neighbours=5)
+    assert a.route == b.route
+
+
+def test_size_gate() -> None:
+    small = _random_instance(GRANULAR_MIN_NODES - 1, 5, frac=0.05)
+    res = solve_grasp(small, iterations=1, seed=0)
+    assert res.stats["granular"] is False
+    large = _random_instance(GRANULAR_MIN_NODES, 5, frac=0.05)
+    res = solve_grasp(large, iterations=2, seed=0)
+    assert res.stats["granular"] is True
+    assert validate(large, res).ok
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_small_instances_run_the_dense_kernels_unchanged(seed: int) -> None:
+    inst = _random_instance(40, seed)
+    auto = solve_grasp(inst, iterations=20, seed=seed)
+    dense = solve_grasp(inst, iterations=20, seed=seed, granular=False)
+    assert auto.route == dense.route
+    assert auto.stats["best_iteration"] == dense.stats["best_iteration"]
+
+
+def test_bad_options_are_refused() -> None:
+    inst = _random_instance(20, 0)
+    with pytest.raises(InvalidParameterError, match="granular"):
+        solve_grasp(inst, iterations=1, granular="yes")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="neighbours"):
+        solve_grasp(inst, iterations=1, neighbours=0)
+
+
+def test_memory_estimates_grow_as_expected() -> None:
+    assert memory_estimate(7397, False) > 7397 * 7397 * 8
+    assert memory_estimate(7397, True) < 10 * 2**20
+    assert memory_estimate(2000, True) < memory_estimate(4000, True)
+
+
+def test_grasp_refuses_to_start_when_memory_is_short(monkeypatch: pytest.MonkeyPatch) -> None:
+    inst = _random_instance(30, 0)
+    monkeypatch.setattr(memory, "available_bytes", lambda: 1024)
+    with pytest.raises(InsufficientMemoryError, match="grasp .*needs about"):
+        solve_grasp(inst, iterations=1)
+
+
+def test_check_fits_refuses_an_estimate_above_the_available_memory() -> None:
+    check_fits(10, "x", available=100)
+    with pytest.raises(InsufficientMemoryError, match="x needs about"):
+        check_fits(101, "x", available=100)
+    with pytest.raises(ValueError, match="negative"):
+        check_fits(-1, "x", available=100)
+
+
+def test_checked_refuses_a_corrupted_answer() -> None:
+    inst = _random_instance(20, 0)
+    res = solve_grasp(inst, iterations=3, seed=0)
+    assert checked(inst, res) is res
+    route = list(res.route)
+    repeated = [*route[:-1], route[1], route[-1]] if len(route) > 2 else [0, 1, 1, 0]
+    bad = dataclasses.replace(res, route=tuple(repeated))
+    with pytest.raises(RuntimeError, match="invalid route"):
+        checked(inst, bad)
+    far = Result.from_route(
+        inst, list(range(20)) + [0], status=Status.FEASIBLE, solver="grasp", runtime_s=0.0
+    )
+    with pytest.raises(RuntimeError, match="exceeds the budget"):
+        checked(inst, far)
+
+
+LARGE = benchmark_dir()
+RAT783 = None if LARGE is None else LARGE / "oplib-large/instances/gen2/rat783-gen2-50.oplib"
+
+
+@pytest.mark.skipif(
+    RAT783 is None or not RAT783.is_file(), reason="oplib-large benchmark files not found"
+)
+def test_granular_answer_on_an_oplib_instance_is_valid() -> None:
+    assert RAT783 is not None
+    inst = read_instance(RAT783)
+    assert isinstance(inst, OPInstance)
+    res = solve_grasp(inst, iterations=3, seed=0)
+    assert res.stats["granular"] is True
+    assert validate(inst, res).ok
