@@ -151,7 +151,7 @@ def test_memory_estimates_grow_as_expected() -> None:
 def test_grasp_refuses_to_start_when_memory_is_short(monkeypatch: pytest.MonkeyPatch) -> None:
     inst = _random_instance(30, 0)
     monkeypatch.setattr(memory, "available_bytes", lambda: 1024)
-    with pytest.raises(InsufficientMemoryError, match="grasp .*needs about"):
+    with pytest.raises(InsufficientMemoryError, match=r"grasp .*needs about"):
         solve_grasp(inst, iterations=1)
 
 
@@ -173,7 +173,7 @@ def test_checked_refuses_a_corrupted_answer() -> None:
     with pytest.raises(RuntimeError, match="invalid route"):
         checked(inst, bad)
     far = Result.from_route(
-        inst, list(range(20)) + [0], status=Status.FEASIBLE, solver="grasp", runtime_s=0.0
+        inst, [*range(20), 0], status=Status.FEASIBLE, solver="grasp", runtime_s=0.0
     )
     with pytest.raises(RuntimeError, match="exceeds the budget"):
         checked(inst, far)
