@@ -77,7 +77,7 @@ def test_local_search_keeps_positions_and_visited_consistent() -> None:
         assert ws.pos[v] == p
     assert set(np.flatnonzero(ws.visited)) == set(int(v) for v in route)
     assert set(np.flatnonzero(ws.pos >= 0)) == set(int(v) for v in route)
-    assert length == pytest.approx(inst.route_length(route))
+    assert length == pytest.approx(inst.route_length([int(v) for v in route]))
     assert inst.fits(length)
 
 
