@@ -81,6 +81,27 @@ def solve_air_team(
         d_start=reach.d_uav,
         name=f"{instance.name}-uav",
     )
+    walks, res, stats = solve_team_op(
+        instance, op, solver, time_limit=time_limit, seed=seed, options=options
+    )
+    stats["uav_op_s"] = time.perf_counter() - t0
+    if not (res.is_feasible and res.routes):
+        stats["uav_op_message"] = str(res.stats.get("message", "no routes; shortest path kept"))
+        return (reach.uav_walk_to(instance, end),) + ((),) * (instance.uavs - 1), res, stats
+    return walks, res, stats
+
+
+def solve_team_op(
+    instance: CoupledInstance,
+    op: OPInstance,
+    solver: str,
+    *,
+    time_limit: float | None,
+    seed: int | None,
+    options: Mapping[str, Any],
+) -> tuple[tuple[Walk, ...], Result, dict[str, Any]]:
+    """The TOP with ``instance.uavs`` vehicles on the one-UAV closure OP ``op`` (a roadmap
+    OP of the UAV layer), its walks (``()`` when the solver gave no routes) and stats."""
     top = OPInstance(
         rewards=op.rewards,
         dist=op.dist,
@@ -99,15 +120,13 @@ def solve_air_team(
     stats: dict[str, Any] = {
         "uav_op_nodes": top.num_nodes,
         "uav_op_status": res.status.value,
-        "uav_op_s": time.perf_counter() - t0,
         "uav_team_solver": name,
     }
     if res.bound is not None:
         stats["uav_op_bound"] = res.bound
     k = instance.uavs
     if not (res.is_feasible and res.routes):
-        stats["uav_op_message"] = str(res.stats.get("message", "no routes; shortest path kept"))
-        return (reach.uav_walk_to(instance, end),) + ((),) * (k - 1), res, stats
+        return ((),) * k, res, stats
     routes = [tuple(r) for r in res.routes] + [()] * (k - len(res.routes))
     useful = [r for r in routes if r and len(set(r) - {op.start, op.end}) > 0]
     if not useful:

@@ -41,6 +41,7 @@ from eace_opt.coupled.fallback import Reach
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.coupled.layers import LayerGraph, MultiEndClosure
 from eace_opt.coupled.result import CoupledResult, walk_reward
+from eace_opt.coupled.team import solve_air_team, solve_team_op, team_result
 from eace_opt.coupled.utility import fallback_result, online_options, select, solve_layer_op
 from eace_opt.pair import Pair
 from eace_opt.result import Result, Status
@@ -161,6 +162,7 @@ class _Scan:
     uav_pruned: int = 0
     solver_name: str | None = None
     potential: _Potential | None = None
+    team_walks: dict[Hashable, tuple[Walk, ...]] = field(default_factory=dict)
 
     def score(self, air: Hashable) -> float:
         """This tour's reward of the pair at ``air`` plus its next-tour potential, if any."""
@@ -199,6 +201,8 @@ class _Scan:
             return self.walks[key]
         inst = self.instance
         res: Result | None
+        if layer == "uav" and inst.is_team:
+            return self._team_walk(end, options, time_limit, shared=shared)
         if shared:
             cl = self.closures[layer]
             budget = inst.uav_budget_m if layer == "uav" else inst.ugv_budget_m
@@ -220,6 +224,33 @@ class _Scan:
         graph = inst.uav_graph if layer == "uav" else inst.ugv_graph
         self.walks[key] = (w, walk_reward(graph, w))
         return self.walks[key]
+
+    def _team_walk(
+        self, end: Hashable, options: Mapping[str, Any], time_limit: float | None, *, shared: bool
+    ) -> tuple[Walk, float]:
+        """The air TOP ending at ``end``: its walks are kept in ``team_walks``; the value is
+        their concatenation (the union of their nodes) and its reward."""
+        inst = self.instance
+        res: Result | None
+        if shared:
+            cl = self.closures["uav"]
+            op = cl.op_instance(cl.layer.index[end], inst.uav_budget_m, name=f"{inst.name}-uav")
+            walks, res, _ = solve_team_op(
+                inst, op, self.solver, time_limit=time_limit, seed=self.seed, options=options
+            )
+            if not walks[0]:
+                walks = (self.reach.uav_walk_to(inst, end), *walks[1:])
+        else:
+            walks, res, _ = solve_air_team(
+                inst, self.reach, end, self.solver,
+                time_limit=time_limit, seed=self.seed, options=options,
+            )  # fmt: skip
+        if res is not None and self.solver_name is None:
+            self.solver_name = res.solver
+        self.team_walks[end] = walks
+        union: Walk = tuple(u for w in walks for u in w)
+        self.walks[("uav", end)] = (union, walk_reward(inst.uav_graph, union))
+        return self.walks[("uav", end)]
 
     def offer(self, air: Hashable) -> None:
         """Keep ``air`` when its pair's score beats the incumbent's (ties keep the earlier)."""
@@ -377,9 +408,12 @@ def _polish(
         if layer == "ugv" and shared:
             continue
         old = scan.walks.pop((layer, end))
+        old_team = scan.team_walks.get(end) if layer == "uav" else None
         new = scan.walk(layer, end, full, time_limit)
         if new[1] < old[1]:
             scan.walks[(layer, end)] = old
+            if old_team is not None:
+                scan.team_walks[end] = old_team
         polished |= new[1] > old[1]
     scan.best = (scan.score(air), air)
     return polished
@@ -390,6 +424,18 @@ def _value_result(scan: _Scan, solver: str, t0: float, stats: dict[str, Any]) ->
     assert scan.best is not None
     _, air = scan.best
     ground = scan.instance.projection[air]
+    if scan.instance.is_team:
+        return team_result(
+            scan.instance,
+            scan.team_walks[air],
+            scan.walks[("ugv", ground)][0],
+            Pair(ground, air),
+            status=Status.FEASIBLE,
+            coupling="value",
+            solver=scan.solver_name or solver,
+            t0=t0,
+            stats=stats,
+        )
     return CoupledResult.from_walks(
         scan.instance,
         scan.walks[("uav", air)][0],

@@ -224,7 +224,7 @@ def coupled_from_dict(d: Mapping[str, Any], path: str | Path | None = None) -> C
     if extra is not None:
         raise extra
     params = r.get(d, "params", "params", dict) if "params" in d else {}
-    kwargs = {p: r.number(params[p], f"params.{p}") for p in PARAMS if p in params}
+    kwargs: dict[str, Any] = {p: r.number(params[p], f"params.{p}") for p in PARAMS if p in params}
     unknown = sorted(set(params) - set(PARAMS))
     if unknown:
         raise r.fail(f"params.{unknown[0]}", "unknown parameter")
