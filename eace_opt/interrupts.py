@@ -11,11 +11,19 @@ from __future__ import annotations
 
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from types import FrameType
 
-__all__ = ["STOP_SIGNALS", "Stopped", "exit_code", "signal_name", "stop_on_signals"]
+__all__ = [
+    "STOP_SIGNALS",
+    "Deferred",
+    "Stopped",
+    "deferred_signals",
+    "exit_code",
+    "signal_name",
+    "stop_on_signals",
+]
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -62,6 +70,52 @@ def stop_on_signals() -> Iterator[None]:
     previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
     try:
         yield
+    finally:
+        for s, old in previous.items():
+            signal.signal(s, old)
+
+
+class Deferred:
+    """The signal caught while :func:`deferred_signals` was active (``signum``, None if none)."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self.event = threading.Event()
+
+    def is_set(self) -> bool:
+        """Whether a signal arrived."""
+        return self.event.is_set()
+
+    def raise_if_set(self) -> None:
+        """Raise :class:`Stopped` for the caught signal, if any."""
+        if self.signum is not None:
+            raise Stopped(self.signum)
+
+
+@contextmanager
+def deferred_signals(
+    signals: tuple[int, ...] = STOP_SIGNALS, on_signal: Callable[[int], None] | None = None
+) -> Iterator[Deferred]:
+    """While the block runs (typically a native solver that would swallow an exception
+    raised in its callbacks), SIGINT and SIGTERM are only recorded, and ``on_signal`` is
+    called to ask the solver to stop; the caller raises :meth:`Deferred.raise_if_set` after.
+    The previous handlers come back on exit. Main thread only (elsewhere nothing is caught).
+    """
+    caught = Deferred()
+    if threading.current_thread() is not threading.main_thread():
+        yield caught
+        return
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        if caught.signum is None:
+            caught.signum = int(signum)
+        caught.event.set()
+        if on_signal is not None:
+            on_signal(signum)
+
+    previous = {s: signal.signal(s, handler) for s in signals}
+    try:
+        yield caught
     finally:
         for s, old in previous.items():
             signal.signal(s, old)

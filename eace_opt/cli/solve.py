@@ -8,12 +8,21 @@ existing file without ``--force``. Coupled UAV/UGV instances are solved with
 :func:`eace_opt.coupled.solve_coupled` (``--coupling``, any registered coupling); ``--set``
 options go to its OP solver (``utility``, ``exhaustive``) or to the joint model (``joint``).
 The arguments, the solver options and the output folder are all checked before any solving.
+
+``--time-limit`` covers, per instance, reading its file and everything after: one
+:class:`~eace_opt.deadline.Deadline` is created for it, charged with the seconds its reading
+took, and passed to the solver, which leaves a small reserve for validating and writing the
+answer (see ``docs/time-limits.md``). SIGINT and SIGTERM stop the command at any point, in
+the model's set-up as in the search: exit 130 or 143, one line on stderr, no solution file
+half-written (files are written atomically, only after a solve ends).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -31,15 +40,17 @@ from eace_opt.cli._common import (
     seconds,
 )
 from eace_opt.coupled import COUPLINGS, CoupledInstance, solve_coupled
+from eace_opt.deadline import Deadline
 from eace_opt.errors import EaceError, UnknownSolverError
 from eace_opt.instance import OPInstance
+from eace_opt.interrupts import Stopped, exit_code, signal_name, stop_on_signals
 from eace_opt.io import read_instance, solution_to_dict, write_solution
 from eace_opt.io.common import write_text
 from eace_opt.result import Result, Status
 from eace_opt.solvers.exact import check_exact_options
 from eace_opt.solvers.registry import SolverInfo, available_solvers, check_arguments, solve
 
-__all__ = ["add_parser", "result_line", "run"]
+__all__ = ["MESSAGE_STATUSES", "add_parser", "result_line", "run"]
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -123,6 +134,11 @@ def _length(r: dict[str, Any]) -> str:
     return f"{r['length']:.6g} / {r['budget']:g}"
 
 
+MESSAGE_STATUSES = (Status.INFEASIBLE, Status.ERROR, Status.TIME_LIMIT)
+"""Statuses whose record carries the solver's message (why, and for a limit that left no
+room for the model, what would fit)."""
+
+
 def result_line(instance: OPInstance, result: Result, path: str) -> dict[str, Any]:
     """The JSON-lines record of one solved OP instance."""
     line: dict[str, Any] = {
@@ -147,18 +163,37 @@ def result_line(instance: OPInstance, result: Result, path: str) -> dict[str, An
         line["route_ids"] = sol["route_ids"]
     if result.walk is not None:
         line["walk"] = sol["walk"]
-    if "message" in result.stats and result.status in (Status.INFEASIBLE, Status.ERROR):
+    if "message" in result.stats and result.status in MESSAGE_STATUSES:
         line["message"] = str(result.stats["message"])
     return line
 
 
 def run(args: argparse.Namespace) -> int:
-    """Solve every instance; exit 1 when a solver reported an error, else 0."""
+    """Solve every instance; exit 1 when a solver reported an error, else 0; 130 or 143 when
+    stopped by SIGINT or SIGTERM."""
+    try:
+        with stop_on_signals():
+            return _run(args)
+    except Stopped as exc:
+        print(f"eace: stopped by {signal_name(exc.signum)}; nothing more written", file=sys.stderr)
+        return exit_code(exc)
+
+
+def _read(path: Path) -> tuple[Any, float]:
+    """The instance in ``path`` and the seconds reading it took."""
+    t0 = time.perf_counter()
+    inst = read_instance(path)
+    return inst, time.perf_counter() - t0
+
+
+def _run(args: argparse.Namespace) -> int:
     info = _solver(args.solver)
     options = _options(args)
     if args.output is not None:
         check_output_dir(args.output)
-    instances = [(str(p), read_instance(p)) for p in args.instances]
+    read = [(str(p), *_read(p)) for p in args.instances]
+    instances = [(path, inst) for path, inst, _ in read]
+    read_s = [seconds for _, _, seconds in read]
     for coupled in {isinstance(inst, CoupledInstance) for _, inst in instances}:
         _check_options(args, info, options, coupled)
     targets = _output_paths(args, instances)
@@ -169,7 +204,8 @@ def run(args: argparse.Namespace) -> int:
         for k, (path, inst) in enumerate(instances):
             progress.update(task, description=f"{info.name} {inst.name}")
             target = targets[k] if targets else None
-            failed |= _solve_one(args, info, path, inst, target, records, dict(options))
+            deadline = Deadline(args.time_limit, spent=min(read_s[k], args.time_limit or 0.0))
+            failed |= _solve_one(args, info, path, inst, target, records, dict(options), deadline)
             progress.advance(task)
     if args.format == "table" and records:
         _print_table(records)
@@ -184,14 +220,16 @@ def _solve_one(
     target: Path | None,
     records: list[dict[str, Any]],
     options: dict[str, Any],
+    deadline: Deadline,
 ) -> bool:
-    """Solve one instance, print or collect its record; True when the solver failed."""
+    """Solve one instance within ``deadline``, print or collect its record; True when the
+    solver failed."""
     if isinstance(inst, CoupledInstance):
         cres = solve_coupled(
             inst,
             coupling=args.coupling,
             solver=info.name,
-            time_limit=args.time_limit,
+            time_limit=deadline.seconds(),
             seed=args.seed,
             **options,
         )
@@ -200,7 +238,9 @@ def _solve_one(
             write_text(target, json.dumps(record, indent=1) + "\n", force=args.force)
         _emit(args, record, cres.summary())
         return cres.status is Status.ERROR
-    res = solve(inst, info.name, time_limit=args.time_limit, seed=args.seed, **options)
+    res = solve(
+        inst, info.name, time_limit=args.time_limit, seed=args.seed, deadline=deadline, **options
+    )
     record = result_line(inst, res, path)
     if target is not None:
         write_solution(res, target, force=args.force, instance=inst)

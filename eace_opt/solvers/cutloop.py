@@ -35,12 +35,14 @@ from typing import Any
 
 import numpy as np
 
+from eace_opt.deadline import WRITE_RESERVE_S, Deadline
 from eace_opt.errors import InvalidParameterError
 from eace_opt.formulations.gsec import GSECModel, build_gsec
 from eace_opt.formulations.model import MILPModel, RowBuilder
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.cutengine import CutLoop, CutLoopSettings, integer_valued, safe_bound
+from eace_opt.solvers.fit import ModelTooLargeError, estimate_model, fallback_result, model_verdict
 from eace_opt.solvers.greedy import greedy_route, insert_greedily
 from eace_opt.solvers.milp.base import MILPSolution, get_backend
 from eace_opt.solvers.registry import available_solvers
@@ -49,10 +51,12 @@ from eace_opt.tolerance import budget_slack
 __all__ = [
     "CUT_FAMILIES",
     "DEFAULT_CUTS",
+    "GRASP_SETUP_S",
     "GSEC_STALL_ROUNDS",
     "MIN_SOLVE_S",
     "GSECLazy",
     "LPRoutes",
+    "effective_warm_start",
     "improve_route",
     "parse_cuts",
     "prepare_start",
@@ -94,15 +98,37 @@ _TINY = OPInstance.from_coords([[0, 0], [1, 0], [0, 1]], [0, 1, 1], budget=3.5, 
 """The instance :func:`prepare_start` runs the start heuristic on."""
 
 
-def prepare_start(warm_start: str = "auto") -> float:
+GRASP_SETUP_S = 3.0
+"""Seconds the first run of the ``grasp`` start heuristic in a process may take to load its
+numba kernels from the disk cache (about 2 s on a busy 2-core machine; compiling them without
+a cache takes longer). With less time left, ``warm_start="auto"`` starts from greedy."""
+
+_prepared = False
+
+
+def prepare_start(warm_start: str = "auto", deadline: Deadline | None = None) -> float:
     """Run the start heuristic once on a 3-node instance, so its one-time set-up (loading or
-    compiling the numba kernels of ``grasp``) happens before a solver starts its clock;
-    returns the seconds it took (about a millisecond once set up)."""
+    compiling the numba kernels of ``grasp``) is done once per process; returns the seconds it
+    took (about a millisecond once set up). With a ``deadline`` of less than
+    :data:`GRASP_SETUP_S` left and the set-up not done yet, nothing is run (see
+    :func:`effective_warm_start`)."""
+    global _prepared
     t0 = time.perf_counter()
     info = available_solvers().get("grasp")
     if warm_start in ("auto", "grasp") and info is not None:
+        if effective_warm_start(warm_start, deadline) == "greedy":
+            return 0.0
         info.function(_TINY, seed=0, iterations=1)
+        _prepared = True
     return time.perf_counter() - t0
+
+
+def effective_warm_start(warm_start: str, deadline: Deadline | None) -> str:
+    """``warm_start``, except ``"auto"`` becomes ``"greedy"`` when the grasp kernels are not
+    loaded yet and the ``deadline`` leaves less than :data:`GRASP_SETUP_S` for loading them."""
+    if warm_start != "auto" or _prepared or deadline is None or deadline.unlimited:
+        return warm_start
+    return "greedy" if deadline.remaining() < GRASP_SETUP_S else warm_start
 
 
 def warm_start_patience(n: int) -> int:
@@ -113,12 +139,22 @@ def warm_start_patience(n: int) -> int:
 
 
 def start_route(
-    instance: OPInstance, *, warm_start: str = "auto", time_limit: float = 1.0, seed: int | None = 0
+    instance: OPInstance,
+    *,
+    warm_start: str = "auto",
+    time_limit: float = 1.0,
+    seed: int | None = 0,
+    deadline: Deadline | None = None,
 ) -> list[int]:
     """A feasible start route: ``greedy``, or the registered ``grasp`` (``"auto"`` uses grasp
     when it is registered, within ``time_limit`` seconds or :func:`warm_start_patience`
-    iterations without improvement, and keeps the better route)."""
-    route = greedy_route(instance)
+    iterations without improvement, and keeps the better route). With a ``deadline`` the
+    greedy insertions stop when it passes and grasp gets at most the seconds left."""
+    route = greedy_route(instance, deadline)
+    if deadline is not None and not deadline.unlimited:
+        time_limit = min(time_limit, deadline.remaining())
+        if time_limit <= 0 and warm_start == "auto":
+            return route
     if warm_start in ("auto", "grasp"):
         info = available_solvers().get("grasp")
         if info is not None:
@@ -327,9 +363,19 @@ def solve_gsec(
     heuristic_incumbents: bool = False,
     branch_priority: bool = False,
     root_converge: bool = True,
+    deadline: Deadline | None = None,
+    check_fit: bool = True,
     **options: Any,
 ) -> Result:
     """Solve ``instance`` with the GSEC model; see the module docstring.
+
+    ``deadline`` (default: one for ``time_limit`` from now) counts everything: the fit
+    check, the kernels' set-up, the reductions, the model, the start route, the search and
+    the result. Before building, the model is estimated (:mod:`eace_opt.solvers.fit`): one
+    that does not fit the memory or half the time left is not built; the greedy route grown
+    until the deadline is returned with status ``time_limit`` and a message saying what
+    would fit (without a limit, :class:`~eace_opt.solvers.fit.ModelTooLargeError` when it
+    does not fit the memory). ``check_fit=False`` skips the check when there is no limit.
 
     ``root_rounds`` caps the LP cut rounds (0 skips them), ``root_time_share`` the share of the
     time limit they may use; ``logical`` goes to
@@ -354,10 +400,21 @@ def solve_gsec(
         "heuristic_incumbents": heuristic_incumbents, "branch_priority": branch_priority,
         "root_converge": root_converge,
     }  # fmt: skip
-    compile_s = prepare_start(warm_start)
     t0 = time.perf_counter()
-    deadline = math.inf if time_limit is None else t0 + float(time_limit)
+    clock = Deadline.of(deadline, time_limit)
     name = f"milp-gsec/{backend}"
+    if not clock.unlimited or check_fit:
+        estimate = estimate_model(instance, "gsec", backend)
+        reason = model_verdict(estimate, clock, "milp-gsec")
+        if reason is not None and clock.unlimited:
+            raise ModelTooLargeError(reason)
+        if reason is not None:
+            return fallback_result(
+                instance, name, clock, reason, started=t0, stats={"components": components}
+            )
+    warm_start = effective_warm_start(warm_start, clock)
+    compile_s = prepare_start(warm_start, clock)
+    end = clock.end if clock.clock is time.perf_counter else t0 + clock.remaining()
     if "logical" not in families:
         logical = False
     model, gm = build_gsec(
@@ -369,8 +426,16 @@ def solve_gsec(
         blossom="blossom" in families, cover="cover" in families, shrink=shrink,
     )  # fmt: skip
     inc = _Incumbent(instance, gm)
-    warm_limit = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
-    inc.offer(start_route(instance, warm_start=warm_start, time_limit=warm_limit, seed=seed))
+    warm_limit = clock.share(0.05, 1.0)
+    inc.offer(
+        start_route(
+            instance,
+            warm_start=warm_start,
+            time_limit=warm_limit,
+            seed=seed,
+            deadline=None if clock.unlimited else clock.early(WRITE_RESERVE_S),
+        )
+    )
     stats: dict[str, Any] = {"start_objective": inc.objective, "compile_s": compile_s}
     if backend == "scip":
         options = _scip_components(
@@ -383,23 +448,26 @@ def solve_gsec(
     bound = safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), integer=integer)
     proven = False
 
+    deadline_s = math.inf if clock.unlimited else end - WRITE_RESERVE_S
+
     def left() -> float:
-        return deadline - time.perf_counter()
+        return deadline_s - time.perf_counter()
 
     if left() <= MIN_SOLVE_S:
         stats.update(rounds=0, message="no time left for a MILP solve after the start route")
     elif backend == "scip":
-        sol = _branch_and_cut(model, lazy, inc, time_limit, left(), mip_rel_gap, options)
+        limit = None if clock.unlimited else left()
+        sol = _branch_and_cut(model, lazy, inc, limit, left(), mip_rel_gap, options)
         if sol.bound is not None:
             bound = min(bound, safe_bound(sol.bound, integer=integer, rel=1e-6))
         proven = sol.status is Status.OPTIMAL
         stats.update(sol.stats, rounds=1)
     else:
         loop = CutLoop(
-            model, lazy, inc, deadline=deadline, stats=stats,
+            model, lazy, inc, deadline=deadline_s, stats=stats,
             settings=CutLoopSettings(stall_rounds=GSEC_STALL_ROUNDS, integer=integer),
         )  # fmt: skip
-        loop.root(root_rounds, root_time_share * (left() if time_limit is not None else 60.0))
+        loop.root(root_rounds, root_time_share * (left() if not clock.unlimited else 60.0))
         proven = loop.closed() or loop.milp(
             backend, mip_rel_gap=mip_rel_gap, early_stop=early_stop, options=options
         )

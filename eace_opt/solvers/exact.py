@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from eace_opt.deadline import WRITE_RESERVE_S, Deadline
 from eace_opt.errors import InvalidParameterError, UnknownSolverError
 from eace_opt.formulations.arcs import ArcSet, decode_arc_path
 from eace_opt.formulations.flow import build_flow
@@ -31,7 +32,15 @@ from eace_opt.formulations.separation import prepare_separation
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.cutengine import integer_valued, safe_bound
-from eace_opt.solvers.cutloop import parse_cuts, prepare_start, solve_gsec, start_route
+from eace_opt.solvers.cutloop import (
+    MIN_SOLVE_S,
+    effective_warm_start,
+    parse_cuts,
+    prepare_start,
+    solve_gsec,
+    start_route,
+)
+from eace_opt.solvers.fit import ModelTooLargeError, estimate_model, fallback_result, model_verdict
 from eace_opt.solvers.milp.base import BACKENDS, get_backend
 from eace_opt.solvers.options import check_choice, check_flag, check_int, check_number
 from eace_opt.solvers.registry import SolverFunction, register
@@ -118,17 +127,41 @@ def _solve_arc_model(
     backend: str,
     mip_rel_gap: float,
     options: dict[str, Any],
+    deadline: Deadline | None = None,
 ) -> Result:
-    warm_start = options.pop("warm_start", "auto")
-    compile_s = prepare_start(warm_start)
     t0 = time.perf_counter()
+    clock = Deadline.of(deadline, time_limit)
+    warm_start = options.pop("warm_start", "auto")
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver=name)
+    formulation = name.split("/")[0].removeprefix("milp-")
+    estimate = estimate_model(instance, formulation, backend)
+    reason = model_verdict(estimate, clock, name.split("/")[0])
+    if reason is not None and clock.unlimited:
+        raise ModelTooLargeError(reason)
+    if reason is not None:
+        return fallback_result(instance, name, clock, reason, started=t0)
+    warm_start = effective_warm_start(warm_start, clock)
+    compile_s = prepare_start(warm_start, clock)
     model, arcs = build(instance)
-    warm = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
-    fallback = start_route(instance, warm_start=warm_start, time_limit=warm, seed=0)
-    left = None if time_limit is None else max(float(time_limit) - (time.perf_counter() - t0), 1e-3)
-    sol = get_backend(backend)(model, time_limit=left, mip_rel_gap=mip_rel_gap, **options)
+    warm = clock.share(0.05, 1.0)
+    inner = None if clock.unlimited else clock.early(WRITE_RESERVE_S)
+    fallback = start_route(instance, warm_start=warm_start, time_limit=warm, seed=0, deadline=inner)
+    left = clock.seconds(WRITE_RESERVE_S)
+    if left is not None and left <= MIN_SOLVE_S:
+        return Result.from_route(
+            instance, fallback, status=Status.TIME_LIMIT, solver=name,
+            runtime_s=time.perf_counter() - t0,
+            bound=_trivial_bound(instance, model),
+            stats={
+                "rows": model.num_rows, "vars": model.num_vars, "compile_s": compile_s,
+                "message": "no time left for a MILP solve after the model and the start route",
+            },
+        )  # fmt: skip
+    sol = get_backend(backend)(
+        model, time_limit=None if left is None else max(left, 1e-3), mip_rel_gap=mip_rel_gap,
+        **options,
+    )  # fmt: skip
     runtime = time.perf_counter() - t0
     stats = dict(sol.stats, rows=model.num_rows, vars=model.num_vars, compile_s=compile_s)
     stats.pop("feasible_x", None)
@@ -140,7 +173,7 @@ def _solve_arc_model(
     if sol.status is Status.ERROR and sol.x is None:
         return Result((), 0.0, Status.ERROR, name, runtime, stats=stats)
     integer = integer_valued(instance.rewards)
-    trivial = safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), integer=integer)
+    trivial = _trivial_bound(instance, model)
     route = fallback
     if sol.x is not None:
         decoded = decode_arc_path(arcs, np.asarray(sol.x[: arcs.num_arcs]))
@@ -161,6 +194,12 @@ def _solve_arc_model(
     )
 
 
+def _trivial_bound(instance: OPInstance, model: MILPModel) -> float:
+    """Every kept node's reward: a valid bound before any LP is solved."""
+    integer = integer_valued(instance.rewards)
+    return safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), integer=integer)
+
+
 def _arc_solver(
     build: Callable[[OPInstance], tuple[MILPModel, ArcSet]],
     label: str,
@@ -176,11 +215,13 @@ def _arc_solver(
         seed: int | None = None,
         backend: str = default_backend,
         mip_rel_gap: float = 1e-6,
+        deadline: Deadline | None = None,
         **options: Any,
     ) -> Result:
         return _solve_arc_model(
             instance, build, f"milp-{label}/{backend}",
             time_limit=time_limit, backend=backend, mip_rel_gap=mip_rel_gap, options=options,
+            deadline=deadline,
         )  # fmt: skip
 
     solve.__name__ = solve.__qualname__ = f"solve_{label}"
@@ -196,6 +237,7 @@ solve_mtz = register(
     description="MTZ model (Vansteenwegen et al. 2011) on a MILP backend; small instances only",
     options=_ARC_OPTIONS,
     check=check_exact_options,
+    deadline=True,
 )(_arc_solver(build_mtz, "mtz", "scipy", "Solve ``instance`` exactly with the MTZ formulation."))
 
 solve_flow = register(
@@ -204,6 +246,7 @@ solve_flow = register(
     description="single-commodity flow model on a MILP backend",
     options=_ARC_OPTIONS,
     check=check_exact_options,
+    deadline=True,
 )(
     _arc_solver(
         build_flow,
@@ -233,6 +276,7 @@ solve_flow = register(
         *GSEC_FLAGS,
     ),
     check=check_exact_options,
+    deadline=True,
 )
 def solve_gsec_milp(
     instance: OPInstance,
@@ -240,6 +284,7 @@ def solve_gsec_milp(
     time_limit: float | None = None,
     seed: int | None = None,
     backend: str | None = None,
+    deadline: Deadline | None = None,
     **options: Any,
 ) -> Result:
     """Solve ``instance`` exactly with the GSEC model (see :mod:`eace_opt.solvers.cutloop`).
@@ -248,8 +293,10 @@ def solve_gsec_milp(
     :data:`GSEC_FLAGS` switch the branch-and-cut components; :data:`SCIP_ONLY` ones need
     ``backend="scip"``. ``sepa_freq`` (SCIP only, default :data:`GSEC_SEPA_FREQ`) is the
     depth frequency of the fractional separation in the tree (0: root only, 1: every node).
-    The max-flow kernel is loaded before the solver's clock starts, like the start heuristic.
+    ``deadline`` (default: one for ``time_limit``, started now) counts everything from here:
+    loading the max-flow kernels, the fit check, the model, the start route and the search.
     """
+    clock = Deadline.of(deadline, time_limit)
     backend = backend or default_gsec_backend()
     if backend == "scip":
         options.setdefault("sepa_freq", GSEC_SEPA_FREQ)
@@ -265,4 +312,7 @@ def solve_gsec_milp(
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver=f"milp-gsec/{backend}")
     prepare_separation()
-    return solve_gsec(instance, backend=backend, time_limit=time_limit, seed=seed, **options)
+    return solve_gsec(
+        instance, backend=backend, time_limit=clock.seconds(), seed=seed, deadline=clock,
+        **options,
+    )  # fmt: skip

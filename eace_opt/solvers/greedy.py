@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from eace_opt.deadline import WRITE_RESERVE_S, Deadline
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.registry import register
@@ -29,8 +30,9 @@ __all__ = [
 ]
 
 
-def two_opt(dist: np.ndarray, route: list[int]) -> list[int]:
+def two_opt(dist: np.ndarray, route: list[int], deadline: Deadline | None = None) -> list[int]:
     """First-improvement 2-opt with both endpoints fixed; returns a route no longer than before.
+    With a ``deadline`` it stops when the deadline has passed (every route on the way is valid).
 
     On an asymmetric ``dist`` the change of a move includes the reversed segment's own edges
     (without it the moves need not shorten the route and the loop could cycle for minutes).
@@ -41,6 +43,8 @@ def two_opt(dist: np.ndarray, route: list[int]) -> list[int]:
     while improved and len(r) > 3:
         improved = False
         for i in range(1, len(r) - 2):
+            if deadline is not None and deadline.expired():
+                return r
             a, b = r[i - 1], r[i]
             arr = np.asarray(r)
             js = np.arange(i + 1, len(r) - 1)
@@ -65,11 +69,12 @@ def _reversal_change(dist: np.ndarray, route: np.ndarray, i: int, js: np.ndarray
     return (bwd[js] - bwd[i]) - (fwd[js] - fwd[i])
 
 
-def greedy_route(instance: OPInstance) -> list[int]:
+def greedy_route(instance: OPInstance, deadline: Deadline | None = None) -> list[int]:
     """The greedy ratio-insertion route of ``instance`` (start and end included), grown from
     :meth:`OPInstance.base_route` (a shortest start→end path when the direct move is too long).
+    With a ``deadline``, the route grown so far when it passes (see :func:`insert_greedily`).
     """
-    return insert_greedily(instance, list(instance.base_route()))
+    return insert_greedily(instance, list(instance.base_route()), deadline)
 
 
 CLOSURE_MAX_NODES = 500
@@ -100,11 +105,15 @@ def closure_route(instance: OPInstance) -> list[int] | None:
     return walk if instance.fits(instance.route_length(walk)) else None
 
 
-def insert_greedily(instance: OPInstance, route: Sequence[int]) -> list[int]:
+def insert_greedily(
+    instance: OPInstance, route: Sequence[int], deadline: Deadline | None = None
+) -> list[int]:
     """Extend a feasible ``route`` by greedy ratio insertion of unvisited nodes, with 2-opt.
 
     Each step inserts the unvisited rewarded node with the best reward per detour at its
     cheapest position; when nothing fits, 2-opt shortens the route and the loop goes on.
+    With a ``deadline`` the loop stops when it has passed and returns the route so far
+    (feasible after every step); without one, or before it passes, the steps are the same.
     """
     dist, rewards, budget = instance.dist, instance.rewards, instance.budget
     route = [int(v) for v in route]
@@ -116,6 +125,8 @@ def insert_greedily(instance: OPInstance, route: Sequence[int]) -> list[int]:
     free[[instance.start, instance.end]] = False
     free &= rewards > 0
     while free.any():
+        if deadline is not None and deadline.expired():
+            break
         cand = np.flatnonzero(free)
         r = np.asarray(route)
         a, b = r[:-1], r[1:]
@@ -124,7 +135,7 @@ def insert_greedily(instance: OPInstance, route: Sequence[int]) -> list[int]:
         best = detour[pos, np.arange(cand.size)]
         ok = length + best <= budget_slack(budget)
         if not ok.any():
-            shorter = two_opt(dist, route)
+            shorter = two_opt(dist, route, deadline)
             new_len = instance.route_length(shorter)
             if new_len < length - 1e-9:
                 route, length = shorter, new_len
@@ -138,21 +149,36 @@ def insert_greedily(instance: OPInstance, route: Sequence[int]) -> list[int]:
     return route
 
 
-@register("greedy", exact=False, description="greedy ratio insertion with 2-opt (baseline)")
+@register(
+    "greedy",
+    exact=False,
+    description="greedy ratio insertion with 2-opt (baseline)",
+    deadline=True,
+)
 def solve_greedy(
     instance: OPInstance,
     *,
     time_limit: float | None = None,
     seed: int | None = None,
+    deadline: Deadline | None = None,
     **options: Any,
 ) -> Result:
-    """Solve ``instance`` with greedy insertion; deterministic, ignores ``seed``."""
+    """Solve ``instance`` with greedy insertion; deterministic, ignores ``seed``.
+
+    Honours ``time_limit`` (or ``deadline``, which then wins): when the limit passes before
+    the insertions end, the route built so far is returned with status ``time_limit``.
+    Without a limit, or when it does not bind, the route is the same as without one.
+    """
     t0 = time.perf_counter()
-    route = greedy_route(instance)
+    clock = Deadline.of(deadline, time_limit)
+    inner = None if clock.unlimited else clock.early(WRITE_RESERVE_S)
+    route = greedy_route(instance, inner)
+    stopped = inner is not None and inner.expired()
     return Result.from_route(
         instance,
         route,
-        status=Status.FEASIBLE,
+        status=Status.TIME_LIMIT if stopped else Status.FEASIBLE,
         solver="greedy",
         runtime_s=time.perf_counter() - t0,
+        stats={"message": "stopped at the time limit; the route grown so far"} if stopped else {},
     )

@@ -12,6 +12,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+from eace_opt.deadline import Deadline
 from eace_opt.errors import InvalidParameterError, UnknownSolverError
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result
@@ -57,6 +58,9 @@ class SolverInfo:
     check: OptionCheck | None = None
     team: bool = False
     """Whether it solves instances with several vehicles (the team OP)."""
+    deadline: bool = False
+    """Whether it takes a :class:`~eace_opt.deadline.Deadline` (``deadline=``) and counts
+    all its work in it; the others get the seconds left as ``time_limit``."""
 
 
 _REGISTRY: dict[str, SolverInfo] = {}
@@ -81,14 +85,18 @@ def register(
     options: tuple[str, ...] = (),
     check: OptionCheck | None = None,
     team: bool = False,
+    deadline: bool = False,
 ) -> Callable[[SolverFunction], SolverFunction]:
     """Decorator registering ``function`` under ``name``; ``check`` validates option values;
-    ``team`` says it solves instances with several vehicles."""
+    ``team`` says it solves instances with several vehicles; ``deadline`` that it takes a
+    ``deadline=`` argument (:class:`~eace_opt.deadline.Deadline`)."""
 
     def deco(function: SolverFunction) -> SolverFunction:
         if name in _REGISTRY and _REGISTRY[name].function is not function:
             raise ValueError(f"solver {name!r} is registered twice")
-        _REGISTRY[name] = SolverInfo(name, function, exact, description, options, check, team)
+        _REGISTRY[name] = SolverInfo(
+            name, function, exact, description, options, check, team, deadline
+        )
         return function
 
     return deco
@@ -158,9 +166,14 @@ def solve(
     *,
     time_limit: float | None = None,
     seed: int | None = None,
+    deadline: Deadline | None = None,
     **options: Any,
 ) -> Result:
     """Solve ``instance`` with the solver registered as ``solver``.
+
+    ``deadline`` (default: a new one for ``time_limit``, started now) is the one clock of the
+    whole solve: a solver registered with ``deadline=True`` gets it and counts all its work
+    in it; any other gets the seconds left as ``time_limit``.
 
     The arguments are checked first (:func:`check_arguments`). An instance whose direct
     start→end move already exceeds the budget gets an ``infeasible`` result without calling
@@ -176,6 +189,11 @@ def solve(
         )
         error.field = "vehicles"
         raise error
+    clock = Deadline.of(deadline, time_limit)
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver=solver)
-    return info.function(instance, time_limit=time_limit, seed=seed, **options)
+    if info.deadline:
+        return info.function(
+            instance, time_limit=clock.seconds(), seed=seed, deadline=clock, **options
+        )
+    return info.function(instance, time_limit=clock.seconds(), seed=seed, **options)

@@ -7,16 +7,14 @@ has no way to add rows from a callback), so the caller can add the cuts and solv
 The stop is signalled from a ``cbMipInterrupt`` handler that always writes the flag
 explicitly — interrupting from the improving-solution handler itself leaves later runs on
 the same object ending at once as "interrupted". Ctrl-C during a run is caught the same
-way (HiGHS would swallow it in its callbacks) and raised as :class:`KeyboardInterrupt` when
-the run returns.
+way (HiGHS would swallow it in its callbacks), and so is SIGTERM: the run stops and
+:class:`~eace_opt.interrupts.Stopped` (a :class:`KeyboardInterrupt`) is raised when it returns.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
-import signal
-import threading
 import time
 from collections.abc import Iterator
 from typing import Any
@@ -26,6 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from eace_opt.formulations.model import MILPModel
+from eace_opt.interrupts import Deferred, deferred_signals
 from eace_opt.result import Status
 from eace_opt.solvers.milp.base import LazyRows, MILPSolution
 
@@ -56,21 +55,6 @@ def _quiet_stdout() -> Iterator[None]:
     finally:
         os.dup2(fd, 1)
         os.close(fd)
-
-
-@contextlib.contextmanager
-def _sigint_flag() -> Iterator[threading.Event]:
-    """While the block runs, Ctrl-C sets the yielded event instead of raising (main thread
-    only; elsewhere the event is never set); the previous handler comes back after."""
-    hit = threading.Event()
-    if threading.current_thread() is not threading.main_thread():
-        yield hit
-        return
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: hit.set())
-    try:
-        yield hit
-    finally:
-        signal.signal(signal.SIGINT, previous)
 
 
 def _new_highs() -> highspy.Highs:
@@ -133,7 +117,7 @@ class HighsSession:
         self._stopped_x: np.ndarray | None = None
         self._feasible_x: np.ndarray | None = None
         self._lazy: LazyRows | None = None
-        self._sigint = threading.Event()
+        self._sigint = Deferred()
         self.h.cbMipImprovingSolution.subscribe(self._on_solution)
         self.h.cbMipInterrupt.subscribe(self._on_interrupt)
 
@@ -192,10 +176,9 @@ class HighsSession:
             x0 = np.asarray(initial, dtype=float)
             h.setSolution(x0.size, np.arange(x0.size, dtype=np.int32), x0)
         t0 = time.perf_counter()
-        with _sigint_flag() as self._sigint:
+        with deferred_signals() as self._sigint:
             h.run()
-        if self._sigint.is_set():
-            raise KeyboardInterrupt("HiGHS was interrupted (Ctrl-C)")
+        self._sigint.raise_if_set()
         runtime = time.perf_counter() - t0
         ms = h.getModelStatus()
         info = h.getInfo()

@@ -16,6 +16,7 @@ PySCIPOpt is an optional dependency (``pip install eace-opt[scip]``).
 
 from __future__ import annotations
 
+import signal
 import time
 from collections.abc import Callable
 from typing import Any
@@ -23,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from eace_opt.formulations.model import MILPModel, RowBuilder
+from eace_opt.interrupts import deferred_signals
 from eace_opt.result import Status
 from eace_opt.solvers.milp.base import LazyRows, MILPSolution
 
@@ -204,7 +206,8 @@ def solve(
 
     ``gaplimit`` (the relative gap reached ``mip_rel_gap``) maps to ``optimal``, ``timelimit``
     to ``time_limit``, any other limit to ``feasible`` when SCIP holds a solution; Ctrl-C
-    (SCIP catches it and stops with ``userinterrupt``) raises :class:`KeyboardInterrupt`. ``params``
+    (SCIP catches it and stops with ``userinterrupt``) raises :class:`KeyboardInterrupt`, and
+    SIGTERM (recorded, the solve interrupted) :class:`~eace_opt.interrupts.Stopped`. ``params``
     are raw SCIP parameters; ``sepa_freq`` is how often (in depth) the lazy separator runs
     on fractional points (0 = root only); ``heuristic``, ``heuristic_freq`` and
     ``branch_priority`` are described in the module docstring.
@@ -260,7 +263,9 @@ def solve(
     if time_limit is not None:
         elapsed = time.perf_counter() - t0
         m.setParam("limits/time", min(max(float(time_limit) - elapsed, 0.01), SCIP_MAX_TIME))
-    m.optimize()
+    with deferred_signals((signal.SIGTERM,), on_signal=lambda _: m.interruptSolve()) as caught:
+        m.optimize()
+    caught.raise_if_set()
     return _read_solution(m, model, vars_, stats, t0)
 
 
