@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from eace_opt.deadline import WRITE_RESERVE_S, Deadline
 from eace_opt.errors import InvalidInstanceError
 from eace_opt.formulations.model import MILPModel, RowBuilder
 from eace_opt.formulations.separation import prepare_separation
@@ -40,12 +41,14 @@ from eace_opt.solvers.cutloop import (
     SCIP_GSEC_PARAMS,
     SCIP_ROOT_CONVERGE,
     GSECLazy,
+    effective_warm_start,
     parse_cuts,
     prepare_start,
     start_route,
     warm_start_patience,
 )
 from eace_opt.solvers.exact import check_exact_options
+from eace_opt.solvers.fit import ModelTooLargeError, estimate_model, model_verdict, reachable_nodes
 from eace_opt.solvers.milp.base import get_backend
 from eace_opt.solvers.options import check_flag
 from eace_opt.solvers.registry import available_solvers, register
@@ -131,10 +134,16 @@ class TeamIncumbent:
 
 
 def sequential_start(
-    instance: OPInstance, *, warm_start: str, time_limit: float, seed: int | None
+    instance: OPInstance,
+    *,
+    warm_start: str,
+    time_limit: float,
+    seed: int | None,
+    deadline: Deadline | None = None,
 ) -> list[list[int]]:
     """One route per vehicle, in turn: the single-vehicle start heuristic on the nodes the
-    earlier vehicles left (``time_limit`` seconds in all)."""
+    earlier vehicles left (``time_limit`` seconds in all; every step stops at ``deadline``,
+    a vehicle reached after it gets its trivial route)."""
     s, t = instance.start, instance.end
     ends = [s] if s == t else [s, t]
     left = [v for v in range(instance.num_nodes) if v not in ends]
@@ -150,7 +159,8 @@ def sequential_start(
             name=f"{instance.name}-vehicle",
         )
         route = [int(keep[p]) for p in start_route(
-            sub, warm_start=warm_start, time_limit=time_limit / instance.vehicles, seed=seed
+            sub, warm_start=warm_start, time_limit=time_limit / instance.vehicles, seed=seed,
+            deadline=deadline,
         )]  # fmt: skip
         routes.append(route)
         used = set(route)
@@ -176,11 +186,12 @@ _TINY_TEAM = OPInstance.from_coords(
 """The instance :func:`prepare_team_start` runs the team heuristic on."""
 
 
-def prepare_team_start(warm_start: str) -> float:
-    """Load the kernels of the start heuristics before the solver's clock starts; returns
-    the seconds it took."""
+def prepare_team_start(warm_start: str, deadline: Deadline | None = None) -> float:
+    """Load the kernels of the start heuristics once per process (nothing when
+    ``effective_warm_start`` makes the start greedy); returns the seconds it took."""
     t0 = time.perf_counter()
-    prepare_start(warm_start)
+    warm_start = effective_warm_start(warm_start, deadline)
+    prepare_start(warm_start, deadline)
     info = available_solvers().get(TEAM_HEURISTIC)
     if warm_start in ("auto", "grasp") and info is not None:
         info.function(_TINY_TEAM, seed=0, iterations=1)
@@ -188,18 +199,36 @@ def prepare_team_start(warm_start: str) -> float:
 
 
 def start_candidates(
-    instance: OPInstance, *, warm_start: str, time_limit: float, seed: int | None
+    instance: OPInstance,
+    *,
+    warm_start: str,
+    time_limit: float,
+    seed: int | None,
+    deadline: Deadline | None = None,
 ) -> list[list[list[int]]]:
     """Start routes to offer the incumbent: the team heuristic's (within ``time_limit`` or
     its no-improvement stop) and the greedy vehicle-by-vehicle routes when the team heuristic
     is registered and ``warm_start`` allows it, else the vehicle-by-vehicle routes of the
-    single-vehicle heuristic (:func:`sequential_start`)."""
+    single-vehicle heuristic (:func:`sequential_start`). With a ``deadline`` every step
+    stops when it passes, and the team heuristic gets at most the seconds left."""
     info = available_solvers().get(TEAM_HEURISTIC)
     if warm_start not in ("auto", "grasp") or info is None:
-        return [sequential_start(instance, warm_start=warm_start, time_limit=time_limit, seed=seed)]
+        return [
+            sequential_start(
+                instance,
+                warm_start=warm_start,
+                time_limit=time_limit,
+                seed=seed,
+                deadline=deadline,
+            )
+        ]
     from eace_opt.solvers.grasp.stop import NoImprovement
 
-    floor = sequential_start(instance, warm_start="greedy", time_limit=time_limit, seed=seed)
+    floor = sequential_start(
+        instance, warm_start="greedy", time_limit=time_limit, seed=seed, deadline=deadline
+    )
+    if deadline is not None and not deadline.unlimited:
+        time_limit = min(time_limit, deadline.remaining())
     patience = NoImprovement(warm_start_patience(instance.num_nodes))
     res = info.function(instance, time_limit=time_limit, seed=seed, stop=patience)
     return [floor, [list(r) for r in res.routes]] if res.is_feasible else [floor]
@@ -229,6 +258,7 @@ def _scip_options(tm: TeamGSECModel, sepa_freq: int) -> dict[str, Any]:
     "Moukrim 2013), branch-and-cut on scip",
     options=TOP_OPTIONS,
     check=check_top_options,
+    deadline=True,
 )
 def solve_top(
     instance: OPInstance,
@@ -243,9 +273,16 @@ def solve_top(
     reachability: bool = True,
     symmetry: bool = True,
     cuts: str | Sequence[str] = DEFAULT_CUTS,
+    deadline: Deadline | None = None,
     **options: Any,
 ) -> Result:
     """Solve the team instance ``instance`` exactly; see the module docstring.
+
+    ``deadline`` (default: one for ``time_limit``, started now) counts everything, the
+    kernels' set-up and the model included. A model estimated not to fit the memory or half
+    the time left (:mod:`eace_opt.solvers.fit`) is not built: the greedy vehicle-by-vehicle
+    routes are returned with status ``time_limit`` and a message (without a limit,
+    :class:`~eace_opt.solvers.fit.ModelTooLargeError` when it does not fit the memory).
 
     ``cuts`` names the cut families of each vehicle's block as for ``milp-gsec``
     (:data:`~eace_opt.solvers.cutloop.CUT_FAMILIES`; GSECs on integer points are always
@@ -263,9 +300,17 @@ def solve_top(
         )
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver=name)
-    compile_s = prepare_team_start(warm_start) + prepare_separation()
     t0 = time.perf_counter()
-    deadline = np.inf if time_limit is None else t0 + float(time_limit)
+    clock = Deadline.of(deadline, time_limit)
+    reason = model_verdict(estimate_model(instance, "top", "scip"), clock, "milp-top")
+    if reason is not None and clock.unlimited:
+        raise ModelTooLargeError(reason)
+    if reason is not None:
+        return _team_fallback(instance, name, clock, reason, t0)
+    warm_start = effective_warm_start(warm_start, clock)
+    compile_s = prepare_team_start(warm_start, clock) + prepare_separation()
+    end = clock.end if clock.clock is time.perf_counter else t0 + clock.remaining()
+    deadline_s = np.inf if clock.unlimited else end - WRITE_RESERVE_S
     families = parse_cuts(cuts)
     logical = "lazy" if "logical" in families else False
     model, tm = build_team_gsec(
@@ -278,13 +323,16 @@ def solve_top(
     )  # fmt: skip
     lazy = TeamLazy(tm, single)
     inc = TeamIncumbent(instance, tm)
-    warm = 1.0 if time_limit is None else min(1.0, 0.05 * float(time_limit))
-    for routes in start_candidates(instance, warm_start=warm_start, time_limit=warm, seed=seed):
+    warm = clock.share(0.05, 1.0)
+    inner = None if clock.unlimited else clock.early(WRITE_RESERVE_S)
+    for routes in start_candidates(
+        instance, warm_start=warm_start, time_limit=warm, seed=seed, deadline=inner
+    ):
         inc.offer(routes)
     stats: dict[str, Any] = {"start_objective": inc.objective, "compile_s": compile_s}
     integer = integer_valued(instance.rewards)
     bound = safe_bound(_reward_bound(model, tm), integer=integer)
-    left = deadline - time.perf_counter()
+    left = deadline_s - time.perf_counter()
     proven = False
     if inc.objective >= bound - PROOF_TOL:
         stats.update(message="the start routes take every reachable reward")
@@ -293,7 +341,7 @@ def solve_top(
     else:
         sol = get_backend("scip")(
             model,
-            time_limit=None if time_limit is None else left,
+            time_limit=None if clock.unlimited else left,
             mip_rel_gap=mip_rel_gap,
             initial=inc.x,
             lazy=lazy,
@@ -326,6 +374,26 @@ def solve_top(
         bound=inc.objective if proven else bound,
         stats=stats,
     )
+
+
+def _team_fallback(
+    instance: OPInstance, name: str, clock: Deadline, reason: str, started: float
+) -> Result:
+    """The greedy vehicle-by-vehicle routes grown until the deadline, status ``time_limit``,
+    every reachable reward as the bound, ``reason`` as the message."""
+    routes = sequential_start(
+        instance, warm_start="greedy", time_limit=0.0, seed=0,
+        deadline=clock.early(WRITE_RESERVE_S),
+    )  # fmt: skip
+    bound = safe_bound(
+        float(instance.rewards[reachable_nodes(instance)].sum()),
+        integer=integer_valued(instance.rewards),
+    )
+    return Result.from_routes(
+        instance, routes, status=Status.TIME_LIMIT, solver=name,
+        runtime_s=time.perf_counter() - started, bound=bound,
+        stats={"message": f"{reason}; returned the greedy routes", "fallback": "greedy"},
+    )  # fmt: skip
 
 
 def _no_team_routes(
