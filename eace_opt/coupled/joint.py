@@ -18,6 +18,7 @@ cycles dropped), so a time-limited run returns a feasible tour, its bound and st
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import itertools
 import math
@@ -32,7 +33,9 @@ from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.coupled.joint_branch_and_cut import JOINT_SCIP_FLAGS, branch_and_cut
 from eace_opt.coupled.layers import MultiEndClosure
 from eace_opt.coupled.result import CoupledResult
+from eace_opt.coupled.team import team_result
 from eace_opt.coupled.utility import fallback_result
+from eace_opt.coupled.value import solve_value
 from eace_opt.formulations.coupled_joint import (
     JointLayer,
     LayerData,
@@ -166,29 +169,41 @@ def encode(
 
 class _Incumbent:
     """Best feasible tour so far, from integer points (start-to-end paths, cycles dropped);
-    the cut engine's ``Incumbent``."""
+    the cut engine's ``Incumbent``. ``groups[i]`` names the layer of model block ``i``
+    (vehicle copies of one layer share its rewards: their union counts)."""
 
-    def __init__(self, layers: list[LayerData], maps: list[JointLayer], z: np.ndarray) -> None:
+    def __init__(
+        self,
+        layers: list[LayerData],
+        maps: list[JointLayer],
+        z: np.ndarray,
+        groups: Sequence[int] | None = None,
+    ) -> None:
         self.layers, self.maps, self.z = layers, maps, z
+        self.groups = list(range(len(layers))) if groups is None else list(groups)
         self.objective = -math.inf
         self.routes: list[list[int]] | None = None
         self.choice = -1
         self.x: np.ndarray | None = None
 
     def offer_point(self, x: np.ndarray) -> None:
-        """Keep the tour of integer point ``x`` when both paths fit and it improves."""
+        """Keep the tour of integer point ``x`` when every path fits and it improves."""
         x = np.rint(np.asarray(x))
         routes = [decode_layer_path(jl, x) for jl in self.maps]
         choice = int(np.argmax(x[self.z]))
-        obj = 0.0
-        for data, route in zip(self.layers, routes, strict=True):
+        visited: dict[int, set[int]] = {}
+        for data, route, group in zip(self.layers, routes, self.groups, strict=True):
             end = data.ends[choice]
             if route[-1] != end:
                 return
             length = float(sum(data.dist[a, b] for a, b in itertools.pairwise(route)))
             if not fits_budget(length, data.budget):
                 return
-            obj += float(np.asarray(data.rewards)[np.unique(route)].sum())
+            visited.setdefault(group, set()).update(int(u) for u in route)
+        obj = 0.0
+        for group, nodes in visited.items():
+            data = self.layers[self.groups.index(group)]
+            obj += float(np.asarray(data.rewards)[sorted(nodes)].sum())
         if obj > self.objective + 1e-9:
             self.objective, self.routes, self.choice = obj, routes, choice
             self.x = encode(self.maps, self.z, x.size, routes, choice)
@@ -345,13 +360,23 @@ def solve_joint(
     # no tour collects more than its candidate's two closures hold: a bound before any LP
     screen_bound = max(ubs)
     best = int(np.argmax(lbs))
+    if initial is None and instance.is_team:
+        # the team start: the value coupling's tour (air TOP by grasp-top per candidate,
+        # the online iteration budget, not the time limit: GRASP would spend all of it)
+        initial = solve_value(instance, seed=0)
     given = None if initial is None or initial.collect is None else initial.collect.air
     floor = max(lbs[best], -math.inf if initial is None else initial.objective)
     keep = [c for c in range(len(air)) if c == best or air[c] == given or ubs[c] > floor + 1e-9]
     stats["screened_out"] = len(air) - len(keep)
     air = [air[c] for c in keep]
     closures, layers = _closures(instance, reach, air)
-    model, maps, z = build_coupled_joint(layers, len(air))
+    k = instance.uavs
+    if k > 1:
+        layers = [dataclasses.replace(layers[0], name=f"uav{v}") for v in range(k)] + [layers[1]]
+        closures = [closures[0]] * k + [closures[1]]
+        pair_covers = False
+    groups = [0] * k + [1]
+    model, maps, z = build_coupled_joint(layers, len(air), groups=groups)
     stats.update(
         uav_closure=len(closures[0].closure),
         ugv_closure=len(closures[1].closure),
@@ -364,23 +389,29 @@ def solve_joint(
         else []
     )
     sep = JointSeparator(maps, z, model.num_vars, covers)
-    inc = _Incumbent(layers, maps, z)
+    inc = _Incumbent(layers, maps, z, groups)
+    first = [
+        [cl.position(cl.layer.index[u]) for u in r]
+        for cl, r in zip((closures[0], closures[-1]), id_routes[best], strict=True)
+    ]
+    direct = _direct(layers[0].ends[keep.index(best)])
     start = encode(
-        maps,
-        z,
-        model.num_vars,
-        [
-            [cl.position(cl.layer.index[u]) for u in r]
-            for cl, r in zip(closures, id_routes[best], strict=True)
-        ],
-        keep.index(best),
+        maps, z, model.num_vars, [first[0]] + [direct] * (k - 1) + [first[1]], keep.index(best)
     )
     if start is not None:
         inc.offer_point(start)
     if given is not None and initial is not None:
-        walks = (tuple(initial.uav_walk), tuple(initial.ugv_walk))
-        routes = [_closure_route(cl, w) for cl, w in zip(closures, walks, strict=True)]
-        point = encode(maps, z, model.num_vars, routes, air.index(given))
+        choice = air.index(given)
+        air_walks = list(initial.uav_walks) if initial.is_team else [initial.uav_walk]
+        air_walks = (air_walks + [()] * k)[:k]
+        walks = [*air_walks, tuple(initial.ugv_walk)]
+        routes = [
+            _closure_route(cl, w) if w else _direct(layers[0].ends[choice])
+            for cl, w in zip(closures, walks, strict=True)
+        ]
+        if k > 1:
+            routes = _team_routes(routes[:k], layers[0]) + routes[k:]
+        point = encode(maps, z, model.num_vars, routes, choice)
         if point is not None:
             inc.offer_point(point)
     stats["start_objective"] = inc.objective
@@ -403,6 +434,25 @@ def solve_joint(
     stats.update(cuts=model.num_cuts, separations=sep.calls, separated=dict(sep.found))
     bound = min(loop.bound, screen_bound)
     return _joint_result(instance, reach, closures, air, inc, bound, proven, name, t0, stats)
+
+
+def _team_routes(routes: list[list[int]], data: LayerData) -> list[list[int]]:
+    """Vehicle routes made disjoint but for start and end (a node stays on its first route;
+    on a metric closure dropping a node never lengthens a route), sorted by decreasing
+    reward as the model's symmetry rows ask."""
+    seen: set[int] = set()
+    out = []
+    for r in routes:
+        inner = [u for u in r[1:-1] if u not in seen]
+        seen.update(inner)
+        out.append([r[0], *inner, r[-1]] if len(r) > 1 else list(r))
+    rewards = np.asarray(data.rewards, dtype=float)
+    return sorted(out, key=lambda r: -float(rewards[r[1:-1]].sum()) if len(r) > 2 else 0.0)
+
+
+def _direct(end: int) -> list[int]:
+    """The direct route from the start to closure position ``end`` (``[0]``: a closed tour)."""
+    return [0] if end == 0 else [0, int(end)]
 
 
 def _closure_route(cl: MultiEndClosure, walk: tuple[Hashable, ...]) -> list[int]:
@@ -434,6 +484,21 @@ def _joint_result(
     stats: dict[str, Any],
 ) -> CoupledResult:
     """The coupled result of the best tour found (shortest paths when there is none)."""
+    if inc.routes is None and instance.is_team:
+        a = air[0]
+        shortest = (reach.uav_walk_to(instance, a),) + ((),) * (instance.uavs - 1)
+        return team_result(
+            instance,
+            shortest,
+            reach.ugv_walk_to(instance, instance.projection[a]),
+            Pair(instance.projection[a], a),
+            status=Status.TIME_LIMIT,
+            coupling="joint",
+            solver=name,
+            t0=t0,
+            stats=dict(stats, message="no integer solution in time; shortest paths kept"),
+            bound=bound if math.isfinite(bound) else None,
+        )
     if inc.routes is None:
         a = air[0]
         return CoupledResult.from_walks(
@@ -454,6 +519,19 @@ def _joint_result(
     walks: list[tuple[Hashable, ...]] = [
         cl.expand(route) for cl, route in zip(closures, inc.routes, strict=True)
     ]
+    if instance.is_team:
+        return team_result(
+            instance,
+            walks[:-1],
+            walks[-1],
+            Pair(instance.projection[a], a),
+            status=Status.OPTIMAL if proven else Status.TIME_LIMIT,
+            coupling="joint",
+            solver=name,
+            t0=t0,
+            stats=stats,
+            bound=inc.objective if proven else (bound if math.isfinite(bound) else None),
+        )
     return CoupledResult.from_walks(
         instance,
         walks[0],

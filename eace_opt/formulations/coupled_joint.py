@@ -16,13 +16,22 @@ with start node 0 and budget B_ℓ:
   passing through it is never needed;
 - subtours are excluded by GSECs ``x(δ⁻(S)) >= y_k`` (S ∌ 0, k ∈ S), added by a cut loop.
 
-Objective: ``Σ_ℓ (r_0^ℓ + Σ_k r_k^ℓ y_k)`` = S^uav + S^ugv collected. Nodes and arcs that no
+Objective: ``Σ_ℓ (r_0^ℓ + Σ_k r_k^ℓ y_k)`` = S^uav + S^ugv collected.
+
+**Several vehicles on one layer** (k UAVs, vehicle-indexed): ``groups`` marks layer data
+given several times as copies of one layer, one path model per vehicle with its own arcs,
+visits, budget row and GSECs, all ending at the chosen candidate's node. The copies share
+the layer's rewards: ``Σ_v y^v_k <= 1 + (m-1)·t_k(z)`` (a node is visited by one vehicle,
+the chosen end by all m), the start's reward counts once, the end's reward once (the
+objective takes ``(m-1)·r_end(c)`` off ``z_c``), and the symmetry between identical vehicles
+is cut by ordering their rewards, ``Σ_k r_k y^v_k >= Σ_k r_k y^{v+1}_k``. Nodes and arcs that no
 feasible path can use are dropped first: ``d(0, i) + d(i, j) + min_e d(j, e) > B`` with ``e``
 ranging over the layer's possible end nodes.
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -87,11 +96,18 @@ class JointLayer:
 
 
 def build_coupled_joint(
-    layers: Sequence[LayerData], num_candidates: int
+    layers: Sequence[LayerData], num_candidates: int, *, groups: Sequence[int] | None = None
 ) -> tuple[MILPModel, list[JointLayer], np.ndarray]:
-    """The joint model, the per-layer index maps and the variable indices of ``z``."""
+    """The joint model, the per-layer index maps and the variable indices of ``z``.
+
+    ``groups[i]`` names the layer that ``layers[i]`` is a vehicle copy of (default: every
+    entry its own layer); copies of one layer must be the same data (module docstring).
+    """
     if num_candidates < 1:
         raise ValueError("the joint model needs at least one feasible candidate")
+    groups = list(range(len(layers))) if groups is None else list(groups)
+    if len(groups) != len(layers):
+        raise ValueError("groups needs one entry per layer")
     prepared = [_prepare(layer) for layer in layers]
     nv = 0
     maps: list[JointLayer] = []
@@ -110,7 +126,8 @@ def build_coupled_joint(
     offset = 0.0
     names = [""] * nv
     rows.add(z, 1.0, 1.0, 1.0)
-    for layer, jl in zip(layers, maps, strict=True):
+    seen_groups: set[int] = set()
+    for layer, jl, group in zip(layers, maps, groups, strict=True):
         dist = _model_dist(layer.dist, jl.nodes, jl.has_copy)
         arcs = jl.arc_vars
         q = jl.num_nodes
@@ -141,7 +158,9 @@ def build_coupled_joint(
                 rows.add([a, b, jl.y_var[j]], [1.0, 1.0, -1.0], -np.inf, 0.0)
         _reach_rows(rows, layer, jl, dist, z)
         rewards = np.asarray(layer.rewards, dtype=float)
-        offset += float(rewards[0])
+        if group not in seen_groups:
+            offset += float(rewards[0])
+        seen_groups.add(group)
         for p in range(1, q):
             if jl.y_var[p] >= 0:
                 c[jl.y_var[p]] = rewards[jl.nodes[p]]
@@ -152,6 +171,7 @@ def build_coupled_joint(
             )
     for k, v in enumerate(z):
         names[v] = f"z[{k}]"
+    _vehicle_rows(rows, c, layers, maps, groups, z)
     model = MILPModel(
         c,
         rows.matrix(),
@@ -165,6 +185,50 @@ def build_coupled_joint(
         {"formulation": "coupled-joint", "num_candidates": num_candidates},
     )
     return model, maps, z
+
+
+def _vehicle_rows(
+    rows: RowBuilder,
+    c: np.ndarray,
+    layers: Sequence[LayerData],
+    maps: Sequence[JointLayer],
+    groups: Sequence[int],
+    z: np.ndarray,
+) -> None:
+    """Shared visits, the end's reward counted once and the reward order of the vehicle
+    copies of each layer given several times (no-op for one vehicle per layer)."""
+    for group in dict.fromkeys(groups):
+        members = [i for i, g in enumerate(groups) if g == group]
+        m = len(members)
+        if m < 2:
+            continue
+        layer = layers[members[0]]
+        rewards = np.asarray(layer.rewards, dtype=float)
+        ends = np.asarray(layer.ends, dtype=int)
+        for cand, e in enumerate(ends):
+            if e != 0:
+                c[z[cand]] -= (m - 1) * rewards[e]
+        first = maps[members[0]]
+        for p in range(1, first.num_nodes - (1 if first.has_copy else 0)):
+            node = int(first.nodes[p])
+            cols = [int(maps[i].y_var[p]) for i in members]
+            ending = z[ends == node]
+            rows.add(
+                np.append(cols, ending),
+                [1.0] * m + [-(m - 1.0)] * ending.size,
+                -np.inf,
+                1.0,
+            )
+        for a, b in itertools.pairwise(members):
+            ja, jb = maps[a], maps[b]
+            inner = np.flatnonzero(ja.y_var >= 0)
+            r = rewards[ja.nodes[inner]]
+            rows.add(
+                np.concatenate([ja.y_var[inner], jb.y_var[inner]]),
+                np.concatenate([r, -r]),
+                0.0,
+                np.inf,
+            )
 
 
 def gsec_rows(
