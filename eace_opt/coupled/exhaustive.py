@@ -17,6 +17,7 @@ from typing import Any
 from eace_opt.coupled.fallback import Reach, feasible_candidates
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.coupled.result import CoupledResult
+from eace_opt.coupled.team import solve_team_op, team_result
 from eace_opt.coupled.utility import fallback_result
 from eace_opt.instance import OPInstance
 from eace_opt.pair import Pair
@@ -46,6 +47,7 @@ class _LayerOPs:
     time_limit: float | None
     ops: dict[tuple[str, Hashable], OPInstance] = field(default_factory=dict)
     results: dict[tuple[str, Hashable], Result] = field(default_factory=dict)
+    team_walks: dict[Hashable, tuple[tuple[Hashable, ...], ...]] = field(default_factory=dict)
 
     def op(self, layer: str, end: Hashable) -> OPInstance:
         """The pruned closure OP of ``layer`` from its release node to ``end``."""
@@ -69,6 +71,13 @@ class _LayerOPs:
         if key not in self.results:
             tl = self.time_limit
             left = None if tl is None else max(tl - (time.perf_counter() - self.t0), 0)
+            if layer == "uav" and self.instance.is_team:
+                walks, res, _ = solve_team_op(
+                    self.instance, self.op(layer, end), self.solver,
+                    time_limit=left, seed=self.seed, options=self.options,
+                )  # fmt: skip
+                self.team_walks[end], self.results[key] = walks, res
+                return res
             self.results[key] = solve_op(
                 self.op(layer, end), self.solver, time_limit=left, seed=self.seed, **self.options
             )
@@ -128,7 +137,7 @@ def solve_exhaustive(
     stats.update(
         pairs_solved=search.solved, pairs_pruned=search.skipped, ops_solved=len(ops.results)
     )
-    return _exhaustive_result(instance, reach, order, search, op_solver, t0, time_limit, stats)
+    return _exhaustive_result(instance, reach, order, search, op_solver, t0, time_limit, stats, ops)
 
 
 def _scan(
@@ -174,8 +183,23 @@ def _exhaustive_result(
     t0: float,
     time_limit: float | None,
     stats: dict[str, Any],
+    ops: _LayerOPs,
 ) -> CoupledResult:
     """The best pair's tour, or shortest paths to the best-bound pair when none was solved."""
+    if search.best is None and instance.is_team:
+        _, a, g = order[0]
+        return team_result(
+            instance,
+            (reach.uav_walk_to(instance, a),) + ((),) * (instance.uavs - 1),
+            reach.ugv_walk_to(instance, g),
+            Pair(g, a),
+            status=Status.TIME_LIMIT,
+            coupling="exhaustive",
+            solver=op_solver,
+            t0=t0,
+            stats=dict(stats, message="no OP solved in time; shortest paths"),
+            bound=search.bound,
+        )
     if search.best is None:
         _, a, g = order[0]
         return CoupledResult.from_walks(
@@ -193,11 +217,25 @@ def _exhaustive_result(
             ),
         )
     total, a, g, ra, rg = search.best
-    assert ra.walk is not None and rg.walk is not None
     if search.proven:
         status = Status.OPTIMAL
     else:
         status = Status.TIME_LIMIT if time_limit else Status.FEASIBLE
+    if instance.is_team:
+        assert rg.walk is not None
+        return team_result(
+            instance,
+            ops.team_walks[a],
+            tuple(rg.walk),
+            Pair(g, a),
+            status=status,
+            coupling="exhaustive",
+            solver=op_solver,
+            t0=t0,
+            stats=stats,
+            bound=max(search.bound, total),
+        )
+    assert ra.walk is not None and rg.walk is not None
     return CoupledResult.from_walks(
         instance,
         ra.walk,

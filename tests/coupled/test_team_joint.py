@@ -84,3 +84,14 @@ def test_joint_two_uavs_proves_a_saved_instance() -> None:
     assert one.status.value == two.status.value == "optimal"
     assert two.objective >= one.objective
     assert not one.is_team and two.is_team
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_exhaustive_two_uavs_equals_joint(seed: int) -> None:
+    inst = generate_coupled(20, seed=seed).replace(uavs=2)
+    ex = solve_coupled(inst, coupling="exhaustive", time_limit=60)
+    joint = solve_coupled(inst, coupling="joint", time_limit=60)
+    assert validate_coupled(inst, ex).ok and validate_coupled(inst, joint).ok
+    assert ex.is_team
+    if ex.stats.get("grounded", 0) == 0 and joint.stats.get("grounded", 0) == 0:
+        assert ex.objective == pytest.approx(joint.objective)
