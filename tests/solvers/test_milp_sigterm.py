@@ -1,0 +1,51 @@
+"""SIGTERM during a native HiGHS solve stops it like Ctrl-C: :class:`Stopped` (a
+KeyboardInterrupt) with ``signum`` SIGTERM, raised when the solver returns. (SCIP is stopped
+from its Python callbacks, which every GSEC model has; on a model without callbacks, as here,
+it stops only at its own time limit, so it is not tested on this model.)"""
+
+from __future__ import annotations
+
+import importlib.util
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+BACKENDS = ["highs"]
+
+
+_CHILD = """
+import sys
+from tests.solvers.test_milp_interrupt import _hard_knapsack
+from eace_opt.interrupts import Stopped, stop_on_signals
+from eace_opt.solvers.milp import get_backend
+model = _hard_knapsack()
+print("solving", flush=True)
+try:
+    with stop_on_signals():
+        sol = get_backend(sys.argv[1])(model, time_limit=60)
+    print("returned", sol.status.value)
+except Stopped as exc:
+    print(f"stopped by {exc.signum}")
+"""
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_sigterm_stops_the_solve(backend: str) -> None:
+    root = Path(__file__).resolve().parents[2]
+    child = subprocess.Popen(
+        [sys.executable, "-c", _CHILD, backend],
+        cwd=root,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    assert child.stdout is not None
+    assert child.stdout.readline().strip() == "solving"
+    time.sleep(1.0)  # the child is inside the native solver by now
+    child.send_signal(signal.SIGTERM)
+    out, _ = child.communicate(timeout=60)
+    assert out.strip().splitlines()[-1] == f"stopped by {int(signal.SIGTERM)}", out
