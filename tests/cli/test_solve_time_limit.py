@@ -14,6 +14,7 @@ import pytest
 
 from eace_opt.cli import main
 from eace_opt.cli import solve as solve_cli
+from eace_opt.instance import OPInstance
 from eace_opt.io import read_instance
 from eace_opt.solvers import fit
 from eace_opt.validation import validate
@@ -37,7 +38,8 @@ def test_a_model_that_cannot_fit_answers_with_a_message(
     (row,) = _json(capsys.readouterr().out)
     assert row["status"] == "time_limit" and "GB available" in row["message"]
     assert "--solver grasp" in row["message"]
-    assert validate(read_instance(path), row["route"]).ok
+    inst = read_instance(path)
+    assert isinstance(inst, OPInstance) and validate(inst, row["route"]).ok
 
 
 def test_the_table_prints_the_message_line(
@@ -71,6 +73,7 @@ def test_reading_is_charged_to_the_limit(
     assert main([*args, "--time-limit", "2"]) == 0
     (row,) = _json(capsys.readouterr().out)
     inst = read_instance(path)
+    assert isinstance(inst, OPInstance)
     assert row["status"] == "time_limit" and tuple(row["route"]) == inst.base_route()
     assert main([*args, "--time-limit", "60"]) == 0
     (row,) = _json(capsys.readouterr().out)

@@ -5,7 +5,6 @@ it stops only at its own time limit, so it is not tested on this model.)"""
 
 from __future__ import annotations
 
-import importlib.util
 import signal
 import subprocess
 import sys
