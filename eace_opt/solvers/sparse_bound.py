@@ -39,7 +39,7 @@ from scipy.sparse.csgraph import connected_components
 
 from eace_opt.instance import OPInstance
 
-__all__ = ["SparseBound", "candidate_edges", "sparse_lp_bound"]
+__all__ = ["SparseBound", "candidate_edges", "proven_gap", "sparse_lp_bound"]
 
 _TOL = 1e-6
 _THRESHOLDS = (1e-6, 0.2, 0.4, 0.6, 0.8, 0.95)
@@ -379,3 +379,14 @@ def _symmetric(dist: np.ndarray, rows: int = 256) -> bool:
     return all(
         np.array_equal(dist[lo : lo + rows], dist[:, lo : lo + rows].T) for lo in range(0, n, rows)
     )
+
+
+def proven_gap(value: float, bound: float) -> float:
+    """The gap ``100 (bound - value) / bound`` in percent of a route of objective ``value``
+    under a certified ``bound``; ``ValueError`` when the value is above the bound (one of the
+    two is wrong) or the bound is not positive."""
+    if not bound > 0:
+        raise ValueError(f"the bound must be positive, got {bound}")
+    if value > bound * (1 + 1e-9) + 1e-9:
+        raise ValueError(f"route value {value} is above the bound {bound}")
+    return max(0.0, 100.0 * (bound - value) / bound)
