@@ -14,8 +14,8 @@ from eace_opt.result import Status
 from eace_opt.solvers.grasp import solve_grasp
 from eace_opt.solvers.registry import solve
 from eace_opt.solvers.sparse_bound import (
-    _initial_edges,
     _LP,
+    _initial_edges,
     candidate_edges,
     proven_gap,
     sparse_lp_bound,
