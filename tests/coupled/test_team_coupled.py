@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import networkx as nx
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -130,13 +131,10 @@ def test_team_solver_names() -> None:
 
 
 def test_credited_rewards_count_a_node_once() -> None:
-    inst = read_coupled_json(N50)
-    walks = [(0, 1), (0, 1)]
-    g = inst.uav_graph
-    if not g.has_edge(0, 1):
-        walks = [(0,), (0,)]
-    credits = credited_rewards(g, walks)
-    assert credits[1] == 0.0
+    g = nx.Graph()
+    for u, r in (("a", 1.0), ("b", 2.0), ("c", 4.0)):
+        g.add_node(u, reward=r)
+    assert credited_rewards(g, [("a", "b"), ("b", "c"), ("a",)]) == (3.0, 4.0, 0.0)
 
 
 @pytest.mark.parametrize("seed", range(3))
