@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-MODEL_NAME = "morse-apartment.ply"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 CLOCKS = {"wall_s", "cpu_s", "mission_min", "t_exp50_min", "t_exp80_min", "t_exp95_min"}
 CLOCKS |= {"t_comp95_s"}
 """Columns of runs.csv that carry measured time (mission time charges planning CPU time)."""
@@ -83,21 +83,6 @@ def runs_without_clocks(path: Path) -> list[dict[str, str]]:
     with open(path, newline="") as fh:
         rows = [{k: v for k, v in r.items() if k not in CLOCKS} for r in csv.DictReader(fh)]
     return sorted(rows, key=lambda r: (r["env"], r["method"], r["seed"]))
-
-
-def find_model(given: Path | None) -> tuple[Path | None, str]:
-    """The real model's path, or None and why it is not there."""
-    if given is not None:
-        return (given, "") if given.is_file() else (None, f"{md_text(str(given))} not found")
-    places = []
-    if os.environ.get("EACE_WORLDS"):
-        places.append(Path(os.environ["EACE_WORLDS"]) / MODEL_NAME)
-    places.append(ROOT.parent / "shared" / "worlds" / MODEL_NAME)
-    for p in places:
-        if p.is_file():
-            return p, ""
-    names = " or ".join(str(p) for p in places)
-    return None, f"{MODEL_NAME} not found ({names}); set EACE_WORLDS or give --model"
 
 
 def _grid(worlds: list[Any], methods: list[str], seeds: list[int], out: Path, args) -> Any:
@@ -149,113 +134,129 @@ def round_trip(args: argparse.Namespace, work: Path) -> list[str]:
     return lines
 
 
-# ----------------------------------------------------------------------------- real model
-def real_model(args: argparse.Namespace, work: Path, out_md: Path) -> list[str]:
-    """Section 2: the shared real model, three methods."""
-    head = ["## A real model", ""]
-    path, why = find_model(args.model)
-    if path is None:
-        return [*head, f"Skipped: {why}.", ""]
-    from eace_opt.cli.world import world_summary
+# ----------------------------------------------------------------------------- real models
+def _file_world(model: Any, path: Path, args: argparse.Namespace) -> Any:
+    """The grid world of ``model`` at ``path`` with its geometry flags (or world file)."""
+    from eace_opt.cli.world import add_world_arguments
     from eace_opt.exploration.grid_worlds import FileWorld
 
+    ap = argparse.ArgumentParser()
+    add_world_arguments(ap)
+    flags = ap.parse_args([f"--{k}={v}" for k, v in model.flags.items()])
     limit = None if args.max_memory_gb is None else int(args.max_memory_gb * 2**30)
-    ref = FileWorld(
+    return FileWorld(
         str(path),
-        up=args.up,
-        scale=args.scale,
-        translate=args.translate,
-        crop=args.crop,
-        start=args.start,
-        resolution=args.resolution,
-        scenario=args.scenario,
+        label=model.name,
+        up=flags.up,
+        scale=flags.scale,
+        translate=flags.translate,
+        crop=flags.crop,
+        start=flags.start,
+        resolution=flags.resolution,
+        scenario=flags.scenario,
         memory_limit=limit,
     )
-    t0 = time.perf_counter()
-    world = ref.world()
-    load_s = time.perf_counter() - t0
-    s = world_summary(world)
-    from eace_opt.plotting.world_view import write_world_topview
 
-    top = write_world_topview(
-        world, out_md.with_name(f"file-worlds-{ref.label}-topview.png"), force=True
-    )
-    info = [
+
+def _info_rows(s: dict[str, Any], load_s: float) -> list[list[str]]:
+    f = s["floor"]
+    return [
         ["triangles kept / ray-cast", f"{s['mesh_triangles']:,} / {s['raycast_triangles']:,}"],
         ["closed parts (triangles)", f"{s['closed_parts']} ({s['closed_part_triangles']:,})"],
         ["extent (m)", " × ".join(f"{v:g}" for v in s["extent_m"])],
         ["grid", " × ".join(str(v) for v in s["grid"]) + f" = {s['voxels']:,} voxels"],
         ["resolution (m)", f"{s['resolution_m']:g}"],
         ["occupied / free (m³)", f"{s['occupied_m3']:,.2f} / {s['free_m3']:,.2f}"],
-        ["UGV-clear floor (m²)", f"{s['ugv_clear_floor_m2']:,.2f}"],
+        ["explorable (m³)", f"{s['explorable_m3']:,.2f}"],
+        ["only the UAV / only the UGV observes", f"{100 * s['only_uav_share']:.1f} % / "
+         f"{100 * s['only_ugv_share']:.1f} %"],
+        ["floor / level under the footprint (m²)",
+         f"{f['floor_m2']:,.2f} / {f['supported_m2']:,.2f}"],
+        ["UGV body fits / reachable from the start (m²)",
+         f"{f['traversable_m2']:,.2f} / {f['reachable_m2']:,.2f}"],
         ["free in the UAV's flight band (m³)", f"{s['uav_band_free_m3']:,.2f}"],
         ["start", f"({s['start_xy'][0]:g}, {s['start_xy'][1]:g})"],
-        ["load time (s)", f"{load_s:.1f}"],
-    ]
-    args.max_tours_value = args.model_max_tours
-    methods = args.model_methods.split(",")
-    res = _grid([ref], methods, list(range(args.model_seeds)), work / "model", args)
+        ["load + explorable set (s)", f"{load_s:.1f}"],
+    ]  # fmt: skip
+
+
+MISSION_HEAD = ("method", "runs", "t_exp^80 (min)", "t_exp^95 (min)", "Exp@30 (%)", "tours")
+MISSION_HEAD += ("violations",)
+
+
+def real_models(args: argparse.Namespace, work: Path, out_md: Path) -> list[str]:
+    """Section 2: real building models, three methods each."""
+    from real_models import MODELS, fetch, world_path
+
+    from eace_opt.cli.world import world_summary
     from eace_opt.exploration.experiment import format_cell, read_runs_csv
+    from eace_opt.plotting.world_view import write_world_topview
 
-    runs = read_runs_csv(res.files["runs"])
-    rows = []
-    for m in methods:
-        rs = [r for r in runs if r["method"] == m]
-        rows.append(
-            [
-                m,
-                len(rs),
-                format_cell([r["t_exp80_min"] for r in rs]),
-                format_cell([r["t_exp95_min"] for r in rs]),
-                format_cell([r["exp_at_30_pct"] for r in rs], digits=1),
-                format_cell([r["n_tours"] for r in rs], digits=1),
-                sum(int(r["violations"]) for r in rs),
-            ]
-        )
-    shot = _screenshot(work / "model" / ref.label / "ours" / "seed0", out_md, ref.label)
-    tours = "" if args.model_max_tours is None else f", at most {args.model_max_tours} tour(s)"
-    return [
-        *head,
-        f"{md_text(path.name)} (given: {_options(args) or 'no geometry flags'}).",
-        "",
-        *md_table(["eace world info", ""], info),
-        "",
-        f"Top view: {md_text(top.name)}."
-        + (f" Viewer screenshot: {md_text(shot)}." if shot else ""),
-        "",
-        f"Missions: seeds 0..{args.model_seeds - 1}{tours}; times in mission minutes; "
-        "violations of the independent trajectory checks.",
-        "",
-        *md_table(
-            [
-                "method",
-                "runs",
-                "t_exp^80 (min)",
-                "t_exp^95 (min)",
-                "Exp@30 (%)",
-                "tours",
-                "violations",
-            ],
-            rows,
-        ),
-        "",
-    ]
-
-
-def _options(args: argparse.Namespace) -> str:
-    from eace_opt.cli.world import GEOMETRY_OPTIONS
-
-    given = []
-    for k in GEOMETRY_OPTIONS:
-        v = getattr(args, k, None)
-        if v is not None:
-            given.append(f"--{k.replace('_', '-')} {v}")
-    return ", ".join(given)
+    wanted = [m for m in MODELS if m.name in args.models.split(",")]
+    lines = ["## Real building models", ""]
+    overview = []
+    for model in wanted:
+        path, why = fetch(model, args.model_cache)
+        lines += [f"### {md_text(model.name)}", ""]
+        if path is None:
+            lines += [f"Skipped: {md_text(why)}.", ""]
+            overview.append([model.name, model.source(), "skipped", "—"])
+            continue
+        ref = _file_world(model, world_path(model, path), args)
+        t0 = time.perf_counter()
+        world = ref.world()
+        s = world_summary(world, explorable=True)
+        load_s = time.perf_counter() - t0
+        top = write_world_topview(world, out_md.with_name(f"worlds-{ref.label}-topview.png"),
+                                  force=True)  # fmt: skip
+        args.max_tours_value = args.model_max_tours
+        methods = args.model_methods.split(",")
+        res = _grid([ref], methods, list(range(args.model_seeds)), work / "model", args)
+        runs = read_runs_csv(res.files["runs"])
+        rows = []
+        for m in methods:
+            rs = [r for r in runs if r["method"] == m]
+            rows.append(
+                [
+                    m,
+                    len(rs),
+                    format_cell([r["t_exp80_min"] for r in rs]),
+                    format_cell([r["t_exp95_min"] for r in rs]),
+                    format_cell([r["exp_at_30_pct"] for r in rs], digits=1),
+                    format_cell([r["n_tours"] for r in rs], digits=1),
+                    sum(int(r["violations"]) for r in rs),
+                ]
+            )
+        shot = None
+        if model.name in args.screenshots.split(","):
+            shot = _screenshot(work / "model" / ref.label / "ours" / "seed0", out_md, ref.label)
+        given = ", ".join(f"`--{k}={v}`" for k, v in model.flags.items())
+        if model.world is not None:
+            given = "a world file: `" + json.dumps(model.world, separators=(",", ":")) + "`"
+        overview.append([model.name, model.source(), model.licence, md_text(model.needed)])
+        tours = "" if args.model_max_tours is None else f", at most {args.model_max_tours} tour(s)"
+        lines += [
+            f"{md_text(model.file)} from {model.source()} (SHA-256 `{model.sha256[:16]}…`), "
+            f"loaded with {given or 'no geometry flags'}.",
+            "",
+            *md_table(["eace world info", ""], _info_rows(s, load_s)),
+            "",
+            f"Top view: {md_text(top.name)}."
+            + (f" Viewer screenshot: {md_text(shot)}." if shot else ""),
+            "",
+            f"Missions: seeds 0..{args.model_seeds - 1}{tours}, {args.jobs} at a time; times "
+            "in mission minutes; violations of the independent trajectory checks.",
+            "",
+            *md_table(MISSION_HEAD, rows),
+            "",
+        ]
+    head = md_table(["model", "source", "licence", "what it needed"], overview)
+    return [*lines[:2], *head, "", *lines[2:]]
 
 
 def _screenshot(run_dir: Path, out_md: Path, label: str) -> str | None:
     """A screenshot of the run's viewer through benchmarks/viewer.py (None if it fails)."""
-    shot = out_md.with_name(f"file-worlds-{label}-viewer.png")
+    shot = out_md.with_name(f"worlds-{label}-viewer.png")
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [
             sys.executable,
@@ -363,6 +364,7 @@ def write_ply(path: Path, V: np.ndarray, T: np.ndarray) -> Path:
 def scale_one(path: Path, resolution: float) -> dict[str, Any]:
     """Load one mesh (in this process) phase by phase; times and peak memory."""
     from eace_opt.exploration.mesh_world import read_mesh
+    from eace_opt.exploration.traversability import floor_map
     from eace_opt.exploration.world_loader import load_world
 
     with tempfile.TemporaryDirectory() as tmp:  # imports and compilation, not timed
@@ -375,6 +377,10 @@ def scale_one(path: Path, resolution: float) -> dict[str, Any]:
     _, T = read_mesh(path)
     t1 = time.perf_counter()
     world = load_world(path, resolution=resolution)
+    load_s = time.perf_counter() - t1
+    t2 = time.perf_counter()
+    floor_map(world)  # the load made it once too (start check); timed again on its own
+    trav_s = time.perf_counter() - t2
     t2 = time.perf_counter()
     scenario = world.scenario
     world.compute_explorable(scenario.uav, scenario.ugv, use_cache=False)
@@ -384,7 +390,8 @@ def scale_one(path: Path, resolution: float) -> dict[str, Any]:
         "voxels": int(world.occupied.size),
         "grid": [int(v) for v in world.shape],
         "read_s": t1 - t0,
-        "occupancy_s": (t2 - t1) - (t1 - t0),  # load = read again + occupancy and start
+        "occupancy_s": load_s - (t1 - t0) - trav_s,  # load = read + occupancy + floor map
+        "traversability_s": trav_s,
         "explorable_s": t3 - t2,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "base_rss_mb": base_mb,
@@ -411,11 +418,11 @@ def scale(args: argparse.Namespace, work: Path) -> list[str]:
         done = subprocess.run(cmd, capture_output=True, text=True, env=env)
         if done.returncode != 0:
             why = done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed"
-            rows.append([dims, f"{len(T):,}", "—", "—", "—", "—", "—", "—", why])
+            rows.append([dims, f"{len(T):,}", "—", "—", "—", "—", "—", "—", "—", md_text(why)])
             continue
         d = json.loads(done.stdout.strip().splitlines()[-1])
         data.append(d)
-        total = d["read_s"] + d["occupancy_s"] + d["explorable_s"]
+        total = d["read_s"] + d["occupancy_s"] + d["traversability_s"] + d["explorable_s"]
         rows.append(
             [
                 dims,
@@ -423,6 +430,7 @@ def scale(args: argparse.Namespace, work: Path) -> list[str]:
                 f"{d['voxels']:,}",
                 f"{d['read_s']:.2f}",
                 f"{d['occupancy_s']:.2f}",
+                f"{d['traversability_s']:.2f}",
                 f"{d['explorable_s']:.2f}",
                 f"{total:.2f}",
                 f"{d['peak_rss_mb']:,.0f}",
@@ -434,7 +442,8 @@ def scale(args: argparse.Namespace, work: Path) -> list[str]:
         model = "needs three sizes or more"
     else:
         A = np.array([[d["triangles"], d["voxels"], 1.0] for d in data])
-        y = np.array([d["read_s"] + d["occupancy_s"] + d["explorable_s"] for d in data])
+        phases = ("read_s", "occupancy_s", "traversability_s", "explorable_s")
+        y = np.array([sum(d[k] for k in phases) for d in data])
         from scipy.optimize import nnls
 
         (a, b, c), _ = nnls(A, y)  # no negative cost per triangle or voxel
@@ -450,9 +459,10 @@ def scale(args: argparse.Namespace, work: Path) -> list[str]:
         "",
         f"Synthetic buildings at {args.resolution or 0.1:g} m, each loaded in a fresh process: "
         "after an untimed warm-up (imports, compilation, a first read): mesh read, occupancy "
-        "(the load minus the read), explorable set (not cached); the process's peak resident "
-        "memory and its growth over the resident memory after the warm-up. The UGV drives on "
-        "the floor at z = 0 (no traversability map in version 1): no traversability phase.",
+        "(the load minus the read and the traversability map it builds for the start check), "
+        "the UGV's traversability map (timed on its own), explorable set (not cached); the "
+        "process's peak resident memory and its growth over the resident memory after the "
+        "warm-up.",
         "",
         *md_table(
             [
@@ -461,6 +471,7 @@ def scale(args: argparse.Namespace, work: Path) -> list[str]:
                 "voxels",
                 "read (s)",
                 "occupancy (s)",
+                "traversability (s)",
                 "explorable (s)",
                 "total (s)",
                 "peak RSS (MiB)",
@@ -474,28 +485,115 @@ def scale(args: argparse.Namespace, work: Path) -> list[str]:
     ]
 
 
+# ----------------------------------------------------------------------------- bad input
+def _bad_cases(folder: Path) -> list[tuple[str, list[str]]]:
+    """Bad inputs of every kind, written into ``folder``: (case, ``eace`` arguments)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    floor = np.array([[-2, -2, 0], [2, -2, 0], [2, 2, 0], [-2, 2, 0]], float)
+    quad = np.array([[0, 1, 2], [0, 2, 3]])
+    crate_V, crate_T = building((4.0, 4.0, 2.0), 40)
+    room = write_ply(folder / "room.ply", crate_V, crate_T)
+    (folder / "empty.stl").write_bytes(b"")
+    (folder / "points.xyz").write_text("0 0 0\n")
+    (folder / "nan.obj").write_text("v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n")
+    tiles = [floor * 0.25 + [x, y, 0] for x in (-1.5, -0.5, 0.5, 1.5) for y in (-1.5, -0.5, 0.5)]
+    tiles += [floor * 0.25 + [x, 1.5, 0] for x in (-1.5, -0.5, 1.5)]
+    tiles.append(floor * 0.25 + [0.5, 1.5, -0.08])  # a pit 8 cm deep at (0.5, 1.5)
+    write_ply(folder / "pit.ply", np.concatenate(tiles),
+              np.concatenate([quad + 4 * k for k in range(len(tiles))]))  # fmt: skip
+    doc = {"format": "eace-world", "version": 1, "bounds": {"min": [-2, -2, -0.1],
+           "max": [2, 2, 2]}, "start": [0.5, 1.5], "meshes": [{"path": "pit.ply"}]}  # fmt: skip
+    (folder / "pit.json").write_text(json.dumps(doc))
+    doc = {"format": "eace-world", "version": 1, "meshes": [{"path": "room.ply", "colour": 1}]}
+    (folder / "unknown-key.json").write_text(json.dumps(doc))
+    doc = {"format": "eace-world", "version": 1, "bounds": {"min": [-2, -2, -0.1],
+           "max": [2, 2, 2]}, "start": [1, 1], "meshes": [{"path": "crate.ply"}]}  # fmt: skip
+    write_ply(folder / "crate.ply", *_crate())
+    (folder / "no-floor.json").write_text(json.dumps(doc))
+    evil = folder / "<script>alert(1)</script>.ply"
+    write_ply(evil, crate_V, crate_T)
+    check = ["world", "check"]
+    return [
+        ("missing mesh", [*check, str(folder / "gone.ply")]),
+        ("empty mesh file", [*check, str(folder / "empty.stl")]),
+        ("unknown format", [*check, str(folder / "points.xyz")]),
+        ("non-finite coordinate", [*check, str(folder / "nan.obj")]),
+        ("absurd coordinates (unit error)", [*check, str(room), "--scale", "1e6"]),
+        ("start inside an obstacle", [*check, str(room), "--start", "3.0,3.0"]),
+        ("start outside the bounds", [*check, str(room), "--start", "9,0"]),
+        ("no floor under the start", [*check, str(folder / "no-floor.json")]),
+        ("start on floor the UGV cannot drive", [*check, str(folder / "pit.json")]),
+        ("crop box that leaves nothing", [*check, str(room), "--crop", "10,10,0,11,11,1"]),
+        ("too large for memory", [*check, str(room), "--max-memory-gb", "0.0001"]),
+        ("world file with an unknown key", [*check, str(folder / "unknown-key.json")]),
+        ("a model named <script>", [*check, str(evil), "--start", "9,0"]),
+    ]  # fmt: skip
+
+
+def _crate() -> tuple[np.ndarray, np.ndarray]:
+    c = np.array([[x, y, z] for z in (0, 0.6) for y in (0, 0.5) for x in (0, 0.5)], float)
+    f = [[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3],
+         [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]]  # fmt: skip
+    return c, np.array(f)
+
+
+def bad_input(work: Path) -> list[str]:
+    """Section 4: each bad input's exit status and the one line ``eace`` prints."""
+    import contextlib
+    import io
+
+    from eace_opt.cli import main as eace
+
+    rows = []
+    for case, argv in _bad_cases(work / "bad"):
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = eace(argv)
+        lines = err.getvalue().strip().splitlines()
+        line = (lines[-1] if lines else "(nothing)").replace(str(work / "bad") + os.sep, "")
+        one = "yes" if len(lines) == 1 and not out.getvalue().strip() else f"no ({len(lines)})"
+        rows.append([md_text(case), code, one, md_text(line)])
+    return [
+        "## Bad input",
+        "",
+        "`eace world check` (in this process) on bad inputs built by the benchmark (the same "
+        "cases are in `tests/worlds/test_world_cli.py` and `test_traversability.py`); the "
+        "folder name is cut from the messages.",
+        "",
+        *md_table(["case", "exit", "one line", "message"], rows),
+        "",
+    ]
+
+
 # ----------------------------------------------------------------------------- main
 def main(argv: list[str] | None = None) -> int:
-    from eace_opt.cli.world import add_world_arguments
+    from real_models import MODELS
+
+    from eace_opt.cli._common import positive_float
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--envs", default="env1,env2,env3,lab", help="round-trip worlds ('' none)")
     ap.add_argument("--methods", default="ours,terra,uav-only", help="round-trip methods")
     ap.add_argument("--seeds", type=int, default=3, help="round-trip seeds 0..N-1")
     ap.add_argument("--max-tours", type=int, default=None, help="round-trip tours per mission")
-    ap.add_argument("--model", type=Path, default=None, help=f"real model (default {MODEL_NAME})")
+    names = ",".join(m.name for m in MODELS)
+    ap.add_argument("--models", default=names, help=f"real models ('' none; of {names})")
+    ap.add_argument("--model-cache", type=Path, default=Path.home() / ".cache/eace-opt/models")
     ap.add_argument("--model-methods", default="ours,terra,uav-only")
     ap.add_argument("--model-seeds", type=int, default=5)
     ap.add_argument("--model-max-tours", type=int, default=None)
+    ap.add_argument("--screenshots", default=MODELS[0].name, help="models with a viewer shot")
     ap.add_argument("--sizes", default=DEFAULT_SIZES, help="scale cases XxYxZ:TRIANGLES ('' none)")
+    ap.add_argument("--resolution", type=positive_float, default=0.1, help="scale voxel size")
+    ap.add_argument("--max-memory-gb", type=positive_float, default=None)
+    ap.add_argument("--no-bad-input", action="store_true", help="skip the bad-input table")
     ap.add_argument("--jobs", type=int, default=1, help="missions in parallel")
     ap.add_argument("--work", type=Path, default=None, help="folder for the runs (default: temp)")
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/file-worlds.md")
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/worlds.md")
     ap.add_argument("--scale-one", type=Path, default=None, help=argparse.SUPPRESS)
-    add_world_arguments(ap)
     args = ap.parse_args(argv)
     if args.scale_one is not None:
-        print(json.dumps(scale_one(args.scale_one, args.resolution or 0.1)))
+        print(json.dumps(scale_one(args.scale_one, args.resolution)))
         return 0
     from eace_opt import __version__
 
@@ -506,11 +604,14 @@ def main(argv: list[str] | None = None) -> int:
         sections: list[str] = []
         if args.envs:
             sections += round_trip(args, work)
-        sections += real_model(args, work, args.out)
+        if args.models:
+            sections += real_models(args, work, args.out)
         if args.sizes:
             sections += scale(args, work)
+        if not args.no_bad_input:
+            sections += bad_input(work)
     lines = [
-        "# File worlds: round trip, a real model, loading scale",
+        "# Worlds from files: round trip, real building models, loading scale, bad input",
         "",
         f"eace-opt {__version__}, Python {platform.python_version()}, {os.cpu_count()} CPUs; "
         "python benchmarks/file_worlds.py "

@@ -12,11 +12,13 @@ import math
 import os
 import sys
 import unicodedata
-from collections.abc import Callable, Collection, Sequence
+from collections.abc import Callable, Collection, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 from rich.console import Console
+from rich.progress import Progress
 
 from eace_opt.cli import CLIError
 
@@ -25,6 +27,7 @@ __all__ = [
     "check_output_dir",
     "clamp_jobs",
     "console",
+    "explorable_progress",
     "name_list",
     "non_negative_int",
     "parse_assignments",
@@ -171,3 +174,27 @@ def safe_stem(name: str, fallback: str) -> str:
     if not cleaned.strip("_"):
         cleaned = "".join(c for c in fallback if c not in "/\\" and c.isprintable()).lstrip(".")
     return cleaned or "instance"
+
+
+@contextmanager
+def explorable_progress() -> Iterator[Callable[[int, int], None] | None]:
+    """A transient progress bar for a world's explorable set on an interactive stderr.
+
+    Yields the callback to hand to ``make_world``/``run_experiment`` (None when stderr is not
+    a terminal); the bar only shows when the set is computed, not read from the cache.
+    """
+    if not sys.stderr.isatty():
+        yield None
+        return
+    bar = Progress(transient=True)
+    task = bar.add_task("explorable set", total=None)
+
+    def update(done: int, total: int) -> None:
+        if not bar.live.is_started:
+            bar.start()
+        bar.update(task, completed=done, total=total)
+
+    try:
+        yield update
+    finally:
+        bar.stop()

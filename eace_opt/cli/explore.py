@@ -11,9 +11,6 @@ invariant was violated.
 from __future__ import annotations
 
 import argparse
-import sys
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
@@ -24,6 +21,7 @@ from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
 from eace_opt.cli._common import (
     check_empty_dir,
     console,
+    explorable_progress,
     non_negative_float,
     non_negative_int,
     parse_assignments,
@@ -46,30 +44,6 @@ __all__ = [
 ]
 
 DEFAULT_TL = MissionConfig.coupling_time_limit
-
-
-@contextmanager
-def explorable_progress() -> Iterator[Callable[[int, int], None] | None]:
-    """A transient progress bar for a world's explorable set on an interactive stderr.
-
-    Yields the callback to hand to ``make_world``/``run_experiment`` (None when stderr is not
-    a terminal); the bar only shows when the set is computed, not read from the cache.
-    """
-    if not sys.stderr.isatty():
-        yield None
-        return
-    bar = Progress(transient=True)
-    task = bar.add_task("explorable set", total=None)
-
-    def update(done: int, total: int) -> None:
-        if not bar.live.is_started:
-            bar.start()
-        bar.update(task, completed=done, total=total)
-
-    try:
-        yield update
-    finally:
-        bar.stop()
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

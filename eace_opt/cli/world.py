@@ -241,7 +241,7 @@ def _summary_with_progress(world: Any, *, explorable: bool) -> dict[str, Any]:
     """:func:`world_summary`, with a progress bar while the explorable set is computed."""
     if not explorable:
         return world_summary(world)
-    from eace_opt.cli.explore import explorable_progress
+    from eace_opt.cli._common import explorable_progress
 
     with explorable_progress() as progress:
         return world_summary(world, explorable=True, progress=progress)
@@ -282,8 +282,7 @@ def _print_summary(path: Path, s: dict[str, Any]) -> None:
                 f"{100 * s['only_ugv_share']:.1f} %"
             )
         lines.append(
-            f"  explorable  {s['explorable_voxels']:,} voxels, {s['explorable_m3']:,.2f} m³"
-            + share
+            f"  explorable  {s['explorable_voxels']:,} voxels, {s['explorable_m3']:,.2f} m³" + share
         )
     lines.append(f"  start       ({s['start_xy'][0]:g}, {s['start_xy'][1]:g})")
     for line in lines:

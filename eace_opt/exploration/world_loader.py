@@ -42,6 +42,7 @@ from eace_opt.exploration.mesh_world import (
     read_mesh,
     surface_voxels,
 )
+from eace_opt.exploration.traversability import floor_map
 from eace_opt.exploration.world_builder import boxes_to_mesh, voxelise_boxes
 from eace_opt.exploration.world_file import MeshSource, WorldSpec, read_world_file
 from eace_opt.exploration.worlds import World, env_name, world_boxes
@@ -252,21 +253,59 @@ def build_world(
     if spec.metadata:
         meta["file_metadata"] = spec.metadata
     start = _start(spec, occupied, lo, hi, r, where)
-    try:
-        return World(
-            spec.name,
-            boxes,
-            lo,
-            hi,
-            r,
-            start,
-            mesh=mesh,
-            metadata=meta,
-            occupied=occupied if spec.meshes else None,
-            collision_triangles=V_all[T_all] if spec.meshes else None,
+
+    def make(at: tuple[float, float]) -> World:
+        try:
+            return World(
+                spec.name,
+                boxes,
+                lo,
+                hi,
+                r,
+                at,
+                mesh=mesh,
+                metadata=meta,
+                occupied=occupied if spec.meshes else None,
+                collision_triangles=V_all[T_all] if spec.meshes else None,
+            )
+        except InvalidInstanceError as exc:
+            raise InstanceFormatError(str(exc), path=where) from None
+
+    world = make(start)
+    return world if not spec.meshes else _on_drivable_floor(world, spec, make, where)
+
+
+def _on_drivable_floor(world: World, spec: WorldSpec, make: Any, where: str) -> World:
+    """The world with its start on floor the UGV can drive (traversability map): a given start
+    elsewhere is refused, saying why; a derived one moves to the nearest drivable cell."""
+    fm = floor_map(world)
+    r = fm.resolution
+    x, y = (float(v) for v in world.start_xy)
+    i, j = (int((v - o) / r) for v, o in zip((x, y), fm.origin_xy, strict=True))
+    if fm.traversable[i, j]:
+        return world
+    if spec.start_xy is not None:
+        z = fm.floor_z[i, j]
+        if not np.isfinite(z):
+            why = "there is no floor under it"
+        elif abs(z) > fm.max_step_m:
+            why = f"its floor is {abs(z):.2f} m {'above' if z > 0 else 'below'} z = 0"
+        elif not fm.supported[i, j]:
+            why = "the floor under the UGV's footprint is not level"
+        else:
+            why = "the UGV's body does not fit there"
+        raise InstanceFormatError(
+            f"start: ({x:g}, {y:g}) is not floor the UGV can drive ({why}; step limit "
+            f"{fm.max_step_m:g} m, slope {fm.max_slope_deg:g}°)",
+            path=where,
         )
-    except InvalidInstanceError as exc:
-        raise InstanceFormatError(str(exc), path=where) from None
+    cells = np.argwhere(fm.traversable)
+    if len(cells) == 0:
+        raise InstanceFormatError("start: no floor anywhere that the UGV can drive", path=where)
+    xy = np.asarray(fm.origin_xy) + (cells + 0.5) * r
+    centre = (world.bounds_min[:2] + world.bounds_max[:2]) / 2
+    best = xy[int(np.argmin(np.linalg.norm(xy - centre, axis=1)))]
+    return make((round(float(best[0]), 6), round(float(best[1]), 6)))
 
 
 def _combined_mesh(boxes: list[Any], V: NDArray[np.float64], T: NDArray[np.int64]) -> Any:

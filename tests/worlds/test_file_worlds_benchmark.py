@@ -32,25 +32,45 @@ def test_a_synthetic_building_loads(bench, tmp_path):
     assert world.occupied.any() and (world.bounds_max[:2] - world.bounds_min[:2] >= 8.0).all()
 
 
-def test_the_model_is_found_or_skipped_with_a_reason(bench, tmp_path, monkeypatch):
-    path, why = bench.find_model(tmp_path / "none.ply")
-    assert path is None and "none.ply" in why
+def test_a_shared_model_is_found_checked_or_skipped_with_a_reason(bench, tmp_path, monkeypatch):
+    import real_models
+
+    morse = real_models.MODELS[0]
     monkeypatch.setenv("EACE_WORLDS", str(tmp_path))
-    (tmp_path / bench.MODEL_NAME).write_bytes(b"ply")
-    assert bench.find_model(None) == (tmp_path / bench.MODEL_NAME, "")
+    monkeypatch.setattr(real_models, "ROOT", tmp_path / "no-repo")
+    path, why = real_models.fetch(morse, tmp_path / "cache")
+    assert path is None and "morse-apartment.ply not found" in why
+    (tmp_path / morse.file).write_bytes(b"ply")  # another file under the model's name
+    path, why = real_models.fetch(morse, tmp_path / "cache")
+    assert path is None and "another SHA-256" in why
 
 
-def test_the_report_says_what_was_skipped(bench, tmp_path):
+def test_a_registry_model_that_cannot_be_fetched_is_skipped(bench, tmp_path, monkeypatch):
+    import real_models
+
+    monkeypatch.setenv("EACE_PIP_PYTHON", str(tmp_path / "no-python"))
+    path, why = real_models.fetch(real_models.MODELS[1], tmp_path / "cache")
+    assert path is None and "pip download pybullet==3.2.7 failed" in why
+
+
+def test_the_report_says_what_was_skipped(bench, tmp_path, monkeypatch):
+    import real_models
+
+    monkeypatch.setenv("EACE_WORLDS", str(tmp_path))
+    monkeypatch.setattr(real_models, "ROOT", tmp_path / "no-repo")
     out = tmp_path / "report.md"
-    args = ["--envs", "", "--sizes", "", "--model", str(tmp_path / "none.ply"), "--out", str(out)]
-    assert bench.main(args) == 0
+    args = ["--envs", "", "--sizes", "", "--models", "morse-apartment", "--out", str(out)]
+    assert bench.main([*args, "--no-bad-input"]) == 0
     text = out.read_text()
-    assert "uptime before" in text and "Skipped: " in text and "none.ply not found" in text
+    assert "uptime before" in text and "Skipped: " in text and "not found" in text
 
 
-def test_the_report_escapes_a_model_name(bench, tmp_path):
+def test_the_bad_input_table_has_one_line_per_case(bench, tmp_path):
     out = tmp_path / "report.md"
-    model = tmp_path / "<script>x|`y.ply"
-    assert bench.main(["--envs", "", "--sizes", "", "--model", str(model), "--out", str(out)]) == 0
+    assert bench.main(["--envs", "", "--sizes", "", "--models", "", "--out", str(out),
+                       "--work", str(tmp_path / "w")]) == 0  # fmt: skip
     text = out.read_text()
-    assert "<script>" not in text and "&lt;script&gt;x\\|'y.ply not found" in text
+    table = [ln for ln in text.splitlines() if ln.startswith("| ") and "| 2 | yes |" in ln]
+    assert len(table) == 13, text
+    assert "<script>" not in text and "&lt;script&gt;" in text
+    assert "is not floor the UGV can drive" in text and "would fit" in text

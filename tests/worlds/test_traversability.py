@@ -9,6 +9,7 @@ import pytest
 
 pytest.importorskip("open3d")
 
+from eace_opt.errors import InstanceFormatError
 from eace_opt.exploration.explorable import feasible_ugv_poses
 from eace_opt.exploration.traversability import FloorMap, floor_map, footprint_cells
 from eace_opt.exploration.world_file import MeshSource, WorldSpec
@@ -169,3 +170,29 @@ def test_box_worlds_keep_their_ugv_poses():
     fm = floor_map(world)
     assert np.isfinite(fm.floor_z).all() and np.allclose(fm.floor_z, 0.0, atol=1e-5)
     assert fm.reachable.sum() == 2220  # the count before the traversability map existed
+
+
+def test_a_start_off_the_drivable_floor_is_refused_in_one_line(tmp_path):
+    folder = tmp_path
+    tiles = [
+        _tile(x, y, x + 0.5, y + 0.5)
+        for x in np.arange(-3.0, 3.0, 0.5)
+        for y in np.arange(-2.0, 2.0, 0.5)
+        if not _in(DEEP, x + 0.25, y + 0.25)
+    ]
+    write_mesh(folder / "floor.ply", *join(*tiles, _pit(*DEEP, 0.08)))
+    spec = WorldSpec(
+        name="pit", bounds_min=(-3.0, -2.0, -R), bounds_max=(3.0, 2.0, 2.6),
+        meshes=(MeshSource("floor.ply"),), base_dir=folder,
+    )  # fmt: skip
+    with pytest.raises(InstanceFormatError, match=r"start: \(-1, 1.5\) is not floor the UGV can "
+                       r"drive \(its floor is 0.08 m below z = 0; step limit 0.05 m"):  # fmt: skip
+        build_world(dataclasses.replace(spec, start_xy=(-1.0, 1.5)))
+    with pytest.raises(InstanceFormatError, match="level"):  # beside the pit: footprint over it
+        build_world(dataclasses.replace(spec, start_xy=(-1.0, 0.85)))
+    # a derived start moves off the pit's floor to the nearest drivable cell
+    w = build_world(
+        dataclasses.replace(spec, bounds_min=(-3.0, 0.0, -R), bounds_max=(0.0, 1.8, 2.6))
+    )
+    fm = floor_map(w)
+    assert fm.reachable[_cell(fm, *w.start_xy)]
