@@ -16,6 +16,8 @@ import time
 from collections.abc import Hashable, Mapping, Sequence
 from typing import Any
 
+import numpy as np
+
 from eace_opt.coupled.fallback import Reach
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.coupled.result import CoupledResult
@@ -114,9 +116,13 @@ def solve_team_op(
         node_ids=op.node_ids,
     )
     name = team_solver(solver)
-    res = solve_op(
-        top, name, time_limit=time_limit, seed=seed, **team_options(name, time_limit, options)
-    )
+    share = None if time_limit is None else time_limit / 2
+    res = solve_op(top, name, time_limit=share, seed=seed, **team_options(name, share, options))
+    one_by_one = None
+    if not available_solvers()[name].exact and not op.is_trivially_infeasible:
+        one_by_one = sequential_routes(top, solver, time_limit=share, seed=seed, options=options)
+        if one_by_one.objective > res.objective + 1e-9 or not res.is_feasible:
+            res = one_by_one
     stats: dict[str, Any] = {
         "uav_op_nodes": top.num_nodes,
         "uav_op_status": res.status.value,
@@ -133,6 +139,40 @@ def solve_team_op(
         useful = [routes[0] or (op.start, op.end)]
     walks = tuple(op.expand(r) for r in useful) + ((),) * (k - len(useful))
     return walks, res, stats
+
+
+def sequential_routes(
+    top: OPInstance,
+    solver: str,
+    *,
+    time_limit: float | None,
+    seed: int | None,
+    options: Mapping[str, Any],
+) -> Result:
+    """One route per vehicle in turn, each by the one-vehicle ``solver`` on the rewards the
+    earlier routes left (the first is the one-UAV answer): the team heuristic's rival, so a
+    team never collects less than one UAV would for the same collect pair."""
+    infos = available_solvers()
+    name = solver if solver in infos and not infos[solver].team else "grasp"
+    known = set(available_solvers()[name].options)
+    opts = {k: v for k, v in options.items() if k in known}
+    if name == "grasp" and time_limit is None and not {"iterations", "stop"} & set(opts):
+        opts["iterations"] = ONLINE_TEAM_ITERATIONS
+    t0 = time.perf_counter()
+    rewards = np.array(top.rewards, dtype=float)
+    routes: list[tuple[int, ...]] = []
+    each = None if time_limit is None else time_limit / top.vehicles
+    for _ in range(top.vehicles):
+        one = top.replace(vehicles=1, rewards=rewards.copy())
+        res = solve_op(one, name, time_limit=each, seed=seed, **opts)
+        trivial = (top.start,) if top.start == top.end else (top.start, top.end)
+        route = tuple(res.route) if res.is_feasible and res.route else trivial
+        routes.append(route)
+        rewards[list(route)] = 0.0
+    return Result.from_routes(
+        top, routes, status=Status.FEASIBLE, solver=f"{name}-sequential",
+        runtime_s=time.perf_counter() - t0,
+    )  # fmt: skip
 
 
 def team_result(

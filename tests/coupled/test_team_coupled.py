@@ -163,3 +163,14 @@ def test_air_top_never_beats_the_brute_force_team_optimum(seed: int) -> None:
         inst, sel.reach, sel.collect.air, "milp-top", time_limit=30, seed=0, options={}
     )
     assert res_exact is not None and res_exact.objective == pytest.approx(best)
+
+
+@SETTINGS
+@given(seed=st.integers(0, 60), k=st.integers(2, 3))
+def test_a_team_never_collects_less_in_the_air_than_one_uav(seed: int, k: int) -> None:
+    one = _inst(40, seed)
+    team = one.replace(uavs=k)
+    r1, rk = solve_coupled(one, seed=0), solve_coupled(team, seed=0)
+    assert validate_coupled(team, rk).ok
+    if r1.collect == rk.collect and rk.stats.get("grounded", 0) == 0 and not r1.fallback:
+        assert rk.uav_reward >= r1.uav_reward - 1e-9
