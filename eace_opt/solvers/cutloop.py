@@ -39,6 +39,7 @@ from eace_opt.deadline import WRITE_RESERVE_S, Deadline
 from eace_opt.errors import InvalidParameterError
 from eace_opt.formulations.gsec import GSECModel, build_gsec
 from eace_opt.formulations.model import MILPModel, RowBuilder
+from eace_opt.formulations.separation import prepare_separation
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.cutengine import CutLoop, CutLoopSettings, integer_valued, safe_bound
@@ -54,9 +55,12 @@ __all__ = [
     "GRASP_SETUP_S",
     "GSEC_STALL_ROUNDS",
     "MIN_SOLVE_S",
+    "NO_KERNEL_TIME",
+    "SEPARATION_SETUP_S",
     "GSECLazy",
     "LPRoutes",
     "effective_warm_start",
+    "ensure_separation",
     "improve_route",
     "parse_cuts",
     "prepare_start",
@@ -104,6 +108,33 @@ numba kernels from the disk cache (about 2 s on a busy 2-core machine; compiling
 a cache takes longer). With less time left, ``warm_start="auto"`` starts from greedy."""
 
 _prepared = False
+
+SEPARATION_SETUP_S = 2.0
+"""Seconds the first load of the max-flow and component kernels in a process may take (about
+0.2 s from numba's disk cache on a quiet machine, 1.6 s on a busy one). With less time left,
+no MILP solve is started (the start route is the answer)."""
+
+_separation_ready = False
+
+
+NO_KERNEL_TIME = (
+    f"no MILP solve: loading the separation kernels takes up to {SEPARATION_SETUP_S:g} s "
+    "once per process and less was left; the start route is the answer (a larger limit "
+    "leaves time for the search)"
+)
+"""The message of a solve whose limit left no time to load the separation kernels."""
+
+
+def ensure_separation(deadline: Deadline | None = None) -> bool:
+    """Load the separation kernels once per process (:func:`prepare_separation`) unless the
+    ``deadline`` leaves less than :data:`SEPARATION_SETUP_S` for it; whether they are ready."""
+    global _separation_ready
+    if not _separation_ready:
+        if deadline is not None and deadline.remaining() < SEPARATION_SETUP_S:
+            return False
+        prepare_separation()
+        _separation_ready = True
+    return True
 
 
 def prepare_start(warm_start: str = "auto", deadline: Deadline | None = None) -> float:
@@ -455,6 +486,8 @@ def solve_gsec(
 
     if left() <= MIN_SOLVE_S:
         stats.update(rounds=0, message="no time left for a MILP solve after the start route")
+    elif not ensure_separation(clock):
+        stats.update(rounds=0, message=NO_KERNEL_TIME)
     elif backend == "scip":
         limit = None if clock.unlimited else left()
         sol = _branch_and_cut(model, lazy, inc, limit, left(), mip_rel_gap, options)
@@ -484,7 +517,7 @@ def solve_gsec(
         inc.route,
         status=status,
         solver=name,
-        runtime_s=time.perf_counter() - t0,
+        runtime_s=clock.elapsed(),
         bound=inc.objective if proven else bound,
         stats=stats,
     )

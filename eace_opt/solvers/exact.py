@@ -28,7 +28,6 @@ from eace_opt.formulations.arcs import ArcSet, decode_arc_path
 from eace_opt.formulations.flow import build_flow
 from eace_opt.formulations.model import MILPModel
 from eace_opt.formulations.mtz import build_mtz
-from eace_opt.formulations.separation import prepare_separation
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.cutengine import integer_valued, safe_bound
@@ -151,7 +150,7 @@ def _solve_arc_model(
     if left is not None and left <= MIN_SOLVE_S:
         return Result.from_route(
             instance, fallback, status=Status.TIME_LIMIT, solver=name,
-            runtime_s=time.perf_counter() - t0,
+            runtime_s=clock.elapsed(),
             bound=_trivial_bound(instance, model),
             stats={
                 "rows": model.num_rows, "vars": model.num_vars, "compile_s": compile_s,
@@ -162,7 +161,7 @@ def _solve_arc_model(
         model, time_limit=None if left is None else max(left, 1e-3), mip_rel_gap=mip_rel_gap,
         **options,
     )  # fmt: skip
-    runtime = time.perf_counter() - t0
+    runtime = clock.elapsed()
     stats = dict(sol.stats, rows=model.num_rows, vars=model.num_vars, compile_s=compile_s)
     stats.pop("feasible_x", None)
     if sol.status is Status.INFEASIBLE:
@@ -294,7 +293,8 @@ def solve_gsec_milp(
     ``backend="scip"``. ``sepa_freq`` (SCIP only, default :data:`GSEC_SEPA_FREQ`) is the
     depth frequency of the fractional separation in the tree (0: root only, 1: every node).
     ``deadline`` (default: one for ``time_limit``, started now) counts everything from here:
-    loading the max-flow kernels, the fit check, the model, the start route and the search.
+    the fit check, the model, the start route, loading the max-flow kernels (once per
+    process; skipped with the search when the limit leaves no time for it) and the search.
     """
     clock = Deadline.of(deadline, time_limit)
     backend = backend or default_gsec_backend()
@@ -311,7 +311,6 @@ def solve_gsec_milp(
             )
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver=f"milp-gsec/{backend}")
-    prepare_separation()
     return solve_gsec(
         instance, backend=backend, time_limit=clock.seconds(), seed=seed, deadline=clock,
         **options,

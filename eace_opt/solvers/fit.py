@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 import resource
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -214,7 +213,7 @@ def fallback_result(
     """The answer of an exact solver whose model does not fit: the greedy route grown until
     the deadline (less the write reserve), status ``time_limit``, the bound of every reachable
     node's reward, and ``reason`` as the message. ``started`` is the solver's
-    ``time.perf_counter()`` at its start."""
+    ``time.perf_counter()`` at its start (``runtime_s`` is the time charged to the deadline)."""
     route = greedy_route(instance, deadline.early(WRITE_RESERVE_S))
     reach = reachable_nodes(instance)
     bound = safe_bound(
@@ -225,7 +224,7 @@ def fallback_result(
         route,
         status=Status.TIME_LIMIT,
         solver=solver,
-        runtime_s=time.perf_counter() - started,
+        runtime_s=deadline.elapsed(),
         bound=bound,
         stats=dict(stats or {}, message=f"{reason}; returned the greedy route", fallback="greedy"),
     )

@@ -130,7 +130,7 @@ def insert_greedily(
         cand = np.flatnonzero(free)
         r = np.asarray(route)
         a, b = r[:-1], r[1:]
-        detour = dist[a][:, cand] + dist[cand][:, b].T - dist[a, b][:, None]
+        detour = dist[np.ix_(a, cand)] + dist[np.ix_(cand, b)].T - dist[a, b][:, None]
         pos = np.argmin(detour, axis=0)
         best = detour[pos, np.arange(cand.size)]
         ok = length + best <= budget_slack(budget)
@@ -179,6 +179,6 @@ def solve_greedy(
         route,
         status=Status.TIME_LIMIT if stopped else Status.FEASIBLE,
         solver="greedy",
-        runtime_s=time.perf_counter() - t0,
+        runtime_s=time.perf_counter() - t0 if deadline is None else clock.elapsed(),
         stats={"message": "stopped at the time limit; the route grown so far"} if stopped else {},
     )

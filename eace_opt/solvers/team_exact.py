@@ -29,7 +29,6 @@ import numpy as np
 from eace_opt.deadline import WRITE_RESERVE_S, Deadline
 from eace_opt.errors import InvalidInstanceError
 from eace_opt.formulations.model import MILPModel, RowBuilder
-from eace_opt.formulations.separation import prepare_separation
 from eace_opt.formulations.team_gsec import TeamGSECModel, build_team_gsec, shift_rows
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
@@ -38,10 +37,12 @@ from eace_opt.solvers.cutloop import (
     BRANCH_PRIORITY_Y,
     DEFAULT_CUTS,
     MIN_SOLVE_S,
+    NO_KERNEL_TIME,
     SCIP_GSEC_PARAMS,
     SCIP_ROOT_CONVERGE,
     GSECLazy,
     effective_warm_start,
+    ensure_separation,
     parse_cuts,
     prepare_start,
     start_route,
@@ -308,7 +309,7 @@ def solve_top(
     if reason is not None:
         return _team_fallback(instance, name, clock, reason, t0)
     warm_start = effective_warm_start(warm_start, clock)
-    compile_s = prepare_team_start(warm_start, clock) + prepare_separation()
+    compile_s = prepare_team_start(warm_start, clock)
     end = clock.end if clock.clock is time.perf_counter else t0 + clock.remaining()
     deadline_s = np.inf if clock.unlimited else end - WRITE_RESERVE_S
     families = parse_cuts(cuts)
@@ -338,6 +339,8 @@ def solve_top(
         stats.update(message="the start routes take every reachable reward")
     elif left <= MIN_SOLVE_S:
         stats.update(message="no time left for a MILP solve after the start routes")
+    elif not ensure_separation(clock):
+        stats.update(message=NO_KERNEL_TIME)
     else:
         sol = get_backend("scip")(
             model,
@@ -348,7 +351,7 @@ def solve_top(
             **_scip_options(tm, sepa_freq),
         )
         if sol.status is Status.INFEASIBLE:
-            return _no_team_routes(instance, name, time.perf_counter() - t0, stats)
+            return _no_team_routes(instance, name, clock.elapsed(), stats)
         if sol.x is not None and not len(lazy(sol.x, integral=True)):
             inc.offer_point(sol.x)
         if sol.bound is not None:
@@ -370,7 +373,7 @@ def solve_top(
         inc.routes,
         status=Status.OPTIMAL if proven else Status.TIME_LIMIT,
         solver=name,
-        runtime_s=time.perf_counter() - t0,
+        runtime_s=clock.elapsed(),
         bound=inc.objective if proven else bound,
         stats=stats,
     )
@@ -391,7 +394,7 @@ def _team_fallback(
     )
     return Result.from_routes(
         instance, routes, status=Status.TIME_LIMIT, solver=name,
-        runtime_s=time.perf_counter() - started, bound=bound,
+        runtime_s=clock.elapsed(), bound=bound,
         stats={"message": f"{reason}; returned the greedy routes", "fallback": "greedy"},
     )  # fmt: skip
 
