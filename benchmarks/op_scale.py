@@ -1,0 +1,424 @@
+"""GRASP and the sparse LP bound on the large OPLib instances (417-7397 nodes, generations 1-3).
+
+Every instance runs in a fresh Python process (so its peak resident memory is its own): read
+the file, run ``grasp`` under ``--limit`` seconds (process CPU time by default, ``--clock``),
+validate the route, record the time to the first solution, the iterations and the peak RSS;
+then, when ``n <= --bound-max-n``, compute the certified sparse LP bound
+(:func:`eace_opt.solvers.sparse_bound.sparse_lp_bound`, at most ``--bound-limit`` seconds) and
+the proven gap ``100 (bound - value) / bound``. Values are compared with the EA4OP routes of
+``oplib-large/best_known.csv`` (heuristic values, none proven).
+
+Outputs (``--out``, default ``benchmarks/results/op_scale.md``): the Markdown report, the CSV
+beside it (one row per instance and time limit; rows of other limits are kept, so a 60 s and
+a 600 s run share one report), a log-log PNG of the time per GRASP iteration and of the peak
+memory against ``n`` with fitted exponents, and ``<out>.runs.json`` with the command and the
+``uptime`` before and after every run. Rows already in the CSV for the same instance and limit
+are skipped (``--fresh`` starts over).
+
+Data: ``$EACE_BENCHMARKS/oplib-large`` or ``../shared/benchmarks/op/oplib-large`` next to the
+repository; without it the script says so and exits without writing anything.
+
+Run: ``.venv/bin/python benchmarks/op_scale.py --limit 60 --workers 2
+[--instances pr1002,rat783] [--bound-limit 120] [--out benchmarks/results/op_scale.md]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Iterable
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from eace_opt.io.benchmarks import benchmark_dir
+
+RESULTS = Path(__file__).resolve().parent / "results"
+BANDS = ((401, 1000), (1001, 2000), (2001, 7397))
+FIELDS = (
+    "instance", "set", "n", "budget", "best_known", "limit", "clock", "seed", "objective",
+    "valid", "violation", "iterations", "time_to_first_s", "time_to_best_s", "cpu_s", "wall_s",
+    "s_per_iteration", "rss_grasp_mb", "bound", "bound_s", "bound_rounds", "bound_priced",
+    "rss_mb", "error",
+)  # fmt: skip
+
+
+def data_dir() -> Path | None:
+    """The ``oplib-large`` folder, or None when absent."""
+    root = benchmark_dir()
+    if root is None:
+        return None
+    large = root / "oplib-large"
+    return large if (large / "best_known.csv").is_file() else None
+
+
+def best_known(root: Path) -> list[dict[str, str]]:
+    """Rows of ``best_known.csv``."""
+    with (root / "best_known.csv").open(newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _rss_mb() -> float:
+    """Peak resident set size of this process in MiB (Linux reports KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def child(args: argparse.Namespace) -> None:
+    """Run one instance in this (fresh) process and print one JSON line."""
+    from eace_opt.io import read_instance
+    from eace_opt.solvers.grasp import solve_grasp, warm_up
+    from eace_opt.solvers.grasp.stop import MaxRuntime
+    from eace_opt.solvers.sparse_bound import proven_gap, sparse_lp_bound
+    from eace_opt.validation import validate
+
+    out: dict[str, Any] = {}
+    try:
+        warm_up()
+        inst = read_instance(Path(args.child))
+        res = solve_grasp(inst, seed=args.seed, stop=MaxRuntime(args.limit, clock=args.clock))
+        report = validate(inst, res)
+        it = int(res.stats.get("iterations", 0))
+        cpu = float(res.stats.get("cpu_s", 0.0))
+        out.update(
+            objective=res.objective,
+            valid=report.ok,
+            violation="" if report.ok else report.violations[0],
+            iterations=it,
+            time_to_first_s=round(float(res.stats.get("time_to_first_s") or 0.0), 4),
+            time_to_best_s=round(float(res.stats.get("time_to_best_s", 0.0)), 4),
+            cpu_s=round(cpu, 3),
+            wall_s=round(res.runtime_s, 3),
+            s_per_iteration=cpu / it if it else "",
+            rss_grasp_mb=round(_rss_mb(), 1),
+        )
+        if inst.num_nodes <= args.bound_max_n and args.bound_limit > 0:
+            t0 = time.perf_counter()
+            b = sparse_lp_bound(inst, time_limit=args.bound_limit)
+            proven_gap(res.objective, b.bound)  # raises if the value is above the bound
+            out.update(
+                bound=b.bound,
+                bound_s=round(time.perf_counter() - t0, 2),
+                bound_rounds=b.rounds,
+                bound_priced=b.priced,
+            )
+    except Exception as exc:  # reported in the row, the sweep goes on
+        out["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
+    out["rss_mb"] = round(_rss_mb(), 1)
+    print(json.dumps(out))
+
+
+def run_instance(row: dict[str, str], root: Path, args: argparse.Namespace) -> dict[str, Any]:
+    """Run one instance in a fresh process; returns its CSV row."""
+    cmd = [
+        sys.executable, __file__, "--child", str(root / row["instance_file"]),
+        "--limit", str(args.limit), "--clock", args.clock, "--seed", str(args.seed),
+        "--bound-limit", str(args.bound_limit), "--bound-max-n", str(args.bound_max_n),
+    ]  # fmt: skip
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, check=False)
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    data: dict[str, Any] = json.loads(lines[-1]) if lines else {}
+    if not lines:
+        tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
+        data["error"] = f"process exited with {proc.returncode}: {tail}"[:300]
+    name = Path(row["instance_file"]).stem
+    base = {
+        "instance": name,
+        "set": row["set"],
+        "n": int(row["n_nodes"]),
+        "budget": row["budget"],
+        "best_known": float(row["best_known"]),
+        "limit": args.limit,
+        "clock": args.clock,
+        "seed": args.seed,
+    }
+    return {k: {**base, **data}.get(k, "") for k in FIELDS}
+
+
+def read_rows(path: Path) -> list[dict[str, str]]:
+    """Rows of the results CSV (empty when absent)."""
+    if not path.is_file():
+        return []
+    with path.open(newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def append_row(path: Path, row: dict[str, Any]) -> None:
+    """Append one row, writing the header first when the file is new."""
+    new = not path.is_file()
+    with path.open("a", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=FIELDS)
+        if new:
+            w.writeheader()
+        w.writerow(row)
+
+
+def uptime() -> str:
+    """The output of ``uptime`` (load averages), or why it is missing."""
+    try:
+        return subprocess.run(["uptime"], capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError) as exc:
+        return f"uptime unavailable ({exc})"
+
+
+def _num(x: str) -> float | None:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def fit_exponent(ns: Iterable[float], ys: Iterable[float]) -> float | None:
+    """Slope of ``log y`` against ``log n`` (least squares); None with fewer than 2 points."""
+    pts = [(math.log(n), math.log(y)) for n, y in zip(ns, ys, strict=True) if n > 0 and y > 0]
+    if len(pts) < 2 or len({p[0] for p in pts}) < 2:
+        return None
+    x, y = np.array(pts).T
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def _band(n: int) -> str:
+    for lo, hi in BANDS:
+        if lo <= n <= hi:
+            return f"{lo}-{hi}"
+    return "other"
+
+
+def _fmt(v: float | None, digits: int = 1) -> str:
+    return "-" if v is None else f"{v:.{digits}f}"
+
+
+def figure(rows: list[dict[str, str]], path: Path) -> tuple[float | None, float | None]:
+    """Log-log PNG of seconds per iteration and peak RSS against n; the two fitted exponents."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    it = [(int(r["n"]), _num(r["s_per_iteration"])) for r in rows]
+    it = [(n, y) for n, y in it if y]
+    mem = [(int(r["n"]), _num(r["rss_grasp_mb"])) for r in rows]
+    mem = [(n, y) for n, y in mem if y]
+    e_it = fit_exponent([n for n, _ in it], [y for _, y in it])
+    e_mem = fit_exponent([n for n, _ in mem], [y for _, y in mem])
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, pts, e, label in (
+        (axes[0], it, e_it, "CPU s per GRASP iteration"),
+        (axes[1], mem, e_mem, "peak RSS of the GRASP process (MiB)"),
+    ):
+        if pts:
+            ax.loglog([n for n, _ in pts], [y for _, y in pts], "o", ms=3)
+        ax.set_xlabel("n (nodes)")
+        ax.set_ylabel(label)
+        ax.set_title(f"fitted exponent {_fmt(e, 2)}")
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return e_it, e_mem
+
+
+def report(csv_path: Path, md_path: Path, runs_path: Path) -> None:
+    """Rewrite the Markdown report and the figure from the CSV."""
+    rows = read_rows(csv_path)
+    runs = json.loads(runs_path.read_text()) if runs_path.is_file() else []
+    limits = sorted({float(r["limit"]) for r in rows})
+    by: dict[str, dict[float, dict[str, str]]] = {}
+    for r in rows:
+        by.setdefault(r["instance"], {})[float(r["limit"])] = r
+    bounds: dict[str, float] = {}
+    for r in rows:
+        b = _num(r["bound"])
+        if b is not None:
+            bounds[r["instance"]] = min(b, bounds.get(r["instance"], math.inf))
+    png = md_path.with_suffix(".png")
+    e_it, e_mem = figure(rows, png) if rows else (None, None)
+    lines = [
+        "# GRASP and the sparse LP bound on the large OPLib instances",
+        "",
+        "Written by `benchmarks/op_scale.py` (one fresh process per instance; time limits in "
+        "process CPU seconds unless the clock column says wall; EA4OP values are heuristic, "
+        "none proven). Gap = 100 (bound - GRASP) / bound, from the certified sparse LP bound "
+        "(n <= the bound limit); shortfall = 100 (EA4OP - GRASP) / EA4OP.",
+        "",
+        f"Machine: {os.cpu_count()} cores, {platform.machine()}, Python "
+        f"{platform.python_version()}.",
+        "",
+        "## Runs",
+        "",
+    ]
+    for run in runs:
+        lines += [
+            f"* `{run['command']}` ({run['instances']} instances, {run['started']} to "
+            f"{run.get('finished', 'unfinished')})",
+            f"  * uptime before: `{run['uptime_before']}`",
+            f"  * uptime after: `{run.get('uptime_after', '-')}`",
+        ]
+    lines += ["", "## By size band", ""]
+    head = "| band | limit (s) | instances | valid | >= EA4OP | mean shortfall where below (%) "
+    head += "| with bound | median gap (%) | median time to first (s) | max peak RSS (MiB) |"
+    lines += [head, "|" + "---|" * 10]
+    for lo, hi in BANDS:
+        for lim in limits:
+            rs = [v[lim] for v in by.values() if lim in v and lo <= int(v[lim]["n"]) <= hi]
+            if not rs:
+                continue
+            ok = [r for r in rs if r["valid"] == "True"]
+            obj = [(float(r["objective"]), float(r["best_known"])) for r in ok]
+            ge = sum(o >= b for o, b in obj)
+            short = [100 * (b - o) / b for o, b in obj if o < b]
+            gaps = [
+                100 * (bounds[r["instance"]] - float(r["objective"])) / bounds[r["instance"]]
+                for r in ok
+                if r["instance"] in bounds
+            ]
+            ttf = [_num(r["time_to_first_s"]) for r in ok]
+            rss = [_num(r["rss_mb"]) for r in rs]
+            lines.append(
+                f"| {lo}-{hi} | {lim:g} | {len(rs)} | {len(ok)} | {ge} | "
+                f"{_fmt(statistics.mean(short) if short else None, 2)} | {len(gaps)} | "
+                f"{_fmt(statistics.median(gaps) if gaps else None, 2)} | "
+                f"{_fmt(statistics.median([t for t in ttf if t is not None]) if ok else None, 2)}"
+                f" | {_fmt(max([m for m in rss if m is not None], default=None), 0)} |"
+            )
+    lines += [
+        "",
+        "## Cost growth",
+        "",
+        f"![time per iteration and peak memory against n]({png.name})",
+        "",
+        f"* CPU seconds per GRASP iteration ~ n^{_fmt(e_it, 2)} (least squares on log-log, "
+        "all rows)",
+        f"* peak RSS of the GRASP process ~ n^{_fmt(e_mem, 2)}",
+        "",
+        "## Per instance",
+        "",
+    ]
+    cols = "| instance | n | EA4OP | " + " | ".join(
+        f"GRASP {lim:g} s | first (s) | iters" for lim in limits
+    )
+    cols += " | bound | gap (%) | bound s | peak RSS (MiB) | note |"
+    lines += [cols, "|" + "---|" * (3 + 3 * len(limits) + 5)]
+    for name, per in sorted(
+        by.items(), key=lambda kv: (int(next(iter(kv[1].values()))["n"]), kv[0])
+    ):
+        any_r = next(iter(per.values()))
+        cells = [name, any_r["n"], f"{float(any_r['best_known']):g}"]
+        notes = []
+        best_obj = None
+        for lim in limits:
+            r = per.get(lim)
+            if r is None:
+                cells += ["-", "-", "-"]
+                continue
+            if r["error"]:
+                notes.append(r["error"])
+            if r["valid"] == "True":
+                o = float(r["objective"])
+                best_obj = o if best_obj is None else max(best_obj, o)
+                cells += [f"{o:g}", _fmt(_num(r["time_to_first_s"]), 2), r["iterations"]]
+            else:
+                cells += ["invalid" if r["valid"] else "-", "-", "-"]
+                if r["violation"]:
+                    notes.append(r["violation"])
+        b = bounds.get(name)
+        gap = 100 * (b - best_obj) / b if b and best_obj is not None else None
+        bs = [_num(r["bound_s"]) for r in per.values()]
+        rss = [_num(r["rss_mb"]) for r in per.values()]
+        cells += [
+            _fmt(b, 0),
+            _fmt(gap, 2),
+            _fmt(max([x for x in bs if x is not None], default=None), 1),
+            _fmt(max([x for x in rss if x is not None], default=None), 0),
+            "; ".join(notes),
+        ]
+        lines.append("| " + " | ".join(str(c) for c in cells) + " |")
+    md_path.write_text("\n".join(lines) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--limit", type=float, default=60.0, help="GRASP time limit per instance")
+    ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu")
+    ap.add_argument("--workers", type=int, default=1, help="parallel processes (1 or 2)")
+    ap.add_argument("--instances", default="", help="comma-separated name substrings")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--bound-limit", type=float, default=120.0, help="seconds per bound, 0: off")
+    ap.add_argument("--bound-max-n", type=int, default=2000)
+    ap.add_argument("--out", type=Path, default=RESULTS / "op_scale.md")
+    ap.add_argument("--fresh", action="store_true", help="discard earlier rows of the CSV")
+    ap.add_argument("--report-only", action="store_true")
+    ap.add_argument("--child", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.child:
+        child(args)
+        return 0
+    if not 1 <= args.workers <= 2:
+        ap.error("--workers must be 1 or 2 (the machine has two cores)")
+    md = Path(args.out)
+    csv_path, runs_path = md.with_suffix(".csv"), md.with_suffix(".runs.json")
+    if args.report_only:
+        report(csv_path, md, runs_path)
+        return 0
+    root = data_dir()
+    if root is None:
+        print(
+            "skipped: oplib-large not found (set EACE_BENCHMARKS to the folder holding "
+            "oplib-large/, or place it in ../shared/benchmarks/op)"
+        )
+        return 0
+    md.parent.mkdir(parents=True, exist_ok=True)
+    if args.fresh:
+        for p in (csv_path, runs_path):
+            p.unlink(missing_ok=True)
+    wanted = [w.strip() for w in args.instances.split(",") if w.strip()]
+    rows = [
+        r for r in best_known(root) if not wanted or any(w in r["instance_file"] for w in wanted)
+    ]
+    done = {(r["instance"], float(r["limit"])) for r in read_rows(csv_path)}
+    todo = [r for r in rows if (Path(r["instance_file"]).stem, args.limit) not in done]
+    todo.sort(key=lambda r: int(r["n_nodes"]))
+    runs = json.loads(runs_path.read_text()) if runs_path.is_file() else []
+    run = {
+        "command": " ".join([".venv/bin/python", "benchmarks/op_scale.py", *sys.argv[1:]]),
+        "instances": len(todo),
+        "started": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
+        "uptime_before": uptime(),
+    }
+    runs.append(run)
+    runs_path.write_text(json.dumps(runs, indent=1))
+    print(f"{len(todo)} instances to run ({len(rows) - len(todo)} already in {csv_path.name})")
+    with ThreadPoolExecutor(max_workers=args.workers) as pool:
+        futures = {pool.submit(run_instance, r, root, args): r for r in todo}
+        for fut in as_completed(futures):
+            row = fut.result()
+            append_row(csv_path, row)
+            print(
+                f"{row['instance']:>24} n={row['n']:>5} grasp={row['objective']} "
+                f"ea4op={row['best_known']:g} bound={row['bound']} rss={row['rss_mb']} MiB "
+                f"{row['error']}",
+                flush=True,
+            )
+    run["finished"] = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
+    run["uptime_after"] = uptime()
+    runs_path.write_text(json.dumps(runs, indent=1))
+    report(csv_path, md, runs_path)
+    print(f"wrote {md}, {csv_path.name}, {md.with_suffix('.png').name}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
