@@ -28,7 +28,7 @@ from eace_opt.errors import EaceError
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.cutengine import integer_valued, safe_bound
-from eace_opt.solvers.greedy import greedy_route
+from eace_opt.solvers.greedy import LARGE_INSTANCE_NODES, fast_insertion_route, greedy_route
 from eace_opt.tolerance import budget_slack
 
 __all__ = [
@@ -211,10 +211,13 @@ def fallback_result(
     stats: dict[str, object] | None = None,
 ) -> Result:
     """The answer of an exact solver whose model does not fit: the greedy route grown until
-    the deadline (less the write reserve), status ``time_limit``, the bound of every reachable
-    node's reward, and ``reason`` as the message. ``started`` is the solver's
-    ``time.perf_counter()`` at its start (``runtime_s`` is the time charged to the deadline)."""
-    route = greedy_route(instance, deadline.early(WRITE_RESERVE_S))
+    the deadline less the write reserve (:func:`~eace_opt.solvers.greedy.fast_insertion_route`
+    from :data:`~eace_opt.solvers.greedy.LARGE_INSTANCE_NODES` nodes), status ``time_limit``,
+    the bound of every reachable node's reward, and ``reason`` as the message. ``started`` is
+    the solver's ``time.perf_counter()`` at its start (``runtime_s`` is the time charged to
+    the deadline)."""
+    grow = fast_insertion_route if instance.num_nodes >= LARGE_INSTANCE_NODES else greedy_route
+    route = grow(instance, deadline.early(WRITE_RESERVE_S))
     reach = reachable_nodes(instance)
     bound = safe_bound(
         float(instance.rewards[reach].sum()), integer=integer_valued(instance.rewards)

@@ -22,7 +22,9 @@ from eace_opt.tolerance import budget_slack
 
 __all__ = [
     "CLOSURE_MAX_NODES",
+    "LARGE_INSTANCE_NODES",
     "closure_route",
+    "fast_insertion_route",
     "greedy_route",
     "insert_greedily",
     "solve_greedy",
@@ -182,3 +184,112 @@ def solve_greedy(
         runtime_s=time.perf_counter() - t0 if deadline is None else clock.elapsed(),
         stats={"message": "stopped at the time limit; the route grown so far"} if stopped else {},
     )
+
+
+LARGE_INSTANCE_NODES = 1000
+"""From this many nodes the fallback of the exact solvers grows its route with
+:func:`fast_insertion_route` rather than :func:`greedy_route`."""
+
+
+def fast_insertion_route(instance: OPInstance, deadline: Deadline | None = None) -> list[int]:
+    """Greedy ratio insertion for large instances: the rule of :func:`insert_greedily` (the
+    unvisited rewarded node with the best reward per detour, at its cheapest position) with
+    each node's cheapest position kept up to date after an insertion instead of recomputed,
+    so a step costs ``O(n)`` plus the nodes whose cheapest edge was split. When nothing fits,
+    2-opt shortens the route and the insertions go on. Stops at ``deadline`` with the route
+    so far (feasible after every step). Ties may be broken differently from
+    :func:`greedy_route`, so the routes can differ."""
+    dist, rewards = instance.dist, instance.rewards
+    slack = budget_slack(instance.budget)
+    route = [int(v) for v in instance.base_route()]
+    if instance.is_tour and len(route) == 1:
+        route = [route[0], route[0]]
+    free = np.ones(instance.num_nodes, dtype=bool)
+    free[route] = False
+    free[[instance.start, instance.end]] = False
+    free &= rewards > 0
+    while True:
+        route, stuck = _insert_incrementally(instance, route, free, slack, deadline)
+        if not stuck or not free.any():
+            return route
+        shorter = two_opt(dist, route, deadline)
+        if instance.route_length(shorter) >= instance.route_length(route) - 1e-9:
+            return route
+        route = shorter
+
+
+def _insert_incrementally(
+    instance: OPInstance,
+    route: list[int],
+    free: np.ndarray,
+    slack: float,
+    deadline: Deadline | None,
+) -> tuple[list[int], bool]:
+    """Insert free nodes into ``route`` (``free`` is updated) until none fits (returns the
+    route and True) or the deadline passes (False)."""
+    dist, rewards = instance.dist, instance.rewards
+    size = len(route) + int(free.sum())
+    node = np.full(size, -1, dtype=np.int64)  # the node of each route slot
+    nxt = np.full(size, -1, dtype=np.int64)  # the next slot (-1 for the last one)
+    node[: len(route)] = route
+    nxt[: len(route) - 1] = np.arange(1, len(route))
+    slots = len(route)
+    length = instance.route_length(route)
+    best = np.full(instance.num_nodes, np.inf)
+    tail = np.full(instance.num_nodes, -1, dtype=np.int64)
+
+    def evaluate(cands: np.ndarray) -> bool:
+        """Cheapest position of each of ``cands`` over every edge of the route, in chunks;
+        False when the deadline passed first."""
+        tails = np.flatnonzero(nxt[:slots] >= 0)
+        a, b = node[tails], node[nxt[tails]]
+        step = max(1, 2_000_000 // max(1, tails.size))
+        for lo in range(0, cands.size, step):
+            if deadline is not None and deadline.expired():
+                return False
+            part = cands[lo : lo + step]
+            cost = dist[np.ix_(part, a)] + dist[np.ix_(part, b)] - dist[a, b][None, :]
+            pos = np.argmin(cost, axis=1)
+            best[part] = cost[np.arange(part.size), pos]
+            tail[part] = tails[pos]
+        return True
+
+    if not evaluate(np.flatnonzero(free)):
+        return route, False
+    stuck = False
+    while True:
+        if deadline is not None and deadline.expired():
+            break
+        cand = np.flatnonzero(free)
+        ok = length + best[cand] <= slack
+        if not ok.any():
+            stuck = True
+            break
+        ratio = np.where(ok, rewards[cand] / (best[cand] + 1e-9), -np.inf)
+        v = int(cand[int(np.argmax(ratio))])
+        a = int(tail[v])
+        b = int(nxt[a])
+        k = slots
+        slots += 1
+        node[k], nxt[k], nxt[a] = v, b, k
+        length += float(best[v])
+        free[v] = False
+        cand = np.flatnonzero(free)
+        if not cand.size:
+            break
+        u, w = int(node[a]), int(node[b])
+        stale = tail[cand] == a
+        d1 = dist[u, cand] + dist[cand, v] - dist[u, v]
+        d2 = dist[v, cand] + dist[cand, w] - dist[v, w]
+        fresh = cand[~stale]
+        f1, f2 = d1[~stale], d2[~stale]
+        take1 = f1 < best[fresh]
+        best[fresh[take1]], tail[fresh[take1]] = f1[take1], a
+        take2 = f2 < best[fresh]
+        best[fresh[take2]], tail[fresh[take2]] = f2[take2], k
+        if not evaluate(cand[stale]):
+            break
+    order = [0]
+    while nxt[order[-1]] >= 0:
+        order.append(int(nxt[order[-1]]))
+    return [int(node[s]) for s in order], stuck

@@ -12,7 +12,7 @@ from eace_opt.instance import OPInstance
 from eace_opt.result import Status
 from eace_opt.solvers import cutloop
 from eace_opt.solvers.cutloop import effective_warm_start
-from eace_opt.solvers.greedy import greedy_route
+from eace_opt.solvers.greedy import fast_insertion_route, greedy_route
 from eace_opt.solvers.registry import solve
 from eace_opt.validation import validate
 
@@ -138,3 +138,57 @@ def test_auto_warm_start_becomes_greedy_when_the_kernels_cannot_load_in_time(
     assert effective_warm_start("auto", Deadline(10 * cutloop.GRASP_SETUP_S)) == "auto"
     monkeypatch.setattr(cutloop, "_prepared", True)
     assert effective_warm_start("auto", short) == "auto"
+
+
+@pytest.mark.parametrize("tour", [False, True])
+def test_fast_insertion_gives_a_feasible_route_close_to_greedy(tour: bool) -> None:
+    base = _grid(60)
+    inst = base.replace(end=base.start) if tour else base
+    route = fast_insertion_route(inst)
+    assert validate(inst, route).ok
+    assert inst.route_objective(route) >= 0.8 * inst.route_objective(greedy_route(inst))
+
+
+def test_fast_insertion_on_a_non_metric_instance_is_feasible() -> None:
+    inst = _grid(30)
+    dist = np.array(inst.dist)
+    dist[0, 29] = dist[29, 0] = 10 * inst.budget  # the direct move is too long
+    odd = OPInstance.from_matrix(dist, inst.rewards, start=0, end=29, budget=inst.budget)
+    assert validate(odd, fast_insertion_route(odd)).ok
+
+
+def test_fast_insertion_stops_at_the_deadline() -> None:
+    inst = _grid(60)
+    assert fast_insertion_route(inst, Deadline(1.0, clock=FakeClock(), spent=1.0)) == list(
+        inst.base_route()
+    )
+    partial = fast_insertion_route(inst, Deadline(6.0, clock=FakeClock(tick=1.0)))
+    assert validate(inst, partial).ok and len(partial) < len(fast_insertion_route(inst))
+
+
+def test_separation_kernels_are_not_loaded_without_the_time(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    loads: list[int] = []
+
+    def load() -> float:
+        loads.append(1)
+        return 0.0
+
+    monkeypatch.setattr(cutloop, "_separation_ready", False)
+    monkeypatch.setattr(cutloop, "prepare_separation", load)
+    short = Deadline(cutloop.SEPARATION_SETUP_S / 2, clock=FakeClock())
+    assert not cutloop.ensure_separation(short) and loads == []
+    assert cutloop.ensure_separation(Deadline(None)) and loads == [1]
+    assert cutloop.ensure_separation(short) and loads == [1]  # loaded once per process
+
+
+def test_gsec_without_time_for_the_kernels_answers_with_the_start_route(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setattr(cutloop, "_separation_ready", False)
+    inst = _grid(12)
+    res = solve(inst, "milp-gsec", deadline=Deadline(cutloop.SEPARATION_SETUP_S / 2))
+    assert res.status in (Status.TIME_LIMIT, Status.OPTIMAL) and validate(inst, res).ok
+    if res.status is Status.TIME_LIMIT:
+        assert res.stats["message"] == cutloop.NO_KERNEL_TIME
