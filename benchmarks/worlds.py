@@ -9,7 +9,7 @@ beside the paper's figures.
 
     .venv/bin/python benchmarks/worlds.py
     .venv/bin/python benchmarks/worlds.py --envs env1,env3 --methods ours,terra --seeds 0
-    .venv/bin/python benchmarks/worlds.py --out benchmarks/results/worlds.md
+    .venv/bin/python benchmarks/worlds.py --out benchmarks/results/worlds-explorable.md
 """
 
 from __future__ import annotations
