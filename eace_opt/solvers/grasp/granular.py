@@ -30,7 +30,7 @@ import numpy as np
 
 from eace_opt.solvers.grasp.arrays import EPS, RATIO_EPS, njit, route_length
 from eace_opt.solvers.grasp.construct import _choose
-from eace_opt.solvers.grasp.moves import _move_segment, insert_at, remove_at
+from eace_opt.solvers.grasp.moves import _move_segment, insert_at, remove_at, worst_ratio
 
 __all__ = [
     "Granular",
@@ -44,6 +44,7 @@ __all__ = [
     "set_pos",
     "shorten_g",
     "swap_g",
+    "tour_drop_g",
 ]
 
 
@@ -309,6 +310,23 @@ def two_opt_g(route, m, d, nb, pos):
                         improved = True
                         improved_any = True
                         break
+                # the same new edge (x, c) replacing the edges before x and before c
+                if t >= 1:
+                    w = route[t - 1]
+                    if 1 <= q < t - 1:
+                        g = route[q - 1]
+                        if d[g, w] + d[c, x] - d[g, c] - d[w, x] < -EPS:
+                            _reverse(route, q, t - 1, pos)
+                            improved = True
+                            improved_any = True
+                            break
+                    elif t + 1 < q <= m - 1:
+                        g = route[q - 1]
+                        if d[w, g] + d[x, c] - d[w, x] - d[g, c] < -EPS:
+                            _reverse(route, t, q - 1, pos)
+                            improved = True
+                            improved_any = True
+                            break
     return improved_any
 
 
@@ -394,6 +412,39 @@ def construct_g(route, m, g, visited, allowed, pos, mode, alpha, rs, buf, bufs):
         if m == m0:
             break
     return m, length
+
+
+@njit(cache=True)
+def tour_drop_g(route, m, g, visited, allowed, pos, mode, alpha, rs, buf, bufs):
+    """Construction from a tour of every allowed node: fill with no budget (rule ``mode``),
+    shorten, then drop the node of least reward / saving until the budget holds, and shorten
+    again. Unlike growing a route from the depot, this lets the route settle where nodes are
+    dense and rewards high, anywhere in the instance. Returns ``(m, length)``."""
+    d, rewards, limit, sym, nb, rev_ptr, rev_idx = g
+    set_pos(route, m, pos, 0)
+    length = route_length(route, m, d)
+    unbounded = (d, rewards, np.inf, sym, nb, rev_ptr, rev_idx)
+    m, length = fill_g(
+        route, m, length, unbounded, visited, allowed, pos, mode, alpha, rs, bufs, True
+    )
+    length = shorten_g(route, m, d, sym, nb, pos, buf)
+    keep = np.zeros(rewards.size, np.bool_)
+    drops = 0
+    while length > limit:
+        wi, ws = worst_ratio(route, m, d, rewards, -1, keep)
+        if wi < 0:
+            break
+        v = route[wi]
+        m = remove_at(route, m, wi, 1)
+        visited[v] = False
+        pos[v] = -1
+        length -= ws
+        drops += 1
+        if drops % 256 == 0:
+            set_pos(route, m, pos, 0)
+            length = shorten_g(route, m, d, sym, nb, pos, buf)
+    set_pos(route, m, pos, 0)
+    return m, shorten_g(route, m, d, sym, nb, pos, buf)
 
 
 @njit(cache=True)

@@ -17,6 +17,7 @@ from eace_opt.solvers.grasp.granular import (
     neighbour_lists,
     perturb_g,
     reverse_lists,
+    tour_drop_g,
 )
 from eace_opt.solvers.grasp.improve import local_search
 from eace_opt.solvers.grasp.relink import relink
@@ -264,6 +265,7 @@ class GranularWorkspace:
         self.buf = np.empty(cap, np.int64)
         self.visited = np.zeros(n, dtype=np.bool_)
         self.pos = np.full(n, -1, np.int64)
+        self.constructed = False
         self.bufs = (
             np.empty(n, np.int64),
             np.empty(n),
@@ -291,11 +293,14 @@ class GranularWorkspace:
         return Solution(route, float(reward), float(length), self.visited.copy())
 
     def construct(self, mode: int, alpha: float) -> Solution:
-        """A randomised granular construction from the base route (``mode`` 3 fills by
-        ratio: segment insertions are not granular)."""
+        """A randomised granular construction from the base route. The first call builds a
+        tour of every node and drops the worst (:func:`tour_drop_g`); the others grow the
+        route by rule ``mode`` (3, segment insertions, is not granular: it fills by ratio)."""
         p = self.prob
         m = self._load(p.base)
-        m, length = construct_g(
+        kernel = construct_g if self.constructed else tour_drop_g
+        self.constructed = True
+        m, length = kernel(
             self.route, m, p.arrays, self.visited, p.allowed, self.pos, min(mode, 2), alpha,
             self._random(), self.buf, self.bufs,
         )  # fmt: skip
