@@ -12,8 +12,9 @@ the bound and any message. A run **passes** when the command returns within
 route re-checked by :func:`eace_opt.validation.validate`) or a one-line refusal
 (``eace: error: ...``, exit 2). A run still going at ``3 L + 60 s`` is killed and fails.
 
-It also measures the start-up cost outside any limit (``eace --version``: interpreter and
-imports, median of 3) and, in this process, the time to read each instance; it records
+It also measures the start-up cost (``eace --version``: interpreter and imports, median of
+3; ``eace solve`` charges it to the limit) and, in this process, the time to read each
+instance (charged too); it records
 ``uptime`` before and after. The children run under an address-space limit
 (``--memory-gb``, default 6, as in the report that asked for this benchmark).
 
@@ -214,7 +215,7 @@ def write_report(
         "limit.",
         f"- `uptime` before: `{before}`",
         f"- `uptime` after: `{after}`",
-        f"- Start-up outside every limit (`eace --version`, median of 3): {startup_s:.2f} s.",
+        f"- Start-up (`eace --version`, median of 3; charged to the limit): {startup_s:.2f} s.",
         "- Reading each instance (in this process; `eace solve` charges it to the limit): "
         + ", ".join(f"{n} nodes {s:.2f} s" for n, s in sorted(read_s.items())),
         f"- **{passed} of {len(rows)} commands pass.**",

@@ -9,10 +9,11 @@ existing file without ``--force``. Coupled UAV/UGV instances are solved with
 options go to its OP solver (``utility``, ``exhaustive``) or to the joint model (``joint``).
 The arguments, the solver options and the output folder are all checked before any solving.
 
-``--time-limit`` covers, per instance, reading its file and everything after: one
-:class:`~eace_opt.deadline.Deadline` is created for it, charged with the seconds its reading
-took, and passed to the solver, which leaves a small reserve for validating and writing the
-answer (see ``docs/time-limits.md``). SIGINT and SIGTERM stop the command at any point, in
+``--time-limit`` covers, per instance, reading its file and everything after, and for the
+first instance also the command's start-up (interpreter and imports, when run as ``eace``):
+one :class:`~eace_opt.deadline.Deadline` is created for it, charged with those seconds, and
+passed to the solver, which leaves a small reserve for validating and writing the answer
+(see ``docs/time-limits.md``). SIGINT and SIGTERM stop the command at any point, in
 the model's set-up as in the search: exit 130 or 143, one line on stderr, no solution file
 half-written (files are written atomically, only after a solve ends).
 """
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -50,7 +52,7 @@ from eace_opt.result import Result, Status
 from eace_opt.solvers.exact import check_exact_options
 from eace_opt.solvers.registry import SolverInfo, available_solvers, check_arguments, solve
 
-__all__ = ["MESSAGE_STATUSES", "add_parser", "result_line", "run"]
+__all__ = ["MESSAGE_STATUSES", "add_parser", "result_line", "run", "startup_seconds"]
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -179,6 +181,25 @@ def run(args: argparse.Namespace) -> int:
         return exit_code(exc)
 
 
+COMMAND_NAMES = ("eace", "eace.exe", "__main__.py")
+"""``sys.argv[0]`` names of a process started as the ``eace`` command."""
+
+
+def startup_seconds() -> float:
+    """Seconds since this process started (starting the interpreter and importing) when it
+    runs as the ``eace`` command on Linux; 0 otherwise (e.g. ``main()`` called in a process
+    that did other things first, where that time is not this command's)."""
+    if Path(sys.argv[0]).name not in COMMAND_NAMES:
+        return 0.0
+    try:
+        fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        started = int(fields[19]) / os.sysconf("SC_CLK_TCK")
+        now = float(Path("/proc/uptime").read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return 0.0
+    return max(0.0, now - started)
+
+
 def _read(path: Path) -> tuple[Any, float]:
     """The instance in ``path`` and the seconds reading it took."""
     t0 = time.perf_counter()
@@ -191,9 +212,11 @@ def _run(args: argparse.Namespace) -> int:
     options = _options(args)
     if args.output is not None:
         check_output_dir(args.output)
+    startup = startup_seconds()
     read = [(str(p), *_read(p)) for p in args.instances]
     instances = [(path, inst) for path, inst, _ in read]
     read_s = [seconds for _, _, seconds in read]
+    read_s[0] += startup  # the first instance's limit also covers the command's start-up
     for coupled in {isinstance(inst, CoupledInstance) for _, inst in instances}:
         _check_options(args, info, options, coupled)
     targets = _output_paths(args, instances)

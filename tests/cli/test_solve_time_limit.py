@@ -115,3 +115,21 @@ def test_a_signal_during_the_model_set_up_stops_with_nothing_written(
     assert child.returncode == code, err
     assert f"stopped by {signal.Signals(signum).name}" in err
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_the_start_up_is_charged_to_the_first_instance_only(
+    io_data: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(solve_cli, "startup_seconds", lambda: 5.0)
+    path = io_data / "tiny_euc.oplib"
+    args = ["solve", str(path), str(path), "--solver", "greedy", "--format", "json"]
+    assert main([*args, "--time-limit", "2"]) == 0
+    first, second = _json(capsys.readouterr().out)
+    assert first["status"] == "time_limit" and second["status"] == "feasible"
+
+
+def test_start_up_counts_only_in_the_eace_command(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(sys, "argv", ["pytest"])
+    assert solve_cli.startup_seconds() == 0.0
+    monkeypatch.setattr(sys, "argv", ["/usr/bin/eace", "solve"])
+    assert isinstance(solve_cli.startup_seconds(), float)
