@@ -18,7 +18,13 @@ from eace_opt.memory import InsufficientMemoryError, check_fits
 from eace_opt.result import Result, Status
 from eace_opt.solvers.grasp import GRANULAR_MIN_NODES, checked, memory_estimate, solve_grasp
 from eace_opt.solvers.grasp.arrays import Uniforms
-from eace_opt.solvers.grasp.granular import local_search_g, neighbour_lists, reverse_lists
+from eace_opt.solvers.grasp.granular import (
+    local_search_g,
+    neighbour_lists,
+    reverse_lists,
+    set_pos,
+    two_opt_g,
+)
 from eace_opt.solvers.grasp.workspace import GranularProblem, GranularWorkspace
 from eace_opt.validation import validate
 
@@ -193,3 +199,38 @@ def test_granular_answer_on_an_oplib_instance_is_valid() -> None:
     res = solve_grasp(inst, iterations=3, seed=0)
     assert res.stats["granular"] is True
     assert validate(inst, res).ok
+
+
+def _load(inst: OPInstance, k: int = 5) -> tuple[GranularProblem, GranularWorkspace]:
+    prob = GranularProblem.of(inst, k)
+    return prob, GranularWorkspace(prob, np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("path", [False, True])
+def test_two_opt_never_lengthens_and_keeps_the_endpoints(path: bool) -> None:
+    inst = _random_instance(60, 7, path=path, frac=10.0)
+    prob, ws = _load(inst)
+    rng = np.random.default_rng(3)
+    inner = rng.permutation(np.arange(1, 59 if path else 60))
+    route = np.array([0, *inner, 59 if path else 0], dtype=np.int64)
+    m = ws._load(route)
+    set_pos(ws.route, m, ws.pos, 0)
+    before = inst.route_length([int(v) for v in route])
+    assert two_opt_g(ws.route, m, prob.arrays.d, prob.arrays.nb, ws.pos)
+    after = ws.route[:m]
+    assert after[0] == route[0] and after[-1] == route[-1]
+    assert sorted(after.tolist()) == sorted(route.tolist())
+    assert inst.route_length([int(v) for v in after]) < before
+    for p, v in enumerate(after[:-1]):
+        assert ws.pos[v] == p
+
+
+def test_the_first_construction_drops_from_a_full_tour_to_the_budget() -> None:
+    inst = _random_instance(90, 8, frac=0.2)
+    prob, ws = _load(inst)
+    first = ws.construct(0, 0.0)
+    assert ws.constructed
+    assert inst.fits(inst.route_length([int(v) for v in first.route]))
+    assert validate(inst, [int(v) for v in first.route]).ok
+    second = ws.construct(0, 0.0)
+    assert validate(inst, [int(v) for v in second.route]).ok
