@@ -227,7 +227,7 @@ def test_two_opt_never_lengthens_and_keeps_the_endpoints(path: bool) -> None:
 
 def test_the_first_construction_drops_from_a_full_tour_to_the_budget() -> None:
     inst = _random_instance(90, 8, frac=0.2)
-    prob, ws = _load(inst)
+    _prob, ws = _load(inst)
     first = ws.construct(0, 0.0)
     assert ws.constructed
     assert inst.fits(inst.route_length([int(v) for v in first.route]))
