@@ -76,7 +76,7 @@ def _rss_mb() -> float:
 
 def child(args: argparse.Namespace) -> None:
     """Run one instance in this (fresh) process and print one JSON line."""
-    from eace_opt.io import read_instance
+    from eace_opt.io.oplib import read_oplib
     from eace_opt.solvers.grasp import solve_grasp, warm_up
     from eace_opt.solvers.grasp.stop import MaxRuntime
     from eace_opt.solvers.sparse_bound import proven_gap, sparse_lp_bound
@@ -85,7 +85,7 @@ def child(args: argparse.Namespace) -> None:
     out: dict[str, Any] = {}
     try:
         warm_up()
-        inst = read_instance(Path(args.child))
+        inst = read_oplib(Path(args.child))
         res = solve_grasp(inst, seed=args.seed, stop=MaxRuntime(args.limit, clock=args.clock))
         report = validate(inst, res)
         it = int(res.stats.get("iterations", 0))
@@ -207,10 +207,14 @@ def figure(rows: list[dict[str, str]], path: Path) -> tuple[float | None, float 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    it = [(int(r["n"]), _num(r["s_per_iteration"])) for r in rows]
-    it = [(n, y) for n, y in it if y]
-    mem = [(int(r["n"]), _num(r["rss_grasp_mb"])) for r in rows]
-    mem = [(n, y) for n, y in mem if y]
+    it: list[tuple[int, float]] = []
+    mem: list[tuple[int, float]] = []
+    for r in rows:
+        t, m = _num(r["s_per_iteration"]), _num(r["rss_grasp_mb"])
+        if t:
+            it.append((int(r["n"]), t))
+        if m:
+            mem.append((int(r["n"]), m))
     e_it = fit_exponent([n for n, _ in it], [y for _, y in it])
     e_mem = fit_exponent([n for n, _ in mem], [y for _, y in mem])
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
@@ -319,10 +323,10 @@ def report(csv_path: Path, md_path: Path, runs_path: Path) -> None:
         notes = []
         best_obj = None
         for lim in limits:
-            r = per.get(lim)
-            if r is None:
+            if lim not in per:
                 cells += ["-", "-", "-"]
                 continue
+            r = per[lim]
             if r["error"]:
                 notes.append(r["error"])
             if r["valid"] == "True":
