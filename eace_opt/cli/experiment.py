@@ -39,7 +39,12 @@ from eace_opt.cli._common import (
     seconds,
 )
 from eace_opt.cli._executor import add_executor_arguments, executor_from_args
-from eace_opt.cli.explore import add_coupling_arguments, add_rewards_argument, config_from_args
+from eace_opt.cli.explore import (
+    add_coupling_arguments,
+    add_rewards_argument,
+    add_team_arguments,
+    config_from_args,
+)
 from eace_opt.exploration.config import METHODS
 from eace_opt.exploration.resume import GridWriteError
 from eace_opt.exploration.worlds import ENV_NAMES, env_name
@@ -85,6 +90,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--solver", default="grasp", help="OP solver (registry name, or 'exact')")
     add_coupling_arguments(p)
     add_rewards_argument(p)
+    add_team_arguments(p)
     p.add_argument("--time-limit", type=seconds, default=None, help="seconds per planning call")
     p.add_argument("--max-minutes", type=positive_float, default=None, help="mission-time limit")
     p.add_argument("--max-tours", type=positive_int, default=None, help="tours per mission")

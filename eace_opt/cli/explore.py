@@ -29,6 +29,7 @@ from eace_opt.cli._common import (
     positive_int,
     seconds,
 )
+from eace_opt.coupled.instance import CHARGING
 from eace_opt.coupled.registry import COUPLINGS
 from eace_opt.coupled.value import LOOKAHEAD_M
 from eace_opt.errors import EaceError
@@ -64,6 +65,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--solver", default="grasp", help="OP solver (registry name, or 'exact')")
     add_coupling_arguments(p)
     add_rewards_argument(p)
+    add_team_arguments(p)
     p.add_argument("--time-limit", type=seconds, default=None, help="seconds per planning call")
     p.add_argument(
         "--max-tours", type=positive_int, default=None, help="stop after this many tours"
@@ -144,6 +146,22 @@ def add_rewards_argument(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_team_arguments(p: argparse.ArgumentParser) -> None:
+    """``--uavs`` and ``--charging`` (shared by explore and experiment)."""
+    p.add_argument(
+        "--uavs",
+        type=positive_int,
+        default=1,
+        help="UAVs carried by the UGV in our method (default 1, the paper's team)",
+    )
+    p.add_argument(
+        "--charging",
+        choices=CHARGING,
+        default="sequential",
+        help="with several UAVs: one pad charging them in turn, or one pad each",
+    )
+
+
 def config_from_args(args: argparse.Namespace) -> MissionConfig:
     """The mission configuration an ``explore``/``experiment`` command line asks for."""
     from eace_opt.exploration.planners import resolve_solver
@@ -171,6 +189,10 @@ def config_from_args(args: argparse.Namespace) -> MissionConfig:
         kw["max_tours"] = args.max_tours
     if getattr(args, "coupling_time_limit", None) is not None:
         kw["coupling_time_limit"] = args.coupling_time_limit
+    if getattr(args, "uavs", 1) > 1:
+        if getattr(args, "rewards", "sum") != "sum":
+            raise CLIError("--uavs > 1 plans with the sum of node gains: --rewards sum")
+        kw.update(uavs=args.uavs, charging=getattr(args, "charging", "sequential"))
     return MissionConfig(
         method=getattr(args, "method", "ours"),
         seed=getattr(args, "seed", 0),

@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
+from eace_opt.coupled.instance import CHARGING, SEPARATION_MARGIN_M, TAKEOFF_INTERVAL_S
 from eace_opt.coupled.registry import COUPLINGS
 from eace_opt.coupled.value import LOOKAHEAD_M
 from eace_opt.exploration.gaze import GAZES
@@ -63,6 +64,11 @@ class MissionConfig:
         place, so the turn takes 12 s (plus the climb and descent at the UAV's speed).
     max_tours, max_idle_tours
         Safety stops: a hard tour limit, and consecutive tours in which neither robot moved.
+    uavs, charging
+        Our method only (the baselines keep one UAV): UAVs carried by the UGV (default 1,
+        the paper's team) and their
+        charging model between tours, ``"sequential"`` (one pad, k·τ_c) or ``"parallel"``
+        (k pads, τ_c); see :mod:`eace_opt.coupled.schedule` for how they are kept apart.
     """
 
     method: str = "ours"
@@ -86,6 +92,8 @@ class MissionConfig:
     scan_yaw_rate_dps: float = 30.0
     max_tours: int = 400
     max_idle_tours: int = 3
+    uavs: int = 1
+    charging: str = "sequential"
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -121,7 +129,37 @@ class MissionConfig:
             raise ValueError(f"grasp_iterations must be >= 1, got {self.grasp_iterations}")
         if self.max_tours < 1 or self.max_idle_tours < 1:
             raise ValueError("max_tours and max_idle_tours must be >= 1")
+        if isinstance(self.uavs, bool) or not isinstance(self.uavs, int) or self.uavs < 1:
+            raise ValueError(f"uavs must be an integer >= 1, got {self.uavs!r}")
+        if self.charging not in CHARGING:
+            raise ValueError(f"charging must be one of {', '.join(CHARGING)}")
+        if self.uavs > 1 and self.method == "ours" and self.rewards != "sum":
+            raise ValueError("several UAVs need rewards 'sum'")
         object.__setattr__(self, "solver_options", dict(self.solver_options))
+
+    @property
+    def team_uavs(self) -> int:
+        """UAVs this mission flies: ``uavs`` for our method, 1 for the baselines."""
+        return self.uavs if self.method == "ours" else 1
+
+    def team_params(self) -> dict[str, Any]:
+        """The coupled instance's team fields: k, the charging model, the separation (the
+        body, 2·``body_half_m``, plus the margin) and a take-off interval in which the first
+        UAV flies 1.25 separations (at least the default interval)."""
+        sep = 2 * self.uav.body_half_m + SEPARATION_MARGIN_M
+        interval = max(TAKEOFF_INTERVAL_S, 1.25 * sep / self.uav.speed_mps)
+        return {
+            "uavs": self.team_uavs,
+            "charging": self.charging,
+            "separation_m": sep,
+            "takeoff_interval_s": interval,
+        }
+
+    @property
+    def charge_cycle_s(self) -> float:
+        """Charging time after a tour in which the UAVs flew: τ_c, or k·τ_c on one pad."""
+        factor = self.team_uavs if self.charging == "sequential" else 1
+        return float(factor * self.mission.charge_time_s)
 
     def with_scenario(self, scenario: Scenario) -> MissionConfig:
         """A copy with a scenario's robot and mission parameters; the mission-time limit
@@ -164,4 +202,5 @@ class MissionConfig:
             "scan_yaw_rate_dps": self.scan_yaw_rate_dps,
             "max_tours": self.max_tours,
             "max_idle_tours": self.max_idle_tours,
+            **({"uavs": self.uavs, "charging": self.charging} if self.uavs > 1 else {}),
         }

@@ -5,6 +5,11 @@ and one every ``spacing_m`` (about 0.5 m) along each edge. The UAV looks along i
 of travel between nodes and turns to the node's best yaw (node attribute ``best_yaw``) at a
 node; the UGV's LiDAR is omnidirectional, so its yaw is irrelevant. The average speeds of the
 paper's Table I already include the slow-downs at viewpoints, so time is length / speed.
+
+With several UAVs (:class:`TeamFlight`) each UAV takes off at its own time, may hold at a node
+of its walk and lands at the collect; the UGV leaves the release after the last take-off
+(the timeline of :mod:`eace_opt.coupled.schedule`). The first UAV's track is the log's
+``uav`` track, the others its ``extra_uavs``.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from eace_opt.exploration.trajectory import Event, TourLog, Track, sample_segmen
 __all__ = [
     "Carrier",
     "SensingEvent",
+    "TeamFlight",
     "TourMotion",
     "approach_time",
     "merge_events",
@@ -45,6 +51,8 @@ class SensingEvent:
     position: tuple[float, float, float]
     yaw: float
     node: Hashable | None = None
+    unit: int = 0
+    """Which UAV (0 for the first, and for the UGV)."""
 
 
 def walk_length(graph: nx.Graph, walk: Sequence[Hashable]) -> float:
@@ -126,6 +134,48 @@ def merge_events(*streams: Sequence[SensingEvent]) -> list[SensingEvent]:
 
 
 @dataclass(frozen=True)
+class TeamFlight:
+    """One UAV of a team tour: its walk (``()``: stays on the UGV), take-off time and holds
+    at each walk node (seconds from the tour start), and the landing time they give."""
+
+    walk: tuple[Hashable, ...]
+    takeoff_s: float
+    dwell_s: tuple[float, ...]
+    length_m: float
+    landing_s: float
+
+
+def team_flights(
+    uav_graph: nx.Graph,
+    walks: Sequence[Sequence[Hashable]],
+    takeoff_s: Sequence[float],
+    dwell_s: Sequence[Sequence[float]],
+    uav_speed_mps: float,
+) -> tuple[TeamFlight, ...]:
+    """The :class:`TeamFlight` of every UAV of a planned team tour."""
+    out = []
+    for w, up, hold in zip(walks, takeoff_s, dwell_s, strict=True):
+        w = tuple(w)
+        length = walk_length(uav_graph, w) if len(w) > 1 else 0.0
+        holds = tuple(float(x) for x in hold) or (0.0,) * len(w)
+        down = float(up) + length / uav_speed_mps + sum(holds) if w else 0.0
+        out.append(TeamFlight(w, float(up), holds, length, down))
+    return tuple(out)
+
+
+def _held(events: list[SensingEvent], dwell: Sequence[float], unit: int) -> list[SensingEvent]:
+    """``events`` of one walk delayed by the holds at its nodes (node events count the walk
+    nodes in order), tagged with the UAV's ``unit``."""
+    out, shift, j = [], 0.0, 0
+    for e in events:
+        out.append(SensingEvent(e.t_s + shift, e.robot, e.position, e.yaw, e.node, unit))
+        if e.node is not None:
+            shift += float(dwell[j]) if j < len(dwell) else 0.0
+            j += 1
+    return out
+
+
+@dataclass(frozen=True)
 class TourMotion:
     """Both walks of a planned tour turned into lengths, travel times and sensing events.
 
@@ -142,6 +192,11 @@ class TourMotion:
     uav_events: list[SensingEvent]
     ugv_events: list[SensingEvent]
     duration_s: float
+    flights: tuple[TeamFlight, ...] = ()
+    """Several UAVs: every UAV's flight (then ``uav_walk`` is the first one's, the lengths
+    and times the sum and the longest); empty for one UAV."""
+    depart_s: float = 0.0
+    """When the UGV leaves the release (the last take-off of a team; 0 otherwise)."""
 
     @property
     def moved(self) -> bool:
@@ -163,8 +218,15 @@ def tour_motion(
     ugv_speed_mps: float,
     spacing_m: float,
     sequential: bool,
+    flights: Sequence[TeamFlight] = (),
 ) -> TourMotion:
-    """Lengths, times and sensing events of one tour (see :class:`TourMotion`)."""
+    """Lengths, times and sensing events of one tour (see :class:`TourMotion`); with
+    ``flights`` (several UAVs) ``uav_walk`` is ignored."""
+    if flights:
+        return _team_motion(
+            uav_graph, ugv_graph, tuple(flights), tuple(ugv_walk),
+            uav_speed_mps=uav_speed_mps, ugv_speed_mps=ugv_speed_mps, spacing_m=spacing_m,
+        )  # fmt: skip
     uav_walk, ugv_walk = tuple(uav_walk), tuple(ugv_walk)
     uav_len = walk_length(uav_graph, uav_walk) if len(uav_walk) > 1 else 0.0
     ugv_len = walk_length(ugv_graph, ugv_walk) if len(ugv_walk) > 1 else 0.0
@@ -184,6 +246,58 @@ def tour_motion(
     duration = max(t_ugv + t_uav, 0.0) if sequential else max(t_ugv, t_uav)
     return TourMotion(
         uav_walk, ugv_walk, uav_len, ugv_len, t_uav, t_ugv, uav_events, ugv_events, duration
+    )
+
+
+def _team_motion(
+    uav_graph: nx.Graph,
+    ugv_graph: nx.Graph,
+    flights: tuple[TeamFlight, ...],
+    ugv_walk: tuple[Hashable, ...],
+    *,
+    uav_speed_mps: float,
+    ugv_speed_mps: float,
+    spacing_m: float,
+) -> TourMotion:
+    """The motion of a team tour: the UGV leaves after the last take-off."""
+    flying = [f for f in flights if f.walk]
+    depart = max((f.takeoff_s for f in flying), default=0.0)
+    ugv_len = walk_length(ugv_graph, ugv_walk) if len(ugv_walk) > 1 else 0.0
+    t_ugv = ugv_len / ugv_speed_mps
+    ugv_events = walk_events(
+        ugv_graph, ugv_walk, robot="ugv", speed_mps=ugv_speed_mps, spacing_m=spacing_m,
+        t0_s=depart,
+    )  # fmt: skip
+    streams = [
+        _held(
+            walk_events(
+                uav_graph,
+                f.walk,
+                robot="uav",
+                speed_mps=uav_speed_mps,
+                spacing_m=spacing_m,
+                t0_s=f.takeoff_s,
+            ),
+            f.dwell_s,
+            unit,
+        )
+        for unit, f in enumerate(flights)
+        if f.walk
+    ]
+    uav_events = merge_events(*streams)
+    duration = max([depart + t_ugv, *(f.landing_s for f in flying)])
+    return TourMotion(
+        flights[0].walk,
+        ugv_walk,
+        float(sum(f.length_m for f in flights)),
+        ugv_len,
+        max((f.length_m / uav_speed_mps for f in flying), default=0.0),
+        t_ugv,
+        uav_events,
+        ugv_events,
+        duration,
+        flights=flights,
+        depart_s=depart,
     )
 
 
@@ -272,7 +386,19 @@ def tour_log(
     kind = "ugv" if carrier.charger_xyz is None else "charger"
     log = TourLog(index, start_s, start_s + approach + motion.duration_s, Track(), ugv, [], kind)
     log.charger_xyz = carrier.charger_xyz
-    if len(motion.uav_walk) > 1 and motion.uav_length_m > 0:
+    if motion.flights:
+        tracks = []
+        for unit, f in enumerate(motion.flights):
+            if not f.walk or f.length_m <= 0:
+                tracks.append(Track.of(_docked(ugv, carrier, start_s, log.end_s)))
+                continue
+            t0 = start_s + approach
+            track, events = _team_flight(uav_graph, f, log, carrier, t0, motion, spacing_m)
+            tracks.append(track)
+            if unit == 0:
+                log.events = events
+        log.uav, log.extra_uavs = tracks[0], tracks[1:]
+    elif len(motion.uav_walk) > 1 and motion.uav_length_m > 0:
         t_off = start_s + approach + (motion.ugv_time_s if sequential else 0.0)
         log.uav, log.events = _flight(
             uav_graph,
@@ -304,7 +430,10 @@ def _ugv_track(
     if motion.ugv_walk and approach_s > 0:
         first = _pos(ugv_graph, motion.ugv_walk[0])
         pts += sample_segment((x, y, z), first, start_s, t0, spacing_m)
-    pts += _walk_samples(ugv_graph, motion.ugv_walk, speed_mps, t0, spacing_m)[1:]
+    if motion.depart_s > 0 and motion.ugv_walk:
+        pts.append((t0 + motion.depart_s, pts[-1][1]))
+    walk_pts = _walk_samples(ugv_graph, motion.ugv_walk, speed_mps, t0 + motion.depart_s, spacing_m)
+    pts += walk_pts[1:]
     end = t0 + motion.duration_s
     if pts[-1][0] < end:
         pts.append((end, pts[-1][1]))
@@ -336,6 +465,48 @@ def _flight(
     return Track.of(samples), events
 
 
+def _team_flight(
+    uav_graph: nx.Graph,
+    f: TeamFlight,
+    log: TourLog,
+    carrier: Carrier,
+    t0: float,
+    motion: TourMotion,
+    spacing_m: float,
+) -> tuple[Track, list[Event]]:
+    """One UAV of a team: docked until its take-off, climb, fly with its holds, descend at
+    its landing time, docked until the tour ends."""
+    speed = f.length_m / max(f.landing_s - f.takeoff_s - sum(f.dwell_s), 1e-12)
+    t_off = t0 + f.takeoff_s
+    air: list[tuple[float, tuple[float, float, float]]] = []
+    t = t_off
+    for j, u in enumerate(f.walk):
+        p = _pos(uav_graph, u)
+        here = (float(p[0]), float(p[1]), float(p[2]))
+        if j == 0:
+            air.append((t, here))
+        else:
+            prev = f.walk[j - 1]
+            if prev != u:
+                dt = float(uav_graph.edges[prev, u][LENGTH]) / speed
+                air += sample_segment(_pos(uav_graph, prev), p, t, t + dt, spacing_m)
+                t += dt
+        if f.dwell_s[j] > 0:
+            t += f.dwell_s[j]
+            air.append((t, here))
+    t_land = t0 + f.landing_s
+    if t_land > air[-1][0] + 1e-9:
+        air.append((t_land, air[-1][1]))
+    samples = _docked(log.ugv, carrier, log.start_s, t_off)
+    samples += _column(log.carrier_at(t_off), air[0][1], t_off, carrier.land_z, up=True)
+    samples += [(tt, pp, "air") for tt, pp in air]
+    t_down = air[-1][0]
+    samples += _column(log.carrier_at(t_down), air[-1][1], t_down, carrier.land_z, up=False)
+    samples += _docked(log.ugv, carrier, t_down, log.end_s)
+    events = [Event("takeoff", t_off, air[0][1]), Event("landing", t_down, air[-1][1])]
+    return Track.of(samples), events
+
+
 def approach_time(
     ugv_graph: nx.Graph, ugv_walk: Sequence[Hashable], ugv_xyz: ArrayLike, ugv_speed_mps: float
 ) -> float:
@@ -364,4 +535,5 @@ def truncate_log(log: TourLog, stop_s: float) -> TourLog:
         log.carrier,
         log.charger_xyz,
         truncated=True,
+        extra_uavs=[_cut(t, stop_s) for t in log.extra_uavs],
     )

@@ -22,10 +22,20 @@ solver module (an import-linter contract keeps it so). Per tour it checks:
 - ``clock_monotone``: sample times never decrease and stay within the tour, which starts
   no earlier than the previous one ended;
 - ``tour_continuity``: each robot starts the tour where it ended the previous one.
+
+With several UAVs (the log's ``extra_uavs``) every UAV check runs on each UAV's track (a
+check passes when it passes for all of them; the detail names the first UAV that fails) and
+one more is added when a separation is given:
+
+- ``uav_separation``: while two UAVs are both off the carrier, their logged poses (linear
+  between samples) stay at least the separation apart; the least distance is exact on the
+  common linear pieces of the two tracks.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -276,15 +286,100 @@ def _continuity(log: TourLog, previous: TourLog) -> Check:
     return Check("tour_continuity", not msgs, "; ".join(msgs) or "continuous")
 
 
+def _separation(log: TourLog, separation_m: float) -> Check:
+    """Least distance between any two UAVs while both are off the carrier."""
+    worst, where = float("inf"), ""
+    tracks = log.uav_tracks
+    for a, b in itertools.combinations(range(len(tracks)), 2):
+        d, t = _least(tracks[a], tracks[b])
+        if d < worst:
+            worst, where = d, f"UAVs {a} and {b} at t={t:.2f} s"
+    if worst == float("inf"):
+        return Check("uav_separation", True, "never two UAVs airborne together")
+    ok = worst >= separation_m - POS_TOL
+    sign = ">=" if ok else "<"
+    return Check("uav_separation", ok, f"closest {worst:.3f} m {sign} {separation_m:g} m ({where})")
+
+
+def _least(a: Track, b: Track) -> tuple[float, float]:
+    """Least distance of two tracks on the pieces where both are off the carrier."""
+    best, when = float("inf"), float("nan")
+    for i, j in _flights(a):
+        for k, m in _flights(b):
+            lo, hi = max(a.t[i], b.t[k]), min(a.t[j], b.t[m])
+            if lo > hi:
+                continue
+            ts = np.unique(np.concatenate([a.t[i : j + 1], b.t[k : m + 1], [lo, hi]]).clip(lo, hi))
+            pa = np.array([a.position_at(float(t)) for t in ts])
+            pb = np.array([b.position_at(float(t)) for t in ts])
+            d = pa - pb
+            for q in range(len(ts)):
+                n = float(np.linalg.norm(d[q]))
+                if n < best:
+                    best, when = n, float(ts[q])
+            for q in range(len(ts) - 1):
+                w = d[q + 1] - d[q]
+                ww = float(w @ w)
+                if ww <= 0:
+                    continue
+                f = min(max(-float(d[q] @ w) / ww, 0.0), 1.0)
+                n = float(np.linalg.norm(d[q] + f * w))
+                if n < best:
+                    best, when = n, float(ts[q] + f * (ts[q + 1] - ts[q]))
+    return best, when
+
+
+def _merge(name: str, checks: list[Check]) -> Check:
+    """One check from the same check on every UAV's track."""
+    bad = [(u, c) for u, c in enumerate(checks) if not c.ok]
+    if not bad:
+        return checks[0]
+    u, c = bad[0]
+    return Check(name, False, f"uav {u}: {c.detail}")
+
+
 def check_tour_log(
     log: TourLog,
     boxes: Sequence[Box],
     limits: Limits,
     previous: TourLog | None = None,
     triangles: Tris = None,
+    *,
+    separation_m: float | None = None,
 ) -> list[Check]:
     """Every trajectory invariant of one tour (``previous``: the log before it, if any;
-    ``triangles`` ``(m, 3, 3)``: a mesh world's model, tested besides ``boxes``)."""
+    ``triangles`` ``(m, 3, 3)``: a mesh world's model, tested besides ``boxes``). With
+    several UAVs each UAV's track is checked, and ``separation_m`` adds ``uav_separation``."""
+    if not log.extra_uavs:
+        return _checks(log, boxes, limits, previous, triangles)
+    per_uav = []
+    for u, track in enumerate(log.uav_tracks):
+        view = dataclasses.replace(log, uav=track, extra_uavs=[])
+        prev = None
+        if previous is not None:
+            before = previous.uav_tracks
+            prev = dataclasses.replace(
+                previous, uav=before[u] if u < len(before) else previous.uav, extra_uavs=[]
+            )
+        per_uav.append(_checks(view, boxes, limits, prev, triangles))
+    names = [c.name for c in per_uav[0]]
+    out = []
+    for name in names:
+        same = [c for checks in per_uav for c in checks if c.name == name]
+        out.append(_merge(name, same))
+    if separation_m is not None:
+        out.append(_separation(log, separation_m))
+    return out
+
+
+def _checks(
+    log: TourLog,
+    boxes: Sequence[Box],
+    limits: Limits,
+    previous: TourLog | None,
+    triangles: Tris,
+) -> list[Check]:
+    """The checks of a log with one UAV track."""
     checks: list[Check | None] = [
         _airborne(log, limits),
         _ugv_in_flight(log, limits),
@@ -299,12 +394,17 @@ def check_tour_log(
 
 
 def check_logs(
-    logs: Sequence[TourLog], boxes: Sequence[Box], limits: Limits, triangles: Tris = None
+    logs: Sequence[TourLog],
+    boxes: Sequence[Box],
+    limits: Limits,
+    triangles: Tris = None,
+    *,
+    separation_m: float | None = None,
 ) -> list[Check]:
     """The checks of a whole mission's logs in order (each tour against the one before)."""
     out: list[Check] = []
     prev: TourLog | None = None
     for log in logs:
-        out += check_tour_log(log, boxes, limits, prev, triangles)
+        out += check_tour_log(log, boxes, limits, prev, triangles, separation_m=separation_m)
         prev = log
     return out

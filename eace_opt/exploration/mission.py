@@ -43,6 +43,7 @@ from eace_opt.exploration.execution import (
     SensingEvent,
     TourMotion,
     approach_time,
+    team_flights,
     tour_log,
     tour_motion,
 )
@@ -57,6 +58,7 @@ from eace_opt.exploration.records import MissionResult, TourRecord
 from eace_opt.exploration.trajectory import Event, TourLog, Track
 from eace_opt.instance import OPInstance
 from eace_opt.io.coupled_json import write_coupled_json
+from eace_opt.jsonable import to_jsonable
 from eace_opt.mapping.frontiers import heuristic_frontiers
 from eace_opt.mapping.gain import GainModel
 from eace_opt.mapping.sensors import Sensors
@@ -415,6 +417,11 @@ class Mission:
             ugv_speed_mps=cfg.ugv.speed_mps,
             spacing_m=cfg.sense_spacing_m,
             sequential=plan.sequential,
+            flights=team_flights(
+                self.prm.uav_graph, plan.uav_walks, plan.takeoff_s, plan.dwell_s, cfg.uav.speed_mps
+            )
+            if plan.uav_walks
+            else (),
         )
         start = self.clocks.mission_s
         cutoff = max(cfg.mission.max_mission_time_s, start)
@@ -441,10 +448,13 @@ class Mission:
         # after a tour in which the UGV stayed, look ahead: that maps the floor it needs
         gaze = cfg.uav_gaze == "gain" and cfg.method == "ours" and self._ugv_moved
         last_yaw, last_t, gaze_cpu = 0.0, 0.0, 0.0
+        yaws: dict[int, tuple[float, float]] = {}  # per UAV of a team: last yaw and time
         for e in motion.events():
             if approach + e.t_s > budget + 1e-9:
                 break
             yaw = e.yaw
+            if e.robot == "uav" and motion.flights:
+                last_yaw, last_t = yaws.get(e.unit, (0.0, 0.0))
             if gaze and e.robot == "uav":
                 c0 = time.process_time()
                 # at a node the UAV turns freely, as in the paper's timing
@@ -459,6 +469,7 @@ class Mission:
                 self.clocks.comp_s += spent
             if e.robot == "uav":
                 last_yaw, last_t = yaw, e.t_s
+                yaws[e.unit] = (yaw, e.t_s)
             by_robot[e.robot] += self._sense(e.robot, e.position, yaw)
             self._point(extra_active_s=approach + e.t_s)
         if gaze:
@@ -466,12 +477,17 @@ class Mission:
         self._ugv_moved = motion.ugv_length_m > 0
         previous = self.tours[-1].trajectory if self.tours else self.prologue
         checks = check_tour_log(
-            log, self.world.boxes, self.limits, previous, triangles=self._triangles
+            log,
+            self.world.boxes,
+            self.limits,
+            previous,
+            triangles=self._triangles,
+            separation_m=self._separation_m,
         )
         checks += plan_checks(plan)
         self.clocks.active_s += min(approach + motion.duration_s, budget)
         flew = motion.uav_length_m > 0 and not log.truncated
-        charge = cfg.mission.charge_time_s if flew else 0.0
+        charge = cfg.charge_cycle_s if flew else 0.0
         self.clocks.charge_s += charge
         self._point()
         self._advance(plan, motion.uav_walk, motion.ugv_walk)
@@ -542,8 +558,16 @@ class Mission:
                 new_voxels_ugv=by_robot["ugv"],
                 ugv_window_s=_window(motion.ugv_events),
                 uav_window_s=_window(motion.uav_events),
+                **_team_info(motion),
             ),
         )
+
+    @property
+    def _separation_m(self) -> float | None:
+        """The UAV-UAV separation the trajectory checks demand (None with one UAV)."""
+        if self.cfg.team_uavs == 1:
+            return None
+        return float(self.cfg.team_params()["separation_m"])
 
     def _advance(self, plan: TourPlan, uav_walk: tuple, ugv_walk: tuple) -> None:
         """Algorithm 3, lines 10-14: the collect pair becomes the next release pair."""
@@ -589,3 +613,15 @@ def run_mission(
 ) -> MissionResult:
     """Run one mission of ``config.method`` on ``world`` and return its result."""
     return Mission(world, config, instance_dir=instance_dir, progress=progress).run()
+
+
+def _team_info(motion: TourMotion) -> dict[str, Any]:
+    """A team tour's walks and times for the tour record (nothing for one UAV)."""
+    if not motion.flights:
+        return {}
+    return {
+        "uav_walks": [[to_jsonable(u) for u in f.walk] for f in motion.flights],
+        "takeoff_s": [f.takeoff_s for f in motion.flights],
+        "landing_s": [f.landing_s for f in motion.flights],
+        "uavs_flying": sum(1 for f in motion.flights if f.walk),
+    }

@@ -21,6 +21,11 @@ class TourPlan:
     walk (TERRA); otherwise both start together. ``uav_depot`` is the pair a closed baseline
     tour must start and end at: its air node, and the ground node below it (None when the
     charger has no ground node on the roadmap).
+
+    With several UAVs, ``uav_walks`` holds one walk per UAV (``()``: stays on the UGV),
+    ``takeoff_s`` their take-off times and ``dwell_s`` their holds at each walk node (seconds
+    from the tour start, :mod:`eace_opt.coupled.schedule`); ``uav_walk`` is the first walk.
+    A one-UAV plan leaves them empty.
     """
 
     kind: str
@@ -35,3 +40,6 @@ class TourPlan:
     planned_uav_gain: float = 0.0
     planned_ugv_gain: float = 0.0
     info: dict[str, Any] = field(default_factory=dict)
+    uav_walks: tuple[tuple[Any, ...], ...] = ()
+    takeoff_s: tuple[float, ...] = ()
+    dwell_s: tuple[tuple[float, ...], ...] = ()

@@ -123,6 +123,8 @@ def plan_ours(m: PlanningContext) -> TourPlan:
         return reposition_plan(m)
     release = Pair(m.ugv_node, m.uav_node)
     inst = coupled_instance(m, release)
+    if m.cfg.team_uavs > 1:
+        inst = inst.replace(**m.cfg.team_params())
     if m.cfg.rewards == "coverage":
         return plan_coverage(m, inst)
     res = solve_tour(m, inst)
@@ -146,4 +148,14 @@ def plan_ours(m: PlanningContext) -> TourPlan:
             "ugv_nodes": inst.ugv_graph.number_of_nodes(),
             **_coupling_info(res),
         },
+        **(_team_fields(res) if res.is_team else {}),
     )
+
+
+def _team_fields(res: CoupledResult) -> dict[str, Any]:
+    """The team walks and times of a tour with several UAVs (:class:`TourPlan` fields)."""
+    return {
+        "uav_walks": tuple(tuple(w) for w in res.uav_walks),
+        "takeoff_s": tuple(res.takeoff_s),
+        "dwell_s": tuple(tuple(d) for d in res.dwell_s),
+    }

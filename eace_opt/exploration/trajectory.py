@@ -12,7 +12,9 @@ robot sampled along the executed motion, in mission time (seconds since the miss
   (flying or hovering);
 - take-off and landing events with their time and the UAV's airborne pose at that moment;
 - the carrier: ``ugv`` (the UAV takes off from and lands on the UGV) or ``charger`` (the
-  UAV-only ablation's static pad, with its position).
+  UAV-only ablation's static pad, with its position);
+- with several UAVs, the other UAVs' tracks (``extra_uavs``, same modes; written only when
+  there are any, so a one-UAV log is unchanged).
 
 The log is plain data (JSON through :meth:`TourLog.to_dict` / :meth:`TourLog.from_dict`);
 :mod:`eace_opt.exploration.invariants` checks it against the ground truth without looking
@@ -124,6 +126,12 @@ class TourLog:
     carrier: str = "ugv"
     charger_xyz: tuple[float, float, float] | None = None
     truncated: bool = False
+    extra_uavs: list[Track] = field(default_factory=list)
+
+    @property
+    def uav_tracks(self) -> list[Track]:
+        """Every UAV's track, the first one's first."""
+        return [self.uav, *self.extra_uavs]
 
     def carrier_at(self, t_s: float) -> NDArray[np.float64]:
         """Position of the carrier (the UGV's logged pose, or the charger) at ``t_s``."""
@@ -147,7 +155,7 @@ class TourLog:
             "carrier": self.carrier,
             "charger_xyz": None if self.charger_xyz is None else list(self.charger_xyz),
             "truncated": self.truncated,
-        }
+        } | ({"extra_uavs": [t.to_dict() for t in self.extra_uavs]} if self.extra_uavs else {})
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> TourLog:
@@ -163,6 +171,7 @@ class TourLog:
             carrier=str(d.get("carrier", "ugv")),
             charger_xyz=None if charger is None else tuple(float(v) for v in charger),  # type: ignore[arg-type]
             truncated=bool(d.get("truncated", False)),
+            extra_uavs=[Track.from_dict(t) for t in d.get("extra_uavs", [])],
         )
 
 
