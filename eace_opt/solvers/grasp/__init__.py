@@ -56,6 +56,21 @@ Design
   The kernels are loaded once per process before the clock starts (the first compilation,
   cached on disk, takes tens of seconds; reported as ``compile_s`` in the stats, 0 once
   loaded). Symmetric and asymmetric matrices share one compiled signature.
+* **Large instances** (``granular=None`` picks this from :data:`GRANULAR_MIN_NODES` = 401
+  nodes on; smaller instances run the dense kernels above, unchanged): the kernels of
+  :mod:`.granular` read the instance's own read-only matrix (no copy: for pla7397 a float64
+  copy would be 438 MB, a float32 one 219 MB, this 0) and ``k``-nearest neighbour lists
+  (``neighbours``, default 12, ``O(n k)`` memory). Insertions, 2-opt and or-opt only try
+  moves that create an edge to a neighbour; a node swap finds the cheapest route node to give
+  up by binary search over sorted savings; when no node next to the route fits, one
+  whole-route pricing pass lets the route reach another cluster. The first construction is a
+  tour of every node with the worst reward / saving dropped to the budget; later iterations
+  perturb elite routes (segments of at most 64 nodes) or grow a route from the depot. There
+  is no path relinking on this path (its walk costs ``O(n m)`` per step). The memory GRASP
+  needs beyond the instance is estimated before anything is allocated
+  (:func:`memory_estimate`; :class:`eace_opt.memory.InsufficientMemoryError` when it does not
+  fit), ``time_to_first_s`` in the stats is the time to the first complete solution, and
+  every answer passes the validator before it is returned (:func:`checked`).
 * **Modules.** :mod:`.arrays` (the bundled read-only inputs, random stream, route measures),
   :mod:`.moves` (insertion, removal, 2-opt, or-opt), :mod:`.construct`, :mod:`.improve`
   (local search), :mod:`.relink` are the compiled kernels; :mod:`.workspace` feeds them,
