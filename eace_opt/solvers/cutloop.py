@@ -52,6 +52,7 @@ from eace_opt.tolerance import budget_slack
 __all__ = [
     "CUT_FAMILIES",
     "DEFAULT_CUTS",
+    "FREE_S_PER_VAR",
     "GRASP_SETUP_S",
     "GSEC_STALL_ROUNDS",
     "MIN_SOLVE_S",
@@ -86,6 +87,10 @@ Chao set 64 with budget 30 they did help the root bound (496-505 against 501-512
 474), so this is a trade-off measured on few instances; pass ``params={}`` to keep SCIP's
 defaults."""
 
+
+FREE_S_PER_VAR = 1e-6
+"""Seconds per model variable left at the end of the limit for freeing the model (its names,
+rows and the backend's copy): 0.5 s for the 500,000 variables of a 1000-node GSEC model."""
 
 MIN_SOLVE_S = 0.05
 """Seconds a MILP solve needs to be started at all: with less time left after the start route
@@ -479,7 +484,8 @@ def solve_gsec(
     bound = safe_bound(model.offset + float(np.clip(model.c, 0, None).sum()), integer=integer)
     proven = False
 
-    deadline_s = math.inf if clock.unlimited else end - WRITE_RESERVE_S
+    reserve = WRITE_RESERVE_S + FREE_S_PER_VAR * model.num_vars
+    deadline_s = math.inf if clock.unlimited else end - reserve
 
     def left() -> float:
         return deadline_s - time.perf_counter()
@@ -512,13 +518,15 @@ def solve_gsec(
         rows=model.num_rows, vars=model.num_vars, lazy_calls=lazy.calls,
         separated={k: v for k, v in lazy.found.items() if v}, components=components,
     )  # fmt: skip
+    route, objective = inc.route, inc.objective
+    del model, gm, lazy, inc, options  # freed inside the limit, not after it
     return Result.from_route(
         instance,
-        inc.route,
+        route,
         status=status,
         solver=name,
         runtime_s=clock.elapsed(),
-        bound=inc.objective if proven else bound,
+        bound=objective if proven else bound,
         stats=stats,
     )
 
