@@ -4,6 +4,7 @@ buffers and random draws of one run."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -293,15 +294,26 @@ class GranularWorkspace:
         return Solution(route, float(reward), float(length), self.visited.copy())
 
     def construct(self, mode: int, alpha: float) -> Solution:
-        """A randomised granular construction from the base route. The first call builds a
-        tour of every node and drops the worst (:func:`tour_drop_g`); the others grow the
-        route by rule ``mode`` (3, segment insertions, is not granular: it fills by ratio)."""
+        """A randomised granular construction from the base route: ``mode`` 3 (segment
+        insertions are not granular) builds a ratio-RCL tour of every node and drops the worst
+        (:func:`tour_drop_g`), the others grow the route from the depot by rule ``mode``. The
+        first call runs both greedily, each with the local search, and keeps the better:
+        dropping from a tour wins where rewards are unrelated to the geometry, growing where
+        they are uniform or grow with the distance from the depot."""
+        if not self.constructed:
+            self.constructed = True
+            a = self.local_search(self._build(tour_drop_g, 0, 0.0))
+            b = self.local_search(self._build(construct_g, 0, 0.0))
+            return a if a.key() >= b.key() else b
+        if mode == 3:
+            return self._build(tour_drop_g, 0, alpha)
+        return self._build(construct_g, mode, alpha)
+
+    def _build(self, kernel: Any, mode: int, alpha: float) -> Solution:
         p = self.prob
         m = self._load(p.base)
-        kernel = construct_g if self.constructed else tour_drop_g
-        self.constructed = True
         m, length = kernel(
-            self.route, m, p.arrays, self.visited, p.allowed, self.pos, min(mode, 2), alpha,
+            self.route, m, p.arrays, self.visited, p.allowed, self.pos, mode, alpha,
             self._random(), self.buf, self.bufs,
         )  # fmt: skip
         return self._solution(m, length)
