@@ -20,7 +20,7 @@ import numpy as np
 
 from eace_opt.coupled.fallback import Reach
 from eace_opt.coupled.instance import CoupledInstance
-from eace_opt.coupled.result import CoupledResult
+from eace_opt.coupled.result import CoupledResult, credited_rewards
 from eace_opt.coupled.schedule import schedule_flights
 from eace_opt.instance import OPInstance
 from eace_opt.pair import Pair
@@ -188,9 +188,15 @@ def team_result(
     stats: dict[str, Any],
     bound: float | None = None,
 ) -> CoupledResult:
-    """The team result of ``walks``: take-offs scheduled and repaired for separation."""
+    """The team result of ``walks``: a walk that adds no reward to the ones before it stays
+    on the UGV (one walk always flies), then take-offs are scheduled and repaired for
+    separation."""
     ugv_time = instance.path_length("ugv", ugv_walk) / instance.v_ugv if instance.v_ugv else 0.0
-    sched = schedule_flights(instance, walks, ugv_time)
+    credits = credited_rewards(instance.uav_graph, walks)
+    kept = [w if c > 0 else () for w, c in zip(walks, credits, strict=True)]
+    if not any(kept):
+        kept = [next((w for w in walks if w), ())] + [()] * (len(walks) - 1)
+    sched = schedule_flights(instance, kept, ugv_time)
     stats = dict(stats, grounded=sched.grounded, schedule_delays=sched.delays)
     if sched.grounded and status is Status.OPTIMAL:
         status = Status.FEASIBLE
