@@ -438,16 +438,15 @@ def solve_joint(
 
 def _team_routes(routes: list[list[int]], data: LayerData) -> list[list[int]]:
     """Vehicle routes made disjoint but for start and end (a node stays on its first route;
-    on a metric closure dropping a node never lengthens a route), sorted by decreasing
-    reward as the model's symmetry rows ask."""
+    on a metric closure dropping a node never lengthens a route), ordered as the model's
+    symmetry rows ask: by lowest interior closure position, routes without one last."""
     seen: set[int] = set()
     out = []
     for r in routes:
         inner = [u for u in r[1:-1] if u not in seen]
         seen.update(inner)
         out.append([r[0], *inner, r[-1]] if len(r) > 1 else list(r))
-    rewards = np.asarray(data.rewards, dtype=float)
-    return sorted(out, key=lambda r: -float(rewards[r[1:-1]].sum()) if len(r) > 2 else 0.0)
+    return sorted(out, key=lambda r: min(r[1:-1]) if len(r) > 2 else len(data.rewards) + 1)
 
 
 def _direct(end: int) -> list[int]:

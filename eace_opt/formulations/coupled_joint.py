@@ -24,9 +24,12 @@ visits, budget row and GSECs, all ending at the chosen candidate's node. The cop
 the layer's rewards: ``Σ_v y^v_k <= 1 + (m-1)·t_k(z)`` (a node is visited by one vehicle,
 the chosen end by all m), the start's reward counts once, the end's reward once (the
 objective takes ``(m-1)·r_end(c)`` off ``z_c``), and the symmetry between identical vehicles
-is cut by ordering their rewards, ``Σ_k r_k y^v_k >= Σ_k r_k y^{v+1}_k``. Nodes and arcs that no
-feasible path can use are dropped first: ``d(0, i) + d(i, j) + min_e d(j, e) > B`` with ``e``
-ranging over the layer's possible end nodes.
+is cut as in ``team_gsec``: a vehicle visits a node only if the one before it visits a lower
+one, ``w^{v+1}_p <= Σ_{q<p} w^v_q`` with ``w^v_p = y^v_p - t_p(z)`` (interior visits).
+
+Nodes and arcs that no feasible path can use are dropped first:
+``d(0, i) + d(i, j) + min_e d(j, e) > B`` with ``e`` ranging over the layer's possible end
+nodes.
 """
 
 from __future__ import annotations
@@ -220,15 +223,25 @@ def _vehicle_rows(
                 1.0,
             )
         for a, b in itertools.pairwise(members):
-            ja, jb = maps[a], maps[b]
-            inner = np.flatnonzero(ja.y_var >= 0)
-            r = rewards[ja.nodes[inner]]
-            rows.add(
-                np.concatenate([ja.y_var[inner], jb.y_var[inner]]),
-                np.concatenate([r, -r]),
-                0.0,
-                np.inf,
-            )
+            _lowest_node_rows(rows, maps[a], maps[b], z)
+
+
+def _lowest_node_rows(rows: RowBuilder, ja: JointLayer, jb: JointLayer, z: np.ndarray) -> None:
+    """Vehicle ``b`` visits model node ``p`` as an interior node only if vehicle ``a`` (the one
+    before it) visits a lower one: ``w^b_p <= Σ_{q<p} w^a_q`` with ``w^v_p = y^v_p - t_p(z)``
+    (the chosen end is every vehicle's, not an interior visit). Every solution has exactly
+    one order of its routes by lowest interior node (empty routes last), so none is lost."""
+    free = np.flatnonzero(ja.y_var >= 0)
+    for k, p in enumerate(free):
+        coef: dict[int, float] = {int(jb.y_var[p]): 1.0}
+        for c in np.flatnonzero(ja.end_of == p):
+            coef[int(z[c])] = coef.get(int(z[c]), 0.0) - 1.0
+        for q in free[:k]:
+            coef[int(ja.y_var[q])] = coef.get(int(ja.y_var[q]), 0.0) - 1.0
+            for c in np.flatnonzero(ja.end_of == q):
+                coef[int(z[c])] = coef.get(int(z[c]), 0.0) + 1.0
+        cols = [col for col, v in coef.items() if v != 0.0]
+        rows.add(cols, [coef[col] for col in cols], -np.inf, 0.0)
 
 
 def gsec_rows(
