@@ -135,6 +135,24 @@ def round_trip(args: argparse.Namespace, work: Path) -> list[str]:
     return lines
 
 
+def round_trip_from(report: Path) -> list[str]:
+    """Section 1 as an earlier run of this benchmark wrote it, with that run's command and
+    ``uptime`` lines (the round trip compares no measured time, so it may run apart)."""
+    text = report.read_text().splitlines()
+    head = [ln for ln in text if ln.startswith(("eace-opt ", "- uptime "))]
+    start = text.index("## Round trip: built-in worlds as world files")
+    end = next((i for i in range(start + 1, len(text)) if text[i].startswith("## ")), len(text))
+    section = text[start:end]
+    return [
+        section[0],
+        "",
+        "From a separate run of this benchmark (the comparison leaves out every measured time):",
+        "",
+        *[f"> {ln}" for ln in head],
+        *section[1:],
+    ]
+
+
 # ----------------------------------------------------------------------------- real models
 def _file_world(model: Any, path: Path, args: argparse.Namespace) -> Any:
     """The grid world of ``model`` at ``path`` with its geometry flags (or world file)."""
@@ -566,6 +584,15 @@ def bad_input(work: Path) -> list[str]:
     ]
 
 
+def _command(args: argparse.Namespace, argv: list[str] | None) -> str:
+    """The arguments as given, with the work folder as ``WORK`` and paths in the repository
+    relative to it."""
+    text = " ".join(sys.argv[1:] if argv is None else argv)
+    if args.work is not None:
+        text = text.replace(str(args.work), "WORK")
+    return text.replace(str(ROOT) + os.sep, "")
+
+
 # ----------------------------------------------------------------------------- main
 def main(argv: list[str] | None = None) -> int:
     from real_models import MODELS
@@ -577,6 +604,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--methods", default="ours,terra,uav-only", help="round-trip methods")
     ap.add_argument("--seeds", type=int, default=3, help="round-trip seeds 0..N-1")
     ap.add_argument("--max-tours", type=int, default=None, help="round-trip tours per mission")
+    ap.add_argument(
+        "--round-trip-from", type=Path, default=None, metavar="REPORT.md",
+        help="take the round-trip section from an earlier report of this benchmark",
+    )  # fmt: skip
     names = ",".join(m.name for m in MODELS)
     ap.add_argument("--models", default=names, help=f"real models ('' none; of {names})")
     ap.add_argument("--model-cache", type=Path, default=Path.home() / ".cache/eace-opt/models")
@@ -603,7 +634,9 @@ def main(argv: list[str] | None = None) -> int:
         work = args.work or Path(tmp)
         os.environ.setdefault("EACE_CACHE", str(work / "cache"))
         sections: list[str] = []
-        if args.envs:
+        if args.round_trip_from is not None:
+            sections += round_trip_from(args.round_trip_from)
+        elif args.envs:
             sections += round_trip(args, work)
         if args.models:
             sections += real_models(args, work, args.out)
@@ -615,8 +648,7 @@ def main(argv: list[str] | None = None) -> int:
         "# Worlds from files: round trip, real building models, loading scale, bad input",
         "",
         f"eace-opt {__version__}, Python {platform.python_version()}, {os.cpu_count()} CPUs; "
-        "python benchmarks/file_worlds.py "
-        + md_text(" ".join(sys.argv[1:] if argv is None else argv)),
+        "python benchmarks/file_worlds.py " + md_text(_command(args, argv)),
         "",
         f"- uptime before: `{before}`",
         f"- uptime after: `{uptime()}`",
