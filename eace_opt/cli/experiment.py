@@ -22,7 +22,7 @@ import argparse
 import shlex
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -45,7 +45,7 @@ from eace_opt.cli.explore import (
     add_team_arguments,
     config_from_args,
 )
-from eace_opt.exploration.config import METHODS
+from eace_opt.exploration.config import METHODS, MissionConfig
 from eace_opt.exploration.resume import GridWriteError
 from eace_opt.exploration.worlds import ENV_NAMES, env_name
 from eace_opt.interrupts import exit_code, signal_name, stop_on_signals
@@ -178,13 +178,9 @@ def resume_command(args: argparse.Namespace) -> str:
     return shlex.join(["eace", *argv, *([] if "--resume" in argv else ["--resume"])])
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run the grid with a progress bar, then print the two tables."""
-    methods: list[str] = list(args.methods)
-    cfg = config_from_args(args)
-    args.envs = grid_worlds(args)
-    _check_out(args)
-    overrides = {
+def mission_overrides(cfg: MissionConfig) -> dict[str, Any]:
+    """The configuration fields an experiment hands to each of its missions."""
+    return {
         "solver": cfg.solver,
         "coupling": cfg.coupling,
         "coupling_time_limit": cfg.coupling_time_limit,
@@ -196,7 +192,17 @@ def run(args: argparse.Namespace) -> int:
         "solver_options": dict(cfg.solver_options),
         "mission": cfg.mission,
         "max_tours": cfg.max_tours,
+        **({"uavs": cfg.uavs, "charging": cfg.charging} if cfg.uavs > 1 else {}),
     }
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the grid with a progress bar, then print the two tables."""
+    methods: list[str] = list(args.methods)
+    cfg = config_from_args(args)
+    args.envs = grid_worlds(args)
+    _check_out(args)
+    overrides = mission_overrides(cfg)
     con = console()
     total = len(args.envs) * len(methods) * args.seeds
     jobs = clamp_jobs(args.jobs, total)

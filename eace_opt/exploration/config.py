@@ -202,5 +202,5 @@ class MissionConfig:
             "scan_yaw_rate_dps": self.scan_yaw_rate_dps,
             "max_tours": self.max_tours,
             "max_idle_tours": self.max_idle_tours,
-            **({"uavs": self.uavs, "charging": self.charging} if self.uavs > 1 else {}),
+            **({"uavs": self.uavs, "charging": self.charging} if self.team_uavs > 1 else {}),
         }

@@ -132,3 +132,14 @@ def test_one_uav_logs_and_configs_are_unchanged() -> None:
         MissionConfig(uavs=0)
     with pytest.raises(ValueError):
         MissionConfig(uavs=2, rewards="coverage")
+
+
+def test_an_experiment_hands_the_uav_count_to_its_missions() -> None:
+    from eace_opt.cli.experiment import mission_overrides
+
+    team = MissionConfig(uavs=3, charging="parallel")
+    over = mission_overrides(team)
+    assert over["uavs"] == 3 and over["charging"] == "parallel"
+    assert MissionConfig(method="terra", **over).team_uavs == 1
+    assert "uavs" not in mission_overrides(MissionConfig())
+    assert "uavs" not in MissionConfig(method="terra", uavs=3).to_dict()
