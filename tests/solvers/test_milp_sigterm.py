@@ -1,10 +1,10 @@
-"""SIGTERM during a native HiGHS solve stops it like Ctrl-C: :class:`Stopped` (a
-KeyboardInterrupt) with ``signum`` SIGTERM, raised when the solver returns. (SCIP is stopped
-from its Python callbacks, which every GSEC model has; on a model without callbacks, as here,
-it stops only at its own time limit, so it is not tested on this model.)"""
+"""SIGTERM during a native HiGHS or SCIP solve stops it like Ctrl-C: :class:`Stopped` (a
+KeyboardInterrupt) with ``signum`` SIGTERM, raised when the solver returns. The model here has
+no Python callbacks, so SCIP is stopped by the signal-pipe watcher thread."""
 
 from __future__ import annotations
 
+import importlib.util
 import signal
 import subprocess
 import sys
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-BACKENDS = ["highs"]
+BACKENDS = ["highs"] + (["scip"] if importlib.util.find_spec("pyscipopt") is not None else [])
 
 
 _CHILD = """
@@ -48,3 +48,4 @@ def test_sigterm_stops_the_solve(backend: str) -> None:
     child.send_signal(signal.SIGTERM)
     out, _ = child.communicate(timeout=60)
     assert out.strip().splitlines()[-1] == f"stopped by {int(signal.SIGTERM)}", out
+    assert "returned" not in out  # stopped, not run to its 60 s limit

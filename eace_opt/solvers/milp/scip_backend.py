@@ -16,15 +16,18 @@ PySCIPOpt is an optional dependency (``pip install eace-opt[scip]``).
 
 from __future__ import annotations
 
+import contextlib
+import os
 import signal
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
 
 from eace_opt.formulations.model import MILPModel, RowBuilder
-from eace_opt.interrupts import deferred_signals
+from eace_opt.interrupts import Deferred, deferred_signals
 from eace_opt.result import Status
 from eace_opt.solvers.milp.base import LazyRows, MILPSolution
 
@@ -263,8 +266,11 @@ def solve(
     if time_limit is not None:
         elapsed = time.perf_counter() - t0
         m.setParam("limits/time", min(max(float(time_limit) - elapsed, 0.01), SCIP_MAX_TIME))
-    with deferred_signals((signal.SIGTERM,), on_signal=lambda _: m.interruptSolve()) as caught:
-        m.optimize()
+    with (
+        deferred_signals((signal.SIGTERM,), on_signal=lambda _: m.interruptSolve()) as caught,
+        _interrupt_from_a_thread(m, caught),
+    ):
+        m.optimizeNogil()
     caught.raise_if_set()
     return _read_solution(m, model, vars_, stats, t0)
 
@@ -285,6 +291,51 @@ def _add_vars(m: Any, model: MILPModel) -> list[Any]:
             )
         )
     return vars_
+
+
+_STOP_WATCHING = 255
+"""The byte that ends :func:`_interrupt_from_a_thread`'s watcher (no signal has this number)."""
+
+
+@contextlib.contextmanager
+def _interrupt_from_a_thread(m: Any, caught: Deferred) -> Iterator[None]:
+    """While SCIP solves without the GIL, a watcher thread reads the signal wake-up pipe and
+    interrupts the solve on SIGTERM, so a model without Python callbacks stops at once too
+    (the Python-level handler only runs when SCIP calls back into Python). Main thread only."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    r, w = os.pipe()
+    os.set_blocking(w, False)
+    try:
+        previous = signal.set_wakeup_fd(w, warn_on_full_buffer=False)
+    except ValueError:
+        os.close(r)
+        os.close(w)
+        yield
+        return
+
+    def watch() -> None:
+        while True:
+            data = os.read(r, 64)
+            if not data or _STOP_WATCHING in data:
+                return
+            if int(signal.SIGTERM) in data:
+                if caught.signum is None:
+                    caught.signum = int(signal.SIGTERM)
+                caught.event.set()
+                m.interruptSolve()
+
+    watcher = threading.Thread(target=watch, name="scip-signal-watcher", daemon=True)
+    watcher.start()
+    try:
+        yield
+    finally:
+        signal.set_wakeup_fd(previous)
+        os.write(w, bytes([_STOP_WATCHING]))
+        watcher.join(timeout=5)
+        os.close(w)
+        os.close(r)
 
 
 def _read_solution(
