@@ -15,8 +15,12 @@ Every round's dual bound is an upper bound on the OP optimum (each round solves 
 so the loop keeps the smallest one. Subtour solutions are repaired into routes (the root's
 cycle, then greedy insertion), so a time-limited run always returns a feasible route; the
 time limit covers all rounds, and no MILP solve starts with less than :data:`MIN_SOLVE_S` left.
-The start heuristic's one-time set-up (numba kernels) runs before the clock starts and is
-reported as ``compile_s``.
+The start heuristic's one-time set-up (numba kernels) runs inside the limit, once per
+process, and is reported as ``compile_s``; with little time left it is skipped for a greedy
+start (:func:`effective_warm_start`), and so is the search when the separation kernels cannot
+be loaded in time (:func:`ensure_separation`). Everything counts in one
+:class:`~eace_opt.deadline.Deadline`; a model too large for the time or the memory is not
+built (:mod:`eace_opt.solvers.fit`).
 
 The components of the branch-and-cut (Fischetti, Salazar-González & Toth 1998; Kobeaga,
 Merino & Lozano's revisited branch-and-cut) are switchable for ablations: the cut families

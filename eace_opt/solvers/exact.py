@@ -11,6 +11,14 @@ picks cvxpy's solver) and honours ``time_limit``; ``warm_start`` (``auto``, ``gr
 start solution. On the limit the result has status
 ``time_limit``, the best route found (never worse than the start heuristic's) and the best
 bound.
+
+The limit covers everything the solver does (``deadline=``, one
+:class:`~eace_opt.deadline.Deadline` passed by :func:`~eace_opt.solvers.registry.solve`):
+the size estimate, the kernels' set-up, the model, the start route, the search and the
+result. A model estimated not to fit the memory or half the time left is not built; the
+answer is then the greedy route with status ``time_limit`` and a message saying what would
+fit (:func:`~eace_opt.solvers.fit.model_verdict`), or, without a limit and out of memory, a
+:class:`~eace_opt.solvers.fit.ModelTooLargeError`.
 """
 
 from __future__ import annotations
