@@ -14,14 +14,15 @@ route re-checked by :func:`eace_opt.validation.validate`) or a one-line refusal
 
 It also measures the start-up cost (``eace --version``: interpreter and imports, median of
 3; ``eace solve`` charges it to the limit) and, in this process, the time to read each
-instance (charged too); it records
-``uptime`` before and after. The children run under an address-space limit
-(``--memory-gb``, default 6, as in the report that asked for this benchmark).
+instance (charged too); it records ``uptime`` before and after. The children run under an
+address-space limit (``--memory-gb``, default 6, as in the report that asked for this
+benchmark).
 
-The data come from ``../shared/benchmarks/op`` beside the repository or ``$EACE_BENCHMARKS``;
-without them, or without an instance of a size, the run (or that size) is skipped, saying
-why. Filters: ``--limits``, ``--sizes``, ``--solvers``. Timings need a quiet machine; the
-load is in the report. The full run takes about 40 minutes::
+The data come from ``../shared/benchmarks/op`` beside the repository or ``$EACE_BENCHMARKS``
+(the OP folder, as for the other benchmarks); without them, or without an instance of a
+size, the run (or that size) is skipped, saying why. Filters: ``--limits``, ``--sizes``,
+``--solvers``. Timings need a quiet machine; the load is in the report. The full run takes
+about 40 minutes::
 
     .venv/bin/python benchmarks/time_limits.py
 """
