@@ -5,6 +5,11 @@ Data (:class:`CoupledInstance`, :class:`CoupledResult`), the self-contained vali
 (``utility`` = Algorithm 2, ``joint``, ``exhaustive``, ``value``) behind :func:`solve_coupled`::
 
     from eace_opt.coupled import solve_coupled, validate_coupled
+
+Several UAVs carried by one UGV (``CoupledInstance(uavs=k)``): the air layer becomes a team
+orienteering problem (:mod:`eace_opt.coupled.team`), the take-offs are timed and repaired
+for separation (:mod:`eace_opt.coupled.schedule`) and the validator checks every UAV and
+every pair of them.
 """
 
 from eace_opt.coupled.generate import generate_coupled as generate_coupled
