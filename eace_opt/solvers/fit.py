@@ -146,19 +146,25 @@ def available_memory() -> int | None:
 
 
 def model_verdict(
-    estimate: ModelEstimate, deadline: Deadline, solver: str, *, memory: int | None = None
+    estimate: ModelEstimate,
+    deadline: Deadline,
+    solver: str,
+    *,
+    memory: int | None = None,
+    alternative: str = "grasp",
 ) -> str | None:
     """None when the model fits the memory and :data:`SETUP_SHARE` of the time left (or sets up
     within :data:`SMALL_SETUP_S` anyway); else one line saying why not and what would fit
     (another solver, a larger limit, fewer nodes).
 
-    ``memory`` is the bytes available (default :func:`available_memory`)."""
+    ``memory`` is the bytes available (default :func:`available_memory`); ``alternative`` the
+    heuristic to suggest."""
     memory = available_memory() if memory is None else memory
     what = f"{solver} on {estimate.nodes:,} reachable nodes needs {estimate.describe()}"
     if memory is not None and estimate.bytes > memory:
         fit = _nodes_for(estimate, lambda e: e.bytes <= memory)
         return (
-            f"{what}, more than the {memory / 1e9:.3g} GB available; use --solver grasp or "
+            f"{what}, more than the {memory / 1e9:.3g} GB available; use --solver {alternative} or "
             f"an instance of at most ~{fit:,} reachable nodes"
         )
     left = deadline.remaining()
@@ -166,7 +172,8 @@ def model_verdict(
         need = math.ceil(estimate.setup_s / SETUP_SHARE) + math.ceil(deadline.elapsed())
         fit = _nodes_for(estimate, lambda e: e.setup_s <= SETUP_SHARE * left)
         return (
-            f"{what}, more than {SETUP_SHARE:.0%} of the {left:.3g} s left; use --solver grasp, "
+            f"{what}, more than {SETUP_SHARE:.0%} of the {left:.3g} s left; "
+            f"use --solver {alternative}, "
             f"a time limit of at least ~{need:,} s, or an instance of at most ~{fit:,} "
             "reachable nodes"
         )

@@ -303,7 +303,8 @@ def solve_top(
         return Result.infeasible(instance, solver=name)
     t0 = time.perf_counter()
     clock = Deadline.of(deadline, time_limit)
-    reason = model_verdict(estimate_model(instance, "top", "scip"), clock, "milp-top")
+    estimate = estimate_model(instance, "top", "scip")
+    reason = model_verdict(estimate, clock, "milp-top", alternative=TEAM_HEURISTIC)
     if reason is not None and clock.unlimited:
         raise ModelTooLargeError(reason)
     if reason is not None:

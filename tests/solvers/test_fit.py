@@ -99,6 +99,7 @@ def test_team_model_too_large_falls_back_to_greedy_routes(monkeypatch: pytest.Mo
     res = solve(inst, "milp-top", time_limit=30.0)
     assert res.status is Status.TIME_LIMIT and validate(inst, res).ok
     assert len(res.routes) == 2 and "greedy routes" in res.stats["message"]
+    assert "--solver grasp-top" in res.stats["message"]
     with pytest.raises(ModelTooLargeError):
         solve(inst, "milp-top")
 
