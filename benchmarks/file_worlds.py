@@ -297,8 +297,10 @@ def _screenshot(run_dir: Path, out_md: Path, label: str) -> str | None:
 
 # ----------------------------------------------------------------------------- scale
 def building(extent: tuple[float, float, float], triangles: int) -> tuple[np.ndarray, np.ndarray]:
-    """A synthetic building: walls every 4 m (zero thickness, a 1 m door in each), crates, and
-    a floor subdivided until the mesh has about ``triangles`` triangles."""
+    """A synthetic building ``extent`` = (X, Y, H) m: storeys of 3 m up to H, each with walls
+    every 4 m (zero thickness, a 1 m door in each), thin floor slabs between storeys (a 2 m
+    stairwell opening at one corner) and a roof at ``H``; crates on the ground floor; the
+    ground floor subdivided until the mesh has about ``triangles`` triangles."""
     X, Y, H = extent
     V: list[np.ndarray] = []
     T: list[np.ndarray] = []
@@ -310,17 +312,24 @@ def building(extent: tuple[float, float, float], triangles: int) -> tuple[np.nda
         T.append(np.array([[0, 1, 2], [0, 2, 3]]) + n)
         n += 4
 
-    wall_h = min(H - 0.5, 2.5)
-    for x in np.arange(4.0, X - 0.5, 4.0):  # walls normal to x, a door every 4 m
-        for y0 in np.arange(0.0, Y, 4.0):
-            y1 = min(y0 + 4.0, Y)
-            quad((x, y0, 0), (x, y0 + 1.5, 0), (x, y0 + 1.5, wall_h), (x, y0, wall_h))
-            quad((x, y0 + 2.5, 0), (x, y1, 0), (x, y1, wall_h), (x, y0 + 2.5, wall_h))
-    for y in np.arange(4.0, Y - 0.5, 4.0):
-        for x0 in np.arange(0.0, X, 4.0):
-            x1 = min(x0 + 4.0, X)
-            quad((x0, y, 0), (x0 + 1.5, y, 0), (x0 + 1.5, y, wall_h), (x0, y, wall_h))
-            quad((x0 + 2.5, y, 0), (x1, y, 0), (x1, y, wall_h), (x0 + 2.5, y, wall_h))
+    levels = np.arange(0.0, max(H - 0.5, 0.5), 3.0)
+    for z0 in levels:
+        z1 = min(z0 + 2.5, H)
+        for x in np.arange(4.0, X - 0.5, 4.0):  # walls normal to x, a door every 4 m
+            for y0 in np.arange(0.0, Y, 4.0):
+                y1 = min(y0 + 4.0, Y)
+                quad((x, y0, z0), (x, y0 + 1.5, z0), (x, y0 + 1.5, z1), (x, y0, z1))
+                quad((x, y0 + 2.5, z0), (x, y1, z0), (x, y1, z1), (x, y0 + 2.5, z1))
+        for y in np.arange(4.0, Y - 0.5, 4.0):
+            for x0 in np.arange(0.0, X, 4.0):
+                x1 = min(x0 + 4.0, X)
+                quad((x0, y, z0), (x0 + 1.5, y, z0), (x0 + 1.5, y, z1), (x0, y, z1))
+                quad((x0 + 2.5, y, z0), (x1, y, z0), (x1, y, z1), (x0 + 2.5, y, z1))
+    for z in [*levels[1:], H]:  # slabs between storeys (stairwell at the corner), the roof
+        hole = 2.0 if z < H else 0.0
+        quad((hole, 0, z), (X, 0, z), (X, Y, z), (hole, Y, z))
+        if hole:
+            quad((0, hole, z), (hole, hole, z), (hole, Y, z), (0, Y, z))
     for cx in np.arange(2.7, X, 8.0):  # a closed crate in every other room
         for cy in np.arange(2.7, Y, 8.0):
             lo, hi = np.array([cx, cy, 0.0]), np.array([cx + 0.6, cy + 0.6, 0.8])
@@ -501,6 +510,34 @@ def scale(args: argparse.Namespace, work: Path) -> list[str]:
         "",
         f"Cost model: {model}.",
         "",
+        *_largest_mission(args, path, work),
+    ]
+
+
+def _largest_mission(args: argparse.Namespace, path: Path, work: Path) -> list[str]:
+    """A short mission (``--scale-tours``) on the largest building: it is usable, not just
+    loadable. Wall and CPU time and peak memory of the whole ``eace explore`` process."""
+    if not args.scale_tours:
+        return []
+    out = work / "scale" / "mission"
+    cmd = [str(Path(sys.executable).with_name("eace")), "explore", "--world", str(path)]
+    cmd += ["--max-tours", str(args.scale_tours), "--out", str(out), "--force", "--no-instances"]
+    env = {**os.environ, "EACE_CACHE": str(work / "scale" / "mission-cache")}
+    t0 = time.perf_counter()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    keep = (": stop = ", "invariants:")
+    lines = [ln for ln in done.stdout.splitlines() if any(k in ln for k in keep)]
+    what = "; ".join(md_text(ln.strip()) for ln in lines[:2]) or md_text(done.stderr.strip())
+    return [
+        f"A mission of at most {args.scale_tours} tours on the largest building "
+        f"({md_text(path.name)}, `eace explore --world`, explorable set computed, not cached): "
+        f"exit {done.returncode}, {wall:.1f} s wall, {cpu:.1f} s CPU, peak resident memory "
+        f"{after.ru_maxrss / 1024:,.0f} MiB (the largest child process so far). {what}.",
+        "",
     ]
 
 
@@ -617,6 +654,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--screenshots", default=MODELS[0].name, help="models with a viewer shot")
     ap.add_argument("--sizes", default=DEFAULT_SIZES, help="scale cases XxYxZ:TRIANGLES ('' none)")
     ap.add_argument("--resolution", type=positive_float, default=0.1, help="scale voxel size")
+    ap.add_argument("--scale-tours", type=int, default=2, help="tours on the largest (0: none)")
     ap.add_argument("--max-memory-gb", type=positive_float, default=None)
     ap.add_argument("--no-bad-input", action="store_true", help="skip the bad-input table")
     ap.add_argument("--jobs", type=int, default=1, help="missions in parallel")
