@@ -558,7 +558,7 @@ class Mission:
                 new_voxels_ugv=by_robot["ugv"],
                 ugv_window_s=_window(motion.ugv_events),
                 uav_window_s=_window(motion.uav_events),
-                **_team_info(motion),
+                **_team_info(motion, ug),
             ),
         )
 
@@ -615,12 +615,16 @@ def run_mission(
     return Mission(world, config, instance_dir=instance_dir, progress=progress).run()
 
 
-def _team_info(motion: TourMotion) -> dict[str, Any]:
-    """A team tour's walks and times for the tour record (nothing for one UAV)."""
+def _team_info(motion: TourMotion, uav_graph: nx.Graph) -> dict[str, Any]:
+    """A team tour's walks, their node positions and times for the tour record (nothing
+    for one UAV)."""
     if not motion.flights:
         return {}
     return {
         "uav_walks": [[to_jsonable(u) for u in f.walk] for f in motion.flights],
+        "uav_paths": [
+            [[float(c) for c in uav_graph.nodes[u]["pos"]] for u in f.walk] for f in motion.flights
+        ],
         "takeoff_s": [f.takeoff_s for f in motion.flights],
         "landing_s": [f.landing_s for f in motion.flights],
         "uavs_flying": sum(1 for f in motion.flights if f.walk),
