@@ -35,7 +35,7 @@ from typing import Any
 import highspy
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import breadth_first_order, connected_components, maximum_flow
 
 from eace_opt.instance import OPInstance
 
@@ -266,9 +266,64 @@ class _LP:
             cand = np.zeros((0, 2), np.int64)
         return -low + margin, cand
 
-    def separate(self, z: np.ndarray) -> int:
+    def separate(self, z: np.ndarray, max_flows: int = 0) -> int:
         """Add cuts violated by ``z`` from the components of its support at several
-        thresholds; returns how many were added."""
+        thresholds; when there are none, from up to ``max_flows`` minimum cuts between the
+        start (merged with the end) and the nodes of largest ``y``. Returns how many were
+        added."""
+        added = self._components(z)
+        if added == 0 and max_flows > 0:
+            added = self._min_cuts(z, max_flows)
+        return added
+
+    def _min_cuts(self, z: np.ndarray, max_flows: int) -> int:
+        """GSECs from minimum cuts of the support graph (capacities ``x`` scaled to integers
+        for the max-flow; every cut found is checked again in floating point)."""
+        n, e = self.n, self.edges
+        y, x = z[:n], z[n:]
+        s0, t0 = self.inst.start, self.inst.end
+        keep = x > 1e-9
+        scale = 1e6
+        cap = np.floor(x[keep] * scale).astype(np.int32)
+        rows = [e[keep, 0], e[keep, 1]]
+        cols = [e[keep, 1], e[keep, 0]]
+        data = [cap, cap]
+        if s0 != t0:
+            big = np.array([np.iinfo(np.int32).max // 4], np.int32)
+            rows += [np.array([s0]), np.array([t0])]
+            cols += [np.array([t0]), np.array([s0])]
+            data += [big, big]
+        g = sp.csr_matrix(
+            (np.concatenate(data), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        )
+        g.sum_duplicates()
+        ends = {s0, t0}
+        order = [int(v) for v in np.argsort(-y, kind="stable") if y[v] > 1e-3 and v not in ends]
+        covered = np.zeros(n, bool)
+        added = 0
+        for v in order[:max_flows]:
+            if covered[v]:
+                continue
+            res = maximum_flow(g, s0, v)
+            if res.flow_value / scale >= 2.0 * y[v] - 1e-4:
+                continue
+            resid = (g - sp.csr_matrix(res.flow)).tocsr()
+            resid.data[resid.data < 0] = 0
+            resid.eliminate_zeros()
+            reach = breadth_first_order(resid, s0, directed=True, return_predecessors=False)
+            side = np.ones(n, bool)
+            side[reach] = False
+            if side[s0] or side[t0] or not side[v]:
+                continue
+            cross = float(x[side[e[:, 0]] != side[e[:, 1]]].sum())
+            if cross < 2.0 * y[v] - _TOL:
+                self.add_cut(side, v)
+                covered |= side
+                added += 1
+        return added
+
+    def _components(self, z: np.ndarray) -> int:
+        """Cuts from the connected components of the support at several thresholds."""
         n, e = self.n, self.edges
         y, x = z[:n], z[n:]
         s0, t0 = self.inst.start, self.inst.end
@@ -323,13 +378,16 @@ def sparse_lp_bound(
     max_rounds: int = 400,
     time_limit: float | None = None,
     price_batch: int = 2000,
+    max_flows: int = 200,
 ) -> SparseBound:
     """A certified upper bound on the optimum of a symmetric single-vehicle ``instance`` from
     the sparse LP with separated GSECs and priced edges (see the module docstring).
 
     ``k`` sets the initial candidate edges, ``max_rounds`` caps the LP solves, ``time_limit``
     (seconds) stops the loop early (the bound stays valid), ``price_batch`` caps the edges
-    priced in per round. Raises ``ValueError`` on an asymmetric or team instance."""
+    priced in per round, ``max_flows`` the minimum cuts tried per separation round once the
+    component cuts run dry (0: components only). Raises ``ValueError`` on an asymmetric or
+    team instance."""
     t0 = time.perf_counter()
     if instance.is_team:
         raise ValueError("sparse_lp_bound is for single-vehicle instances")
@@ -346,18 +404,24 @@ def sparse_lp_bound(
         except _Infeasible:
             best = min(best, float(np.asarray(instance.rewards).sum()))
             break
-        bound, outside = lp.certified(duals)
-        best = min(best, bound)
         late = time_limit is not None and time.perf_counter() - t0 >= time_limit
-        if late or rounds >= max_rounds:
-            break
-        if len(outside):
+        last = late or rounds >= max_rounds
+        outside = None
+        if last or rounds % 10 == 0:  # certify with this LP's duals, before new rows
+            bound, outside = lp.certified(duals)
+            best = min(best, bound)
+            if last:
+                break
+        if lp.separate(z, max_flows) == 0:
+            if outside is None:
+                bound, outside = lp.certified(duals)
+                best = min(best, bound)
+            if len(outside) == 0:
+                break
+        if outside is not None and len(outside):
             add = outside[:price_batch]
             lp.add_edges(add)
             priced += len(add)
-            continue
-        if not lp.separate(z):
-            break
     best = min(best, float(np.asarray(instance.rewards).sum()))
     value = max(best, _single_customer_tours(instance))
     rewards = np.asarray(instance.rewards)

@@ -117,3 +117,32 @@ def test_bound_covers_grasp_and_the_best_known_on_an_oplib_instance() -> None:
     b = sparse_lp_bound(inst, max_rounds=6)
     res = solve_grasp(inst, iterations=2, seed=0)
     assert b.bound >= max(res.objective, 24861.0)
+
+
+def test_minimum_cuts_tighten_the_component_cuts() -> None:
+    rng = np.random.default_rng(1)
+    pts = np.round(rng.uniform(0, 100, size=(25, 2)))
+    rewards = rng.integers(1, 10, size=25).astype(float)
+    rewards[0] = 0.0
+    inst = OPInstance.from_coords(pts, rewards, budget=200.0)
+    inst = inst.replace(dist=np.round(inst.dist))
+    plain = sparse_lp_bound(inst, k=8, max_flows=0)
+    flows = sparse_lp_bound(inst, k=8)
+    assert _optimum(inst) <= flows.bound < plain.bound
+
+
+def test_every_minimum_cut_is_violated_and_leaves_the_ends_out() -> None:
+    inst = _instance(2, path=True, n=22, budget=220.0)
+    lp = _LP(inst, _initial_edges(inst, 4))
+    for _ in range(30):
+        z, _, _ = lp.solve()
+        if lp._components(z) == 0:
+            break
+    before = len(lp.cuts)
+    added = lp._min_cuts(z, 50)
+    n, e = inst.num_nodes, lp.edges
+    for s, v in zip(lp.cuts.sets[before:], lp.cuts.node[before:], strict=True):
+        assert not s[inst.start] and not s[inst.end] and s[v]
+        cross = z[n:][s[e[:, 0]] != s[e[:, 1]]].sum()
+        assert cross < 2 * z[v]
+    assert added == len(lp.cuts) - before
