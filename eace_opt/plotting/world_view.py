@@ -97,8 +97,9 @@ def plot_world_topview(world: World, *, ax: Axes | None = None) -> Axes:
         Line2D([], [], marker="*", ls="", color=START_COLOR, ms=10, label="start"),
         Line2D([], [], color="#555555", ls="--", label="map bounds"),
         Line2D([], [], marker="s", ls="", color="#d0d0d0", label="floor only"),
-        Line2D([], [], marker="s", ls="", color=REACH_COLOR, alpha=0.5,
-               label="UGV-reachable floor"),
+        Line2D(
+            [], [], marker="s", ls="", color=REACH_COLOR, alpha=0.5, label="UGV-reachable floor"
+        ),
     ]
     ax.legend(handles=handles, loc="upper right", fontsize=8)
     pad = 0.02 * float(max(hi[0] - lo[0], hi[1] - lo[1]))
