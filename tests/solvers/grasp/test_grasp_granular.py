@@ -5,6 +5,7 @@ memory estimates checked before allocating, and the validation of every answer."
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -234,3 +235,19 @@ def test_the_first_construction_drops_from_a_full_tour_to_the_budget() -> None:
     assert validate(inst, [int(v) for v in first.route]).ok
     second = ws.construct(0, 0.0)
     assert validate(inst, [int(v) for v in second.route]).ok
+
+
+BUNDLED = Path(__file__).resolve().parents[3] / "instances" / "op"
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["clustered-gen2-n25-path.txt", "uniform-gen1-n30-tour.oplib", "uniform-gen3-n40-path.json"],
+)
+def test_bundled_instances_give_the_dense_route_by_default(name: str) -> None:
+    inst = read_instance(BUNDLED / name)
+    assert isinstance(inst, OPInstance)
+    auto = solve_grasp(inst, iterations=30, seed=2)
+    dense = solve_grasp(inst, iterations=30, seed=2, granular=False)
+    assert auto.route == dense.route and auto.objective == dense.objective
+    assert auto.stats["granular"] is False
