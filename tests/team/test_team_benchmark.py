@@ -1,0 +1,51 @@
+"""benchmarks/team.py: its variants' configurations, the table's ratio to one UAV and the
+speed-up targets (no mission is run)."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def team() -> ModuleType:
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    spec = importlib.util.spec_from_file_location("team_bench", ROOT / "benchmarks" / "team.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["team_bench"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _row(variant: str, t95: float | None, seed: int = 0) -> dict[str, object]:
+    return {
+        "env": "env1", "method": variant, "seed": seed, "t_exp80_min": 5.0,
+        "t_exp95_min": t95, "n_tours": 10, "exp_at_30_pct": 97.0, "plan_cpu_s": 0.2,
+        "violations": 0, "checks": 100,
+    }  # fmt: skip
+
+
+def test_variants_fly_one_two_and_three_uavs(team: ModuleType) -> None:
+    for variant, k in (("k1", 1), ("k2", 2), ("k3", 3), ("paper-k2", 2)):
+        cfg = team.mission_config(team.Task("env1", variant, 0, 30.0))
+        assert cfg.uavs == k and cfg.team_uavs == k
+    assert team.mission_config(team.Task("env1", "k2", 0, 30.0)).coupling == "value"
+    assert team.mission_config(team.Task("env1", "paper-k2", 0, 30.0)).coupling == "utility"
+
+
+def test_ratio_and_targets(team: ModuleType) -> None:
+    rows = [_row("k1", 20.0), _row("k2", 12.0), _row("k3", 11.0), _row("paper-k2", None)]
+    lines = team.table(rows, ["env1"], ["k1", "k2", "k3", "paper-k2"])
+    k2 = next(line for line in lines if "| k2 |" in line)
+    assert "| 0.60 |" in k2 and k2.endswith("| yes |")
+    assert next(line for line in lines if "| paper-k2 |" in line).endswith("| no |")
+    verdicts = team.targets(rows, ["env1"])
+    assert any("2 UAVs" in v and "met" in v for v in verdicts)
+    assert any("3 UAVs" in v and "missed" in v for v in verdicts)
