@@ -227,7 +227,7 @@ def _run(args: argparse.Namespace) -> int:
         for k, (path, inst) in enumerate(instances):
             progress.update(task, description=f"{info.name} {inst.name}")
             target = targets[k] if targets else None
-            deadline = Deadline(args.time_limit, spent=min(read_s[k], args.time_limit or 0.0))
+            deadline = Deadline(args.time_limit, spent=read_s[k])
             failed |= _solve_one(args, info, path, inst, target, records, dict(options), deadline)
             progress.advance(task)
     if args.format == "table" and records:

@@ -47,7 +47,13 @@ from eace_opt.formulations.separation import prepare_separation
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.solvers.cutengine import CutLoop, CutLoopSettings, integer_valued, safe_bound
-from eace_opt.solvers.fit import ModelTooLargeError, estimate_model, fallback_result, model_verdict
+from eace_opt.solvers.fit import (
+    ModelTooLargeError,
+    estimate_model,
+    expired_result,
+    fallback_result,
+    model_verdict,
+)
 from eace_opt.solvers.greedy import greedy_route, insert_greedily
 from eace_opt.solvers.milp.base import MILPSolution, get_backend
 from eace_opt.solvers.registry import available_solvers
@@ -443,6 +449,9 @@ def solve_gsec(
     t0 = time.perf_counter()
     clock = Deadline.of(deadline, time_limit)
     name = f"milp-gsec/{backend}"
+    late = expired_result(instance, name, clock)
+    if late is not None:
+        return late
     if not clock.unlimited or check_fit:
         estimate = estimate_model(instance, "gsec", backend)
         reason = model_verdict(estimate, clock, "milp-gsec")

@@ -47,7 +47,14 @@ from eace_opt.solvers.cutloop import (
     solve_gsec,
     start_route,
 )
-from eace_opt.solvers.fit import ModelTooLargeError, estimate_model, fallback_result, model_verdict
+from eace_opt.solvers.fit import (
+    ModelTooLargeError,
+    estimate_model,
+    expired_result,
+    fallback_result,
+    model_verdict,
+    no_route,
+)
 from eace_opt.solvers.milp.base import BACKENDS, get_backend
 from eace_opt.solvers.options import check_choice, check_flag, check_int, check_number
 from eace_opt.solvers.registry import SolverFunction, register
@@ -139,8 +146,11 @@ def _solve_arc_model(
     t0 = time.perf_counter()
     clock = Deadline.of(deadline, time_limit)
     warm_start = options.pop("warm_start", "auto")
-    if instance.is_trivially_infeasible:
+    if no_route(instance):
         return Result.infeasible(instance, solver=name)
+    late = expired_result(instance, name, clock)
+    if late is not None:
+        return late
     formulation = name.split("/")[0].removeprefix("milp-")
     estimate = estimate_model(instance, formulation, backend)
     reason = model_verdict(estimate, clock, name.split("/")[0])
@@ -317,7 +327,7 @@ def solve_gsec_milp(
             raise InvalidParameterError(
                 f"needs the scip backend (SCIP's callbacks), not {backend!r}", field=flag
             )
-    if instance.is_trivially_infeasible:
+    if no_route(instance):
         return Result.infeasible(instance, solver=f"milp-gsec/{backend}")
     return solve_gsec(
         instance, backend=backend, time_limit=clock.seconds(), seed=seed, deadline=clock,

@@ -38,8 +38,10 @@ __all__ = [
     "ModelTooLargeError",
     "available_memory",
     "estimate_model",
+    "expired_result",
     "fallback_result",
     "model_verdict",
+    "no_route",
     "reachable_nodes",
 ]
 
@@ -238,3 +240,39 @@ def fallback_result(
         bound=bound,
         stats=dict(stats or {}, message=f"{reason}; returned the greedy route", fallback="greedy"),
     )
+
+
+def expired_result(instance: OPInstance, solver: str, deadline: Deadline) -> Result | None:
+    """When ``deadline`` is already spent (less than the write reserve left) as a solver
+    starts, its answer at once: the start->end route (:meth:`OPInstance.base_route`), status
+    ``time_limit``, the bound of every reward and a message saying how much was spent before
+    and what would leave time to solve; None while there is time. Nothing of size ``n^2`` is
+    computed (not even the shortest-path trees)."""
+    if deadline.unlimited or not deadline.expired(WRITE_RESERVE_S):
+        return None
+    spent = deadline.elapsed()
+    bound = safe_bound(
+        float(np.clip(instance.rewards, 0, None).sum()), integer=integer_valued(instance.rewards)
+    )
+    message = (
+        f"no time left: the {deadline.limit:g} s limit was used up before {solver} started "
+        f"({spent:.3g} s "
+        f"charged: start-up, reading, set-up); the start->end route is the answer; a limit of "
+        f"at least ~{math.ceil(2 * spent) + 1:,} s leaves time to solve"
+    )
+    return Result.from_route(
+        instance,
+        instance.base_route(),
+        status=Status.TIME_LIMIT,
+        solver=solver,
+        runtime_s=spent,
+        bound=bound,
+        stats={"message": message, "fallback": "none", "rounds": 0},
+    )
+
+
+def no_route(instance: OPInstance) -> bool:
+    """:attr:`OPInstance.is_trivially_infeasible`, without the shortest-path tree when the
+    direct start->end move already fits (then the shortest path fits too)."""
+    direct = float(instance.dist[instance.start, instance.end])
+    return not instance.fits(direct) and instance.is_trivially_infeasible

@@ -190,7 +190,8 @@ def solve(
         error.field = "vehicles"
         raise error
     clock = Deadline.of(deadline, time_limit)
-    if instance.is_trivially_infeasible:
+    direct_fits = instance.fits(float(instance.dist[instance.start, instance.end]))
+    if not direct_fits and instance.is_trivially_infeasible:  # no search when the move fits
         return Result.infeasible(instance, solver=solver)
     if info.deadline:
         return info.function(

@@ -49,7 +49,13 @@ from eace_opt.solvers.cutloop import (
     warm_start_patience,
 )
 from eace_opt.solvers.exact import check_exact_options
-from eace_opt.solvers.fit import ModelTooLargeError, estimate_model, model_verdict, reachable_nodes
+from eace_opt.solvers.fit import (
+    ModelTooLargeError,
+    estimate_model,
+    model_verdict,
+    no_route,
+    reachable_nodes,
+)
 from eace_opt.solvers.milp.base import get_backend
 from eace_opt.solvers.options import check_flag
 from eace_opt.solvers.registry import available_solvers, register
@@ -299,10 +305,12 @@ def solve_top(
             "milp-top needs symmetric distances (an undirected model); the matrix is asymmetric",
             field="dist",
         )
-    if instance.is_trivially_infeasible:
+    if no_route(instance):
         return Result.infeasible(instance, solver=name)
     t0 = time.perf_counter()
     clock = Deadline.of(deadline, time_limit)
+    if not clock.unlimited and clock.expired(WRITE_RESERVE_S):
+        return _team_fallback(instance, name, clock, "the limit was used up before it started", t0)
     estimate = estimate_model(instance, "top", "scip")
     reason = model_verdict(estimate, clock, "milp-top", alternative=TEAM_HEURISTIC)
     if reason is not None and clock.unlimited:
@@ -389,8 +397,9 @@ def _team_fallback(
         instance, warm_start="greedy", time_limit=0.0, seed=0,
         deadline=clock.early(WRITE_RESERVE_S),
     )  # fmt: skip
+    reach = np.arange(instance.num_nodes) if clock.expired() else reachable_nodes(instance)
     bound = safe_bound(
-        float(instance.rewards[reachable_nodes(instance)].sum()),
+        float(np.clip(instance.rewards[reach], 0, None).sum()),
         integer=integer_valued(instance.rewards),
     )
     return Result.from_routes(

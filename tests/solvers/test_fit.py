@@ -114,3 +114,21 @@ def test_a_model_that_fits_is_solved_as_before(monkeypatch: pytest.MonkeyPatch) 
 def test_available_memory_is_positive_or_unknown() -> None:
     mem = fit.available_memory()
     assert mem is None or mem > 0
+
+
+@pytest.mark.parametrize("solver", ["milp-gsec", "milp-flow", "milp-mtz"])
+def test_a_limit_spent_before_the_solver_starts_gives_the_start_end_route_at_once(
+    solver: str,
+) -> None:
+    inst = _instance()
+    res = solve(inst, solver, deadline=Deadline(2.0, clock=FakeClock(), spent=5.0))
+    assert res.status is Status.TIME_LIMIT and tuple(res.route) == inst.base_route()
+    assert "limit was used up" in res.stats["message"] and "at least ~11 s" in res.stats["message"]
+    assert "_from_start" not in inst.__dict__  # no shortest-path tree was computed
+    assert res.bound == float(inst.rewards.sum())
+
+
+def test_no_expired_answer_while_there_is_time() -> None:
+    inst = _instance()
+    assert fit.expired_result(inst, "x", Deadline(2.0, clock=FakeClock())) is None
+    assert fit.expired_result(inst, "x", Deadline(None)) is None
