@@ -375,7 +375,7 @@ def sparse_lp_bound(
     instance: OPInstance,
     *,
     k: int = 10,
-    max_rounds: int = 400,
+    max_rounds: int = 2000,
     time_limit: float | None = None,
     price_batch: int = 2000,
     max_flows: int = 200,
@@ -397,6 +397,7 @@ def sparse_lp_bound(
     best = math.inf
     lp_value = math.inf
     rounds = priced = 0
+    loose = True  # the last certificate is well above the LP value: price every round
     while True:
         rounds += 1
         try:
@@ -407,15 +408,17 @@ def sparse_lp_bound(
         late = time_limit is not None and time.perf_counter() - t0 >= time_limit
         last = late or rounds >= max_rounds
         outside = None
-        if last or rounds % 10 == 0:  # certify with this LP's duals, before new rows
+        if last or loose or rounds % 10 == 0:  # certify with this LP's duals, before new rows
             bound, outside = lp.certified(duals)
             best = min(best, bound)
+            loose = bound > lp_value + 1e-3 * abs(lp_value) + 1e-6
             if last:
                 break
         if lp.separate(z, max_flows) == 0:
             if outside is None:
                 bound, outside = lp.certified(duals)
                 best = min(best, bound)
+                loose = bound > lp_value + 1e-3 * abs(lp_value) + 1e-6
             if len(outside) == 0:
                 break
         if outside is not None and len(outside):
