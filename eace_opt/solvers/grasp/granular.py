@@ -464,7 +464,7 @@ def perturb_g(route, m, g, visited, allowed, pos, i, seg, mode, alpha, rs, buf, 
     m = remove_at(route, m, i, seg)
     set_pos(route, m, pos, 0)
     length = shorten_g(route, m, d, sym, nb, pos, buf)
-    m, length = fill_g(route, m, length, g, visited, allowed2, pos, mode, alpha, rs, bufs, True)
+    m, length = fill_g(route, m, length, g, visited, allowed2, pos, mode, alpha, rs, bufs, False)
     return m, shorten_g(route, m, d, sym, nb, pos, buf)
 
 
@@ -546,12 +546,12 @@ def swap_g(route, m, length, g, visited, allowed, pos):
 @njit(cache=True)
 def local_search_g(route, m, g, visited, allowed, pos, rs, buf, bufs):
     """Alternate granular shortening, greedy insertion and :func:`swap_g` until none improves
-    (the whole-route rescue of :func:`fill_g` at the start and before giving up); returns
+    (the whole-route rescue of :func:`fill_g` only before giving up); returns
     ``(m, length)``."""
     d, _, _, sym, nb, _, _ = g
     set_pos(route, m, pos, 0)
     length = shorten_g(route, m, d, sym, nb, pos, buf)
-    rescue = True
+    rescue = False
     while True:
         m0 = m
         m, length = fill_g(route, m, length, g, visited, allowed, pos, 0, 0.0, rs, bufs, rescue)
