@@ -166,3 +166,24 @@ def test_a_converged_root_cut_loop_gives_a_smaller_root_bound() -> None:
     converged = solve_gsec_milp(inst, **root)
     assert converged.bound is not None and stalled.bound is not None
     assert 1215 <= converged.bound < stalled.bound  # 1215 is the optimum
+
+
+@needs_scip
+def test_symmetry_of_the_initial_rows_does_not_cut_the_optimum() -> None:
+    """An 8-node closed tour whose rows without the lazy GSECs have a symmetry that SCIP's
+    symmetry handling broke, returning "optimal" 26 (route 0-7-1-2-5-0) where 0-2-5-3-0
+    collects 27."""
+    xy = np.array([[16, 13], [13, 17], [15, 16], [13, 3], [2, 3], [17, 15], [0, 4], [4, 17]], float)
+    inst = OPInstance(
+        rewards=np.array([9, 4, 3, 6, 3, 9, 7, 1.0]),
+        dist=np.linalg.norm(xy[:, None] - xy[None], axis=2),
+        start=0,
+        end=0,
+        budget=29.129227502546936,
+        coords=xy,
+    )
+    assert brute_force_optimum(inst) == 27
+    for cuts in ("gsec,conflict", ",".join(f for f in CUT_FAMILIES if f != "blossom")):
+        res = solve(inst, "milp-gsec", backend="scip", warm_start="greedy", cuts=cuts)
+        assert validate(inst, res).ok and res.status is Status.OPTIMAL
+        assert res.objective == 27, (cuts, res.summary())

@@ -14,7 +14,7 @@ from eace_opt.solvers import solve
 from eace_opt.solvers.grasp.workspace import Problem
 from eace_opt.solvers.team_grasp.kernels import best_cross, best_relocation, best_swap
 from eace_opt.validation import validate
-from tests.oracles import brute_force_team_optimum, team_instances
+from oracles import brute_force_team_optimum, team_instances
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

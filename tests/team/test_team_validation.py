@@ -66,7 +66,7 @@ def test_an_infeasible_claim_holds_only_when_no_route_fits() -> None:
 
 
 def test_the_team_oracle_on_a_hand_solved_instance() -> None:
-    from tests.oracles import brute_force_optimum, brute_force_team_optimum
+    from oracles import brute_force_optimum, brute_force_team_optimum
 
     # one vehicle takes the upper pair or the lower pair (7 or 11); two take both (18); node 6
     # (reward 50) is out of every budget-5 route

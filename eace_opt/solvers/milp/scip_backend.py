@@ -247,6 +247,11 @@ def solve(
             timingmask=SCIP_HEURTIMING.AFTERLPNODE,
         )
     if lazy is not None:
+        # SCIP's symmetry handling sees only the rows given so far: a permutation of the
+        # variables that keeps them may not keep the lazy rows, and breaking it can remove
+        # every optimum of the full model (an 8-node closed tour: "optimal" 26 where 27
+        # exists). With lazy rows it is off.
+        m.setParam("misc/usesymmetry", 0)
         handler = _LazyHandler(vars_, lazy, stats)
         m.includeConshdlr(
             handler,
