@@ -251,3 +251,38 @@ def test_bundled_instances_give_the_dense_route_by_default(name: str) -> None:
     dense = solve_grasp(inst, iterations=30, seed=2, granular=False)
     assert auto.route == dense.route and auto.objective == dense.objective
     assert auto.stats["granular"] is False
+
+
+_JIT_SCRIPT = """
+import json
+import numpy as np
+from eace_opt.instance import OPInstance
+from eace_opt.solvers.grasp import solve_grasp
+out = []
+for seed, end in ((0, 0), (1, 59)):
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(0, 100, size=(60, 2))
+    rewards = rng.integers(1, 10, size=60).astype(float)
+    rewards[[0, end]] = 0.0
+    inst = OPInstance.from_coords(pts, rewards, start=0, end=end, budget=300.0)
+    res = solve_grasp(inst, iterations=8, seed=seed, granular=True, neighbours=5)
+    out.append([list(res.route), res.objective])
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.slow
+def test_compiled_and_plain_python_granular_kernels_agree() -> None:
+    import os
+    import subprocess
+    import sys
+
+    runs = []
+    for flag in ("0", "1"):
+        env = dict(os.environ, NUMBA_DISABLE_JIT=flag)
+        proc = subprocess.run(
+            [sys.executable, "-c", _JIT_SCRIPT], capture_output=True, text=True, env=env,
+            check=True,
+        )  # fmt: skip
+        runs.append(proc.stdout.strip().splitlines()[-1])
+    assert runs[0] == runs[1]
