@@ -13,6 +13,9 @@ solver module (an import-linter contract keeps it so). Per tour it checks:
   ``body_half_m``) at every airborne pose, and the UGV body (footprint box from the floor to
   ``height_m``) at every pose, overlap no ground-truth box and, in a mesh world, no triangle
   of the model (exact separating-axis test, :mod:`eace_opt.exploration.box_triangle`);
+- ``ugv_on_floor``: under the centre of every UGV pose the highest box top or model triangle
+  below the body's top lies within ``max_step_m`` of the body's bottom (no driving over a
+  hole, a pit or a step beyond the limit; :mod:`eace_opt.exploration.floor_support`);
 - ``takeoff_on_carrier`` / ``landing_on_carrier``: the first and last airborne pose of each
   flight lies above the carrier's logged pose at that time, within the projection radius
   horizontally; every docked pose rides on the carrier;
@@ -45,6 +48,7 @@ from numpy.typing import NDArray
 
 from eace_opt.boxes import Box
 from eace_opt.exploration.box_triangle import boxes_hit_triangles
+from eace_opt.exploration.floor_support import floor_heights
 from eace_opt.exploration.trajectory import TourLog, Track
 from eace_opt.robots import UAVParams, UGVParams
 
@@ -67,6 +71,7 @@ TRAJECTORY_CHECKS = (
     "ugv_time_in_flight",
     "uav_collision_free",
     "ugv_collision_free",
+    "ugv_on_floor",
     "takeoff_on_carrier",
     "landing_on_carrier",
     "speed_limits",
@@ -103,6 +108,7 @@ class Limits:
     ugv_height_m: float
     ugv_sensor_z_m: float
     projection_radius_m: float
+    ugv_max_step_m: float = 0.05
 
     @classmethod
     def from_params(cls, uav: UAVParams, ugv: UGVParams, projection_radius_m: float) -> Limits:
@@ -116,6 +122,7 @@ class Limits:
             float(ugv.height_m),
             float(ugv.sensor_z_m),
             float(projection_radius_m),
+            float(ugv.max_step_m),
         )
 
 
@@ -204,6 +211,29 @@ def _ugv_collisions(
     lo = np.array([-f, -f, -lim.ugv_sensor_z_m])
     hi = np.array([f, f, lim.ugv_height_m - lim.ugv_sensor_z_m])
     return _collisions("ugv_collision_free", log.ugv.xyz, lo, hi, boxes, triangles)
+
+
+def _ugv_on_floor(
+    log: TourLog, boxes: Sequence[Box], lim: Limits, triangles: Tris = None
+) -> Check | None:
+    """Every UGV pose stands on a floor: the highest box top or triangle under its centre,
+    below the body's top, lies within the step limit of the body's bottom."""
+    if log.ugv is None or len(log.ugv.xyz) == 0:
+        return None
+    xyz = log.ugv.xyz
+    bottom = xyz[:, 2] - lim.ugv_sensor_z_m
+    top = float(bottom.max()) + lim.ugv_height_m
+    floor = floor_heights(xyz[:, :2], boxes, triangles, top)
+    off = np.abs(floor - bottom) > lim.ugv_max_step_m + POS_TOL
+    if off.any():
+        k = int(np.flatnonzero(off)[0])
+        where = np.round(xyz[k], 3).tolist()
+        under = "no floor" if np.isinf(floor[k]) else f"the floor at z = {floor[k]:.3f} m"
+        return Check(
+            "ugv_on_floor", False, f"{int(off.sum())} of {len(xyz)} poses off the floor, first "
+            f"at {where} over {under}",
+        )  # fmt: skip
+    return Check("ugv_on_floor", True, f"{len(xyz)} poses on the floor")
 
 
 def _on_carrier(log: TourLog, lim: Limits, k: int) -> str:
@@ -385,6 +415,7 @@ def _checks(
         _ugv_in_flight(log, limits),
         _uav_collisions(log, boxes, limits, triangles),
         _ugv_collisions(log, boxes, limits, triangles),
+        _ugv_on_floor(log, boxes, limits, triangles),
         *_takeoff_landing(log, limits),
         _speeds(log, limits),
         _clock(log, previous),

@@ -214,3 +214,23 @@ def test_cut_off_truncates_and_allows_the_open_flight():
     assert log.uav.t.max() <= 5.0 and log.ugv.t.max() <= 5.0
     assert [e.kind for e in log.events] == ["takeoff"]
     assert not _failed(log)
+
+
+def test_ugv_over_a_hole_or_off_the_floor_fails(coupled):
+    assert "ugv_on_floor" not in _failed(coupled)
+    gap = [
+        Box((-5.0, -5.0, -0.1), (1.2, 5.0, 0.0), "floor"),
+        Box((1.7, -5.0, -0.1), (5.0, 5.0, 0.0), "floor"),
+        BOXES[1],
+    ]
+    failed = {c.name: c for c in check_tour_log(coupled, gap, LIMITS) if not c.ok}
+    assert set(failed) == {"ugv_on_floor"} and "over no floor" in failed["ugv_on_floor"].detail
+    sunk = [Box((-5.0, -5.0, -0.1), (5.0, 5.0, -0.08), "floor"), BOXES[1]]  # 8 cm below
+    assert "ugv_on_floor" in {c.name for c in check_tour_log(coupled, sunk, LIMITS) if not c.ok}
+    level = [Box((-5.0, -5.0, -0.1), (5.0, 5.0, -0.03), "floor"), BOXES[1]]  # within the step
+    assert "ugv_on_floor" not in {c.name for c in check_tour_log(coupled, level, LIMITS)
+                                  if not c.ok}  # fmt: skip
+    tris = np.array([[[-5, -5, 0.0], [5, -5, 0.0], [-5, 5, 0.0]]])  # half the floor as a mesh
+    half = [BOXES[1]]
+    checks = {c.name: c.ok for c in check_tour_log(coupled, half, LIMITS, triangles=tris)}
+    assert checks["ugv_on_floor"] is False  # poses beyond the diagonal stand on nothing
