@@ -26,6 +26,9 @@ from eace_opt.exploration.counters import map_grid
 from eace_opt.exploration.records import MissionResult
 from eace_opt.plotting.roadmap import UAV_COLOR, UGV_COLOR, finish_top_axes
 
+UAV_COLORS = (UAV_COLOR, "#e67e22", "#17a2b8", "#c0392b")
+"""One colour per UAV of a team (the first is the one-UAV colour)."""
+
 __all__ = [
     "METHOD_STYLE",
     "plot_coverage",
@@ -82,18 +85,26 @@ def plot_topview(
     ax.imshow(
         img.T, origin="lower", extent=extent, cmap=cmap, vmin=0, vmax=2, interpolation="nearest"
     )
+    uavs = 1
     for t in tours:
-        for key, color, lw in (("ugv_path", UGV_COLOR, 2.0), ("uav_path", UAV_COLOR, 1.2)):
-            p = np.asarray(t.get(key) or [], dtype=float)
-            if len(p) >= 2:
-                ax.plot(p[:, 0], p[:, 1], color=color, lw=lw, alpha=0.85)
-        up = np.asarray(t.get("uav_path") or [], dtype=float)
-        if len(up):
-            ax.plot(up[-1, 0], up[-1, 1], "v", color=UAV_COLOR, ms=4)
+        p = np.asarray(t.get("ugv_path") or [], dtype=float)
+        if len(p) >= 2:
+            ax.plot(p[:, 0], p[:, 1], color=UGV_COLOR, lw=2.0, alpha=0.85)
+        team = (t.get("info") or {}).get("uav_paths") or [t.get("uav_path") or []]
+        uavs = max(uavs, len(team))
+        for u, path in enumerate(team):
+            up = np.asarray(path, dtype=float).reshape(-1, 3)
+            color = UAV_COLORS[u % len(UAV_COLORS)]
+            if len(up) >= 2:
+                ax.plot(up[:, 0], up[:, 1], color=color, lw=1.2, alpha=0.85)
+            if len(up):
+                ax.plot(up[-1, 0], up[-1, 1], "v", color=color, ms=4)
     handles = [
-        Line2D([], [], color=UAV_COLOR, lw=1.2, label="UAV tours"),
-        Line2D([], [], color=UGV_COLOR, lw=2.0, label="UGV tours"),
-    ]
+        Line2D([], [], color=UAV_COLORS[u % len(UAV_COLORS)], lw=1.2,
+               label="UAV tours" if uavs == 1 else f"UAV {u + 1} tours")
+        for u in range(uavs)
+    ]  # fmt: skip
+    handles.append(Line2D([], [], color=UGV_COLOR, lw=2.0, label="UGV tours"))
     if start_xy is not None:
         ax.plot(start_xy[0], start_xy[1], "*", color="#c0392b", ms=12)
         handles.append(Line2D([], [], marker="*", ls="", color="#c0392b", ms=10, label="start"))

@@ -272,11 +272,17 @@ def _tour_traces(tour: Mapping[str, Any], k: int) -> list[Any]:
     uav = np.asarray(tour.get("uav_path") or [], dtype=float).reshape(-1, 3)
     ugv = np.asarray(tour.get("ugv_path") or [], dtype=float).reshape(-1, 3)
     label = f"tour {k + 1} ({tour.get('kind', '?')})"
+    team = (tour.get("info") or {}).get("uav_paths") or []
+    flown = uav
+    if len(team) > 1:  # every UAV's path in one trace, broken between UAVs
+        parts = [np.asarray(p, dtype=float).reshape(-1, 3) for p in team]
+        gap = np.full((1, 3), np.nan)
+        flown = np.vstack([row for p in parts if len(p) for row in (p, gap)][:-1] or [uav])
     pairs = {
         "release": (ugv[:1], uav[:1]) if tour.get("release") is not None else None,
         "collect": (ugv[-1:], uav[-1:]) if tour.get("collect") is not None else None,
     }
-    paths = {"uav-paths": uav, "ugv-paths": ugv}
+    paths = {"uav-paths": flown, "ugv-paths": ugv}
     out = []
     for name, group, color, mode in PATH_LAYERS:
         if group in paths:
