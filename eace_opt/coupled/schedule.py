@@ -21,11 +21,13 @@ first at ``max(a_0, A)`` (hovering at the collect if it is early: it is alone th
 later one no earlier than an interval after the one before. A UAV that would arrive before
 its slot holds at one node of its walk (the latest node whose hold keeps every flight clear,
 searched backwards from the collect). The post-check computes the exact least distance of
-every pair of piecewise-linear flights; a UAV that no hold clears is delayed by half an
-interval at a time, and one that no delay within τ̄ clears stays on the UGV (its walk is
-dropped, the rewards are recounted). Take-off orders are tried until one grounds nobody
-(k <= 3 gives at most 6); otherwise the order keeping the most reward aloft, then the
-earliest finish, wins.
+every pair of piecewise-linear flights and, at each take-off and landing, the distance of
+every other airborne UAV to the vertical column swept then (the climb and descent are
+instantaneous in the cost model, so the whole column counts); a UAV that no hold clears
+is delayed by half an interval at a time, and one that no delay within τ̄ clears stays on
+the UGV (its walk is dropped, the rewards are recounted). Take-off orders are tried until
+one grounds nobody (k <= 3 gives at most 6); otherwise the order keeping the most reward
+aloft, then the earliest finish, wins.
 
 The validator (:mod:`eace_opt.coupled.validation`) recomputes the distances on its own.
 """
@@ -42,7 +44,7 @@ from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.coupled.result import walk_reward
 from eace_opt.tolerance import fits_budget
 
-__all__ = ["Flight", "Schedule", "flight", "least_distance", "schedule_flights"]
+__all__ = ["Flight", "Schedule", "column_distance", "flight", "least_distance", "schedule_flights"]
 
 SEPARATION_TOL = 1e-6
 """Distances within this of the separation count as separated (m)."""
@@ -118,6 +120,13 @@ def least_distance(a: Flight, b: Flight) -> tuple[float, float]:
     return float(cand_d[j]), float(cand_t[j])
 
 
+def column_distance(p: np.ndarray, top: np.ndarray) -> float:
+    """Distance from ``p`` to the vertical column under ``top`` down to the floor (the
+    instantaneous climb or descent between the carrier and an air node, taken whole)."""
+    above = max(0.0, float(p[2]) - float(top[2]))
+    return float(np.hypot(np.hypot(p[0] - top[0], p[1] - top[1]), above))
+
+
 @dataclass(frozen=True)
 class Schedule:
     """The repaired team: walks (``()`` for a grounded UAV), take-off and landing times and
@@ -176,6 +185,13 @@ class _Planner:
         for i, j in itertools.combinations(plan.order, 2):
             if least_distance(fl[i], fl[j])[0] < inst.separation_m - SEPARATION_TOL:
                 return False, land, dwell
+        for i in plan.order:  # the take-off and landing columns, swept at one instant
+            for t, top in ((fl[i].times[0], fl[i].points[0]), (fl[i].times[-1], fl[i].points[-1])):
+                for j in plan.order:
+                    if j != i and fl[j].times[0] < t < fl[j].times[-1]:
+                        gap = column_distance(fl[j].at(np.array([t]))[0], top)
+                        if gap < inst.separation_m - SEPARATION_TOL:
+                            return False, land, dwell
         return True, land, dwell
 
     def place(self, plan: _Plan, i: int) -> tuple[_Plan | None, int]:

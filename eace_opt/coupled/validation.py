@@ -30,7 +30,10 @@ planner's code):
   must add up to exactly that (no reward counted twice);
 - separation: for every pair of flying UAVs, the least distance between their
   piecewise-linear flights while both are airborne is at least ``separation_m``, found
-  exactly (the minimum of the squared distance on every common linear piece).
+  exactly (the minimum of the squared distance on every common linear piece); and at each
+  take-off and landing every other airborne UAV is at least ``separation_m`` from the
+  vertical column under that UAV's first or last air node (the climb and descent are
+  instantaneous, so the whole column counts down to the floor).
 """
 
 from __future__ import annotations
@@ -419,6 +422,26 @@ def _check_team_tour(
                 f"UAVs {i} and {j} come {dist:.4g} m apart at t = {when:.4g} s, less than the "
                 f"separation {instance.separation_m:g} m"
             )
+    v += _column_violations({i: t for i, t in tracks.items() if t is not None}, instance)
+
+
+def _column_violations(tracks: Mapping[int, Track], instance: CoupledInstance) -> list[str]:
+    """At each take-off and landing (an instantaneous climb or descent between the carrier
+    and the first or last air node), every other airborne UAV clears the whole column."""
+    out = []
+    for i, ti in tracks.items():
+        for what, (t, top) in (("take-off", ti[0]), ("landing", ti[-1])):
+            for j, tj in tracks.items():
+                if j == i or not tj[0][0] < t < tj[-1][0]:
+                    continue
+                p = _position(tj, t)
+                gap = math.hypot(p[0] - top[0], p[1] - top[1], max(0.0, p[2] - top[2]))
+                if gap < instance.separation_m - SEPARATION_TOL:
+                    out.append(
+                        f"UAV {j} is {gap:.4g} m from the column of UAV {i}'s {what} at "
+                        f"t = {t:.4g} s, less than the separation {instance.separation_m:g} m"
+                    )
+    return out
 
 
 Track = list[tuple[float, tuple[float, float, float]]]

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import networkx as nx
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -174,3 +175,34 @@ def test_a_team_never_collects_less_in_the_air_than_one_uav(seed: int, k: int) -
     assert validate_coupled(team, rk).ok
     if r1.collect == rk.collect and rk.stats.get("grounded", 0) == 0 and not r1.fallback:
         assert rk.uav_reward >= r1.uav_reward - 1e-9
+
+
+def test_column_distance_counts_the_whole_climb() -> None:
+    from eace_opt.coupled.schedule import column_distance
+
+    top = np.array([0.0, 0.0, 2.0])
+    assert column_distance(np.array([0.3, 0.4, 1.0]), top) == pytest.approx(0.5)  # beside it
+    assert column_distance(np.array([0.0, 0.0, 2.6]), top) == pytest.approx(0.6)  # above it
+    assert column_distance(np.array([0.3, 0.0, 0.1]), top) == pytest.approx(0.3)  # low down
+
+
+@SETTINGS
+@given(seed=st.integers(0, 50), k=st.integers(2, 3))
+def test_no_uav_is_near_the_column_another_climbs_or_descends(seed: int, k: int) -> None:
+    """Take-off and landing are instantaneous columns between the carrier and an air node:
+    every other airborne UAV keeps the separation from the whole column at that instant."""
+    from eace_opt.coupled.schedule import column_distance, flight
+
+    inst = _inst(30, seed, uavs=k)
+    res = solve_coupled(inst, coupling="value", seed=seed)
+    fl = [
+        flight(inst, w, o, d)
+        for w, o, d in zip(res.uav_walks, res.takeoff_s, res.dwell_s, strict=True)
+        if w
+    ]
+    for i, a in enumerate(fl):
+        for t, top in ((a.times[0], a.points[0]), (a.times[-1], a.points[-1])):
+            for j, b in enumerate(fl):
+                if j != i and b.times[0] < t < b.times[-1]:
+                    p = b.at(np.array([t]))[0]
+                    assert column_distance(p, top) >= inst.separation_m - 1e-6

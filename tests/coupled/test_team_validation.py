@@ -236,3 +236,19 @@ def test_least_distance_is_exact_and_agrees_with_the_validator(a: Flight, b: Fli
     sampled = float(np.min(np.linalg.norm(a.at(ts) - b.at(ts), axis=1)))
     assert d <= sampled + 1e-9
     assert sampled - d <= 3.0 * 6 * (hi - lo) / 2000 + 1e-6  # at most one sample step off
+
+
+def test_a_uav_beside_another_ones_landing_column_is_refused(
+    case: tuple[CoupledInstance, CoupledResult],
+) -> None:
+    from eace_opt.coupled.validation import _column_violations
+
+    inst, _ = case
+    lands = [(0.0, (0.0, 0.0, 1.0)), (10.0, (5.0, 0.0, 2.0))]  # lands at t = 10 at x = 5
+    clear = [(0.0, (0.0, 3.0, 1.5)), (20.0, (8.0, 3.0, 1.5))]  # 3 m away throughout
+    low = [(0.0, (1.0, 0.0, 0.6)), (20.0, (9.0, 0.0, 0.6))]  # under the top, at x = 5 at t = 10
+    assert _column_violations({0: lands, 1: clear}, inst) == []
+    bad = _column_violations({0: lands, 1: low}, inst)
+    assert len(bad) == 1 and "column of UAV 0's landing" in bad[0]
+    # the pairwise distance alone does not see it: 1.4 m between the two at t = 10
+    assert _closest(lands, low)[0] > inst.separation_m
