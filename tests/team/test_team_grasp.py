@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
+from oracles import brute_force_team_optimum, team_instances
 
 from eace_opt.errors import InvalidParameterError
 from eace_opt.instance import OPInstance
@@ -14,7 +15,6 @@ from eace_opt.solvers import solve
 from eace_opt.solvers.grasp.workspace import Problem
 from eace_opt.solvers.team_grasp.kernels import best_cross, best_relocation, best_swap
 from eace_opt.validation import validate
-from oracles import brute_force_team_optimum, team_instances
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
