@@ -132,7 +132,8 @@ class _LP:
             self.ycoef[[inst.start, inst.end]] = -1.0
         self.row_ub = [0.0] * n + [float(inst.budget)]
         self.h = h = _new_highs()
-        h.setOptionValue("threads", 1)  # one core per bound: benchmarks run one per core
+        # no "threads" option: HiGHS sizes one scheduler per process at its first run, and a
+        # later run asking for another size stops at once ("Not Set"); the simplex is serial
         lb = np.zeros(n)
         lb[[inst.start, inst.end]] = 1.0
         cost = -np.asarray(inst.rewards, dtype=float)

@@ -146,3 +146,21 @@ def test_every_minimum_cut_is_violated_and_leaves_the_ends_out() -> None:
         cross = z[n:][s[e[:, 0]] != s[e[:, 1]]].sum()
         assert cross < 2 * z[v]
     assert added == len(lp.cuts) - before
+
+
+def test_the_bound_runs_after_another_highs_solve_in_the_same_process() -> None:
+    """HiGHS sizes one thread scheduler per process at its first run; a bound asking for
+    another thread count stopped at once ("Not Set") after a MILP solve."""
+    from eace_opt.solvers.registry import solve
+
+    xy = np.random.default_rng(0).uniform(0, 10, (12, 2))
+    inst = OPInstance(
+        rewards=np.ones(12),
+        dist=np.linalg.norm(xy[:, None] - xy[None], axis=2),
+        start=0,
+        end=0,
+        budget=20.0,
+        coords=xy,
+    )
+    exact = solve(inst, "milp-gsec", backend="highs")
+    assert sparse_lp_bound(inst).bound >= exact.objective - 1e-9
