@@ -235,7 +235,16 @@ def test_least_distance_is_exact_and_agrees_with_the_validator(a: Flight, b: Fli
     ts = np.linspace(lo, hi, 2001)
     sampled = float(np.min(np.linalg.norm(a.at(ts) - b.at(ts), axis=1)))
     assert d <= sampled + 1e-9
-    assert sampled - d <= 3.0 * 6 * (hi - lo) / 2000 + 1e-6  # at most one sample step off
+    # the nearest sample is within half a step of the closest instant: off by at most the
+    # two speeds times that
+    speed = 0.0
+    for f in (a, b):
+        dt = np.diff(f.times)
+        moving = dt > 0
+        if moving.any():
+            steps = np.linalg.norm(np.diff(f.points, axis=0), axis=1)[moving] / dt[moving]
+            speed += float(steps.max())
+    assert sampled - d <= speed * (hi - lo) / 2000 / 2 + 1e-6
 
 
 def test_a_uav_beside_another_ones_landing_column_is_refused(
