@@ -50,11 +50,12 @@ except KeyboardInterrupt:
 """
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_ctrl_c_stops_the_solve_with_keyboard_interrupt(backend: str) -> None:
+def signal_a_solving_child(code: str, backend: str, signum: int) -> str:
+    """Run ``code`` (which prints ``solving`` and then solves) with ``backend``, send it
+    ``signum`` once it is inside the native solver, and return what it printed."""
     root = Path(__file__).resolve().parents[2]
     child = subprocess.Popen(
-        [sys.executable, "-c", _CHILD, backend],
+        [sys.executable, "-c", code, backend],
         cwd=root,
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
@@ -63,7 +64,13 @@ def test_ctrl_c_stops_the_solve_with_keyboard_interrupt(backend: str) -> None:
     assert child.stdout is not None
     assert child.stdout.readline().strip() == "solving"
     time.sleep(1.0)  # the child is inside the native solver by now
-    child.send_signal(signal.SIGINT)
+    child.send_signal(signum)
     out, _ = child.communicate(timeout=60)
+    return out
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_ctrl_c_stops_the_solve_with_keyboard_interrupt(backend: str) -> None:
+    out = signal_a_solving_child(_CHILD, backend, signal.SIGINT)
     last = out.strip().splitlines()[-1]
     assert last.startswith("interrupted after"), out

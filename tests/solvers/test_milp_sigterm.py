@@ -6,12 +6,9 @@ from __future__ import annotations
 
 import importlib.util
 import signal
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import pytest
+from test_milp_interrupt import signal_a_solving_child
 
 BACKENDS = ["highs"] + (["scip"] if importlib.util.find_spec("pyscipopt") is not None else [])
 
@@ -34,18 +31,6 @@ except Stopped as exc:
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_sigterm_stops_the_solve(backend: str) -> None:
-    root = Path(__file__).resolve().parents[2]
-    child = subprocess.Popen(
-        [sys.executable, "-c", _CHILD, backend],
-        cwd=root,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        text=True,
-    )
-    assert child.stdout is not None
-    assert child.stdout.readline().strip() == "solving"
-    time.sleep(1.0)  # the child is inside the native solver by now
-    child.send_signal(signal.SIGTERM)
-    out, _ = child.communicate(timeout=60)
+    out = signal_a_solving_child(_CHILD, backend, signal.SIGTERM)
     assert out.strip().splitlines()[-1] == f"stopped by {int(signal.SIGTERM)}", out
     assert "returned" not in out  # stopped, not run to its 60 s limit
