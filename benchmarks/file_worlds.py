@@ -332,33 +332,9 @@ def building(extent: tuple[float, float, float], triangles: int) -> tuple[np.nda
             quad((0, hole, z), (hole, hole, z), (hole, Y, z), (0, Y, z))
     for cx in np.arange(2.7, X, 8.0):  # a closed crate in every other room
         for cy in np.arange(2.7, Y, 8.0):
-            lo, hi = np.array([cx, cy, 0.0]), np.array([cx + 0.6, cy + 0.6, 0.8])
-            c = np.array(
-                [
-                    [
-                        lo[0] if i & 1 == 0 else hi[0],
-                        lo[1] if i & 2 == 0 else hi[1],
-                        lo[2] if i & 4 == 0 else hi[2],
-                    ]
-                    for i in range(8)
-                ]
-            )
-            f = [
-                [0, 2, 1],
-                [1, 2, 3],
-                [4, 5, 6],
-                [5, 7, 6],
-                [0, 1, 4],
-                [1, 5, 4],
-                [2, 6, 3],
-                [3, 6, 7],
-                [0, 4, 2],
-                [2, 4, 6],
-                [1, 3, 5],
-                [3, 7, 5],
-            ]
+            c, f = _box((cx, cy, 0.0), (cx + 0.6, cy + 0.6, 0.8))
             V.append(c)
-            T.append(np.array(f) + n)
+            T.append(f + n)
             n += 8
     used = sum(len(t) for t in T)
     k = max(1, int(np.sqrt(max(triangles - used, 2) / 2.0)))  # floor of k × k cells
@@ -564,7 +540,7 @@ def _bad_cases(folder: Path) -> list[tuple[str, list[str]]]:
     (folder / "unknown-key.json").write_text(json.dumps(doc))
     doc = {"format": "eace-world", "version": 1, "bounds": {"min": [-2, -2, -0.1],
            "max": [2, 2, 2]}, "start": [1, 1], "meshes": [{"path": "crate.ply"}]}  # fmt: skip
-    write_ply(folder / "crate.ply", *_crate())
+    write_ply(folder / "crate.ply", *_box((0.0, 0.0, 0.0), (0.5, 0.5, 0.6)))
     (folder / "no-floor.json").write_text(json.dumps(doc))
     evil = folder / "<script>alert(1)</script>.ply"
     write_ply(evil, crate_V, crate_T)
@@ -586,11 +562,12 @@ def _bad_cases(folder: Path) -> list[tuple[str, list[str]]]:
     ]  # fmt: skip
 
 
-def _crate() -> tuple[np.ndarray, np.ndarray]:
-    c = np.array([[x, y, z] for z in (0, 0.6) for y in (0, 0.5) for x in (0, 0.5)], float)
+def _box(lo: Sequence[float], hi: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """A closed box: 8 corners (bit 0: x, 1: y, 2: z at ``hi``) and 12 outward triangles."""
+    c = np.array([[(lo, hi)[i >> k & 1][k] for k in range(3)] for i in range(8)], float)
     f = [[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3],
          [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]]  # fmt: skip
-    return c, np.array(f)
+    return c, np.array(f, dtype=np.int64)
 
 
 def bad_input(work: Path) -> list[str]:

@@ -196,6 +196,7 @@ def world_summary(world: Any, *, explorable: bool = False, progress: Any = None)
     zc = world.bounds_min[2] + (np.arange(occ.shape[2]) + 0.5) * r
     band = (zc >= uav.min_flight_z_m) & (zc <= min(uav.max_flight_z_m, world.bounds_max[2]))
     floor = floor_map(world, ugv)
+    areas = floor.summary()
     out = {
         "name": world.name,
         "scenario": scenario.name,
@@ -215,12 +216,8 @@ def world_summary(world: Any, *, explorable: bool = False, progress: Any = None)
         "free_voxels": n - n_occ,
         "occupied_m3": round(n_occ * r**3, 3),
         "free_m3": round((n - n_occ) * r**3, 3),
-        "floor": {
-            **floor.summary(),
-            "max_step_m": floor.max_step_m,
-            "max_slope_deg": floor.max_slope_deg,
-        },
-        "ugv_reachable_floor_m2": floor.summary()["reachable_m2"],
+        "floor": {**areas, "max_step_m": floor.max_step_m, "max_slope_deg": floor.max_slope_deg},
+        "ugv_reachable_floor_m2": areas["reachable_m2"],
         "uav_band_free_m3": round(float((~occ[:, :, band]).sum()) * r**3, 3),
         "start_xy": [float(v) for v in world.start_xy],
         "memory_estimate_bytes": n * BYTES_PER_VOXEL,
