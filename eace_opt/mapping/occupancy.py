@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from eace_opt.atomic import atomic_call
-from eace_opt.errors import InstanceFormatError, InvalidInstanceError
+from eace_opt.errors import InstanceFormatError, InvalidInstanceError, InvalidParameterError
 from eace_opt.mapping.summed_area import box_counts, summed_area_table
 
 if TYPE_CHECKING:
@@ -316,6 +316,7 @@ class OccupancyMap:
         *,
         step: float | None = None,
         start: ArrayLike | None = None,
+        truth: NDArray[np.bool_] | None = None,
     ) -> NDArray[np.int64]:
         """Integrate a batch of rays: voxels along each ray become FREE, hit voxels OCCUPIED.
 
@@ -333,6 +334,11 @@ class OccupancyMap:
             Optional ``(N,)`` distance from which each ray marks free space (default 0).
             Sensors use it to thin out rays near the origin, where neighbouring rays are
             much closer than a voxel and would only mark the same voxels again.
+        truth
+            Optional ground-truth occupancy of this grid (flat or shaped, True = occupied).
+            A voxel a ray passes through is then revealed as it is: one a surface crosses
+            becomes OCCUPIED even when the ray slips past the surface inside it (a ray grazing
+            a wall of a mesh world), so nothing the map calls free is occupied in truth.
 
         Returns
         -------
@@ -355,8 +361,16 @@ class OccupancyMap:
         before = self._grid[block].copy()
 
         flat = self._grid.reshape(-1)
-        cur = flat[free_idx]
-        flat[free_idx[cur == UNKNOWN]] = FREE
+        seen = free_idx[flat[free_idx] == UNKNOWN]
+        if truth is None:
+            flat[seen] = FREE
+        else:
+            solid = np.asarray(truth, dtype=bool).reshape(-1)
+            if solid.size != flat.size:
+                raise InvalidParameterError(
+                    f"truth has {solid.size} voxels, the map {flat.size}", field="truth"
+                )
+            flat[seen] = np.where(solid[seen], OCCUPIED, FREE)
         flat[hit_idx] = OCCUPIED
 
         diff = np.nonzero(self._grid[block] != before)

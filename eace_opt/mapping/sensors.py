@@ -308,6 +308,15 @@ class Sensors:
         self._lidar_dirs = self.lidar.directions()
         self._cam_dirs: dict[float, NDArray[np.float64]] = {}
         self._starts: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+        occupied = getattr(world, "occupied", None)
+        self._truth = None if occupied is None else np.asarray(occupied, dtype=bool)
+
+    def _truth_for(self, occ: OccupancyMap) -> NDArray[np.bool_] | None:
+        """The world's ground-truth occupancy when ``occ`` is a map of the same grid: a
+        voxel the rays pass through is then revealed as occupied or free as it truly is."""
+        if self._truth is None or tuple(self._truth.shape) != tuple(occ.shape):
+            return None
+        return self._truth
 
     def ray_starts(self, resolution: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Per-ray free-space start distances ``(camera, lidar)`` for a map resolution.
@@ -349,7 +358,7 @@ class Sensors:
         scan, start = column_scan(
             self.scan_camera(position, yaw), slab_lifts(self.camera, r), r, self.ray_starts(r)[0]
         )
-        return occ.integrate(*scan, start=start)
+        return occ.integrate(*scan, start=start, truth=self._truth_for(occ))
 
     def sense_ugv(self, occ: OccupancyMap, position: ArrayLike) -> NDArray[np.int64]:
         """Scan with the LiDAR and integrate into ``occ`` (its slab's column, if any);
@@ -358,4 +367,4 @@ class Sensors:
         scan, start = column_scan(
             self.scan_lidar(position), slab_lifts(self.lidar, r), r, self.ray_starts(r)[1]
         )
-        return occ.integrate(*scan, start=start)
+        return occ.integrate(*scan, start=start, truth=self._truth_for(occ))

@@ -8,7 +8,7 @@ import pytest
 pytest.importorskip("open3d")
 
 from eace_opt.boxes import Box
-from eace_opt.errors import InstanceFormatError, InvalidInstanceError
+from eace_opt.errors import InstanceFormatError, InvalidInstanceError, InvalidParameterError
 from eace_opt.exploration.mesh_world import (
     MeshTransform,
     check_memory,
@@ -22,6 +22,8 @@ from eace_opt.exploration.voxel_boxes import voxel_runs, voxels_to_boxes
 from eace_opt.exploration.world_file import MeshSource, WorldSpec, write_world_file
 from eace_opt.exploration.world_loader import build_world, load_world
 from eace_opt.exploration.worlds import World, make_world
+from eace_opt.mapping.occupancy import FREE, OCCUPIED, UNKNOWN
+from eace_opt.robots import UAVParams, UGVParams
 from worlds.meshes import FORMATS, cube, join, quad, room, write_mesh
 
 R = 0.1
@@ -260,3 +262,44 @@ def test_a_ground_plane_just_below_the_floor_is_kept_at_any_resolution(tmp_path)
             wide = w.bounds_max[0] - w.bounds_min[0] > 4.0
             assert wide == kept, (depth, r)
             assert w.metadata["mesh_triangles"] == 24 + (2 if kept else 0)
+
+
+def _map_free_but_solid(world, occ) -> int:
+    """Voxels the map calls free that a surface crosses in the ground truth."""
+    return int(((occ.grid == FREE) & world.occupied).sum())
+
+
+def test_a_ray_grazing_a_thin_wall_reveals_its_voxels_as_occupied(room_world):
+    # a ray along the wall x = 0.33, 2 cm from it, never hits it but runs through its voxels
+    w = room_world
+    origin = np.array([0.31, -1.9, 0.75])
+    end = np.array([[0.31, -0.6, 0.75]])
+    plain, revealed = w.new_map(), w.new_map()
+    plain.integrate(origin, end, np.array([False]))
+    revealed.integrate(origin, end, np.array([False]), truth=w.occupied)
+    assert _map_free_but_solid(w, plain) > 0  # what marking the ray's voxels free would do
+    assert _map_free_but_solid(w, revealed) == 0
+    i = int(np.floor((0.33 - w.bounds_min[0]) / R))
+    j = int(np.floor((-1.2 - w.bounds_min[1]) / R))
+    assert revealed.grid[i, j, int(np.floor((0.75 - w.bounds_min[2]) / R))] == OCCUPIED
+    seen = (revealed.grid != UNKNOWN).sum()
+    assert seen == (plain.grid != UNKNOWN).sum()  # the same voxels seen, states differ
+
+
+def test_the_sensors_never_free_a_voxel_a_surface_crosses(room_world):
+    from eace_opt.mapping.sensors import Sensors
+
+    w = room_world
+    sensors = Sensors(w, UAVParams(), UGVParams())
+    occ = w.new_map()
+    for x, yaw in ((0.2, np.pi / 2), (0.45, np.pi / 2), (-1.0, 0.0), (1.8, np.pi)):
+        sensors.sense_uav(occ, (x, -1.9, 0.8), yaw)
+        sensors.sense_ugv(occ, (x, -1.5, 0.3))
+    assert _map_free_but_solid(w, occ) == 0
+    assert (occ.grid != UNKNOWN).sum() > 1000
+
+
+def test_truth_of_another_grid_is_refused(room_world):
+    occ = room_world.new_map()
+    with pytest.raises(InvalidParameterError, match="truth"):
+        occ.integrate([0.0, 0.0, 0.5], [[0.5, 0.0, 0.5]], [False], truth=np.zeros(7, dtype=bool))
