@@ -377,18 +377,21 @@ def scale_one(path: Path, resolution: float) -> dict[str, Any]:
         warm.compute_explorable(warm.scenario.uav, warm.scenario.ugv, use_cache=False)
     read_mesh(path)
     base_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    c0 = time.process_time()
     t0 = time.perf_counter()
     _, T = read_mesh(path)
     t1 = time.perf_counter()
     world = load_world(path, resolution=resolution)
     load_s = time.perf_counter() - t1
-    t2 = time.perf_counter()
+    t2, c2 = time.perf_counter(), time.process_time()
     floor_map(world)  # the load made it once too (start check); timed again on its own
     trav_s = time.perf_counter() - t2
+    trav_cpu = time.process_time() - c2
     t2 = time.perf_counter()
     scenario = world.scenario
     world.compute_explorable(scenario.uav, scenario.ugv, use_cache=False)
     t3 = time.perf_counter()
+    cpu_s = time.process_time() - c0 - trav_cpu  # the floor map once, as in the wall total
     return {
         "triangles": len(T),
         "voxels": int(world.occupied.size),
@@ -397,6 +400,7 @@ def scale_one(path: Path, resolution: float) -> dict[str, Any]:
         "occupancy_s": load_s - (t1 - t0) - trav_s,  # load = read + occupancy + floor map
         "traversability_s": trav_s,
         "explorable_s": t3 - t2,
+        "cpu_s": cpu_s,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "base_rss_mb": base_mb,
     }
@@ -422,7 +426,7 @@ def scale(args: argparse.Namespace, work: Path) -> list[str]:
         done = subprocess.run(cmd, capture_output=True, text=True, env=env)
         if done.returncode != 0:
             why = done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed"
-            rows.append([dims, f"{len(T):,}", "—", "—", "—", "—", "—", "—", "—", md_text(why)])
+            rows.append([dims, f"{len(T):,}", *["—"] * 8, md_text(why)])
             continue
         d = json.loads(done.stdout.strip().splitlines()[-1])
         data.append(d)
@@ -437,6 +441,7 @@ def scale(args: argparse.Namespace, work: Path) -> list[str]:
                 f"{d['traversability_s']:.2f}",
                 f"{d['explorable_s']:.2f}",
                 f"{total:.2f}",
+                f"{d['cpu_s']:.2f}",
                 f"{d['peak_rss_mb']:,.0f}",
                 f"{d['peak_rss_mb'] - d['base_rss_mb']:,.0f}",
             ]
@@ -464,7 +469,8 @@ def scale(args: argparse.Namespace, work: Path) -> list[str]:
         f"Synthetic buildings at {args.resolution or 0.1:g} m, each loaded in a fresh process: "
         "after an untimed warm-up (imports, compilation, a first read): mesh read, occupancy "
         "(the load minus the read and the traversability map it builds for the start check), "
-        "the UGV's traversability map (timed on its own), explorable set (not cached); the "
+        "the UGV's traversability map (timed on its own), explorable set (not cached); wall "
+        "seconds, and the process CPU seconds of the same four phases; the "
         "process's peak resident memory and its growth over the resident memory after the "
         "warm-up.",
         "",
@@ -478,6 +484,7 @@ def scale(args: argparse.Namespace, work: Path) -> list[str]:
                 "traversability (s)",
                 "explorable (s)",
                 "total (s)",
+                "total CPU (s)",
                 "peak RSS (MiB)",
                 "growth (MiB)",
             ],
