@@ -46,6 +46,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import uptime  # noqa: E402  (the benchmarks' shared machine facts)
+
 CLOCKS = {"wall_s", "cpu_s", "mission_min", "t_exp50_min", "t_exp80_min", "t_exp95_min"}
 CLOCKS |= {"t_comp95_s"}
 """Columns of runs.csv that carry measured time (mission time charges planning CPU time)."""
@@ -53,14 +55,6 @@ DEFAULT_SIZES = "10x10x3:2000,20x20x5:12000,30x30x8:40000,40x40x10:100000"
 
 
 # ----------------------------------------------------------------------------- helpers
-def uptime() -> str:
-    """The ``uptime`` line (or the load average when the command is missing)."""
-    try:
-        return subprocess.run(["uptime"], capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "load average: " + ", ".join(f"{v:.2f}" for v in os.getloadavg())
-
-
 def md_text(text: str) -> str:
     """Text from a user's file as inert Markdown (no code spans, table cells or HTML)."""
     return (

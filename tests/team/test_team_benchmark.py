@@ -49,3 +49,51 @@ def test_ratio_and_targets(team: ModuleType) -> None:
     verdicts = team.targets(rows, ["env1"])
     assert any("2 UAVs" in v and "met" in v for v in verdicts)
     assert any("3 UAVs" in v and "missed" in v for v in verdicts)
+
+
+def test_one_uav_rows_are_compared_with_the_committed_table(team: ModuleType, tmp_path) -> None:
+    (tmp_path / "planners-runs.csv").write_text(
+        "env,method,seed,t_exp80_min,t_exp95_min,n_tours,exp_at_30_pct\n"
+        "env1,value-gaze,0,5.0,12.0,10,97.0\nenv1,value-gaze,1,5.0,,10,97.0\n"
+    )
+    rows = [{**_row("k1", 12.0), "seed": 0}, {**_row("k1", 12.0), "seed": 1}]
+    lines = team.one_uav_unchanged(rows, tmp_path)
+    assert len(lines) == 3 and "| 1/2 |" in lines[2]
+    assert "seed 1: t_exp95_min 12 vs —" in lines[2]  # reached here, not in the committed run
+
+
+@pytest.fixture(scope="module")
+def team_joint() -> ModuleType:
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    path = ROOT / "benchmarks" / "team_joint.py"
+    spec = importlib.util.spec_from_file_location("team_joint_bench", path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["team_joint_bench"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_joint_benchmark_row_is_validated(team_joint: ModuleType) -> None:
+    row = team_joint.solve_one(team_joint.INSTANCES / "coupled-n20-s0.json", 2, 20.0, 0)
+    assert row["valid"] and row["status"] == "optimal"
+    assert row["joint_objective"] >= row["value_objective"] - 1e-6
+    assert row["uav_reward_nodes"] > 0 and row["ugv_reward_nodes"] > 0
+
+
+def test_joint_benchmark_flags_a_proven_answer_below_the_value_coupling(
+    team_joint: ModuleType, monkeypatch
+) -> None:
+    import dataclasses
+
+    real = team_joint.solve_coupled
+
+    def worse(inst, *, coupling, **kw):
+        result = real(inst, coupling=coupling, **kw)
+        if coupling == "joint":
+            return dataclasses.replace(result, objective=result.objective - 50.0)
+        return result
+
+    monkeypatch.setattr(team_joint, "solve_coupled", worse)
+    row = team_joint.solve_one(team_joint.INSTANCES / "coupled-n20-s0.json", 2, 20.0, 0)
+    assert not row["valid"] and "< value" in row["problems"]
