@@ -22,10 +22,18 @@ later one no earlier than an interval after the one before. A UAV that would arr
 its slot holds at one node of its walk (the latest node whose hold keeps every flight clear,
 searched backwards from the collect). The post-check computes the exact least distance of
 every pair of piecewise-linear flights and, at each take-off and landing, the distance of
-every other airborne UAV to the vertical column swept then (the climb and descent are
-instantaneous in the cost model, so the whole column counts); a UAV that no hold clears
-is delayed by half an interval at a time, and one that no delay within τ̄ clears stays on
-the UGV (its walk is dropped, the rewards are recounted). Take-off orders are tried until
+every other airborne UAV to the column swept then. The climb and descent are instantaneous
+in the cost model and, as executed (:mod:`eace_opt.exploration.execution`), a straight line
+between the UAV docked on the UGV (at the ground node: the UGV waits at v_rel for the
+take-offs and sits at v_col for the landings) and the air node, which may lie up to the
+projection radius aside; so the column counted is the vertical strip between the air node
+and the ground node's position, from the air node's height down to the floor, which holds
+that line whatever the docking height (and is the vertical column when the two are one
+above the other). Two columns swept at one instant must be that far apart, strip from
+strip. A UAV that no hold clears is delayed by half an interval at a time, at its take-off
+or at its landing (a later slot keeps it farther from the collect while the UAV before
+comes down), the fewest delays first; one that no delay within τ̄ clears stays on the UGV
+(its walk is dropped, the rewards are recounted). Take-off orders are tried until
 one grounds nobody (k <= 3 gives at most 6); otherwise the order keeping the most reward
 aloft, then the earliest finish, wins.
 
@@ -44,7 +52,15 @@ from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.coupled.result import walk_reward
 from eace_opt.tolerance import fits_budget
 
-__all__ = ["Flight", "Schedule", "column_distance", "flight", "least_distance", "schedule_flights"]
+__all__ = [
+    "Flight",
+    "Schedule",
+    "column_distance",
+    "columns_distance",
+    "flight",
+    "least_distance",
+    "schedule_flights",
+]
 
 SEPARATION_TOL = 1e-6
 """Distances within this of the separation count as separated (m)."""
@@ -53,7 +69,8 @@ HOLD_CANDIDATES = 12
 """Walk nodes (counted back from the collect) tried as a UAV's holding point."""
 
 MAX_DELAYS = 8
-"""Half-interval delays of a take-off tried before a UAV is grounded."""
+"""Half-interval delays (of the take-off and the landing together) tried before a UAV is
+grounded."""
 
 Walk = tuple[Hashable, ...]
 
@@ -120,11 +137,53 @@ def least_distance(a: Flight, b: Flight) -> tuple[float, float]:
     return float(cand_d[j]), float(cand_t[j])
 
 
-def column_distance(p: np.ndarray, top: np.ndarray) -> float:
-    """Distance from ``p`` to the vertical column under ``top`` down to the floor (the
-    instantaneous climb or descent between the carrier and an air node, taken whole)."""
+def _point_segment_2d(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Distance in the plane from ``p`` to the segment ``a``-``b`` (all ``(x, y)``)."""
+    ab = b - a
+    n = float(ab @ ab)
+    s = 0.0 if n <= 0 else min(max(float((p - a) @ ab) / n, 0.0), 1.0)
+    return float(np.linalg.norm(p - (a + s * ab)))
+
+
+def _segments_2d(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> float:
+    """Distance in the plane between the segments ``a``-``b`` and ``c``-``d``."""
+
+    def side(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> float:
+        return float((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
+
+    if side(a, b, c) * side(a, b, d) < 0 and side(c, d, a) * side(c, d, b) < 0:
+        return 0.0
+    return min(
+        _point_segment_2d(a, c, d),
+        _point_segment_2d(b, c, d),
+        _point_segment_2d(c, a, b),
+        _point_segment_2d(d, a, b),
+    )
+
+
+def column_distance(p: np.ndarray, top: np.ndarray, base: np.ndarray | None = None) -> float:
+    """Distance from ``p`` to the column between the carrier and the air node ``top``.
+
+    The column is the vertical strip between the vertical line under ``top`` and the one
+    through ``base`` (the carrier's position; only its ``x, y`` count), from ``top``'s
+    height down to the floor: it holds the straight climb or descent from a UAV docked at
+    ``base`` to ``top`` at any docking height below ``top``. Without ``base`` (or with
+    ``base`` right under ``top``) it is the vertical column under ``top``.
+    """
+    p, top = np.asarray(p, dtype=float), np.asarray(top, dtype=float)
+    foot = top[:2] if base is None else np.asarray(base, dtype=float)[:2]
     above = max(0.0, float(p[2]) - float(top[2]))
-    return float(np.hypot(np.hypot(p[0] - top[0], p[1] - top[1]), above))
+    return float(np.hypot(_point_segment_2d(p[:2], top[:2], foot), above))
+
+
+def columns_distance(
+    top_a: np.ndarray, base_a: np.ndarray, top_b: np.ndarray, base_b: np.ndarray
+) -> float:
+    """Distance between two columns (see :func:`column_distance`) swept at one instant:
+    both reach down to the floor, so it is the plane distance of their footprints."""
+    a, b = np.asarray(top_a, dtype=float)[:2], np.asarray(base_a, dtype=float)[:2]
+    c, d = np.asarray(top_b, dtype=float)[:2], np.asarray(base_b, dtype=float)[:2]
+    return _segments_2d(a, b, c, d)
 
 
 @dataclass(frozen=True)
@@ -142,11 +201,13 @@ class Schedule:
 
 @dataclass
 class _Plan:
-    """UAVs placed so far: take-off order, offsets and holding node per UAV."""
+    """UAVs placed so far: take-off order, offsets, holding node and landing delay (beyond
+    its slot) per UAV."""
 
     order: list[int]
     offsets: dict[int, float]
     hold: dict[int, int]
+    late: dict[int, float]
 
 
 class _Planner:
@@ -158,6 +219,26 @@ class _Planner:
             instance.path_length("uav", w) / instance.v_uav if w else 0.0 for w in walks
         ]
         self.gap = instance.takeoff_interval_s
+        self.bases = [self._bases(w) for w in walks]
+
+    def _bases(self, walk: Walk) -> tuple[np.ndarray, np.ndarray]:
+        """Where the carrier is at the take-off and at the landing of ``walk``: the release
+        ground node and the collect's ground node (the air node itself when unknown)."""
+        inst = self.instance
+        if not walk:
+            return np.zeros(3), np.zeros(3)
+
+        def ground(g: Hashable | None, air: Hashable) -> np.ndarray:
+            node = inst.ugv_graph.nodes[g] if g in inst.ugv_graph else inst.uav_graph.nodes[air]
+            return np.asarray(node["pos"], dtype=float)[:3]
+
+        return ground(inst.release[0], walk[0]), ground(inst.projection.get(walk[-1]), walk[-1])
+
+    def columns(self, i: int, fl: Flight) -> tuple[tuple[float, np.ndarray, np.ndarray], ...]:
+        """The take-off and landing columns of UAV ``i`` flying ``fl``: (time, air node,
+        carrier position) each."""
+        up, down = self.bases[i]
+        return (fl.times[0], fl.points[0], up), (fl.times[-1], fl.points[-1], down)
 
     def timing(self, plan: _Plan) -> tuple[dict[int, float], dict[int, list[float]]]:
         """Landing times and per-node holds of the placed UAVs (landing slots in order)."""
@@ -168,6 +249,7 @@ class _Planner:
         for i in plan.order:
             a = plan.offsets[i] + self.flight_s[i]
             slot = max(a, arrive) if prev is None else max(a, arrive, prev + self.gap)
+            slot += plan.late.get(i, 0.0)
             hold = [0.0] * len(self.walks[i])
             if slot > a:
                 hold[plan.hold.get(i, len(hold) - 1)] = slot - a
@@ -185,27 +267,40 @@ class _Planner:
         for i, j in itertools.combinations(plan.order, 2):
             if least_distance(fl[i], fl[j])[0] < inst.separation_m - SEPARATION_TOL:
                 return False, land, dwell
+        cols = {i: self.columns(i, fl[i]) for i in plan.order}
         for i in plan.order:  # the take-off and landing columns, swept at one instant
-            for t, top in ((fl[i].times[0], fl[i].points[0]), (fl[i].times[-1], fl[i].points[-1])):
+            for t, top, base in cols[i]:
                 for j in plan.order:
-                    if j != i and fl[j].times[0] < t < fl[j].times[-1]:
-                        gap = column_distance(fl[j].at(np.array([t]))[0], top)
-                        if gap < inst.separation_m - SEPARATION_TOL:
-                            return False, land, dwell
+                    if j == i or not fl[j].times[0] <= t <= fl[j].times[-1]:
+                        continue
+                    same = [c for c in cols[j] if abs(c[0] - t) <= SEPARATION_TOL]
+                    if same:
+                        gap = columns_distance(top, base, same[0][1], same[0][2])
+                    else:
+                        gap = column_distance(fl[j].at(np.array([t]))[0], top, base)
+                    if gap < inst.separation_m - SEPARATION_TOL:
+                        return False, land, dwell
         return True, land, dwell
 
     def place(self, plan: _Plan, i: int) -> tuple[_Plan | None, int]:
-        """``plan`` with UAV ``i`` added (delays and holds searched), or None; delays used."""
+        """``plan`` with UAV ``i`` added, or None; the half-interval delays used.
+
+        The fewest delays first, each split every way between the take-off (clearing the
+        release's column and the first edges) and the landing (clearing the collect's column
+        when the UAV before lands), then every holding node.
+        """
         n = len(self.walks[i])
         holds = list(range(n - 1, max(n - 1 - HOLD_CANDIDATES, 0) - 1, -1))
         base = 0.0 if not plan.offsets else max(plan.offsets.values()) + self.gap
         step = max(self.gap / 2, 1e-3)
         for m in range(MAX_DELAYS + 1):
-            offsets = {**plan.offsets, i: base + m * step}
-            for h in holds:
-                trial = _Plan([*plan.order, i], offsets, {**plan.hold, i: h})
-                if self.ok(trial)[0]:
-                    return trial, m
+            for up in range(m, -1, -1):
+                offsets = {**plan.offsets, i: base + up * step}
+                late = {**plan.late, i: (m - up) * step}
+                for h in holds:
+                    trial = _Plan([*plan.order, i], offsets, {**plan.hold, i: h}, late)
+                    if self.ok(trial)[0]:
+                        return trial, m
         return None, MAX_DELAYS
 
 
@@ -223,7 +318,7 @@ def schedule_flights(
     flying = [i for i, w in enumerate(ws) if w]
     best: tuple[tuple[float, float], _Plan, int] | None = None
     for order in itertools.permutations(flying):
-        plan, delays = _Plan([], {}, {}), 0
+        plan, delays = _Plan([], {}, {}, {}), 0
         for i in order:
             placed, m = planner.place(plan, i)
             delays += m

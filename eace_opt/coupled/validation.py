@@ -32,8 +32,10 @@ planner's code):
   piecewise-linear flights while both are airborne is at least ``separation_m``, found
   exactly (the minimum of the squared distance on every common linear piece); and at each
   take-off and landing every other airborne UAV is at least ``separation_m`` from the
-  vertical column under that UAV's first or last air node (the climb and descent are
-  instantaneous, so the whole column counts down to the floor).
+  column between that UAV's first or last air node and the carrier (the release or collect
+  ground node): the climb and descent are instantaneous and run straight from the UAV docked
+  on the carrier to the air node, so the whole vertical strip between the line under the air
+  node and the line through the carrier counts, from the air node's height to the floor.
 """
 
 from __future__ import annotations
@@ -422,20 +424,42 @@ def _check_team_tour(
                 f"UAVs {i} and {j} come {dist:.4g} m apart at t = {when:.4g} s, less than the "
                 f"separation {instance.separation_m:g} m"
             )
-    v += _column_violations({i: t for i, t in tracks.items() if t is not None}, instance)
+    bases = (_ground_xy(instance, instance.release[0]), _ground_xy(instance, result.collect[0]))
+    v += _column_violations({i: t for i, t in tracks.items() if t is not None}, instance, bases)
 
 
-def _column_violations(tracks: Mapping[int, Track], instance: CoupledInstance) -> list[str]:
+def _ground_xy(instance: CoupledInstance, node: Hashable) -> tuple[float, float] | None:
+    """``x, y`` of a UGV-layer node (None when it has no position)."""
+    pos = instance.ugv_graph.nodes[node].get("pos") if node in instance.ugv_graph else None
+    return None if pos is None else (float(pos[0]), float(pos[1]))
+
+
+def _to_segment_2d(p: Sequence[float], a: Sequence[float], b: Sequence[float] | None) -> float:
+    """Plane distance from ``p`` to the segment ``a``-``b`` (to ``a`` when ``b`` is None)."""
+    if b is None:
+        return math.hypot(p[0] - a[0], p[1] - a[1])
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    n = dx * dx + dy * dy
+    f = 0.0 if n == 0 else min(1.0, max(0.0, ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / n))
+    return math.hypot(p[0] - a[0] - f * dx, p[1] - a[1] - f * dy)
+
+
+def _column_violations(
+    tracks: Mapping[int, Track],
+    instance: CoupledInstance,
+    bases: tuple[tuple[float, float] | None, tuple[float, float] | None],
+) -> list[str]:
     """At each take-off and landing (an instantaneous climb or descent between the carrier
-    and the first or last air node), every other airborne UAV clears the whole column."""
+    at ``bases`` (release, collect) and the first or last air node), every other airborne UAV
+    clears the whole column."""
     out = []
     for i, ti in tracks.items():
-        for what, (t, top) in (("take-off", ti[0]), ("landing", ti[-1])):
+        for what, (t, top), base in (("take-off", ti[0], bases[0]), ("landing", ti[-1], bases[1])):
             for j, tj in tracks.items():
                 if j == i or not tj[0][0] < t < tj[-1][0]:
                     continue
                 p = _position(tj, t)
-                gap = math.hypot(p[0] - top[0], p[1] - top[1], max(0.0, p[2] - top[2]))
+                gap = math.hypot(_to_segment_2d(p, top, base), max(0.0, p[2] - top[2]))
                 if gap < instance.separation_m - SEPARATION_TOL:
                     out.append(
                         f"UAV {j} is {gap:.4g} m from the column of UAV {i}'s {what} at "

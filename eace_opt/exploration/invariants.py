@@ -31,8 +31,10 @@ check passes when it passes for all of them; the detail names the first UAV that
 one more is added when a separation is given:
 
 - ``uav_separation``: while two UAVs are both off the carrier, their logged poses (linear
-  between samples) stay at least the separation apart; the least distance is exact on the
-  common linear pieces of the two tracks.
+  between samples) stay at least the separation apart. The least distance is exact: on
+  every common time piece of the two tracks both move linearly, and at an instant logged
+  several times (a take-off or landing column) the whole polyline of that instant counts;
+  docked poses never do.
 """
 
 from __future__ import annotations
@@ -336,27 +338,112 @@ def _least(a: Track, b: Track) -> tuple[float, float]:
     best, when = float("inf"), float("nan")
     for i, j in _flights(a):
         for k, m in _flights(b):
-            lo, hi = max(a.t[i], b.t[k]), min(a.t[j], b.t[m])
-            if lo > hi:
-                continue
-            ts = np.unique(np.concatenate([a.t[i : j + 1], b.t[k : m + 1], [lo, hi]]).clip(lo, hi))
-            pa = np.array([a.position_at(float(t)) for t in ts])
-            pb = np.array([b.position_at(float(t)) for t in ts])
-            d = pa - pb
-            for q in range(len(ts)):
-                n = float(np.linalg.norm(d[q]))
-                if n < best:
-                    best, when = n, float(ts[q])
-            for q in range(len(ts) - 1):
-                w = d[q + 1] - d[q]
-                ww = float(w @ w)
-                if ww <= 0:
-                    continue
-                f = min(max(-float(d[q] @ w) / ww, 0.0), 1.0)
-                n = float(np.linalg.norm(d[q] + f * w))
-                if n < best:
-                    best, when = n, float(ts[q] + f * (ts[q + 1] - ts[q]))
+            d, t = _least_runs(a.t[i : j + 1], a.xyz[i : j + 1], b.t[k : m + 1], b.xyz[k : m + 1])
+            if d < best:
+                best, when = d, t
     return best, when
+
+
+def _least_runs(
+    ta: NDArray[np.float64],
+    xa: NDArray[np.float64],
+    tb: NDArray[np.float64],
+    xb: NDArray[np.float64],
+) -> tuple[float, float]:
+    """Least distance of two airborne runs (times non-decreasing, poses linear in between,
+    several samples at one time forming that instant's polyline) and when it occurs."""
+    lo, hi = max(ta[0], tb[0]), min(ta[-1], tb[-1])
+    if lo > hi:
+        return float("inf"), float("nan")
+    both = np.concatenate([ta, tb, [lo, hi]])
+    ts = np.unique(both[(both >= lo) & (both <= hi)])
+    a_in, a_out = _limits(ta, xa, ts)
+    b_in, b_out = _limits(tb, xb, ts)
+    best, when = float("inf"), float("nan")
+    if len(ts) > 1:  # each piece between two times: both linear, out of one into the next
+        d0, d1 = a_out[:-1] - b_out[:-1], a_in[1:] - b_in[1:]
+        w = d1 - d0
+        ww = np.einsum("ij,ij->i", w, w)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f = np.where(ww > 0, -np.einsum("ij,ij->i", d0, w) / ww, 0.0)
+        f = np.clip(f, 0.0, 1.0)
+        dist = np.linalg.norm(d0 + f[:, None] * w, axis=1)
+        q = int(np.argmin(dist))
+        best, when = float(dist[q]), float(ts[q] + f[q] * (ts[q + 1] - ts[q]))
+    for q, t in enumerate(ts):  # an instant logged several times (a column): its polyline
+        pa, pb = _instant(ta, xa, t, a_in[q]), _instant(tb, xb, t, b_in[q])
+        if len(ts) > 1 and len(pa) == 1 and len(pb) == 1:
+            continue  # a single pose each: an end of the pieces above
+        d = _polylines(pa, pb)
+        if d < best:
+            best, when = d, float(t)
+    return best, when
+
+
+def _limits(
+    t: NDArray[np.float64], xyz: NDArray[np.float64], ts: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Poses of one run arriving at and leaving each time of ``ts`` (inside the run): the
+    first and the last sample at a logged time, the linear interpolation otherwise."""
+    n = len(t)
+    first = np.minimum(np.searchsorted(t, ts, side="left"), n - 1)
+    last = np.maximum(np.searchsorted(t, ts, side="right") - 1, 0)
+    arrive = _between(t, xyz, ts, np.maximum(np.where(t[first] > ts, first - 1, first), 0), first)
+    leave = _between(t, xyz, ts, last, np.minimum(np.where(t[last] < ts, last + 1, last), n - 1))
+    return arrive, leave
+
+
+def _between(
+    t: NDArray[np.float64],
+    xyz: NDArray[np.float64],
+    ts: NDArray[np.float64],
+    lo: NDArray[np.intp],
+    hi: NDArray[np.intp],
+) -> NDArray[np.float64]:
+    """Poses at ``ts`` interpolated between samples ``lo`` and ``hi`` (one when equal)."""
+    span = t[hi] - t[lo]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.where(span > 0, (ts - t[lo]) / span, 0.0)
+    return xyz[lo] + f[:, None] * (xyz[hi] - xyz[lo])
+
+
+def _instant(
+    t: NDArray[np.float64], xyz: NDArray[np.float64], at: float, pose: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """The poses of one run at time ``at``: its samples at that time in order, or the one
+    interpolated ``pose``."""
+    lo, hi = np.searchsorted(t, at, side="left"), np.searchsorted(t, at, side="right")
+    return xyz[lo:hi] if hi > lo else pose[None]
+
+
+def _polylines(p: NDArray[np.float64], q: NDArray[np.float64]) -> float:
+    """Least distance between two polylines (a single pose is a point)."""
+    pa, pb = (p, p) if len(p) == 1 else (p[:-1], p[1:])
+    qa, qb = (q, q) if len(q) == 1 else (q[:-1], q[1:])
+    return min(_segments(a0, a1, qa, qb) for a0, a1 in zip(pa, pb, strict=True))
+
+
+def _segments(
+    p0: NDArray[np.float64],
+    p1: NDArray[np.float64],
+    q0: NDArray[np.float64],
+    q1: NDArray[np.float64],
+) -> float:
+    """Least distance between the segment ``p0``-``p1`` and each segment ``q0[i]``-``q1[i]``
+    (the minimum over them; exact, degenerate segments included)."""
+    u, v, r = p1 - p0, q1 - q0, p0 - q0
+    a = float(u @ u)
+    b, c, e, f = v @ u, r @ u, np.einsum("ij,ij->i", v, v), np.einsum("ij,ij->i", v, r)
+    den = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(den > 1e-18, (b * f - c * e) / den, 0.0)
+        s = np.clip(s, 0.0, 1.0)
+        t = np.where(e > 1e-18, (b * s + f) / e, 0.0)
+        t = np.clip(t, 0.0, 1.0)
+        s = np.clip(np.where(a > 1e-18, (b * t - c) / a, 0.0), 0.0, 1.0)
+        t = np.clip(np.where(e > 1e-18, (b * s + f) / e, 0.0), 0.0, 1.0)
+    gap = r + s[:, None] * u - t[:, None] * v
+    return float(np.min(np.linalg.norm(gap, axis=1)))
 
 
 def _merge(name: str, checks: list[Check]) -> Check:

@@ -189,20 +189,22 @@ def test_column_distance_counts_the_whole_climb() -> None:
 @SETTINGS
 @given(seed=st.integers(0, 50), k=st.integers(2, 3))
 def test_no_uav_is_near_the_column_another_climbs_or_descends(seed: int, k: int) -> None:
-    """Take-off and landing are instantaneous columns between the carrier and an air node:
-    every other airborne UAV keeps the separation from the whole column at that instant."""
+    """Take-off and landing are instantaneous climbs between the UAV docked on the UGV (at
+    the release or the collect ground node) and an air node: every other airborne UAV keeps
+    the separation from that whole column, leaning or not, at that instant."""
     from eace_opt.coupled.schedule import column_distance, flight
 
     inst = _inst(30, seed, uavs=k)
     res = solve_coupled(inst, coupling="value", seed=seed)
-    fl = [
-        flight(inst, w, o, d)
-        for w, o, d in zip(res.uav_walks, res.takeoff_s, res.dwell_s, strict=True)
-        if w
-    ]
+    ground = inst.ugv_graph.nodes
+    fl, bases = [], []
+    for w, o, d in zip(res.uav_walks, res.takeoff_s, res.dwell_s, strict=True):
+        if w:
+            fl.append(flight(inst, w, o, d))
+            bases.append((ground[inst.release[0]]["pos"], ground[inst.projection[w[-1]]]["pos"]))
     for i, a in enumerate(fl):
-        for t, top in ((a.times[0], a.points[0]), (a.times[-1], a.points[-1])):
+        for t, top, base in zip(a.times[[0, -1]], a.points[[0, -1]], bases[i], strict=True):
             for j, b in enumerate(fl):
                 if j != i and b.times[0] < t < b.times[-1]:
                     p = b.at(np.array([t]))[0]
-                    assert column_distance(p, top) >= inst.separation_m - 1e-6
+                    assert column_distance(p, top, base) >= inst.separation_m - 1e-6

@@ -256,8 +256,24 @@ def test_a_uav_beside_another_ones_landing_column_is_refused(
     lands = [(0.0, (0.0, 0.0, 1.0)), (10.0, (5.0, 0.0, 2.0))]  # lands at t = 10 at x = 5
     clear = [(0.0, (0.0, 3.0, 1.5)), (20.0, (8.0, 3.0, 1.5))]  # 3 m away throughout
     low = [(0.0, (1.0, 0.0, 0.6)), (20.0, (9.0, 0.0, 0.6))]  # under the top, at x = 5 at t = 10
-    assert _column_violations({0: lands, 1: clear}, inst) == []
-    bad = _column_violations({0: lands, 1: low}, inst)
+    upright = (None, None)  # the carrier right under each air node
+    assert _column_violations({0: lands, 1: clear}, inst, upright) == []
+    bad = _column_violations({0: lands, 1: low}, inst, upright)
     assert len(bad) == 1 and "column of UAV 0's landing" in bad[0]
     # the pairwise distance alone does not see it: 1.4 m between the two at t = 10
     assert _closest(lands, low)[0] > inst.separation_m
+
+
+def test_a_leaning_landing_column_reaches_to_the_carrier(
+    case: tuple[CoupledInstance, CoupledResult],
+) -> None:
+    # the descent runs from (5, 0, 2) to the UAV docked on a carrier at (5, 0.5): a UAV
+    # 0.5 m past the air node, beside the carrier, is too close; upright it would not be
+    from eace_opt.coupled.validation import _column_violations
+
+    inst, _ = case
+    lands = [(0.0, (0.0, 0.0, 1.0)), (10.0, (5.0, 0.0, 2.0))]
+    beside = [(0.0, (5.0, 0.9, 1.0)), (20.0, (5.0, 1.1, 1.0))]  # at (5, 1.0, 1.0) at t = 10
+    assert _column_violations({0: lands, 1: beside}, inst, (None, None)) == []
+    bad = _column_violations({0: lands, 1: beside}, inst, (None, (5.0, 0.5)))
+    assert len(bad) == 1 and "0.5 m from the column" in bad[0]
