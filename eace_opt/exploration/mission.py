@@ -379,6 +379,25 @@ class Mission:
         dist = np.linalg.norm(pos[ok] - self.start_air, axis=1)
         return ids[int(ok[np.argmin(dist)])]
 
+    def _release_ground(self, pos: np.ndarray) -> Hashable | None:
+        """The ground node the team snaps to near ``pos``: the nearest one, unless neither
+        robot could leave it (no ground edge, and no air node above it with a UAV edge); then
+        the nearest ground node that has a ground edge. A node sampled inside the team's
+        cleared take-off volume is such a dead end: it is ringed by floor and air no sensor
+        sees from there (below the LiDAR's and the camera's fields of view)."""
+        g = self.prm.ugv_graph
+        near = self.prm.nearest_ground(pos)
+        if near is None or g.degree(near) > 0:
+            return near
+        air = self.prm.air_above(near, self.map)
+        if air is not None and self.prm.uav_graph.degree(air) > 0:
+            return near
+        joined = [u for u in g.nodes if g.degree(u) > 0]
+        if not joined:
+            return near
+        xy = np.array([g.nodes[u]["pos"] for u in joined], dtype=float)
+        return joined[int(np.argmin(np.linalg.norm(xy - np.asarray(pos, float), axis=1)))]
+
     def after_prm_update(self) -> None:
         """Make sure the release pair exists on the (possibly new) roadmap."""
         if not self.has_ugv:
@@ -389,7 +408,7 @@ class Mission:
             if self.ugv_node is not None:
                 # Logged in the tour record: the UGV snaps to the nearest remaining node.
                 self._reanchored = True
-            self.ugv_node = self.prm.nearest_ground(self.ugv_pos)
+            self.ugv_node = self._release_ground(self.ugv_pos)
             self.uav_node = None
         if self.uav_node is not None and (
             self.uav_node not in self.prm.uav_graph

@@ -152,3 +152,30 @@ def test_short_missions_keep_every_check(env, method):
     assert sum(t.uav_flew for t in res.tours) >= 2
     flown = {c.name for t in res.tours if t.uav_flew for c in t.checks}
     assert {"takeoff_on_carrier", "landing_on_carrier", "uav_collision_free"} <= flown
+
+
+def test_the_team_does_not_snap_to_a_dead_end(world):
+    # a ground node sampled inside the cleared take-off volume has no edge, nor has the air
+    # node above it: the team must not pick it; with an air edge it may
+    from eace_opt.mapping.frontiers import heuristic_frontiers
+
+    m = Mission(world, _config("ours"))
+    m.initial_scan()
+    m.prm.update(m.map, m.uav_pos, m.ugv_pos, heuristic_frontiers(m.map))
+    g, air = m.prm.ugv_graph, m.prm.uav_graph
+    (lone,) = m.prm.add_nodes("ugv", m.start_ground[None])
+    assert g.degree(lone) == 0 and m.prm.nearest_ground(m.start_ground) == lone
+    above = m.prm.air_above(lone, m.map)
+    if above is not None:
+        air.remove_edges_from(list(air.edges(above)))
+    m.ugv_node = None
+    m.after_prm_update()
+    assert m.ugv_node != lone and g.degree(m.ugv_node) > 0
+    if above is not None:
+        other = next(a for a in air.nodes if a != above and air.degree(a) > 0)
+        air.add_edge(above, other, length=1.0)
+        assert m._release_ground(m.start_ground) == lone  # the UAV can leave: it may stay
+        air.remove_edge(above, other)
+    for u in [u for u in g.nodes if g.degree(u) > 0]:
+        g.remove_edges_from(list(g.edges(u)))
+    assert m._release_ground(m.start_ground) == lone  # none has an edge: the nearest
