@@ -2,7 +2,9 @@
 
 Each module ``eace_opt.cli.<name>`` listed in :data:`COMMANDS` exposes
 ``add_parser(subparsers)``; the parser it adds sets ``func=run`` where ``run(args) -> int``.
-Modules not present in an installation are skipped.
+Modules not present in an installation are skipped. A command line naming a subcommand first
+(``eace solve ...``) imports only that subcommand's module, so the start-up does not pay for
+the others' libraries; ``eace``, ``eace --help`` and anything else build every subcommand.
 
 Every error is caught in :func:`main`, the one place that turns an exception into an exit
 code and one line on stderr (``--debug`` prints the traceback too):
@@ -60,8 +62,10 @@ class Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``eace`` parser with every available subcommand."""
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The ``eace`` parser with every available subcommand, or with ``only`` that one (a name
+    of :data:`COMMANDS`: the other modules are not imported; parsing a command line that
+    starts with ``only`` gives the same result either way)."""
     parser = Parser(
         prog="eace",
         description="Orienteering solvers and energy-aware UAV-UGV collaborative exploration.",
@@ -70,6 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show the full traceback on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
+        if only is not None and name != only:
+            continue
         module_name = f"{__name__}.{name}"
         try:
             module = importlib.import_module(module_name)
@@ -81,6 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
             _add_unavailable(sub, name, exc.name)
             continue
         module.add_parser(sub)
+    if only is not None and not sub.choices:  # not in this installation: as without ``only``
+        return build_parser()
     return parser
 
 
@@ -128,7 +136,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run(args_list: list[str]) -> int:
-    parser = build_parser()
+    only = args_list[0] if args_list and args_list[0] in COMMANDS else None
+    parser = build_parser(only)
     args = parser.parse_args(args_list)
     args.command_line = list(args_list)  # what a command prints to say how to run it again
     if not getattr(args, "func", None):

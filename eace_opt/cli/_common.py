@@ -15,12 +15,12 @@ import unicodedata
 from collections.abc import Callable, Collection, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
-
-from rich.console import Console
-from rich.progress import Progress
+from typing import TYPE_CHECKING, Any
 
 from eace_opt.cli import CLIError
+
+if TYPE_CHECKING:  # rich is imported when a console or a progress bar is made
+    from rich.console import Console
 
 __all__ = [
     "check_empty_dir",
@@ -40,6 +40,8 @@ __all__ = [
 
 def console() -> Console:
     """A rich console on the current ``sys.stdout`` (wide enough for result tables)."""
+    from rich.console import Console
+
     return Console(file=sys.stdout, width=max(120, Console(file=sys.stdout).width))
 
 
@@ -186,6 +188,8 @@ def explorable_progress() -> Iterator[Callable[[int, int], None] | None]:
     if not sys.stderr.isatty():
         yield None
         return
+    from rich.progress import Progress
+
     bar = Progress(transient=True)
     task = bar.add_task("explorable set", total=None)
 

@@ -26,11 +26,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Any
-
-from rich.console import Console, JustifyMethod
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
+from typing import TYPE_CHECKING, Any
 
 from eace_opt.cli import EXIT_FAILED, EXIT_OK, CLIError
 from eace_opt.cli._common import (
@@ -41,18 +37,29 @@ from eace_opt.cli._common import (
     safe_stem,
     seconds,
 )
-from eace_opt.coupled import COUPLINGS, CoupledInstance, solve_coupled
 from eace_opt.deadline import Deadline
 from eace_opt.errors import EaceError, UnknownSolverError
-from eace_opt.instance import OPInstance
 from eace_opt.interrupts import Stopped, exit_code, signal_name, stop_on_signals
-from eace_opt.io import read_instance, solution_to_dict, write_solution
-from eace_opt.io.common import write_text
-from eace_opt.result import Result, Status
-from eace_opt.solvers.exact import check_exact_options
-from eace_opt.solvers.registry import SolverInfo, available_solvers, check_arguments, solve
 
-__all__ = ["MESSAGE_STATUSES", "add_parser", "result_line", "run", "startup_seconds"]
+if TYPE_CHECKING:  # imported when a command runs, so that building the parser stays light
+    from rich.console import JustifyMethod
+
+    from eace_opt.instance import OPInstance
+    from eace_opt.result import Result
+    from eace_opt.solvers.registry import SolverInfo
+
+__all__ = ["COUPLINGS", "MESSAGE_STATUSES", "add_parser", "result_line", "run", "startup_seconds"]
+
+COUPLINGS = ("utility", "joint", "exhaustive", "value")
+"""The couplings ``--coupling`` accepts: the names of
+:data:`eace_opt.coupled.registry.COUPLINGS`, spelled out so that building the parser does
+not import the coupled package (a test checks that both agree)."""
+
+
+def _is_coupled(inst: Any) -> bool:
+    """Whether ``inst`` is a coupled instance (whose module is loaded when one exists)."""
+    module = sys.modules.get("eace_opt.coupled.instance")
+    return module is not None and isinstance(inst, module.CoupledInstance)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -84,13 +91,24 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def solve(instance: OPInstance, solver: str, **arguments: Any) -> Result:
+    """:func:`eace_opt.solvers.registry.solve`, imported on first use."""
+    from eace_opt.solvers.registry import solve as registry_solve
+
+    return registry_solve(instance, solver, **arguments)
+
+
 def _solver(name: str | None) -> SolverInfo:
-    solvers = available_solvers()
+    """The registry entry of ``--solver`` (importing only that solver's module)."""
+    from eace_opt.solvers.registry import available_solvers, find_solver
+
     if name is None:
-        name = "grasp" if "grasp" in solvers else "greedy"
-    if name not in solvers:
+        name = "grasp" if find_solver("grasp") is not None else "greedy"
+    info = find_solver(name)
+    if info is None:
+        solvers = available_solvers()
         raise CLIError(f"--solver: unknown solver {name!r}; known: {', '.join(solvers)}")
-    return solvers[name]
+    return info
 
 
 JOINT_OPTIONS = ("backend", "mip_rel_gap", "root_rounds")
@@ -109,6 +127,8 @@ def _check_options(
     args: argparse.Namespace, info: SolverInfo, options: dict[str, Any], coupled: bool
 ) -> None:
     """Raise a one-line error for an option the run would refuse, before any solving."""
+    from eace_opt.solvers.registry import check_arguments
+
     try:
         if coupled and args.coupling == "joint":
             unknown = [k for k in options if k not in JOINT_OPTIONS]
@@ -117,6 +137,8 @@ def _check_options(
                     f"--set: the joint coupling has no option {unknown[0]!r} "
                     f"(its options: {', '.join(JOINT_OPTIONS)})"
                 )
+            from eace_opt.solvers.exact import check_exact_options
+
             check_exact_options(options)
             return
         check_arguments(info, time_limit=args.time_limit, seed=args.seed, options=options)
@@ -136,13 +158,17 @@ def _length(r: dict[str, Any]) -> str:
     return f"{r['length']:.6g} / {r['budget']:g}"
 
 
-MESSAGE_STATUSES = (Status.INFEASIBLE, Status.ERROR, Status.TIME_LIMIT)
+MESSAGE_STATUSES = ("infeasible", "error", "time_limit")
 """Statuses whose record carries the solver's message (why, and for a limit that left no
-room for the model, what would fit)."""
+room for the model, what would fit): the values of ``Status.INFEASIBLE``, ``Status.ERROR``
+and ``Status.TIME_LIMIT`` (a :class:`~eace_opt.result.Status` equals its value), spelled
+out so that this module imports no solver data when the parser is built."""
 
 
 def result_line(instance: OPInstance, result: Result, path: str) -> dict[str, Any]:
     """The JSON-lines record of one solved OP instance."""
+    from eace_opt.io import solution_to_dict
+
     line: dict[str, Any] = {
         "instance": instance.name,
         "file": path,
@@ -203,6 +229,8 @@ def startup_seconds() -> float:
 def _read(path: Path) -> tuple[Any, float]:
     """The instance in ``path`` and the seconds reading it took."""
     t0 = time.perf_counter()
+    from eace_opt.io import read_instance
+
     inst = read_instance(path)
     return inst, time.perf_counter() - t0
 
@@ -217,7 +245,7 @@ def _run(args: argparse.Namespace) -> int:
     instances = [(path, inst) for path, inst, _ in read]
     read_s = [seconds for _, _, seconds in read]
     read_s[0] += startup  # the first instance's limit also covers the command's start-up
-    for coupled in {isinstance(inst, CoupledInstance) for _, inst in instances}:
+    for coupled in {_is_coupled(inst) for _, inst in instances}:
         _check_options(args, info, options, coupled)
     targets = _output_paths(args, instances)
     records: list[dict[str, Any]] = []
@@ -247,7 +275,13 @@ def _solve_one(
 ) -> bool:
     """Solve one instance within ``deadline``, print or collect its record; True when the
     solver failed."""
-    if isinstance(inst, CoupledInstance):
+    from eace_opt.io import write_solution
+    from eace_opt.io.common import write_text
+    from eace_opt.result import Status
+
+    if _is_coupled(inst):
+        from eace_opt.coupled import solve_coupled
+
         cres = solve_coupled(
             inst,
             coupling=args.coupling,
@@ -273,8 +307,39 @@ def _solve_one(
     return res.status is Status.ERROR
 
 
-def _progress(total: int) -> Progress:
-    """A transient progress bar on stderr, shown only on a terminal and for several files."""
+class _NoProgress:
+    """What :func:`_progress` returns for one file: no bar, and no rich import."""
+
+    def __enter__(self) -> _NoProgress:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def add_task(self, description: str, total: float | None = None) -> int:
+        return 0
+
+    def update(self, task: int, **fields: Any) -> None:
+        return None
+
+    def advance(self, task: int) -> None:
+        return None
+
+
+def _progress(total: int) -> Any:
+    """A transient progress bar on stderr, shown only on a terminal and for several files
+    (a rich ``Progress``; for one file a stand-in with the same calls)."""
+    if total < 2:
+        return _NoProgress()
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
+
     err = Console(stderr=True)
     return Progress(
         TextColumn("{task.description}"),
@@ -321,6 +386,8 @@ def _fmt(x: float | None, spec: str = "g") -> str:
 
 
 def _print_table(records: list[dict[str, Any]]) -> None:
+    from rich.table import Table
+
     table = Table(show_edge=False, header_style="bold")
     columns: tuple[tuple[str, JustifyMethod], ...] = (
         ("instance", "left"),

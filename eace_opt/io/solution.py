@@ -14,16 +14,18 @@ from __future__ import annotations
 import math
 from collections.abc import Hashable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from eace_opt.coupled.instance import CoupledInstance
-from eace_opt.coupled.result import CoupledResult
 from eace_opt.errors import InstanceFormatError
 from eace_opt.instance import OPInstance
 from eace_opt.io.common import PathLike, write_text
 from eace_opt.io.json_format import dumps_by_key, load_json
 from eace_opt.jsonable import to_jsonable
 from eace_opt.result import Result, Status
+
+if TYPE_CHECKING:  # the coupled package is imported only to read a coupled solution
+    from eace_opt.coupled.instance import CoupledInstance
+    from eace_opt.coupled.result import CoupledResult
 
 __all__ = [
     "SOLUTION_FORMAT",
@@ -295,6 +297,8 @@ def coupled_result_from_dict(
         )
     if "stats" in data and not isinstance(data["stats"], Mapping | None):
         raise InstanceFormatError("field 'stats': must be an object", path=where)
+    from eace_opt.coupled.result import CoupledResult
+
     try:
         return CoupledResult.from_dict(data)
     except KeyError as exc:

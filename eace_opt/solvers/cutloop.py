@@ -56,7 +56,7 @@ from eace_opt.solvers.fit import (
 )
 from eace_opt.solvers.greedy import greedy_route, insert_greedily
 from eace_opt.solvers.milp.base import MILPSolution, get_backend
-from eace_opt.solvers.registry import available_solvers
+from eace_opt.solvers.registry import find_solver
 from eace_opt.tolerance import budget_slack
 
 __all__ = [
@@ -160,7 +160,7 @@ def prepare_start(warm_start: str = "auto", deadline: Deadline | None = None) ->
     :func:`effective_warm_start`)."""
     global _prepared
     t0 = time.perf_counter()
-    info = available_solvers().get("grasp")
+    info = find_solver("grasp")
     if warm_start in ("auto", "grasp") and info is not None:
         if effective_warm_start(warm_start, deadline) == "greedy":
             return 0.0
@@ -202,7 +202,7 @@ def start_route(
         if time_limit <= 0 and warm_start == "auto":
             return route
     if warm_start in ("auto", "grasp"):
-        info = available_solvers().get("grasp")
+        info = find_solver("grasp")
         if info is not None:
             from eace_opt.solvers.grasp.stop import NoImprovement
 

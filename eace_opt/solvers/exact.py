@@ -26,6 +26,7 @@ from __future__ import annotations
 import importlib.util
 import time
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -48,13 +49,16 @@ from eace_opt.solvers.cutloop import (
     start_route,
 )
 from eace_opt.solvers.fit import (
+    ModelEstimate,
     ModelTooLargeError,
     estimate_model,
     expired_result,
     fallback_result,
     model_verdict,
     no_route,
+    reachable_nodes,
 )
+from eace_opt.solvers.isolated import ChildFailedError, fork_available, start_child
 from eace_opt.solvers.milp.base import BACKENDS, get_backend
 from eace_opt.solvers.options import check_choice, check_flag, check_int, check_number
 from eace_opt.solvers.registry import SolverFunction, register
@@ -132,6 +136,62 @@ def default_gsec_backend() -> str:
     return "scip" if importlib.util.find_spec("pyscipopt") is not None else "highs"
 
 
+ISOLATE_SETUP_S = 1.0
+"""With a time limit, an arc model (MTZ, flow) estimated to take at least this many seconds to
+set up is built and solved in a child process that is killed at the deadline
+(:mod:`eace_opt.solvers.isolated`): HiGHS does not stop at its own limit inside the first
+steps on models of millions of variables, and building them cannot be interrupted. Smaller
+models are solved in this process."""
+
+KILL_RESERVE_S = 0.25
+"""Seconds before the deadline less the write reserve at which the parent stops waiting for
+the child and kills it (reaping a child of gigabytes takes a moment)."""
+
+STOP_MARGIN_S = 0.3
+"""Seconds the child leaves between the end of its MILP solve's time limit and the moment
+the parent stops waiting for it, for decoding the route and sending it."""
+
+
+@dataclass
+class _ArcSolve:
+    """What a solve of an arc model gives the result: the backend's status (None when no
+    MILP solve was run, for want of time), the decoded route (None without a point), the
+    backend's bound, the bound of every kept node's reward, and the stats."""
+
+    status: Status | None
+    route: list[int] | None
+    bound: float | None
+    trivial: float
+    stats: dict[str, Any]
+
+
+def _solve_built(
+    instance: OPInstance,
+    model: MILPModel,
+    arcs: ArcSet,
+    *,
+    backend: str,
+    left: float | None,
+    mip_rel_gap: float,
+    options: dict[str, Any],
+) -> _ArcSolve:
+    """Solve a built arc model with ``left`` seconds (None: no limit) on ``backend``."""
+    stats: dict[str, Any] = {"rows": model.num_rows, "vars": model.num_vars}
+    trivial = _trivial_bound(instance, model)
+    if left is not None and left <= MIN_SOLVE_S:
+        return _ArcSolve(None, None, None, trivial, stats)
+    sol = get_backend(backend)(
+        model, time_limit=None if left is None else max(left, 1e-3), mip_rel_gap=mip_rel_gap,
+        **options,
+    )  # fmt: skip
+    stats = dict(sol.stats, **stats)
+    stats.pop("feasible_x", None)
+    route = None
+    if sol.x is not None:
+        route = [int(i) for i in decode_arc_path(arcs, np.asarray(sol.x[: arcs.num_arcs]))]
+    return _ArcSolve(sol.status, route, sol.bound, trivial, stats)
+
+
 def _solve_arc_model(
     instance: OPInstance,
     build: Callable[[OPInstance], tuple[MILPModel, ArcSet]],
@@ -158,50 +218,127 @@ def _solve_arc_model(
         raise ModelTooLargeError(reason)
     if reason is not None:
         return fallback_result(instance, name, clock, reason, started=t0)
+    if not clock.unlimited and estimate.setup_s >= ISOLATE_SETUP_S and fork_available():
+        return _solve_in_child(
+            instance, build, name, clock, estimate, warm_start,
+            backend=backend, mip_rel_gap=mip_rel_gap, options=options,
+        )  # fmt: skip
     warm_start = effective_warm_start(warm_start, clock)
     compile_s = prepare_start(warm_start, clock)
     model, arcs = build(instance)
+    fallback = _start(instance, warm_start, clock)
+    solved = _solve_built(
+        instance, model, arcs, backend=backend, left=clock.seconds(WRITE_RESERVE_S),
+        mip_rel_gap=mip_rel_gap, options=options,
+    )  # fmt: skip
+    return _arc_result(instance, name, clock, fallback, solved, compile_s)
+
+
+def _start(instance: OPInstance, warm_start: str, clock: Deadline) -> list[int]:
+    """The start route of an arc model (the fallback answer)."""
     warm = clock.share(0.05, 1.0)
     inner = None if clock.unlimited else clock.early(WRITE_RESERVE_S)
-    fallback = start_route(instance, warm_start=warm_start, time_limit=warm, seed=0, deadline=inner)
-    left = clock.seconds(WRITE_RESERVE_S)
-    if left is not None and left <= MIN_SOLVE_S:
+    return start_route(instance, warm_start=warm_start, time_limit=warm, seed=0, deadline=inner)
+
+
+def _solve_in_child(
+    instance: OPInstance,
+    build: Callable[[OPInstance], tuple[MILPModel, ArcSet]],
+    name: str,
+    clock: Deadline,
+    estimate: ModelEstimate,
+    warm_start: str,
+    *,
+    backend: str,
+    mip_rel_gap: float,
+    options: dict[str, Any],
+) -> Result:
+    """The arc model built and solved in a child process killed at the deadline (less the
+    write reserve and :data:`KILL_RESERVE_S`), while this process computes the start route;
+    when the child is not done by then, the start route with status ``time_limit`` and the
+    bound of every reachable node's reward. A signal (SIGINT, SIGTERM) stops the wait like
+    any other step, and the child is killed on the way out."""
+
+    def work() -> _ArcSolve:
+        model, arcs = build(instance)
+        left = clock.seconds(WRITE_RESERVE_S + KILL_RESERVE_S + STOP_MARGIN_S)
+        return _solve_built(
+            instance, model, arcs, backend=backend, left=left, mip_rel_gap=mip_rel_gap,
+            options=options,
+        )  # fmt: skip
+
+    child = start_child(work)
+    failure = None
+    try:
+        warm_start = effective_warm_start(warm_start, clock)
+        compile_s = prepare_start(warm_start, clock)
+        fallback = _start(instance, warm_start, clock)
+        try:
+            solved = child.wait(clock.early(WRITE_RESERVE_S + KILL_RESERVE_S))
+        except ChildFailedError as exc:  # e.g. killed by the system for its memory
+            solved, failure = None, str(exc)
+    finally:
+        child.stop()
+    if solved is not None:
+        solved.stats["isolated"] = True
+        return _arc_result(instance, name, clock, fallback, solved, compile_s)
+    reach = reachable_nodes(instance)
+    bound = safe_bound(
+        float(instance.rewards[reach].sum()), integer=integer_valued(instance.rewards)
+    )
+    what = f"{name} on {estimate.nodes:,} reachable nodes (~{estimate.variables:,} variables)"
+    message = (
+        f"{what}: the model's set-up and MILP solve were not done by the deadline and were "
+        "stopped there; returned the start route"
+        if failure is None
+        else f"{what}: {failure}; returned the start route"
+    )
+    return Result.from_route(
+        instance, fallback, status=Status.TIME_LIMIT, solver=name, runtime_s=clock.elapsed(),
+        bound=bound,
+        stats={"compile_s": compile_s, "isolated": True, "stopped": True, "message": message},
+    )  # fmt: skip
+
+
+def _arc_result(
+    instance: OPInstance,
+    name: str,
+    clock: Deadline,
+    fallback: list[int],
+    solved: _ArcSolve,
+    compile_s: float,
+) -> Result:
+    """The answer of an arc model from its solve and the start route ``fallback``."""
+    stats = dict(solved.stats, compile_s=compile_s)
+    if solved.status is None:
         return Result.from_route(
             instance, fallback, status=Status.TIME_LIMIT, solver=name,
-            runtime_s=clock.elapsed(),
-            bound=_trivial_bound(instance, model),
-            stats={
-                "rows": model.num_rows, "vars": model.num_vars, "compile_s": compile_s,
-                "message": "no time left for a MILP solve after the model and the start route",
-            },
+            runtime_s=clock.elapsed(), bound=solved.trivial,
+            stats=dict(
+                stats, message="no time left for a MILP solve after the model and the start route"
+            ),
         )  # fmt: skip
-    sol = get_backend(backend)(
-        model, time_limit=None if left is None else max(left, 1e-3), mip_rel_gap=mip_rel_gap,
-        **options,
-    )  # fmt: skip
     runtime = clock.elapsed()
-    stats = dict(sol.stats, rows=model.num_rows, vars=model.num_vars, compile_s=compile_s)
-    stats.pop("feasible_x", None)
-    if sol.status is Status.INFEASIBLE:
+    if solved.status is Status.INFEASIBLE:
         return Result(
             (), 0.0, Status.ERROR, name, runtime,
             stats=dict(stats, message="the model is infeasible although d*(start, end) fits"),
         )  # fmt: skip
-    if sol.status is Status.ERROR and sol.x is None:
+    if solved.status is Status.ERROR and solved.route is None:
         return Result((), 0.0, Status.ERROR, name, runtime, stats=stats)
     integer = integer_valued(instance.rewards)
-    trivial = _trivial_bound(instance, model)
+    trivial = solved.trivial
     route = fallback
-    if sol.x is not None:
-        decoded = decode_arc_path(arcs, np.asarray(sol.x[: arcs.num_arcs]))
-        if instance.route_objective(decoded) >= instance.route_objective(fallback):
-            route = decoded
+    if solved.route is not None and instance.route_objective(
+        solved.route
+    ) >= instance.route_objective(fallback):
+        route = solved.route
     bound = (
         trivial
-        if sol.bound is None
-        else min(trivial, safe_bound(sol.bound, integer=integer, rel=1e-6))
+        if solved.bound is None
+        else min(trivial, safe_bound(solved.bound, integer=integer, rel=1e-6))
     )
-    status = sol.status
+    status = solved.status
     if status is Status.OPTIMAL:
         bound = instance.route_objective(route)
     elif status is Status.FEASIBLE:

@@ -116,8 +116,10 @@ def estimate_model(instance: OPInstance, formulation: str, backend: str) -> Mode
         variables = pairs + q
     elif formulation == "top":
         variables = max(1, instance.vehicles) * (pairs + q)
+    elif formulation == "flow":  # an arc and a flow variable per direction, a visit per node
+        variables = 4 * pairs + q + 1
     else:
-        variables = 2 * pairs + (2 if formulation == "mtz" else 1) * q
+        variables = 2 * pairs + 2 * q
     seconds = variables * (
         BUILD_S_PER_VAR.get(formulation, 14e-6) + LOAD_S_PER_VAR.get(backend, 35e-6)
     )

@@ -24,6 +24,7 @@ __all__ = [
     "SolverInfo",
     "available_solvers",
     "check_arguments",
+    "find_solver",
     "get_solver",
     "register",
     "solve",
@@ -65,13 +66,20 @@ class SolverInfo:
 
 _REGISTRY: dict[str, SolverInfo] = {}
 
-_SOLVER_MODULES = (
-    "eace_opt.solvers.greedy",
-    "eace_opt.solvers.exact",
-    "eace_opt.solvers.grasp",
-    "eace_opt.solvers.team_exact",
-    "eace_opt.solvers.team_grasp",
-)
+SOLVER_HOMES: dict[str, str] = {
+    "greedy": "eace_opt.solvers.greedy",
+    "milp-mtz": "eace_opt.solvers.exact",
+    "milp-flow": "eace_opt.solvers.exact",
+    "milp-gsec": "eace_opt.solvers.exact",
+    "grasp": "eace_opt.solvers.grasp",
+    "milp-top": "eace_opt.solvers.team_exact",
+    "grasp-top": "eace_opt.solvers.team_grasp",
+}
+"""Built-in solver name -> the module whose import registers it. :func:`get_solver` imports
+only the module of the solver asked for (so ``eace solve --solver greedy`` loads no MILP
+backend); :func:`available_solvers` imports them all."""
+
+_SOLVER_MODULES = tuple(dict.fromkeys(SOLVER_HOMES.values()))
 """Modules whose import registers solvers; loaded on first use of the registry."""
 
 _loaded = False
@@ -102,17 +110,32 @@ def register(
     return deco
 
 
+def _import(module: str) -> None:
+    """Import a solver module; a module missing from the installation is skipped."""
+    try:
+        importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name != module:
+            raise
+
+
 def _load() -> None:
     global _loaded
     if _loaded:
         return
     _loaded = True
     for module in _SOLVER_MODULES:
-        try:
-            importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            if exc.name != module:
-                raise
+        _import(module)
+
+
+def find_solver(name: str) -> SolverInfo | None:
+    """The registry entry for ``name``, importing only the module that registers it (see
+    :data:`SOLVER_HOMES`); None when no solver has that name."""
+    if not isinstance(name, str):
+        return None
+    if name not in _REGISTRY and name in SOLVER_HOMES:
+        _import(SOLVER_HOMES[name])
+    return _REGISTRY.get(name)
 
 
 def available_solvers() -> dict[str, SolverInfo]:
@@ -124,12 +147,13 @@ def available_solvers() -> dict[str, SolverInfo]:
 def get_solver(name: str) -> SolverInfo:
     """The registry entry for ``name``; :class:`UnknownSolverError` (a ``KeyError``) listing
     the known names otherwise."""
-    solvers = available_solvers()
-    if not isinstance(name, str) or name not in solvers:
+    info = find_solver(name)
+    if info is None:
+        solvers = available_solvers()
         raise UnknownSolverError(
             f"unknown solver {name!r}; known: {', '.join(solvers)}", name=str(name)
         )
-    return solvers[name]
+    return info
 
 
 def check_arguments(

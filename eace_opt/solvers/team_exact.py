@@ -58,7 +58,7 @@ from eace_opt.solvers.fit import (
 )
 from eace_opt.solvers.milp.base import get_backend
 from eace_opt.solvers.options import check_flag
-from eace_opt.solvers.registry import available_solvers, register
+from eace_opt.solvers.registry import find_solver, register
 
 __all__ = [
     "TeamIncumbent", "TeamLazy", "prepare_team_start", "sequential_start", "solve_top",
@@ -199,7 +199,7 @@ def prepare_team_start(warm_start: str, deadline: Deadline | None = None) -> flo
     t0 = time.perf_counter()
     warm_start = effective_warm_start(warm_start, deadline)
     prepare_start(warm_start, deadline)
-    info = available_solvers().get(TEAM_HEURISTIC)
+    info = find_solver(TEAM_HEURISTIC)
     if warm_start in ("auto", "grasp") and info is not None:
         info.function(_TINY_TEAM, seed=0, iterations=1)
     return time.perf_counter() - t0
@@ -218,7 +218,7 @@ def start_candidates(
     is registered and ``warm_start`` allows it, else the vehicle-by-vehicle routes of the
     single-vehicle heuristic (:func:`sequential_start`). With a ``deadline`` every step
     stops when it passes, and the team heuristic gets at most the seconds left."""
-    info = available_solvers().get(TEAM_HEURISTIC)
+    info = find_solver(TEAM_HEURISTIC)
     if warm_start not in ("auto", "grasp") or info is None:
         return [
             sequential_start(

@@ -39,7 +39,7 @@ def test_estimate_counts_every_pair_of_reachable_nodes() -> None:
     flow = estimate_model(inst, "flow", "highs")
     assert gsec.nodes == flow.nodes == 30
     assert gsec.variables == 30 * 29 // 2 + 30
-    assert flow.variables == 30 * 29 + 30
+    assert flow.variables == 4 * (30 * 29 // 2) + 30 + 1  # arcs and flows both ways, visits
     assert gsec.bytes > 0 and gsec.setup_s > 0
 
 
@@ -132,3 +132,14 @@ def test_no_expired_answer_while_there_is_time() -> None:
     inst = _instance()
     assert fit.expired_result(inst, "x", Deadline(2.0, clock=FakeClock())) is None
     assert fit.expired_result(inst, "x", Deadline(None)) is None
+
+
+def test_the_estimate_bounds_the_built_arc_models() -> None:
+    from eace_opt.formulations.flow import build_flow
+    from eace_opt.formulations.mtz import build_mtz
+
+    inst = _instance(30, budget=1e6)
+    for formulation, build in (("flow", build_flow), ("mtz", build_mtz)):
+        model, _ = build(inst)
+        estimate = estimate_model(inst, formulation, "highs")
+        assert model.num_vars <= estimate.variables <= 1.2 * model.num_vars, formulation
