@@ -36,14 +36,15 @@ import functools
 import itertools
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 import numpy as np
-from scipy.sparse.csgraph import csgraph_from_dense, floyd_warshall
 
 from eace_opt.errors import InfeasibleInstanceError, InvalidInstanceError
 from eace_opt.tolerance import fits_budget
+
+if TYPE_CHECKING:  # imported where used: networkx and csgraph add about 1 s to start-up
+    import networkx as nx
 
 __all__ = ["OPInstance", "Roadmap", "euclidean_matrix", "roadmap_coords"]
 
@@ -303,6 +304,8 @@ class OPInstance:
                     f"edge ({u!r}, {v!r}) has length {w}; lengths must be finite and >= 0",
                     field=weight,
                 )
+        import networkx as nx
+
         lengths, paths = nx.single_source_dijkstra(graph, start, weight=weight)
         if end not in lengths:
             raise InfeasibleInstanceError(
@@ -385,6 +388,8 @@ class OPInstance:
 
     @functools.cached_property
     def _closure(self) -> tuple[np.ndarray, np.ndarray]:
+        from scipy.sparse.csgraph import csgraph_from_dense, floyd_warshall
+
         edges = csgraph_from_dense(self.dist, null_value=np.inf)
         lengths, pred = floyd_warshall(edges, return_predecessors=True)
         return _readonly(lengths), pred

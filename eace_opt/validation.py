@@ -20,14 +20,16 @@ import itertools
 import math
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
-import networkx as nx
 import numpy as np
 
 from eace_opt.instance import OPInstance
 from eace_opt.result import Result, Status
 from eace_opt.tolerance import close
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 __all__ = ["OBJECTIVE_TOL", "ValidationReport", "validate", "walk_length"]
 

@@ -24,7 +24,6 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import networkx as nx
 import numpy as np
 
 from eace_opt.errors import InfeasibleInstanceError, InstanceFormatError, InvalidInstanceError
@@ -325,6 +324,8 @@ def _roadmap_from_dict(
     unknown = unknown_key_error(graph_data, ("nodes", "edges"), f.path, "graph.")
     if unknown is not None:
         raise unknown
+    import networkx as nx  # only graph instances need it (start-up)
+
     graph = nx.Graph()
     for k, node in enumerate(nodes):
         nf = _Fields(node, f.path, f"graph.nodes[{k}].") if isinstance(node, Mapping) else None
