@@ -28,12 +28,33 @@ def _instance() -> OPInstance:
     return OPInstance.from_coords(rng.uniform(0, 10, (9, 2)), rng.integers(1, 9, 9), budget=20)
 
 
-def _no_children() -> bool:
-    try:
-        os.waitpid(-1, os.WNOHANG)
-    except ChildProcessError:
-        return True
-    return False
+STARTED: list[int] = []
+"""Pids of the children the solver started in this test (see the ``record`` fixture)."""
+
+
+@pytest.fixture(autouse=True)
+def record(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Record every child the exact solvers start, so a test can check each was reaped
+    (other tests of this worker process may have children of their own)."""
+    STARTED.clear()
+
+    def recorded(work: Any) -> Any:
+        child = start_child(work)
+        STARTED.append(child.pid)
+        return child
+
+    monkeypatch.setattr(exact, "start_child", recorded)
+
+
+def _no_children(*pids: int) -> bool:
+    """Whether every child started here (and ``pids``) has ended and been reaped."""
+    for pid in (*STARTED, *pids):
+        try:
+            os.waitpid(pid, os.WNOHANG)
+        except ChildProcessError:
+            continue  # reaped
+        return False  # still running, or a zombie nobody reaped
+    return True
 
 
 @pytest.mark.parametrize("solver", ["milp-flow", "milp-mtz"])
@@ -76,7 +97,9 @@ def test_without_a_limit_the_model_is_solved_here(monkeypatch: pytest.MonkeyPatc
 
 
 def test_the_child_result_and_errors_come_back() -> None:
+    pids = []
     child = start_child(lambda: {"route": [0, 3, 1]})
+    pids.append(child.pid)
     try:
         assert child.wait(Deadline(None)) == {"route": [0, 3, 1]}
     finally:
@@ -86,6 +109,7 @@ def test_the_child_result_and_errors_come_back() -> None:
         raise ValueError("bad model")
 
     child = start_child(fail)
+    pids.append(child.pid)
     try:
         with pytest.raises(ValueError, match="bad model"):
             child.wait(Deadline(None))
@@ -93,12 +117,13 @@ def test_the_child_result_and_errors_come_back() -> None:
         child.stop()
 
     child = start_child(lambda: os._exit(9))
+    pids.append(child.pid)
     try:
         with pytest.raises(ChildFailedError, match="exit status 9"):
             child.wait(Deadline(None))
     finally:
         child.stop()
-    assert _no_children()
+    assert _no_children(*pids)
 
 
 def test_a_deadline_that_passes_leaves_the_child_to_stop() -> None:
@@ -107,7 +132,7 @@ def test_a_deadline_that_passes_leaves_the_child_to_stop() -> None:
         assert child.wait(Deadline(0.2)) is None
     finally:
         child.stop()
-    assert _no_children()
+    assert _no_children(child.pid)
 
 
 _CHILD = """
