@@ -380,23 +380,44 @@ class Mission:
         return ids[int(ok[np.argmin(dist)])]
 
     def _release_ground(self, pos: np.ndarray) -> Hashable | None:
-        """The ground node the team snaps to near ``pos``: the nearest one, unless neither
-        robot could leave it (no ground edge, and no air node above it with a UAV edge); then
-        the nearest ground node that has a ground edge. A node sampled inside the team's
-        cleared take-off volume is such a dead end: it is ringed by floor and air no sensor
-        sees from there (below the LiDAR's and the camera's fields of view)."""
+        """The ground node the team snaps to near ``pos`` (the UGV drives there straight,
+        before its tour's walk): the nearest one that is no dead end and whose approach
+        touches no mapped obstacle, else the nearest one.
+
+        A dead end has no ground edge and no air node above it with a UAV edge: a node
+        sampled inside the team's cleared take-off volume, ringed by floor and air no sensor
+        sees from there (below the LiDAR's and the camera's fields of view). The approach
+        crosses space the map may not know yet, but never a voxel it knows occupied."""
         g = self.prm.ugv_graph
-        near = self.prm.nearest_ground(pos)
-        if near is None or g.degree(near) > 0:
-            return near
-        air = self.prm.air_above(near, self.map)
-        if air is not None and self.prm.uav_graph.degree(air) > 0:
-            return near
-        joined = [u for u in g.nodes if g.degree(u) > 0]
-        if not joined:
-            return near
-        xy = np.array([g.nodes[u]["pos"] for u in joined], dtype=float)
-        return joined[int(np.argmin(np.linalg.norm(xy - np.asarray(pos, float), axis=1)))]
+        if g.number_of_nodes() == 0:
+            return None
+        ids = list(g.nodes)
+        xyz = np.array([g.nodes[u]["pos"] for u in ids], dtype=float)
+        order = np.argsort(np.linalg.norm(xyz - np.asarray(pos, float), axis=1), kind="stable")
+        for k in order:
+            u = ids[int(k)]
+            if self._approach_hits(pos, xyz[int(k)]) or self._dead_end(u):
+                continue
+            return u
+        return ids[int(order[0])]
+
+    def _dead_end(self, ground: Hashable) -> bool:
+        """Neither robot could leave ``ground``: no ground edge, no air node above with a UAV
+        edge."""
+        if self.prm.ugv_graph.degree(ground) > 0:
+            return False
+        air = self.prm.air_above(ground, self.map)
+        return air is None or self.prm.uav_graph.degree(air) == 0
+
+    def _approach_hits(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Whether the UGV's body driven straight from ``a`` to ``b`` touches a voxel the map
+        knows occupied."""
+        body_a, body_b = np.array(a, dtype=float), np.array(b, dtype=float)
+        body_a[2] = body_b[2] = self.geometry.ugv_body_z
+        free = self.map.segments_are_free(
+            body_a[None], body_b[None], np.asarray(self.geometry.ugv_half), unknown_free=True
+        )
+        return not bool(np.asarray(free).reshape(-1)[0])
 
     def after_prm_update(self) -> None:
         """Make sure the release pair exists on the (possibly new) roadmap."""

@@ -94,6 +94,8 @@ class OccupancyMap:
         self._version = 0
         self._sat: NDArray[np.integer[Any]] | None = None
         self._sat_version = -1
+        self._occ_sat: NDArray[np.integer[Any]] | None = None
+        self._occ_sat_version = -1
 
     # ------------------------------------------------------------------ basic properties
     @property
@@ -246,8 +248,20 @@ class OccupancyMap:
             self._sat_version = self._version
         return sat
 
-    def _aabb_not_free(self, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """For world boxes ``[lo, hi]`` (N, 3): does any voxel they touch fail to be FREE?"""
+    def _occupied_sat(self) -> NDArray[np.integer[Any]]:
+        """Summed-area table of OCCUPIED voxels (as :meth:`_not_free_sat`)."""
+        sat = self._occ_sat
+        if sat is None or self._occ_sat_version != self._version:
+            sat = summed_area_table(self._grid == OCCUPIED)
+            self._occ_sat = sat
+            self._occ_sat_version = self._version
+        return sat
+
+    def _aabb_not_free(
+        self, lo: NDArray[np.float64], hi: NDArray[np.float64], *, occupied_only: bool = False
+    ) -> NDArray[np.bool_]:
+        """For world boxes ``[lo, hi]`` (N, 3): does any voxel they touch fail to be FREE (be
+        OCCUPIED, with ``occupied_only``; the outside of the map then does not count)?"""
         q_lo = (lo - self.origin) / self.resolution
         q_hi = (hi - self.origin) / self.resolution
         i0 = np.floor(q_lo + 1e-7).astype(np.int64)
@@ -257,6 +271,8 @@ class OccupancyMap:
         outside = np.any((i0 < 0) | (i1 > shape), axis=1)
         i0 = np.clip(i0, 0, shape)
         i1 = np.clip(i1, 0, shape)
+        if occupied_only:
+            return box_counts(self._occupied_sat(), i0, i1) > 0
         return outside | (box_counts(self._not_free_sat(), i0, i1) > 0)
 
     def boxes_are_free(
@@ -275,9 +291,15 @@ class OccupancyMap:
         return bool(free[0]) if single else free
 
     def segments_are_free(
-        self, A: ArrayLike, B: ArrayLike, half_extents: ArrayLike = (0.0, 0.0, 0.0)
+        self,
+        A: ArrayLike,
+        B: ArrayLike,
+        half_extents: ArrayLike = (0.0, 0.0, 0.0),
+        *,
+        unknown_free: bool = False,
     ) -> NDArray[np.bool_] | bool:
-        """Whether the box ``half_extents`` swept from each ``A`` to ``B`` stays in FREE voxels.
+        """Whether the box ``half_extents`` swept from each ``A`` to ``B`` stays in FREE voxels
+        (with ``unknown_free``: touches no OCCUPIED voxel, unknown ones allowed).
 
         Each segment is cut into pieces no longer than one voxel, and the axis-aligned box
         around each swept piece is checked; this is conservative (it may reject a segment
@@ -302,7 +324,9 @@ class OccupancyMap:
         p0 = a[seg] + d[seg] * (j / n)[:, None]
         p1 = a[seg] + d[seg] * ((j + 1) / n)[:, None]
         hs = h[seg]
-        blocked = self._aabb_not_free(np.minimum(p0, p1) - hs, np.maximum(p0, p1) + hs)
+        blocked = self._aabb_not_free(
+            np.minimum(p0, p1) - hs, np.maximum(p0, p1) + hs, occupied_only=unknown_free
+        )
         seg_blocked = np.logical_or.reduceat(blocked, starts)
         free = ~seg_blocked
         return bool(free[0]) if single else free
@@ -497,6 +521,8 @@ class OccupancyMap:
         other._version = 0
         other._sat = None
         other._sat_version = -1
+        other._occ_sat = None
+        other._occ_sat_version = -1
         return other
 
     def __eq__(self, other: object) -> bool:

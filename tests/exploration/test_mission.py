@@ -176,6 +176,28 @@ def test_the_team_does_not_snap_to_a_dead_end(world):
         air.add_edge(above, other, length=1.0)
         assert m._release_ground(m.start_ground) == lone  # the UAV can leave: it may stay
         air.remove_edge(above, other)
-    for u in [u for u in g.nodes if g.degree(u) > 0]:
-        g.remove_edges_from(list(g.edges(u)))
-    assert m._release_ground(m.start_ground) == lone  # none has an edge: the nearest
+    g.remove_edges_from(list(g.edges))
+    air.remove_edges_from(list(air.edges))
+    assert m._release_ground(m.start_ground) == lone  # every node a dead end: the nearest
+
+
+def test_the_team_does_not_drive_through_a_mapped_obstacle_to_its_first_node(world):
+    # the UGV drives straight to the node it snaps to: a voxel known occupied on the way
+    # makes it take the next nearest node whose approach is clear
+    from eace_opt.mapping.frontiers import heuristic_frontiers
+    from eace_opt.mapping.occupancy import OCCUPIED
+
+    m = Mission(world, _config("ours"))
+    m.initial_scan()
+    m.prm.update(m.map, m.uav_pos, m.ugv_pos, heuristic_frontiers(m.map))
+    pos = m.start_ground
+    near = m._release_ground(pos)
+    target = np.asarray(m.prm.ugv_graph.nodes[near]["pos"], float)
+    assert np.linalg.norm(target[:2] - pos[:2]) > 0.2
+    mid = (pos + target) / 2
+    mid[2] = m.geometry.ugv_body_z
+    m.map.set_states(m.map.index_to_flat(m.map.world_to_index(mid[None])), int(OCCUPIED))
+    assert m._approach_hits(pos, target)
+    other = m._release_ground(pos)
+    assert other != near
+    assert not m._approach_hits(pos, np.asarray(m.prm.ugv_graph.nodes[other]["pos"], float))

@@ -161,3 +161,17 @@ def test_uid_and_version_track_changes() -> None:
     assert a.version == v
     _ = a.grid  # writable access: caches must assume a change
     assert a.version > v
+
+
+def test_segments_through_unknown_space_may_count_as_free_but_never_through_an_obstacle():
+    m = OccupancyMap((0.0, 0.0, 0.0), (2.0, 1.0, 0.5), 0.1)  # all unknown
+    a, b = np.array([[0.15, 0.25, 0.25]]), np.array([[1.85, 0.25, 0.25]])
+    half = np.array([0.1, 0.1, 0.1])
+    assert not m.segments_are_free(a, b, half)[0]  # unknown blocks by default
+    assert m.segments_are_free(a, b, half, unknown_free=True)[0]
+    m.set_states(m.index_to_flat(m.world_to_index([[1.05, 0.35, 0.25]])), int(OCCUPIED))
+    assert not m.segments_are_free(a, b, half, unknown_free=True)[0]  # the body touches it
+    far = np.array([[0.15, 0.75, 0.25]]), np.array([[1.85, 0.75, 0.25]])
+    assert m.segments_are_free(*far, half, unknown_free=True)[0]
+    m.set_states(m.index_to_flat(m.world_to_index([[1.05, 0.35, 0.25]])), int(FREE))
+    assert m.segments_are_free(a, b, half, unknown_free=True)[0]  # the table follows the map
