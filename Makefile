@@ -22,7 +22,7 @@ $(UV): requirements/uv.txt
 
 $(STAMP): pyproject.toml uv.lock requirements/debian.txt $(UV)
 	@scripts/debian-packages.sh install runtime
-	$(UV) sync -q --frozen --extra all --python $(PYTHON)
+	$(UV) sync -q --frozen --extra all --compile-bytecode --python $(PYTHON)
 	$(BIN)/eace solvers --compile
 	@touch $(STAMP)
 
@@ -53,7 +53,7 @@ test-latest: $(STAMP)
 	@scripts/debian-packages.sh install browser
 	rm -rf $(LATEST)
 	$(UV) venv -q --python $(PYTHON) $(LATEST)
-	VIRTUAL_ENV=$(LATEST) $(UV) pip install -q --upgrade --refresh -e '.[all]'
+	VIRTUAL_ENV=$(LATEST) $(UV) pip install -q --upgrade --refresh --compile-bytecode -e '.[all]'
 	VIRTUAL_ENV=$(LATEST) $(UV) pip list --format=freeze > $(LATEST)/versions.txt
 	VIRTUAL_ENV=$(VENV) $(UV) pip list --format=freeze > $(LATEST)/locked.txt
 	$(PYTHON) scripts/version-table.py $(LATEST)/locked.txt $(LATEST)/versions.txt \
