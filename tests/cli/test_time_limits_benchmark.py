@@ -3,24 +3,18 @@
 from __future__ import annotations
 
 import csv
-import importlib.util
-import sys
 from pathlib import Path
 from types import ModuleType
 
 import pytest
+from benchmark_modules import load_benchmark
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
 def bench() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("time_limits", ROOT / "benchmarks/time_limits.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["time_limits"] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("time_limits")
 
 
 def test_allowed_seconds(bench: ModuleType) -> None:

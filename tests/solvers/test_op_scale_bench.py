@@ -4,25 +4,19 @@ and the skip when the large OPLib folder is absent (no solver is timed here)."""
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
-import sys
 from pathlib import Path
 from types import ModuleType
 
 import pytest
+from benchmark_modules import load_benchmark
 
 SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "op_scale.py"
 
 
 @pytest.fixture(scope="module")
 def op_scale() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("op_scale", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["op_scale"] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    return load_benchmark("op_scale")
 
 
 def test_fit_exponent_recovers_a_power_law(op_scale: ModuleType) -> None:

@@ -3,25 +3,18 @@ speed-up targets (no mission is run)."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 from types import ModuleType
 
 import pytest
+from benchmark_modules import load_benchmark
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
 def team() -> ModuleType:
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    spec = importlib.util.spec_from_file_location("team_bench", ROOT / "benchmarks" / "team.py")
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["team_bench"] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    return load_benchmark("team", "team_bench")
 
 
 def _row(variant: str, t95: float | None, seed: int = 0) -> dict[str, object]:
@@ -64,14 +57,7 @@ def test_one_uav_rows_are_compared_with_the_committed_table(team: ModuleType, tm
 
 @pytest.fixture(scope="module")
 def team_joint() -> ModuleType:
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    path = ROOT / "benchmarks" / "team_joint.py"
-    spec = importlib.util.spec_from_file_location("team_joint_bench", path)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["team_joint_bench"] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    return load_benchmark("team_joint", "team_joint_bench")
 
 
 def test_joint_benchmark_row_is_validated(team_joint: ModuleType) -> None:
