@@ -368,12 +368,14 @@ def solve_grasp(
     neighbours
         Neighbour-list length of the granular kernels.
     """
-    compile_s = warm_up()
-    run = _Run()
     _check_options(alpha, construction, elite_size, perturb, granular, neighbours)
-    criteria = stopping_rule(instance, time_limit, iterations, target, stop)
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver="grasp")
+    if time_limit is not None and time_limit <= 0:
+        return _no_time(instance)
+    compile_s = warm_up()
+    run = _Run()
+    criteria = stopping_rule(instance, time_limit, iterations, target, stop)
     use_granular = instance.num_nodes >= GRANULAR_MIN_NODES if granular is None else granular
     need = memory_estimate(instance.num_nodes, use_granular, neighbours, elite_size)
     check_fits(need, f"grasp ({'granular' if use_granular else 'dense'}, n={instance.num_nodes})")
@@ -409,6 +411,25 @@ def solve_grasp(
         solver="grasp",
         runtime_s=run.elapsed(),
         stats=stats,
+    )
+    return checked(instance, result)
+
+
+def _no_time(instance: OPInstance) -> Result:
+    """The answer when the limit is spent before GRASP starts (start-up and reading charged
+    to it): the start->end route at once, status ``time_limit`` (one iteration on thousands
+    of nodes would run seconds past the limit)."""
+    message = (
+        "no time left: the limit was used up before grasp started (start-up, reading); the "
+        "start->end route is the answer"
+    )
+    result = Result.from_route(
+        instance,
+        list(instance.base_route()),
+        status=Status.TIME_LIMIT,
+        solver="grasp",
+        runtime_s=0.0,
+        stats={"message": message, "iterations": 0},
     )
     return checked(instance, result)
 

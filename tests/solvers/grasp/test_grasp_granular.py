@@ -286,3 +286,19 @@ def test_compiled_and_plain_python_granular_kernels_agree() -> None:
         )  # fmt: skip
         runs.append(proc.stdout.strip().splitlines()[-1])
     assert runs[0] == runs[1]
+
+
+def test_a_limit_spent_before_grasp_starts_answers_the_start_end_route_at_once() -> None:
+    # start-up and reading are charged to the limit: with none left, no iteration is run
+    from eace_opt import solve, validate
+    from eace_opt.deadline import Deadline
+    from eace_opt.result import Status
+
+    rng = np.random.default_rng(5)
+    inst = OPInstance.from_coords(rng.uniform(0, 10, (30, 2)), rng.integers(1, 9, 30), budget=25)
+    spent = solve(inst, "grasp", seed=0, deadline=Deadline(1.0, spent=2.0))
+    assert spent.status is Status.TIME_LIMIT and spent.stats["iterations"] == 0
+    assert list(spent.route) == list(inst.base_route()) and validate(inst, spent).ok
+    assert "no time left" in spent.stats["message"]
+    some = solve(inst, "grasp", seed=0, deadline=Deadline(1.0, spent=0.5))
+    assert some.status is Status.FEASIBLE and some.objective > spent.objective
