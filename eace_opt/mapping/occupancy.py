@@ -92,10 +92,7 @@ class OccupancyMap:
         self._grid = np.zeros(self.shape, dtype=np.int8)
         self._uid = next(_UIDS)
         self._version = 0
-        self._sat: NDArray[np.integer[Any]] | None = None
-        self._sat_version = -1
-        self._occ_sat: NDArray[np.integer[Any]] | None = None
-        self._occ_sat_version = -1
+        self._sats: dict[bool, tuple[int, NDArray[np.integer[Any]]]] = {}
 
     # ------------------------------------------------------------------ basic properties
     @property
@@ -239,22 +236,15 @@ class OccupancyMap:
             raise InvalidInstanceError(f"unknown state {state}", field="state")
 
     # ------------------------------------------------------------------ box / segment queries
-    def _not_free_sat(self) -> NDArray[np.integer[Any]]:
-        """Summed-area table of not-free voxels, shape ``shape + 1`` with a zero border."""
-        sat = self._sat
-        if sat is None or self._sat_version != self._version:
-            sat = summed_area_table(self._grid != FREE)
-            self._sat = sat
-            self._sat_version = self._version
-        return sat
-
-    def _occupied_sat(self) -> NDArray[np.integer[Any]]:
-        """Summed-area table of OCCUPIED voxels (as :meth:`_not_free_sat`)."""
-        sat = self._occ_sat
-        if sat is None or self._occ_sat_version != self._version:
-            sat = summed_area_table(self._grid == OCCUPIED)
-            self._occ_sat = sat
-            self._occ_sat_version = self._version
+    def _sat_of(self, occupied_only: bool) -> NDArray[np.integer[Any]]:
+        """Summed-area table, shape ``shape + 1`` with a zero border, of the not-free voxels
+        (of the OCCUPIED ones with ``occupied_only``); rebuilt when the map has changed."""
+        kept = self._sats.get(occupied_only)
+        if kept is not None and kept[0] == self._version:
+            return kept[1]
+        mask = self._grid == OCCUPIED if occupied_only else self._grid != FREE
+        sat = summed_area_table(mask)
+        self._sats[occupied_only] = (self._version, sat)
         return sat
 
     def _aabb_not_free(
@@ -271,9 +261,8 @@ class OccupancyMap:
         outside = np.any((i0 < 0) | (i1 > shape), axis=1)
         i0 = np.clip(i0, 0, shape)
         i1 = np.clip(i1, 0, shape)
-        if occupied_only:
-            return box_counts(self._occupied_sat(), i0, i1) > 0
-        return outside | (box_counts(self._not_free_sat(), i0, i1) > 0)
+        hit = box_counts(self._sat_of(occupied_only), i0, i1) > 0
+        return hit if occupied_only else outside | hit
 
     def boxes_are_free(
         self, centers: ArrayLike, half_extents: ArrayLike
@@ -519,10 +508,7 @@ class OccupancyMap:
         other._grid = self._grid.copy()
         other._uid = next(_UIDS)
         other._version = 0
-        other._sat = None
-        other._sat_version = -1
-        other._occ_sat = None
-        other._occ_sat_version = -1
+        other._sats = {}
         return other
 
     def __eq__(self, other: object) -> bool:
