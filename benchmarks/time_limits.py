@@ -12,11 +12,11 @@ the bound and any message. A run **passes** when the command returns within
 route re-checked by :func:`eace_opt.validation.validate`) or a one-line refusal
 (``eace: error: ...``, exit 2). A run still going at ``3 L + 60 s`` is killed and fails.
 
-It also measures the start-up cost (``eace --version``: interpreter and imports, median of
-3; ``eace solve`` charges it to the limit) and, in this process, the time to read each
-instance (charged too); it records ``uptime`` before and after. The children run under an
-address-space limit (``--memory-gb``, default 6, as in the report that asked for this
-benchmark).
+It also measures the start-up cost (``eace solve --help``: interpreter and the imports of
+the command, median of 3; ``eace solve`` charges it to the limit) and, in this process, the
+time to read each instance (charged too); it records ``uptime`` before and after. The
+children run under an address-space limit (``--memory-gb``, default 6, as in the report that
+asked for this benchmark).
 
 The data come from ``../shared/benchmarks/op`` beside the repository or ``$EACE_BENCHMARKS``
 (the OP folder, as for the other benchmarks); without them, or without an instance of a
@@ -106,11 +106,12 @@ def uptime() -> str:
 
 
 def startup_seconds(repeats: int = 3) -> float:
-    """Median wall seconds of ``eace --version`` (interpreter start and imports)."""
+    """Median wall seconds of ``eace solve --help`` (interpreter start and the command's
+    imports)."""
     walls = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        subprocess.run([EACE, "--version"], capture_output=True, check=False)
+        subprocess.run([EACE, "solve", "--help"], capture_output=True, check=False)
         walls.append(time.perf_counter() - t0)
     return statistics.median(walls)
 
@@ -216,7 +217,7 @@ def write_report(
         "limit.",
         f"- `uptime` before: `{before}`",
         f"- `uptime` after: `{after}`",
-        f"- Start-up (`eace --version`, median of 3; charged to the limit): {startup_s:.2f} s.",
+        f"- Start-up (`eace solve --help`, median of 3; charged to the limit): {startup_s:.2f} s.",
         "- Reading each instance (in this process; `eace solve` charges it to the limit): "
         + ", ".join(f"{n} nodes {s:.2f} s" for n, s in sorted(read_s.items())),
         f"- **{passed} of {len(rows)} commands pass.**",

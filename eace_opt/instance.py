@@ -57,6 +57,10 @@ def euclidean_matrix(coords: np.ndarray) -> np.ndarray:
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
+    """A read-only copy of ``a``, or ``a`` itself when it is already a read-only array that owns
+    its data (a reader's fresh matrix: copying 437 MB for pla7397 took half a second)."""
+    if isinstance(a, np.ndarray) and a.flags.owndata and not a.flags.writeable:
+        return a
     a = np.array(a, copy=True)
     a.setflags(write=False)
     return a
@@ -155,7 +159,7 @@ class OPInstance:
             total = float(rewards.sum())
         if not np.isfinite(total):
             raise InvalidInstanceError("sum of rewards overflows", field="rewards")
-        if not np.all(np.isfinite(dist)) or np.any(dist < 0):
+        if dist.size and not (dist.min() >= 0 and np.isfinite(dist.max())):
             i, j = np.argwhere(~np.isfinite(dist) | (dist < 0))[0]
             raise InvalidInstanceError(
                 f"d({i}, {j}) = {dist[i, j]}; distances must be finite and >= 0", field="dist"

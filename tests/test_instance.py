@@ -42,6 +42,28 @@ def test_input_arrays_are_copied() -> None:
     assert inst.rewards[1] == 1
 
 
+def test_a_writable_matrix_is_copied_and_a_read_only_owned_one_is_taken() -> None:
+    d = np.array([[0.0, 1.0], [1.0, 0.0]])
+    inst = OPInstance.from_matrix(d, [0.0, 1.0], budget=2)
+    assert inst.dist is not d
+    d[0, 1] = 7
+    assert inst.dist[0, 1] == 1
+    frozen = np.array([[0.0, 1.0], [1.0, 0.0]])
+    frozen.setflags(write=False)
+    assert OPInstance.from_matrix(frozen, [0.0, 1.0], budget=2).dist is frozen
+    view = np.array([[0.0, 1.0, 5.0], [1.0, 0.0, 5.0]])[:, :2]
+    view.setflags(write=False)
+    assert OPInstance.from_matrix(view, [0.0, 1.0], budget=2).dist is not view
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, -1.0])
+def test_a_matrix_entry_that_is_not_a_distance_is_named(bad: float) -> None:
+    d = np.zeros((3, 3))
+    d[2, 1] = bad
+    with pytest.raises(InvalidInstanceError, match=r"d\(2, 1\)"):
+        OPInstance.from_matrix(d, [0.0, 1.0, 1.0], budget=2)
+
+
 @pytest.mark.parametrize(
     ("kwargs", "field"),
     [

@@ -136,6 +136,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run(args_list: list[str]) -> int:
+    if args_list == ["--version"]:  # without importing every subcommand (1.6 s)
+        print(f"eace-opt {__version__}")
+        return EXIT_OK
     only = args_list[0] if args_list and args_list[0] in COMMANDS else None
     parser = build_parser(only)
     args = parser.parse_args(args_list)

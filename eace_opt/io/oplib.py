@@ -167,9 +167,8 @@ def read_oplib(path: PathLike, *, name: str | None = None) -> OPInstance:
         ids, coords = _node_rows(p, "NODE_COORD_SECTION", path, n, 2, ("x", "y"))
         with np.errstate(all="ignore"):
             dist = coord_distances(coords, ewt)
-        too_far = np.argwhere(~np.isfinite(dist))
-        if too_far.size:
-            i, j = (int(x) for x in too_far[0])
+        if not np.isfinite(dist.max()):
+            i, j = (int(x) for x in np.argwhere(~np.isfinite(dist))[0])
             raise InstanceFormatError(
                 f"coordinates too large: the distance of nodes {ids[i]} and {ids[j]} overflows",
                 path=str(path),
@@ -196,6 +195,7 @@ def read_oplib(path: PathLike, *, name: str | None = None) -> OPInstance:
     if np.any(np.diag(dist) != 0):
         dist = dist.copy()
         np.fill_diagonal(dist, 0.0)
+    dist.setflags(write=False)  # the instance takes this fresh matrix without a copy
     header = {k: v for k, (v, _) in p.header.items()}
     metadata: dict[str, Any] = {
         "format": "oplib",

@@ -32,6 +32,13 @@ def test_ceil_2d(io_data: Path) -> None:
     assert inst.dist[1, 4] == math.ceil(math.hypot(1.5, 3.5))
 
 
+def test_the_matrix_read_is_read_only_and_shared_with_the_instance(io_data: Path) -> None:
+    inst = read_oplib(io_data / "tiny_ceil.oplib")
+    assert not inst.dist.flags.writeable
+    with pytest.raises(ValueError, match="read-only"):
+        inst.dist[0, 1] = 0.0
+
+
 def test_att_and_geo_are_integers(io_data: Path) -> None:
     for name in ("tiny_att.oplib", "tiny_geo.oplib"):
         inst = read_oplib(io_data / name)

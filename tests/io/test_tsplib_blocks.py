@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import eace_opt.io.tsplib as tsplib
 import eace_opt.memory as memory
 from eace_opt.io.tsplib import COORD_TYPES, coord_distances, matrix_from_weights
 from eace_opt.memory import InsufficientMemoryError
@@ -20,6 +21,22 @@ def test_row_blocks_give_the_same_matrix(kind: str) -> None:
     assert np.array_equal(whole, blocks)
     assert np.all(np.diag(blocks) == 0.0)
     assert np.array_equal(blocks, np.round(blocks))
+
+
+@pytest.mark.parametrize("kind", ["EUC_2D", "CEIL_2D"])
+@pytest.mark.parametrize("threaded", [False, True])
+def test_planar_blocks_match_the_textbook_expression(
+    kind: str, threaded: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(tsplib, "THREADED_FROM", 2 if threaded else 10**9)
+    rng = np.random.default_rng(3)
+    pts = np.vstack([rng.uniform(-1e4, 1e4, size=(120, 2)), [[0, 0], [3, 4], [6, 8]]])
+    diff = pts[:, None, :] - pts[None, :, :]
+    exact = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+    want = np.ceil(exact) if kind == "CEIL_2D" else np.floor(exact + 0.5)
+    np.fill_diagonal(want, 0.0)
+    for chunk in (1, 8 * 123 * 7, 2**30):
+        assert np.array_equal(coord_distances(pts, kind, chunk_bytes=chunk), want)
 
 
 def test_ceil_2d_rounds_up() -> None:
