@@ -12,10 +12,16 @@ from eace_opt.coupled.value import LOOKAHEAD_M
 from eace_opt.exploration.gaze import GAZES
 from eace_opt.robots import MissionParams, Scenario, UAVParams, UGVParams
 
-__all__ = ["METHODS", "REWARDS", "MissionConfig"]
+__all__ = ["METHODS", "REWARDS", "TEAM_AIR_FAILURES", "MissionConfig"]
 
 METHODS = ("ours", "terra", "uav-only")
 """Our coupled method (Algorithm 3), the TERRA adaptation and the UAV-only ablation."""
+
+TEAM_AIR_FAILURES = 3
+"""Factor on N_max^uav (the UAV layer's sampling-failure limit) for a team of k >= 2 UAVs:
+with 3 the team's t_exp^95 in Env 1 and Env 2 dropped by 6-17 % on seeds 0-4 (the seeds it
+was chosen on) with planning under 2 s per tour for k = 3; 4 gained little more and cost over
+2 s per tour in Env 1. One UAV keeps the paper's limit."""
 
 REWARDS = ("sum", "coverage")
 """Route rewards of our method: the paper's sum of node gains, or the union of the nodes'
@@ -154,6 +160,16 @@ class MissionConfig:
             "separation_m": sep,
             "takeoff_interval_s": interval,
         }
+
+    def roadmap_mission(self) -> MissionParams:
+        """The mission parameters the roadmap samples with: ``mission`` itself for one UAV;
+        for a team the UAV layer's failure limit N_max^uav times :data:`TEAM_AIR_FAILURES`,
+        so the air layer holds enough rewarded nodes in the known free space a tour reaches
+        for several routes (with the paper's limit one UAV already collects nearly all)."""
+        if self.team_uavs == 1:
+            return self.mission
+        failures = TEAM_AIR_FAILURES * self.mission.max_failures_uav
+        return replace(self.mission, max_failures_uav=failures)
 
     @property
     def charge_cycle_s(self) -> float:

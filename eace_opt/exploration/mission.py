@@ -100,7 +100,7 @@ class Mission:
         self.sensors = Sensors(world, config.uav, config.ugv)
         self.gain_model = GainModel(config.uav, config.ugv)
         self.prm = DualLayerPRM(
-            uav=config.uav, ugv=config.ugv, mission=config.mission, seed=config.seed
+            uav=config.uav, ugv=config.ugv, mission=config.roadmap_mission(), seed=config.seed
         )
         self.geometry = RobotGeometry.from_params(
             config.uav, config.ugv, float(self.map.resolution)

@@ -13,7 +13,7 @@ import pytest
 from eace_opt.boxes import Box
 from eace_opt.coupled.instance import CoupledInstance
 from eace_opt.coupled.schedule import schedule_flights
-from eace_opt.exploration.config import MissionConfig
+from eace_opt.exploration.config import TEAM_AIR_FAILURES, MissionConfig
 from eace_opt.exploration.execution import Carrier, team_flights, tour_log, tour_motion
 from eace_opt.exploration.invariants import Limits, check_tour_log
 from eace_opt.exploration.trajectory import TourLog, Track
@@ -143,3 +143,17 @@ def test_an_experiment_hands_the_uav_count_to_its_missions() -> None:
     assert MissionConfig(method="terra", **over).team_uavs == 1
     assert "uavs" not in mission_overrides(MissionConfig())
     assert "uavs" not in MissionConfig(method="terra", uavs=3).to_dict()
+
+
+def test_a_team_samples_a_denser_air_layer_and_one_uav_the_papers() -> None:
+    one = MissionConfig()
+    assert one.roadmap_mission() == one.mission
+    assert MissionConfig(method="terra", uavs=3).roadmap_mission() == one.mission
+    assert TEAM_AIR_FAILURES > 1
+    for k in (2, 3):
+        team = MissionConfig(uavs=k).roadmap_mission()
+        assert team.max_failures_uav == TEAM_AIR_FAILURES * one.mission.max_failures_uav
+        assert team.max_failures_ugv == one.mission.max_failures_ugv
+        assert dataclasses.replace(team, max_failures_uav=one.mission.max_failures_uav) == (
+            one.mission
+        )
