@@ -36,6 +36,10 @@ from eace_opt.coupled.result import CoupledResult
 from eace_opt.coupled.team import team_result
 from eace_opt.coupled.utility import fallback_result
 from eace_opt.coupled.value import solve_value
+from eace_opt.formulations.coupled_candidate_bounds import (
+    candidate_bound_row,
+    dominated_candidates,
+)
 from eace_opt.formulations.coupled_joint import (
     JointLayer,
     LayerData,
@@ -49,14 +53,24 @@ from eace_opt.formulations.separation import component_gsecs, separate_gsecs
 from eace_opt.instance import OPInstance
 from eace_opt.pair import Pair
 from eace_opt.result import Status
-from eace_opt.solvers.cutengine import CutLoop, CutLoopSettings, integer_valued
+from eace_opt.solvers.cutengine import (
+    CutLoop,
+    CutLoopSettings,
+    add_rows,
+    integer_valued,
+    safe_bound,
+    time_limit_from,
+)
 from eace_opt.solvers.greedy import greedy_route
+from eace_opt.solvers.milp.highs_backend import HighsSession
 from eace_opt.solvers.registry import available_solvers
 from eace_opt.solvers.registry import solve as solve_op
 from eace_opt.tolerance import fits_budget
 
 __all__ = [
+    "JOINT_ROOT_ROUNDS",
     "JOINT_STALL_ROUNDS",
+    "PROBED_ROOT_ROUNDS",
     "JointSeparator",
     "default_joint_backend",
     "encode",
@@ -65,6 +79,13 @@ __all__ = [
 
 JOINT_STALL_ROUNDS = 3
 """Root LP rounds of the joint model end after this many rounds without bound progress."""
+
+JOINT_ROOT_ROUNDS = 50
+"""Root LP rounds of the joint model at most, without candidate bounds."""
+
+PROBED_ROOT_ROUNDS = 10
+"""Root LP rounds at most before the candidate bounds, whose LPs add cuts of their own
+(n200-s0 with two UAVs: proven in 26 s with 10, time limit at 30 s with 50, under load)."""
 
 
 def default_joint_backend() -> str:
@@ -307,7 +328,7 @@ def solve_joint(
     seed: int | None = None,
     backend: str | None = None,
     mip_rel_gap: float = 1e-6,
-    root_rounds: int = 50,
+    root_rounds: int | None = None,
     initial: CoupledResult | None = None,
     generic_cuts: bool = JOINT_SCIP_FLAGS["generic_cuts"],
     branch_on_z: bool = JOINT_SCIP_FLAGS["branch_on_z"],
@@ -317,6 +338,7 @@ def solve_joint(
     costly_heuristics: bool = JOINT_SCIP_FLAGS["costly_heuristics"],
     probing: bool = JOINT_SCIP_FLAGS["probing"],
     pair_covers: bool = False,
+    candidate_bounds: bool = True,
     **options: Any,
 ) -> CoupledResult:
     """Solve the joint coupled MILP to proven optimality (or until ``time_limit``).
@@ -328,9 +350,16 @@ def solve_joint(
     ``restarts``, ``costly_heuristics`` and ``probing`` switch the SCIP components of
     :mod:`eace_opt.coupled.joint_branch_and_cut` (ignored on the other backends);
     ``pair_covers`` separates the pair covers of
-    :mod:`eace_opt.formulations.coupled_pair_covers` on fractional points (every backend; off
+    :mod:`eace_opt.formulations.coupled_pair_covers` on fractional points (every backend and
+    every vehicle copy: each vehicle's path ends at the chosen candidate's node; off
     by default: they lower the root bound, by 2 % on n200-s2, but the SCIP solves got slower
     with the extra rows, n200-s1 6.0 against 4.0 CPU s).
+    ``candidate_bounds`` bounds every collect candidate by its own LP after the root rounds
+    (:func:`_bound_candidates`, n200-s0 with two UAVs: the bound from 1987 to 1915, 33 of 43
+    candidates fixed out, about 4 s): the row ``objective <= Σ_c U_c z_c`` of
+    :mod:`eace_opt.formulations.coupled_candidate_bounds`, and candidates that cannot beat
+    the incumbent fixed out. ``root_rounds`` caps the root LP rounds (default
+    :data:`PROBED_ROOT_ROUNDS` with ``candidate_bounds``, else :data:`JOINT_ROOT_ROUNDS`).
     ``solver`` and ``seed`` are ignored: the model is solved exactly.
     ``initial`` (e.g. Algorithm 2's tour) is offered as a start incumbent and its collect
     candidate is never screened out.
@@ -374,7 +403,6 @@ def solve_joint(
     if k > 1:
         layers = [dataclasses.replace(layers[0], name=f"uav{v}") for v in range(k)] + [layers[1]]
         closures = [closures[0]] * k + [closures[1]]
-        pair_covers = False
     groups = [0] * k + [1]
     model, maps, z = build_coupled_joint(layers, len(air), groups=groups)
     stats.update(
@@ -423,7 +451,15 @@ def solve_joint(
             min_round_s=0.01,
         ),
     )  # fmt: skip
+    if root_rounds is None:
+        root_rounds = PROBED_ROOT_ROUNDS if candidate_bounds else JOINT_ROOT_ROUNDS
     loop.root(root_rounds)
+    if candidate_bounds and not loop.closed():
+        every = [
+            PairCovers.build(d, jl, z, model.num_vars) for d, jl in zip(layers, maps, strict=True)
+        ]
+        probe_sep = JointSeparator(maps, z, model.num_vars, every)
+        _bound_candidates(loop, inc, z, [ubs[c] for c in keep], integer, stats, probe_sep)
     if loop.closed():
         proven = True
     elif backend == "scip":
@@ -434,6 +470,75 @@ def solve_joint(
     stats.update(cuts=model.num_cuts, separations=sep.calls, separated=dict(sep.found))
     bound = min(loop.bound, screen_bound)
     return _joint_result(instance, reach, closures, air, inc, bound, proven, name, t0, stats)
+
+
+PROBE_ROUNDS = 1
+"""LP cut rounds per candidate when :func:`_bound_candidates` bounds it."""
+
+PROBE_SHARE = 0.7
+"""Share of the time left that :func:`_bound_candidates` may spend."""
+
+PROBE_LP: dict[str, Any] = {"presolve": "off", "simplex_strategy": 1}
+"""HiGHS options of the probing LPs: dual simplex from the last basis (one bound changed)."""
+
+
+def _bound_candidates(
+    loop: CutLoop,
+    inc: _Incumbent,
+    z: np.ndarray,
+    screen: Sequence[float],
+    integer: bool,
+    stats: dict[str, Any],
+    sep: JointSeparator,
+) -> None:
+    """Bound each candidate by the LP with its ``z_c`` fixed to one (rounds of ``sep``: GSECs
+    and every vehicle's pair covers, the cuts kept in the model: they are valid everywhere;
+    with ``z_c`` fixed a cover is the conflict of two nodes no path to ``c``'s end holds),
+    add ``objective <= Σ_c U_c z_c``, fix out the candidates that cannot beat the incumbent
+    and tighten the loop's bound to ``max U_c``.
+
+    Candidates go by decreasing screening bound; one already at most the incumbent needs
+    no LP. A candidate not reached in the time share keeps its screening bound (the reward of its
+    two pruned closures, valid for every vehicle count). The LP with ``z_c = 1`` relaxes
+    the model restricted to ``z_c = 1``, so its value bounds every point choosing ``c``; an
+    infeasible LP means no point chooses ``c``.
+    """
+    model = loop.model
+    bounds = np.asarray(screen, dtype=float).copy()
+    end = time.perf_counter() + PROBE_SHARE * loop.left()
+    lp = HighsSession(model, relax=True)
+    probed = 0
+    for c in np.argsort(-bounds, kind="stable"):
+        if time.perf_counter() >= end or bounds[c] <= inc.objective:
+            break
+        col = int(z[c])
+        lp.h.changeColBounds(col, 1.0, 1.0)
+        value: float | None = None
+        for _ in range(PROBE_ROUNDS):
+            sol = lp.run(time_limit=time_limit_from(end - time.perf_counter()), options=PROBE_LP)
+            if sol.status is Status.INFEASIBLE:
+                value = -math.inf
+                break
+            if sol.status is not Status.OPTIMAL or sol.objective is None or sol.x is None:
+                break
+            value = sol.objective
+            rows = sep(sol.x, integral=False)
+            if not len(rows):
+                break
+            add_rows(model, rows, lp)
+        lp.h.changeColBounds(col, 0.0, 1.0)
+        if value is not None:
+            probed += 1
+            safe = -math.inf if value == -math.inf else safe_bound(value, integer=integer, rel=1e-6)
+            bounds[c] = min(bounds[c], safe)
+    out = dominated_candidates(bounds, inc.objective, inc.choice)
+    model.ub[z[out]] = 0.0
+    live = np.setdiff1d(np.arange(z.size), out)
+    if live.size:
+        bounds[out] = bounds[live].min()
+        add_rows(model, candidate_bound_row(model, z, bounds))
+        loop.tighten(float(bounds[live].max()), 0.0)
+    stats.update(probed_candidates=probed, fixed_out_candidates=int(out.size))
 
 
 def _team_routes(routes: list[list[int]], data: LayerData) -> list[list[int]]:

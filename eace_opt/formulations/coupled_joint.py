@@ -22,7 +22,12 @@ Objective: ``Σ_ℓ (r_0^ℓ + Σ_k r_k^ℓ y_k)`` = S^uav + S^ugv collected.
 given several times as copies of one layer, one path model per vehicle with its own arcs,
 visits, budget row and GSECs, all ending at the chosen candidate's node. The copies share
 the layer's rewards: ``Σ_v y^v_k <= 1 + (m-1)·t_k(z)`` (a node is visited by one vehicle,
-the chosen end by all m), the start's reward counts once, the end's reward once (the
+the chosen end by all m), merged with the reach test into the team reach row
+``Σ_v y^v_k <= (m-1)·t_k(z) + Σ_{c: d(0,k) + d(k,end(c)) <= B} z_c`` when some candidate's
+end leaves no room for ``k`` (valid: with ``c`` chosen, either ``k`` is its end, both sides
+``m``, or at most one vehicle visits ``k`` and only when ``c`` reaches it; stronger than the
+per-vehicle reach rows on fractional points, two half visits against half a reaching ``z``),
+the start's reward counts once, the end's reward once (the
 objective takes ``(m-1)·r_end(c)`` off ``z_c``), and the symmetry between identical vehicles
 is cut as in ``team_gsec``: a vehicle visits a node only if the one before it visits a lower
 one, ``w^{v+1}_p <= Σ_{q<p} w^v_q`` with ``w^v_p = y^v_p - t_p(z)`` (interior visits).
@@ -212,18 +217,27 @@ def _vehicle_rows(
             if e != 0:
                 c[z[cand]] -= (m - 1) * rewards[e]
         first = maps[members[0]]
+        reach = _team_reach(layer, first)
         for p in range(1, first.num_nodes - (1 if first.has_copy else 0)):
-            node = int(first.nodes[p])
             cols = [int(maps[i].y_var[p]) for i in members]
-            ending = z[ends == node]
-            rows.add(
-                np.append(cols, ending),
-                [1.0] * m + [-(m - 1.0)] * ending.size,
-                -np.inf,
-                1.0,
-            )
+            coef = dict.fromkeys(cols, 1.0)
+            for col in z[first.end_of == p]:
+                coef[int(col)] = -(m - 1.0)
+            if reach[p].all():
+                rows.add(list(coef), list(coef.values()), -np.inf, 1.0)
+                continue
+            for col in z[reach[p]]:
+                coef[int(col)] = coef.get(int(col), 0.0) - 1.0
+            rows.add(list(coef), list(coef.values()), -np.inf, 0.0)
         for a, b in itertools.pairwise(members):
             _lowest_node_rows(rows, maps[a], maps[b], z)
+
+
+def _team_reach(layer: LayerData, jl: JointLayer) -> np.ndarray:
+    """``ok[p, c]``: model node ``p`` fits on a path from the start to candidate ``c``'s end,
+    ``d(0, p) + d(p, e_c) <= B`` (the test of the reach rows)."""
+    dist = _model_dist(layer.dist, jl.nodes, jl.has_copy)
+    return dist[0][:, None] + dist[:, jl.end_of] <= budget_slack(layer.budget)
 
 
 def _lowest_node_rows(rows: RowBuilder, ja: JointLayer, jb: JointLayer, z: np.ndarray) -> None:
