@@ -373,8 +373,8 @@ def solve_grasp(
         return Result.infeasible(instance, solver="grasp")
     if time_limit is not None and time_limit <= 0:
         return _no_time(instance)
+    run = _Run()  # the clock starts before the kernels load: their loading counts in the limit
     compile_s = warm_up()
-    run = _Run()
     criteria = stopping_rule(instance, time_limit, iterations, target, stop)
     use_granular = instance.num_nodes >= GRANULAR_MIN_NODES if granular is None else granular
     need = memory_estimate(instance.num_nodes, use_granular, neighbours, elite_size)

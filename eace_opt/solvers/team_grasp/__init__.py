@@ -83,8 +83,8 @@ def solve_grasp_top(
     perturb: float = 0.9,
 ) -> Result:
     """Solve a team instance (``instance.vehicles`` routes) with GRASP and path relinking."""
+    t0, c0 = time.perf_counter(), time.process_time()  # kernel loading counts in the limit
     compile_s = warm_up() + warm_up_team()
-    t0, c0 = time.perf_counter(), time.process_time()
     if instance.is_team and not instance.fits(float(instance.dist[instance.start, instance.end])):
         raise InvalidParameterError(
             "grasp-top needs the direct start -> end move within the budget when there are "
