@@ -375,6 +375,8 @@ def solve_grasp(
         return _no_time(instance)
     run = _Run()  # the clock starts before the kernels load: their loading counts in the limit
     compile_s = warm_up()
+    if time_limit is not None and run.elapsed() >= time_limit:
+        return _no_time(instance, loading_s=run.elapsed())
     criteria = stopping_rule(instance, time_limit, iterations, target, stop)
     use_granular = instance.num_nodes >= GRANULAR_MIN_NODES if granular is None else granular
     need = memory_estimate(instance.num_nodes, use_granular, neighbours, elite_size)
@@ -415,20 +417,23 @@ def solve_grasp(
     return checked(instance, result)
 
 
-def _no_time(instance: OPInstance) -> Result:
-    """The answer when the limit is spent before GRASP starts (start-up and reading charged
-    to it): the start->end route at once, status ``time_limit`` (one iteration on thousands
-    of nodes would run seconds past the limit)."""
-    message = (
-        "no time left: the limit was used up before grasp started (start-up, reading); the "
-        "start->end route is the answer"
+def _no_time(instance: OPInstance, loading_s: float | None = None) -> Result:
+    """The answer when the limit is spent before GRASP's search starts (start-up and reading
+    charged to it, or loading the kernels, ``loading_s``): the start->end route at once,
+    status ``time_limit`` (one iteration on thousands of nodes would run seconds past the
+    limit)."""
+    spent = (
+        "before grasp started (start-up, reading)"
+        if loading_s is None
+        else f"by the start-up, the reading and loading grasp's kernels ({loading_s:.2f} s)"
     )
+    message = f"no time left: the limit was used up {spent}; the start->end route is the answer"
     result = Result.from_route(
         instance,
         list(instance.base_route()),
         status=Status.TIME_LIMIT,
         solver="grasp",
-        runtime_s=0.0,
+        runtime_s=loading_s or 0.0,
         stats={"message": message, "iterations": 0},
     )
     return checked(instance, result)

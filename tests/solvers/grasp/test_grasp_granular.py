@@ -302,3 +302,29 @@ def test_a_limit_spent_before_grasp_starts_answers_the_start_end_route_at_once()
     assert "no time left" in spent.stats["message"]
     some = solve(inst, "grasp", seed=0, deadline=Deadline(1.0, spent=0.5))
     assert some.status is Status.FEASIBLE and some.objective > spent.objective
+
+
+def test_a_limit_spent_by_loading_the_kernels_answers_the_start_end_route(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # the kernels' loading counts in the limit: a load that outlasts it leaves no iteration
+    import time
+
+    import eace_opt.solvers.grasp as grasp
+    from eace_opt import validate
+    from eace_opt.result import Status
+
+    def slow_load() -> float:
+        time.sleep(0.05)
+        return 0.05
+
+    monkeypatch.setattr(grasp, "warm_up", slow_load)
+    rng = np.random.default_rng(6)
+    inst = OPInstance.from_coords(rng.uniform(0, 10, (30, 2)), rng.integers(1, 9, 30), budget=25)
+    spent = grasp.solve_grasp(inst, seed=0, time_limit=0.01)
+    assert spent.status is Status.TIME_LIMIT and spent.stats["iterations"] == 0
+    assert list(spent.route) == list(inst.base_route()) and validate(inst, spent).ok
+    assert "loading grasp's kernels" in spent.stats["message"]
+    monkeypatch.setattr(grasp, "warm_up", lambda: 0.0)
+    some = grasp.solve_grasp(inst, seed=0, time_limit=0.2)
+    assert some.status is Status.FEASIBLE and some.objective > spent.objective
