@@ -375,7 +375,11 @@ def solve_grasp(
         return _no_time(instance)
     run = _Run()  # the clock starts before the kernels load: their loading counts in the limit
     compile_s = warm_up()
-    if time_limit is not None and run.elapsed() >= time_limit:
+    if (
+        time_limit is not None
+        and run.elapsed() >= time_limit
+        and instance.num_nodes > ONE_LATE_ITERATION_MAX_NODES
+    ):
         return _no_time(instance, loading_s=run.elapsed())
     criteria = stopping_rule(instance, time_limit, iterations, target, stop)
     use_granular = instance.num_nodes >= GRANULAR_MIN_NODES if granular is None else granular
@@ -415,6 +419,13 @@ def solve_grasp(
         stats=stats,
     )
     return checked(instance, result)
+
+
+ONE_LATE_ITERATION_MAX_NODES = 2000
+"""Up to this many nodes GRASP still runs its one iteration when loading the kernels used
+the limit up (pr1002 at a 1 s limit: 1.8 s for the whole command); above it, the start->end
+route (one iteration on pcb3038, 3038 nodes, ended the command at 2.1-3.0 s of a 1 s limit's
+3 s allowance)."""
 
 
 def _no_time(instance: OPInstance, loading_s: float | None = None) -> Result:

@@ -319,12 +319,17 @@ def test_a_limit_spent_by_loading_the_kernels_answers_the_start_end_route(
         return 0.05
 
     monkeypatch.setattr(grasp, "warm_up", slow_load)
+    monkeypatch.setattr(grasp, "ONE_LATE_ITERATION_MAX_NODES", 10)
     rng = np.random.default_rng(6)
     inst = OPInstance.from_coords(rng.uniform(0, 10, (30, 2)), rng.integers(1, 9, 30), budget=25)
     spent = grasp.solve_grasp(inst, seed=0, time_limit=0.01)
     assert spent.status is Status.TIME_LIMIT and spent.stats["iterations"] == 0
     assert list(spent.route) == list(inst.base_route()) and validate(inst, spent).ok
     assert "loading grasp's kernels" in spent.stats["message"]
+    monkeypatch.setattr(grasp, "ONE_LATE_ITERATION_MAX_NODES", 30)
+    late = grasp.solve_grasp(inst, seed=0, time_limit=0.01)
+    assert late.stats["iterations"] == 1 and late.objective > spent.objective
+    assert validate(inst, late).ok
     monkeypatch.setattr(grasp, "warm_up", lambda: 0.0)
     some = grasp.solve_grasp(inst, seed=0, time_limit=0.2)
     assert some.status is Status.FEASIBLE and some.objective > spent.objective
