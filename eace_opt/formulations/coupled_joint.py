@@ -217,7 +217,7 @@ def _vehicle_rows(
             if e != 0:
                 c[z[cand]] -= (m - 1) * rewards[e]
         first = maps[members[0]]
-        reach = _team_reach(layer, first)
+        reach = _reach_table(layer, first, _model_dist(layer.dist, first.nodes, first.has_copy))
         for p in range(1, first.num_nodes - (1 if first.has_copy else 0)):
             cols = [int(maps[i].y_var[p]) for i in members]
             coef = dict.fromkeys(cols, 1.0)
@@ -231,13 +231,6 @@ def _vehicle_rows(
             rows.add(list(coef), list(coef.values()), -np.inf, 0.0)
         for a, b in itertools.pairwise(members):
             _lowest_node_rows(rows, maps[a], maps[b], z)
-
-
-def _team_reach(layer: LayerData, jl: JointLayer) -> np.ndarray:
-    """``ok[p, c]``: model node ``p`` fits on a path from the start to candidate ``c``'s end,
-    ``d(0, p) + d(p, e_c) <= B`` (the test of the reach rows)."""
-    dist = _model_dist(layer.dist, jl.nodes, jl.has_copy)
-    return dist[0][:, None] + dist[:, jl.end_of] <= budget_slack(layer.budget)
 
 
 def _lowest_node_rows(rows: RowBuilder, ja: JointLayer, jb: JointLayer, z: np.ndarray) -> None:
@@ -293,15 +286,18 @@ def _reach_rows(
     Node ``k`` can lie on the path to end ``e`` only if ``d(0, k) + d(k, e) <= B``; when that
     fails for some candidates the row is added (it is the strongest link between z and y).
     """
-    slack = budget_slack(layer.budget)
-    ends = jl.end_of
-    through = dist[0][:, None] + dist[:, ends]
-    ok = through <= slack
+    ok = _reach_table(layer, jl, dist)
     for p in range(1, jl.num_nodes):
         if jl.y_var[p] < 0 or ok[p].all():
             continue
         cols = np.append(z[ok[p]], jl.y_var[p])
         rows.add(cols, [-1.0] * int(ok[p].sum()) + [1.0], -np.inf, 0.0)
+
+
+def _reach_table(layer: LayerData, jl: JointLayer, dist: np.ndarray) -> np.ndarray:
+    """``ok[p, c]``: model node ``p`` fits on a path from the start to candidate ``c``'s end,
+    ``d(0, p) + d(p, e_c) <= B`` (``dist``: the layer's model distances)."""
+    return dist[0][:, None] + dist[:, jl.end_of] <= budget_slack(layer.budget)
 
 
 def _prepare(layer: LayerData) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool, np.ndarray]:
