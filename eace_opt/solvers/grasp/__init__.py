@@ -63,7 +63,12 @@ Design
   (``neighbours``, default 12, ``O(n k)`` memory). Insertions, 2-opt and or-opt only try
   moves that create an edge to a neighbour; a node swap finds the cheapest route node to give
   up by binary search over sorted savings; when no node next to the route fits, one
-  whole-route pricing pass lets the route reach another cluster. The first construction is a
+  whole-route pricing pass lets the route reach another cluster (only route edges long
+  enough to take a node are scanned). Prices and don't-look bits carry over between the
+  steps of a local search: after a move only the nodes next to its changed edges are
+  re-priced and looked at again, so a step costs about as much as its change, not
+  ``O(n k)``; constructions, which cost ``O(n^2)``, are drawn less often as ``n`` grows
+  (:func:`granular_perturb`). The first construction is a
   tour of every node with the worst reward / saving dropped to the budget; later iterations
   perturb elite routes (segments of at most 64 nodes) or grow a route from the depot. There
   is no path relinking on this path (its walk costs ``O(n m)`` per step). The memory GRASP
@@ -133,6 +138,7 @@ __all__ = [
     "TargetObjective",
     "check_grasp_options",
     "checked",
+    "granular_perturb",
     "memory_estimate",
     "solve_grasp",
     "stopping_rule",
@@ -360,7 +366,9 @@ def solve_grasp(
     relink
         Whether to run path relinking.
     perturb
-        Probability in [0, 1] that an iteration starts from a perturbed elite route.
+        Probability in [0, 1] that an iteration starts from a perturbed elite route (on the
+        granular path the chance of a construction instead shrinks with ``n``:
+        :func:`granular_perturb`).
     granular
         Use the granular kernels (neighbour lists, no matrix copy, no relinking); ``None``
         chooses them from :data:`GRANULAR_MIN_NODES` nodes on, so smaller instances run
@@ -395,6 +403,8 @@ def solve_grasp(
         prob = Problem.of(instance)
         ws = Workspace(prob, np.random.default_rng(seed))
     pool: ElitePool[Solution] = ElitePool(elite_size)
+    if use_granular:
+        perturb = granular_perturb(perturb, instance.num_nodes)
     opts = _Options(alpha, construction, relink, perturb, time_limit)
     detour = closure_route(instance)
     while run.iterations == 0 or not criteria.should_stop(run.state()):
@@ -426,6 +436,19 @@ ONE_LATE_ITERATION_MAX_NODES = 2000
 the limit up (pr1002 at a 1 s limit: 1.8 s for the whole command); above it, the start->end
 route (one iteration on pcb3038, 3038 nodes, ended the command at 2.1-3.0 s of a 1 s limit's
 3 s allowance)."""
+
+
+def granular_perturb(perturb: float, n: int) -> float:
+    """The perturbation probability on the granular path for ``n`` nodes: a fresh
+    construction there costs ``O(n^2)`` (a tour of every node, or a route grown from the depot
+    with rescue scans) against about ``O(n)`` for a perturbation and its local search, so the
+    chance of a construction, ``1 - perturb``, is scaled by ``GRANULAR_MIN_NODES / n``. That
+    keeps the share of time spent constructing near its share at 401 nodes (measured:
+    without it, constructions took about two thirds of the search time on 5934-7397 nodes).
+    ``perturb = 0`` still means constructions only."""
+    if perturb <= 0.0:
+        return perturb
+    return 1.0 - (1.0 - perturb) * min(1.0, GRANULAR_MIN_NODES / n)
 
 
 def _no_time(instance: OPInstance, loading_s: float | None = None) -> Result:

@@ -119,6 +119,52 @@ def set_pos(route, m, pos, lo):
 
 
 @njit(cache=True)
+def reset_track(bufs):
+    """Forget every price and mark every node for the shortening moves (a new route)."""
+    tc = bufs[8]
+    tc[0] = -1
+    tc[1] = 0
+    bufs[9][:] = True
+    bufs[10][:] = True
+
+
+@njit(cache=True)
+def touch(bufs, v):
+    """Record that an edge at route node ``v`` changed, or that ``v`` joined or left the route:
+    the next fill re-prices the nodes next to ``v`` and the shortening moves look at ``v``
+    again. An overflowing record falls back to pricing every node."""
+    bufs[9][v] = True
+    bufs[10][v] = True
+    tl = bufs[7]
+    tc = bufs[8]
+    c = tc[0]
+    if c < 0:
+        return
+    if c >= tl.size:
+        tc[0] = -1
+        return
+    tl[c] = v
+    tc[0] = c + 1
+
+
+@njit(cache=True)
+def edge_pos(a, b, route, m, pos):
+    """The position ``p`` with ``{route[p], route[p + 1]} == {a, b}``, or -1 when the route has
+    no such edge (a tour's closing edge to the depot included)."""
+    pa = pos[a]
+    if 0 <= pa < m - 1 and route[pa + 1] == b:
+        return pa
+    pb = pos[b]
+    if 0 <= pb < m - 1 and route[pb + 1] == a:
+        return pb
+    if route[m - 1] == route[0] and m >= 2:
+        x = route[m - 2]
+        if (a == route[0] and x == b) or (b == route[0] and x == a):
+            return m - 2
+    return -1
+
+
+@njit(cache=True)
 def insertion_g(u, route, m, pos, d, nb):
     """Cheapest detour of inserting ``u`` on an edge next to one of its route neighbours and
     the position after which it goes; ``(inf, -1)`` when no neighbour is on the route."""
@@ -150,10 +196,16 @@ def insertion_g(u, route, m, pos, d, nb):
 
 
 @njit(cache=True)
-def _price(u, route, m, pos, d, nb, bc, bnode):
+def _price(u, route, m, pos, d, nb, bufs):
+    """Price ``u`` at its granular position: cost in ``bc``, edge ends in ``bnode``/``bnext``."""
     c, p = insertion_g(u, route, m, pos, d, nb)
-    bc[u] = c
-    bnode[u] = route[p] if p >= 0 else -1
+    bufs[1][u] = c
+    if p >= 0:
+        bufs[2][u] = route[p]
+        bufs[6][u] = route[p + 1]
+    else:
+        bufs[2][u] = -1
+        bufs[6][u] = -1
 
 
 @njit(cache=True)
@@ -173,17 +225,52 @@ def _dense_insertion(u, route, m, d):
 
 
 @njit(cache=True)
-def _rescue(route, m, length, d, limit, visited, allowed, cand, k, bc, bnode, incand):
-    """Add to ``cand`` every allowed unvisited node without a route neighbour that fits at its
-    cheapest position over the whole route (``O(n m)``); returns the new count ``k``."""
+def _rescue(route, m, length, g, visited, allowed, bufs, k):
+    """Add to the candidates every allowed unvisited node without a route neighbour that fits
+    at its cheapest position over the whole route; returns the new count ``k``.
+
+    With symmetric distances a node ``u`` without a route neighbour is at least
+    ``r = d(u, nb[u, -1])`` from every route node, so inserting it on an edge ``(a, b)``
+    costs at least ``2 r - d(a, b)``: only edges of length ``>= 2 r - slack`` can take it,
+    and those are found by binary search over the edges sorted by length. The answer is the
+    one of the full ``O(n m)`` scan, which asymmetric distances still run."""
+    d, _, limit, sym, nb, _, _ = g
+    cand, bc, bnode, incand = bufs[0], bufs[1], bufs[2], bufs[3]
+    bnext = bufs[6]
     n = visited.size
+    slack = limit - length
+    if slack < 0.0:
+        return k
+    ne = m - 1
+    el = np.empty(ne)
+    for p in range(ne):
+        el[p] = d[route[p], route[p + 1]]
+    order = np.argsort(-el, kind="mergesort")
+    neg = np.empty(ne)
+    for j in range(ne):
+        neg[j] = -el[order[j]]
+    last = nb.shape[1] - 1
     for u in range(n):
         if not allowed[u] or visited[u] or incand[u]:
             continue
-        c, p = _dense_insertion(u, route, m, d)
+        if sym and last >= 0:
+            need = 2.0 * d[u, nb[u, last]] - slack
+            cnt = np.searchsorted(neg, -need + 1e-9 * (1.0 + abs(need)), side="right")
+            best = np.inf
+            p = -1
+            for j in range(cnt):
+                q = order[j]
+                c = d[route[q], u] + d[u, route[q + 1]] - el[q]
+                if c < best or (c == best and q < p):
+                    best = c
+                    p = q
+            c = best
+        else:
+            c, p = _dense_insertion(u, route, m, d)
         if p >= 0 and length + c <= limit:
             bc[u] = c
             bnode[u] = route[p]
+            bnext[u] = route[p + 1]
             cand[k] = u
             incand[u] = True
             k += 1
@@ -191,26 +278,78 @@ def _rescue(route, m, length, d, limit, visited, allowed, cand, k, bc, bnode, in
 
 
 @njit(cache=True)
+def _reprice_one(u, route, m, pos, d, nb, visited, allowed, bufs, k):
+    """Re-price ``u`` once per round (``mark``) and add it to the candidates when it now has a
+    granular position; returns the new count ``k``."""
+    mark = bufs[11]
+    if mark[u]:
+        return k
+    mark[u] = True
+    if allowed[u] and not visited[u]:
+        _price(u, route, m, pos, d, nb, bufs)
+        if not bufs[3][u] and bufs[2][u] >= 0:
+            bufs[0][k] = u
+            bufs[3][u] = True
+            k += 1
+    return k
+
+
+@njit(cache=True)
+def _reprice_touched(route, m, g, visited, allowed, pos, bufs):
+    """Bring the prices up to date after the recorded changes: a node's granular position only
+    involves edges at its neighbours, so re-pricing the touched nodes and the nodes that list
+    them (the reverse lists) suffices. Returns the candidate count."""
+    d, _, _, _, nb, rev_ptr, rev_idx = g
+    cand, incand, tl, tc, mark = bufs[0], bufs[3], bufs[7], bufs[8], bufs[11]
+    k = tc[1]
+    for j in range(tc[0]):
+        w = tl[j]
+        k = _reprice_one(w, route, m, pos, d, nb, visited, allowed, bufs, k)
+        for r in range(rev_ptr[w], rev_ptr[w + 1]):
+            k = _reprice_one(rev_idx[r], route, m, pos, d, nb, visited, allowed, bufs, k)
+    for j in range(tc[0]):
+        w = tl[j]
+        mark[w] = False
+        for r in range(rev_ptr[w], rev_ptr[w + 1]):
+            mark[rev_idx[r]] = False
+    j = 0
+    for t in range(k):
+        u = cand[t]
+        if not visited[u] and bufs[2][u] >= 0:
+            cand[j] = u
+            j += 1
+        else:
+            incand[u] = False
+    return j
+
+
+@njit(cache=True)
 def fill_g(route, m, length, g, visited, allowed, pos, mode, alpha, rs, bufs, rescue):
     """Insert allowed unvisited nodes (granular positions) by rule ``mode`` (the rules of
     :mod:`.construct`) until none fits; returns ``(m, length)``.
 
-    When no node with a route neighbour fits and ``rescue`` is set, the nodes without one are
-    priced over the whole route (:func:`_rescue`, ``O(n m)``) so the route can reach another
-    cluster; that repeats while it finds a node that fits. ``bufs`` is ``(cand, bc, bnode,
-    incand, feas, score)``, all of size ``n``."""
+    Prices are kept between calls: after the first call on a route only the nodes next to the
+    changes recorded by :func:`touch` are re-priced, so a call after a small change costs
+    ``O(changes x k^2)``, not ``O(n k)``. When no node with a route neighbour fits and
+    ``rescue`` is set, the nodes without one are priced over the whole route
+    (:func:`_rescue`) so the route can reach another cluster; that repeats while it finds a
+    node that fits. ``bufs`` are the buffers of :class:`GranularWorkspace`."""
     d, rewards, limit, _, nb, rev_ptr, rev_idx = g
-    cand, bc, bnode, incand, feas, score = bufs
+    cand, bc, bnode, incand, feas, score, bnext, _, tc = bufs[:9]
     n = rewards.size
-    k = 0
-    for u in range(n):
-        incand[u] = False
-        if allowed[u] and not visited[u]:
-            _price(u, route, m, pos, d, nb, bc, bnode)
-            if bnode[u] >= 0:
-                cand[k] = u
-                incand[u] = True
-                k += 1
+    if tc[0] < 0:
+        k = 0
+        for u in range(n):
+            incand[u] = False
+            if allowed[u] and not visited[u]:
+                _price(u, route, m, pos, d, nb, bufs)
+                if bnode[u] >= 0:
+                    cand[k] = u
+                    incand[u] = True
+                    k += 1
+    else:
+        k = _reprice_touched(route, m, g, visited, allowed, pos, bufs)
+    rescued = False
     while True:
         nf = 0
         for t in range(k):
@@ -223,32 +362,42 @@ def fill_g(route, m, length, g, visited, allowed, pos, mode, alpha, rs, bufs, re
             if not rescue:
                 break
             k0 = k
-            k = _rescue(route, m, length, d, limit, visited, allowed, cand, k, bc, bnode, incand)
+            k = _rescue(route, m, length, g, visited, allowed, bufs, k)
             if k == k0:
                 break
+            rescued = True
             continue
         chosen = _choose(feas, nf, score, mode, alpha, rs)
         v = cand[chosen]
-        a = bnode[v]
-        pa = pos[a]
+        pa = edge_pos(bnode[v], bnext[v], route, m, pos)
+        if pa < 0:
+            _price(v, route, m, pos, d, nb, bufs)
+            if bnode[v] < 0:
+                k -= 1
+                cand[chosen] = cand[k]
+                incand[v] = False
+            continue
+        a = route[pa]
         b = route[pa + 1]
         m = insert_at(route, m, pa, v)
         length += bc[v]
         visited[v] = True
         set_pos(route, m, pos, pa + 1)
+        bufs[9][a] = bufs[9][b] = bufs[9][v] = True
+        bufs[10][a] = bufs[10][b] = bufs[10][v] = True
         k -= 1
         cand[chosen] = cand[k]
         incand[v] = False
         for t in range(k):
             u = cand[t]
-            if bnode[u] == a:
-                _price(u, route, m, pos, d, nb, bc, bnode)
+            if (bnode[u] == a and bnext[u] == b) or (bnode[u] == b and bnext[u] == a):
+                _price(u, route, m, pos, d, nb, bufs)
         for w in (v, a, b):
             for r in range(rev_ptr[w], rev_ptr[w + 1]):
                 u = rev_idx[r]
                 if not allowed[u] or visited[u]:
                     continue
-                _price(u, route, m, pos, d, nb, bc, bnode)
+                _price(u, route, m, pos, d, nb, bufs)
                 if not incand[u] and bnode[u] >= 0:
                     cand[k] = u
                     incand[u] = True
@@ -262,6 +411,19 @@ def fill_g(route, m, length, g, visited, allowed, pos, mode, alpha, rs, bufs, re
             else:
                 incand[u] = False
         k = j
+    if rescued:
+        j = 0
+        for t in range(k):
+            u = cand[t]
+            _price(u, route, m, pos, d, nb, bufs)
+            if bnode[u] >= 0:
+                cand[j] = u
+                j += 1
+            else:
+                incand[u] = False
+        k = j
+    tc[0] = 0
+    tc[1] = k
     return m, route_length(route, m, d)
 
 
@@ -280,120 +442,167 @@ def _reverse(route, lo, hi, pos):
 
 
 @njit(cache=True)
-def two_opt_g(route, m, d, nb, pos):
+def _two_opt_at(t, route, m, d, nb, pos, bufs):
+    """The first improving granular 2-opt move with a new edge at ``route[t]``, applied and
+    its four ends recorded; True if one was found."""
+    x = route[t]
+    y = route[t + 1]
+    for s in range(nb.shape[1]):
+        c = nb[x, s]
+        q = pos[c]
+        if q < 0:
+            continue
+        if t + 1 < q <= m - 2:
+            e = route[q + 1]
+            if d[x, c] + d[y, e] - d[x, y] - d[c, e] < -EPS:
+                _reverse(route, t + 1, q, pos)
+                for v in (x, y, c, e):
+                    touch(bufs, v)
+                return True
+        elif q + 1 < t <= m - 2:
+            f = route[q + 1]
+            if d[c, x] + d[f, y] - d[c, f] - d[x, y] < -EPS:
+                _reverse(route, q + 1, t, pos)
+                for v in (x, y, c, f):
+                    touch(bufs, v)
+                return True
+        # the same new edge (x, c) replacing the edges before x and before c
+        if t >= 1:
+            w = route[t - 1]
+            if 1 <= q < t - 1:
+                g = route[q - 1]
+                if d[g, w] + d[c, x] - d[g, c] - d[w, x] < -EPS:
+                    _reverse(route, q, t - 1, pos)
+                    for v in (g, c, w, x):
+                        touch(bufs, v)
+                    return True
+            elif t + 1 < q <= m - 1:
+                g = route[q - 1]
+                if d[w, g] + d[x, c] - d[w, x] - d[g, c] < -EPS:
+                    _reverse(route, t, q - 1, pos)
+                    for v in (w, x, g, c):
+                        touch(bufs, v)
+                    return True
+    return False
+
+
+@njit(cache=True)
+def two_opt_g(route, m, d, nb, pos, bufs):
     """First-improvement granular 2-opt with fixed endpoints (symmetric ``d``): a move is tried
-    only when one of its new edges joins a node to one of its neighbours. True if improved."""
+    only when one of its new edges joins a node to one of its neighbours, and only from nodes
+    whose flag is set (don't-look bits, Bentley 1992: a node without an improving move is
+    skipped until an edge at it changes). True if improved."""
+    act = bufs[9]
     improved_any = False
     improved = True
-    kk = nb.shape[1]
     while improved:
         improved = False
         for t in range(m - 1):
             x = route[t]
-            y = route[t + 1]
-            for s in range(kk):
-                c = nb[x, s]
-                q = pos[c]
-                if q < 0:
-                    continue
-                if t + 1 < q <= m - 2:
-                    e = route[q + 1]
-                    if d[x, c] + d[y, e] - d[x, y] - d[c, e] < -EPS:
-                        _reverse(route, t + 1, q, pos)
-                        improved = True
-                        improved_any = True
-                        break
-                elif q >= 0 and q + 1 < t <= m - 2:
-                    f = route[q + 1]
-                    if d[c, x] + d[f, y] - d[c, f] - d[x, y] < -EPS:
-                        _reverse(route, q + 1, t, pos)
-                        improved = True
-                        improved_any = True
-                        break
-                # the same new edge (x, c) replacing the edges before x and before c
-                if t >= 1:
-                    w = route[t - 1]
-                    if 1 <= q < t - 1:
-                        g = route[q - 1]
-                        if d[g, w] + d[c, x] - d[g, c] - d[w, x] < -EPS:
-                            _reverse(route, q, t - 1, pos)
-                            improved = True
-                            improved_any = True
-                            break
-                    elif t + 1 < q <= m - 1:
-                        g = route[q - 1]
-                        if d[w, g] + d[x, c] - d[w, x] - d[g, c] < -EPS:
-                            _reverse(route, t, q - 1, pos)
-                            improved = True
-                            improved_any = True
-                            break
+            if not act[x]:
+                continue
+            if _two_opt_at(t, route, m, d, nb, pos, bufs):
+                improved = True
+                improved_any = True
+            else:
+                act[x] = False
     return improved_any
 
 
 @njit(cache=True)
-def or_opt_g(route, m, d, sym, nb, pos, buf):
+def _or_opt_at(i, seg, route, m, d, sym, nb, pos):
+    """The best granular target for moving ``route[i:i + seg]``: ``(gain, j, reversed)`` with
+    ``j = -1`` when no move shortens the route."""
+    p = route[i - 1]
+    s0 = route[i]
+    s1 = route[i + seg - 1]
+    q = route[i + seg]
+    gain = d[p, s0] + d[s1, q] - d[p, q]
+    best = EPS
+    bj = -1
+    brev = False
+    if gain <= EPS:
+        return best, bj, brev
+    ends = 1 if seg == 1 else 2
+    for e in range(ends):
+        end = s0 if e == 0 else s1
+        for s in range(nb.shape[1]):
+            pc = pos[nb[end, s]]
+            if pc < 0:
+                continue
+            for j in (pc - 1, pc):
+                if j < 0 or j >= m - 1 or i - 1 <= j <= i + seg - 1:
+                    continue
+                x = route[j]
+                y = route[j + 1]
+                dxy = d[x, y]
+                delta = gain - (d[x, s0] + d[s1, y] - dxy)
+                if delta > best:
+                    best = delta
+                    bj = j
+                    brev = False
+                if sym and seg > 1:
+                    delta = gain - (d[x, s1] + d[s0, y] - dxy)
+                    if delta > best:
+                        best = delta
+                        bj = j
+                        brev = True
+    return best, bj, brev
+
+
+@njit(cache=True)
+def or_opt_g(route, m, d, sym, nb, pos, buf, bufs):
     """First-improvement granular or-opt: move 1-3 consecutive nodes (reversed too when
-    symmetric) to an edge next to a neighbour of the segment's first or last node."""
+    symmetric) to an edge next to a neighbour of the segment's first or last node. A start
+    position is tried only when a flag is set at the segment's ends or the nodes around them
+    (don't-look bits); its flag clears when no length of segment from it improves."""
+    act = bufs[10]
     improved_any = False
     improved = True
-    kk = nb.shape[1]
     while improved:
         improved = False
-        for seg in range(1, 4):
-            i = 1
-            while i + seg <= m - 1:
-                p = route[i - 1]
-                s0 = route[i]
-                s1 = route[i + seg - 1]
-                q = route[i + seg]
-                gain = d[p, s0] + d[s1, q] - d[p, q]
-                if gain <= EPS:
-                    i += 1
-                    continue
-                best = EPS
-                bj = -1
-                brev = False
-                ends = 1 if seg == 1 else 2
-                for e in range(ends):
-                    end = s0 if e == 0 else s1
-                    for s in range(kk):
-                        pc = pos[nb[end, s]]
-                        if pc < 0:
-                            continue
-                        for j in (pc - 1, pc):
-                            if j < 0 or j >= m - 1 or i - 1 <= j <= i + seg - 1:
-                                continue
-                            x = route[j]
-                            y = route[j + 1]
-                            dxy = d[x, y]
-                            delta = gain - (d[x, s0] + d[s1, y] - dxy)
-                            if delta > best:
-                                best = delta
-                                bj = j
-                                brev = False
-                            if sym and seg > 1:
-                                delta = gain - (d[x, s1] + d[s0, y] - dxy)
-                                if delta > best:
-                                    best = delta
-                                    bj = j
-                                    brev = True
-                if bj >= 0:
-                    _move_segment(route, m, i, seg, bj, brev, buf)
-                    set_pos(route, m, pos, 0)
-                    improved = True
-                    improved_any = True
+        i = 1
+        while i < m - 1:
+            s0 = route[i]
+            hi = min(i + 3, m - 1)
+            look = False
+            for r in range(i - 1, hi + 1):
+                if act[route[r]]:
+                    look = True
+                    break
+            if not look:
                 i += 1
+                continue
+            moved = False
+            for seg in range(1, 4):
+                if i + seg > m - 1:
+                    break
+                _, bj, brev = _or_opt_at(i, seg, route, m, d, sym, nb, pos)
+                if bj >= 0:
+                    for v in (route[i - 1], s0, route[i + seg - 1], route[i + seg], route[bj],
+                              route[bj + 1]):  # fmt: skip
+                        touch(bufs, v)
+                    _move_segment(route, m, i, seg, bj, brev, buf)
+                    set_pos(route, m, pos, min(i, bj))
+                    moved = True
+                    break
+            if moved:
+                improved = True
+                improved_any = True
+            else:
+                act[s0] = False
+            i += 1
     return improved_any
 
 
 @njit(cache=True)
-def shorten_g(route, m, d, sym, nb, pos, buf):
+def shorten_g(route, m, d, sym, nb, pos, buf, bufs):
     """Alternate granular 2-opt and or-opt until neither shortens the route; returns the
     length."""
     while True:
         if sym:
-            two_opt_g(route, m, d, nb, pos)
-        if not or_opt_g(route, m, d, sym, nb, pos, buf):
+            two_opt_g(route, m, d, nb, pos, bufs)
+        if not or_opt_g(route, m, d, sym, nb, pos, buf, bufs):
             break
     return route_length(route, m, d)
 
@@ -403,12 +612,13 @@ def construct_g(route, m, g, visited, allowed, pos, mode, alpha, rs, buf, bufs):
     """Randomised granular construction: fill, shorten, fill again while shortening frees
     budget. Returns ``(m, length)``."""
     d, _, _, sym, nb, _, _ = g
+    reset_track(bufs)
     set_pos(route, m, pos, 0)
     length = route_length(route, m, d)
     while True:
         m0 = m
         m, length = fill_g(route, m, length, g, visited, allowed, pos, mode, alpha, rs, bufs, True)
-        length = shorten_g(route, m, d, sym, nb, pos, buf)
+        length = shorten_g(route, m, d, sym, nb, pos, buf, bufs)
         if m == m0:
             break
     return m, length
@@ -421,13 +631,14 @@ def tour_drop_g(route, m, g, visited, allowed, pos, mode, alpha, rs, buf, bufs):
     again. Unlike growing a route from the depot, this lets the route settle where nodes are
     dense and rewards high, anywhere in the instance. Returns ``(m, length)``."""
     d, rewards, limit, sym, nb, rev_ptr, rev_idx = g
+    reset_track(bufs)
     set_pos(route, m, pos, 0)
     length = route_length(route, m, d)
     unbounded = (d, rewards, np.inf, sym, nb, rev_ptr, rev_idx)
     m, length = fill_g(
         route, m, length, unbounded, visited, allowed, pos, mode, alpha, rs, bufs, True
     )
-    length = shorten_g(route, m, d, sym, nb, pos, buf)
+    length = shorten_g(route, m, d, sym, nb, pos, buf, bufs)
     keep = np.zeros(rewards.size, np.bool_)
     drops = 0
     while length > limit:
@@ -435,6 +646,8 @@ def tour_drop_g(route, m, g, visited, allowed, pos, mode, alpha, rs, buf, bufs):
         if wi < 0:
             break
         v = route[wi]
+        touch(bufs, route[wi - 1])
+        touch(bufs, route[wi + 1])
         m = remove_at(route, m, wi, 1)
         visited[v] = False
         pos[v] = -1
@@ -442,9 +655,9 @@ def tour_drop_g(route, m, g, visited, allowed, pos, mode, alpha, rs, buf, bufs):
         drops += 1
         if drops % 256 == 0:
             set_pos(route, m, pos, 0)
-            length = shorten_g(route, m, d, sym, nb, pos, buf)
+            length = shorten_g(route, m, d, sym, nb, pos, buf, bufs)
     set_pos(route, m, pos, 0)
-    return m, shorten_g(route, m, d, sym, nb, pos, buf)
+    return m, shorten_g(route, m, d, sym, nb, pos, buf, bufs)
 
 
 @njit(cache=True)
@@ -452,6 +665,7 @@ def perturb_g(route, m, g, visited, allowed, pos, i, seg, mode, alpha, rs, buf, 
     """Remove the ``seg`` nodes from position ``i``, shorten and refill with them forbidden
     (rule ``mode``); returns ``(m, length)``."""
     d, _, _, sym, nb, _, _ = g
+    reset_track(bufs)
     set_pos(route, m, pos, 0)
     seg = min(seg, m - 1 - i)
     if seg <= 0:
@@ -463,18 +677,20 @@ def perturb_g(route, m, g, visited, allowed, pos, i, seg, mode, alpha, rs, buf, 
         pos[route[q]] = -1
     m = remove_at(route, m, i, seg)
     set_pos(route, m, pos, 0)
-    length = shorten_g(route, m, d, sym, nb, pos, buf)
+    length = shorten_g(route, m, d, sym, nb, pos, buf, bufs)
     m, length = fill_g(route, m, length, g, visited, allowed2, pos, mode, alpha, rs, bufs, False)
-    return m, shorten_g(route, m, d, sym, nb, pos, buf)
+    return m, shorten_g(route, m, d, sym, nb, pos, buf, bufs)
 
 
 @njit(cache=True)
-def swap_g(route, m, length, g, visited, allowed, pos):
+def swap_g(route, m, length, g, visited, allowed, pos, bufs):
     """Best swap of a route node ``v`` (anywhere) for an unvisited node ``u`` (at its granular
     position) that raises the reward: for each ``u`` the route node of least reward whose
     removal saves enough, found by binary search over the savings sorted once per call
-    (``O(m log m + n k)``). Returns ``(improved, m, length)``."""
+    (``O(m log m)`` plus ``O(1)`` per candidate when the prices of the last fill are current,
+    ``O(n k)`` otherwise). Returns ``(improved, m, length)``."""
     d, rewards, limit, _, nb, _, _ = g
+    cand, bc, bnode, bnext, tc = bufs[0], bufs[1], bufs[2], bufs[6], bufs[8]
     n = rewards.size
     ns = m - 2
     if ns <= 0:
@@ -501,14 +717,22 @@ def swap_g(route, m, length, g, visited, allowed, pos):
             if rewards[route[x]] < rewards[route[y]]:
                 top[j, t] = x
                 x = y
+    current = tc[0] == 0
+    count = tc[1] if current else n
     best = 0.0
     bu = -1
     bp = -1
     bi = -1
-    for u in range(n):
-        if not allowed[u] or visited[u]:
-            continue
-        c, p = insertion_g(u, route, m, pos, d, nb)
+    for r in range(count):
+        if current:
+            u = cand[r]
+            c = bc[u]
+            p = edge_pos(bnode[u], bnext[u], route, m, pos)
+        else:
+            u = r
+            if not allowed[u] or visited[u]:
+                continue
+            c, p = insertion_g(u, route, m, pos, d, nb)
         if p < 0:
             continue
         excess = length + c - limit
@@ -524,7 +748,7 @@ def swap_g(route, m, length, g, visited, allowed, pos):
             if i == p or i == p + 1:
                 continue
             gain = rewards[u] - rewards[route[i]]
-            if gain > best:
+            if gain > best or (gain == best and bu >= 0 and u < bu):
                 best = gain
                 bu = u
                 bp = p
@@ -533,6 +757,8 @@ def swap_g(route, m, length, g, visited, allowed, pos):
     if bu < 0:
         return False, m, length
     v = route[bi]
+    for w in (route[bi - 1], v, route[bi + 1], route[bp], route[bp + 1], bu):
+        touch(bufs, w)
     visited[v] = False
     pos[v] = -1
     m = remove_at(route, m, bi, 1)
@@ -547,25 +773,27 @@ def swap_g(route, m, length, g, visited, allowed, pos):
 def local_search_g(route, m, g, visited, allowed, pos, rs, buf, bufs):
     """Alternate granular shortening, greedy insertion and :func:`swap_g` until none improves
     (the whole-route rescue of :func:`fill_g` only before giving up); returns
-    ``(m, length)``."""
+    ``(m, length)``. Prices and don't-look bits carry over between the steps, so a step
+    after a small change costs about as much as the change."""
     d, _, _, sym, nb, _, _ = g
+    reset_track(bufs)
     set_pos(route, m, pos, 0)
-    length = shorten_g(route, m, d, sym, nb, pos, buf)
+    length = shorten_g(route, m, d, sym, nb, pos, buf, bufs)
     rescue = False
     while True:
         m0 = m
         m, length = fill_g(route, m, length, g, visited, allowed, pos, 0, 0.0, rs, bufs, rescue)
         rescue = False
         if m != m0:
-            length = shorten_g(route, m, d, sym, nb, pos, buf)
+            length = shorten_g(route, m, d, sym, nb, pos, buf, bufs)
             continue
-        ok, m, length = swap_g(route, m, length, g, visited, allowed, pos)
+        ok, m, length = swap_g(route, m, length, g, visited, allowed, pos, bufs)
         if ok:
-            length = shorten_g(route, m, d, sym, nb, pos, buf)
+            length = shorten_g(route, m, d, sym, nb, pos, buf, bufs)
             continue
         m1 = m
         m, length = fill_g(route, m, length, g, visited, allowed, pos, 0, 0.0, rs, bufs, True)
         if m == m1:
             break
-        length = shorten_g(route, m, d, sym, nb, pos, buf)
+        length = shorten_g(route, m, d, sym, nb, pos, buf, bufs)
     return m, length

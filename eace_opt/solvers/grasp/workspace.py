@@ -195,7 +195,7 @@ def granular_memory_bytes(n: int, k: int = DEFAULT_NEIGHBOURS, elite: int = 10) 
     """Estimated bytes the granular kernels allocate for ``n`` nodes and ``k`` neighbours: the
     neighbour and reverse lists, the ``O(n)`` buffers and the elite routes (no matrix copy)."""
     lists = 2 * n * k * 8 + (n + 1) * 8
-    buffers = 16 * n * 8 + 4 * (4 * n + 64) * 8
+    buffers = 24 * n * 8 + 4 * (4 * n + 64) * 8
     pool = (elite + 4) * (n + n * 8)
     return lists + buffers + pool
 
@@ -274,7 +274,16 @@ class GranularWorkspace:
             np.zeros(n, np.bool_),
             np.empty(n, np.int64),
             np.empty(n),
+            np.empty(n, np.int64),
+            np.empty(n, np.int64),
+            np.full(2, -1, np.int64),
+            np.ones(n, np.bool_),
+            np.ones(n, np.bool_),
+            np.zeros(n, np.bool_),
         )
+        """The granular kernels' state: candidates, their insertion cost and edge
+        (``bnode``, ``bnext``), membership, two scratch arrays, the record of touched nodes
+        and its counters, the don't-look bits of 2-opt and or-opt, and a scratch mark."""
 
     def _random(self) -> Uniforms:
         return Uniforms(self.rng.random(4 * self.prob.n + 64), np.zeros(1, np.int64))

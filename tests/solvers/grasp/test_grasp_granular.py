@@ -217,7 +217,7 @@ def test_two_opt_never_lengthens_and_keeps_the_endpoints(path: bool) -> None:
     m = ws._load(route)
     set_pos(ws.route, m, ws.pos, 0)
     before = inst.route_length([int(v) for v in route])
-    assert two_opt_g(ws.route, m, prob.arrays.d, prob.arrays.nb, ws.pos)
+    assert two_opt_g(ws.route, m, prob.arrays.d, prob.arrays.nb, ws.pos, ws.bufs)
     after = ws.route[:m]
     assert after[0] == route[0] and after[-1] == route[-1]
     assert sorted(after.tolist()) == sorted(route.tolist())
@@ -333,3 +333,132 @@ def test_a_limit_spent_by_loading_the_kernels_answers_the_start_end_route(
     monkeypatch.setattr(grasp, "warm_up", lambda: 0.0)
     some = grasp.solve_grasp(inst, seed=0, time_limit=0.2)
     assert some.status is Status.FEASIBLE and some.objective > spent.objective
+
+
+def _fresh_prices(ws: GranularWorkspace, prob: GranularProblem, m: int) -> dict[int, float]:
+    """Every allowed unvisited node's granular insertion cost on the current route, priced
+    from scratch."""
+    from eace_opt.solvers.grasp.granular import insertion_g
+
+    out = {}
+    for u in range(prob.n):
+        if prob.allowed[u] and not ws.visited[u]:
+            c, p = insertion_g(u, ws.route, m, ws.pos, prob.arrays.d, prob.arrays.nb)
+            if p >= 0:
+                out[u] = float(c)
+    return out
+
+
+def _kept_prices(ws: GranularWorkspace, m: int) -> dict[int, float]:
+    """The candidates and costs the kernels keep between steps, checked against the route:
+    each stored edge must still be on it."""
+    from eace_opt.solvers.grasp.granular import edge_pos
+
+    cand, bc, bnode, _incand, _f, _s, bnext, _tl, tc = ws.bufs[:9]
+    assert tc[0] == 0, "prices are current right after a fill"
+    out = {}
+    for u in cand[: tc[1]]:
+        assert edge_pos(bnode[u], bnext[u], ws.route, m, ws.pos) >= 0, "stale edge"
+        out[int(u)] = float(bc[u])
+    return out
+
+
+@pytest.mark.parametrize("path", [False, True])
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_kept_prices_equal_fresh_prices_after_every_step(path: bool, seed: int) -> None:
+    # the incremental pricing re-prices only nodes next to recorded changes; after 2-opt,
+    # or-opt, swaps and insertions it must agree with pricing every node again
+    from eace_opt.solvers.grasp.granular import fill_g, reset_track, shorten_g, swap_g
+
+    inst = _random_instance(120, seed, path=path, frac=0.25)
+    prob, ws = _load(inst, 6)
+    g = prob.arrays
+    rs = Uniforms(np.random.default_rng(seed).random(2000), np.zeros(1, np.int64))
+    rng = np.random.default_rng(seed)
+    built = ws.construct(0, 0.3).route
+    inner = [int(v) for v in built[1:-1] if rng.random() < 0.5]
+    route = np.array([built[0], *inner, built[-1]], dtype=np.int64)
+    m = ws._load(route)
+    m_start = m
+    reset_track(ws.bufs)
+    set_pos(ws.route, m, ws.pos, 0)
+    length = shorten_g(ws.route, m, g.d, g.sym, g.nb, ws.pos, ws.buf, ws.bufs)
+    for _ in range(40):
+        m, length = fill_g(
+            ws.route, m, length, g, ws.visited, prob.allowed, ws.pos, 0, 0.0, rs, ws.bufs, False
+        )  # fmt: skip
+        kept, fresh = _kept_prices(ws, m), _fresh_prices(ws, prob, m)
+        assert kept.keys() == fresh.keys()
+        for u, c in fresh.items():
+            assert kept[u] == pytest.approx(c, abs=1e-9)
+        ok, m, length = swap_g(ws.route, m, length, g, ws.visited, prob.allowed, ws.pos, ws.bufs)
+        length = shorten_g(ws.route, m, g.d, g.sym, g.nb, ws.pos, ws.buf, ws.bufs)
+        if not ok:
+            break
+    assert m > m_start, "the fills should have inserted nodes"
+    assert inst.fits(length) and validate(inst, [int(v) for v in ws.route[:m]]).ok
+
+
+def test_a_stale_kept_price_is_caught() -> None:
+    # the check above can fail: a route change that is not recorded leaves a stale edge
+    from eace_opt.solvers.grasp.granular import fill_g, reset_track
+
+    inst = _random_instance(60, 9, frac=0.2)
+    prob, ws = _load(inst, 5)
+    rs = Uniforms(np.random.default_rng(0).random(500), np.zeros(1, np.int64))
+    m = ws._load(prob.base)
+    reset_track(ws.bufs)
+    set_pos(ws.route, m, ws.pos, 0)
+    length = inst.route_length([int(v) for v in prob.base])
+    m, length = fill_g(
+        ws.route, m, length, prob.arrays, ws.visited, prob.allowed, ws.pos, 0, 0.0, rs,
+        ws.bufs, False,
+    )  # fmt: skip
+    _kept_prices(ws, m)
+    ws.route[1 : m - 1] = ws.route[1 : m - 1][::-1].copy()
+    ws.route[1], ws.route[2] = ws.route[2], ws.route[1]
+    set_pos(ws.route, m, ws.pos, 0)
+    with pytest.raises(AssertionError):
+        kept, fresh = _kept_prices(ws, m), _fresh_prices(ws, prob, m)
+        assert all(kept.get(u) == pytest.approx(c) for u, c in fresh.items())
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
+def test_the_rescue_filter_finds_what_the_full_scan_finds(seed: int) -> None:
+    # the length filter of the rescue scan only skips edges that cannot take a node
+    from eace_opt.solvers.grasp.granular import _dense_insertion, _rescue, reset_track
+
+    rng = np.random.default_rng(seed)
+    groups = [rng.uniform(0, 2, size=(20, 2)) + off for off in ((0, 0), (30, 0), (0, 30))]
+    pts = np.vstack(groups)
+    rewards = rng.integers(1, 5, size=60).astype(float)
+    rewards[0] = 0.0
+    route = np.array([0, *range(1, 20), 0], dtype=np.int64)
+    near = OPInstance.from_coords(pts, rewards, budget=1.0).route_length(route.tolist())
+    inst = OPInstance.from_coords(pts, rewards, budget=near + float(rng.uniform(50, 64)))
+    prob, ws = _load(inst, 4)
+    g = prob.arrays
+    m = ws._load(route)
+    reset_track(ws.bufs)
+    set_pos(ws.route, m, ws.pos, 0)
+    length = inst.route_length([int(v) for v in route])
+    k = _rescue(ws.route, m, length, g, ws.visited, prob.allowed, ws.bufs, 0)
+    got = {int(u): (float(ws.bufs[1][u]), int(ws.bufs[2][u])) for u in ws.bufs[0][:k]}
+    want = {}
+    for u in range(20, 60):
+        c, p = _dense_insertion(u, ws.route, m, g.d)
+        if p >= 0 and length + c <= g.limit:
+            want[u] = (float(c), int(ws.route[p]))
+    assert got.keys() == want.keys()
+    for u, (c, a) in want.items():
+        assert got[u][0] == pytest.approx(c) and got[u][1] == a
+
+
+def test_granular_constructions_get_rarer_as_n_grows() -> None:
+    from eace_opt.solvers.grasp import granular_perturb
+
+    assert granular_perturb(0.9, GRANULAR_MIN_NODES) == pytest.approx(0.9)
+    assert granular_perturb(0.9, 2 * GRANULAR_MIN_NODES) == pytest.approx(0.95)
+    assert granular_perturb(0.0, 5000) == 0.0
+    assert granular_perturb(1.0, 5000) == 1.0
+    assert granular_perturb(0.5, 100) == pytest.approx(0.5)
