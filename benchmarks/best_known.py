@@ -18,6 +18,13 @@ recounted objective exceeds the best known go to
 instance; instances already in it are skipped, so an interrupted run resumes) and to the
 table ``best_known_improvements.md``.
 
+Rows of ``op_scale.csv`` (GRASP on the OPLib instances above 400 nodes, whose best known
+values are in ``oplib-large/best_known.csv``) carry the route the run found. Those are not
+re-solved (a replay costs the run's minute again): the recorded route is read back and
+recounted with :func:`~eace_opt.validation.validate`, and kept when it holds and scores the
+recorded objective, above the best known. ``options`` names the replay (the seed and
+``iterations=N``), and ``recorded_in`` is ``op_scale.csv``.
+
 ``--attach-proofs`` solves nothing: a row whose route is not proven optimal becomes proven
 when a committed ``milp-gsec``/SCIP run on the same instance closed its gap (status
 ``optimal``, bound = objective) at exactly the row's validated objective. The row keeps its
@@ -50,7 +57,8 @@ from typing import Any
 
 from eace_opt.atomic import atomic_write_text
 from eace_opt.io import read_instance, read_solution, result_from_dict
-from eace_opt.io.benchmarks import BestKnown, benchmark_dir, load_best_known
+from eace_opt.io.benchmarks import LARGE_OPLIB, BestKnown, benchmark_dir, load_all_best_known
+from eace_opt.io.solution import route_from_ids
 from eace_opt.validation import validate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -58,6 +66,7 @@ RESULTS = ROOT / "benchmarks" / "results"
 CSV_PATH = RESULTS / "best_known_improvements.csv"
 MD_PATH = RESULTS / "best_known_improvements.md"
 SOURCES = ("exact_*.csv", "heuristic_*.csv", "quiet/*.csv", "quiet/*/*.csv")
+SCALE_CSV = RESULTS / "op_scale.csv"
 
 
 def _eace() -> list[str]:
@@ -199,6 +208,85 @@ def find_candidates(best_known: dict[str, BestKnown], max_time: float) -> list[C
     return out
 
 
+@dataclass
+class RecordedRoute:
+    """A run of ``op_scale.csv`` above the best known, with the route it recorded."""
+
+    cand: Candidate
+    route: list[int]
+    cpu_s: float
+
+
+def scale_candidates(best_known: dict[str, BestKnown]) -> list[RecordedRoute]:
+    """The valid ``op_scale.csv`` runs above the best known that recorded a route (best run per
+    instance, the first in the file on ties)."""
+    if not SCALE_CSV.is_file():
+        return []
+    by_stem = {Path(k).stem: k for k in best_known if k.startswith(f"{LARGE_OPLIB}/")}
+    best: dict[str, RecordedRoute] = {}
+    with SCALE_CSV.open(newline="", encoding="utf-8") as fh:
+        for row in csv.DictReader(fh):
+            key = by_stem.get(row.get("instance", ""))
+            obj = _float(row.get("objective"))
+            if key is None or obj is None or row.get("valid") != "True" or not row.get("route"):
+                continue
+            bk = best_known[key]
+            if obj <= bk.best_known + 1e-9:
+                continue
+            cand = Candidate(
+                key, bk, obj, "grasp", SCALE_CSV.name, int(row["seed"]),
+                {"iterations": int(row["iterations"])},
+            )  # fmt: skip
+            ids = [int(t) for t in row["route"].split("-")]
+            old = best.get(key)
+            if old is None or obj > old.cand.objective:
+                best[key] = RecordedRoute(cand, ids, float(row["cpu_s"]))
+    return sorted(best.values(), key=lambda r: (r.cand.best.n_nodes, r.cand.instance))
+
+
+def check_recorded(root: Path, rec: RecordedRoute) -> dict[str, Any] | None:
+    """The CSV row of a recorded route that holds on the instance file and scores its recorded
+    objective above the best known; None (with the reason printed) otherwise."""
+    cand = rec.cand
+    instance = read_instance(root / cand.instance)
+    try:
+        route = route_from_ids(instance, rec.route)
+    except Exception as exc:  # a corrupted record: report it, keep going
+        print(f"  not kept: route unreadable ({exc})")
+        return None
+    report = validate(instance, route)
+    bk = cand.best.best_known
+    validated = report.ok and report.objective == cand.objective
+    if not validated or report.objective <= bk:
+        print(f"  not kept: validated={validated}, objective {report.objective:g} vs {bk:g}")
+        return None
+    return {
+        "instance": cand.instance,
+        "set": cand.best.set,
+        "n_nodes": cand.best.n_nodes,
+        "budget": f"{cand.best.budget:g}",
+        "best_known": f"{bk:g}",
+        "best_known_proven": cand.best.proven_optimal,
+        "our_objective": f"{report.objective:g}",
+        "improvement": f"{report.objective - bk:g}",
+        "improvement_pct": f"{100.0 * (report.objective - bk) / bk:.2f}",
+        "solver": cand.solver,
+        "seed": "" if cand.seed is None else cand.seed,
+        "options": cand.options_text(),
+        "status": "feasible",
+        "bound": "",
+        "proven_optimal": False,
+        "length": f"{report.length:.6g}",
+        "validated": True,
+        "recorded_objective": f"{cand.objective:g}",
+        "recorded_in": cand.source,
+        "solve_s": f"{rec.cpu_s:.1f}",
+        "load_before": "",
+        "load_after": "",
+        "route": _route_text(rec.route),
+    }
+
+
 def recorded_proofs() -> dict[str, tuple[float, str]]:
     """Per instance, the optimum a committed ``milp-gsec``/SCIP run proved (bound equal to its
     validated objective), with the CSV it is recorded in."""
@@ -334,7 +422,8 @@ def _machine_line(rows: list[dict[str, Any]]) -> str:
         for k in ("load_before", "load_after")
         if r.get(k) not in ("", None)
     ]
-    unknown = sum(r.get("load_before") in ("", None) for r in rows)
+    recorded = sum(r.get("recorded_in") == SCALE_CSV.name for r in rows)
+    unknown = sum(r.get("load_before") in ("", None) for r in rows) - recorded
     text = (
         f"Machine: {os.cpu_count()} cores, {platform.machine()}, "
         f"Python {platform.python_version()}."
@@ -343,6 +432,12 @@ def _machine_line(rows: list[dict[str, Any]]) -> str:
         text += f" 1-min load average {min(loads):.2f}-{max(loads):.2f} around the re-solves."
     if unknown:
         text += f" {unknown} rows were solved before the script recorded the load."
+    if recorded:
+        text += (
+            f" {recorded} rows (`recorded_in` = `{SCALE_CSV.name}`) are routes recorded by the "
+            "large-instance sweep, recounted here, not re-solved; their `solve_s` is the "
+            "run's CPU time."
+        )
     return text
 
 
@@ -361,7 +456,7 @@ def write_md(
         f"{len(rows)} benchmark instances where a route of ours scores above `best_known` of "
         f"the benchmark folder's `best_known.csv` ({proven} of them proven optimal by "
         "`milp-gsec` on SCIP, in the re-run or in the committed run named in `proof_in`). "
-        "Every route was re-solved with the run that found it "
+        "Every route up to 400 nodes was re-solved with the run that found it "
         "(seeded `grasp` replayed with the same iteration count, or `milp-gsec` on SCIP "
         "under the time limit in `run`), checked by `eace validate` and recounted with "
         "`eace_opt.validation.validate`; `tests/test_best_known_improvements.py` re-checks "
@@ -442,10 +537,12 @@ def main(argv: list[str] | None = None) -> int:
     if root is None:
         print("benchmark folder not found (set EACE_BENCHMARKS)", file=sys.stderr)
         return 1
-    best_known = load_best_known(root)
+    best_known = load_all_best_known(root)
     cands = find_candidates(best_known, args.max_time)
+    recorded = scale_candidates(best_known)
     if args.only:
         cands = [c for c in cands if args.only in c.instance]
+        recorded = [r for r in recorded if args.only in r.cand.instance]
     print(f"{len(cands)} instances with a recorded objective above the best known")
     if args.list:
         for c in cands:
@@ -456,16 +553,35 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     rows: list[dict[str, Any]] = read_done()
     done = {r["instance"] for r in rows}
+
+    def pending() -> list[Candidate]:
+        return [c for c in [*cands, *(r.cand for r in recorded)] if c.instance not in done]
+
     if args.attach_proofs:
         count = attach_proofs(rows, recorded_proofs())
         write_csv(rows)
-        write_md(rows, [c for c in cands if c.instance not in done], best_known, args.note)
+        write_md(rows, pending(), best_known, args.note)
         print(f"{count} rows proven by a committed milp-gsec/SCIP run")
         return 0
     if args.report_only:
-        write_md(rows, [c for c in cands if c.instance not in done], best_known, args.note)
+        write_md(rows, pending(), best_known, args.note)
         return 0
     failed: list[Candidate] = []
+    for k, rec in enumerate(recorded, 1):
+        old = next((r for r in rows if r["instance"] == rec.cand.instance), None)
+        if old is not None and float(old["our_objective"]) >= rec.cand.objective:
+            continue
+        print(f"[{k}/{len(recorded)}] {rec.cand.instance}: recorded route {rec.cand.objective:g}")
+        row = check_recorded(root, rec)
+        if row is None:
+            failed.append(rec.cand)
+            continue
+        if old is not None:
+            rows.remove(old)
+        rows.append(row)
+        done.add(rec.cand.instance)
+    if recorded:
+        write_csv(rows)
     for k, cand in enumerate(cands, 1):
         old = next((r for r in rows if r["instance"] == cand.instance), None)
         prove = bool(args.prove) and args.prove in cand.instance
@@ -507,9 +623,9 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(row)
         done.add(cand.instance)
         write_csv(rows)
-        write_md(rows, [c for c in cands if c.instance not in done], best_known, args.note)
+        write_md(rows, pending(), best_known, args.note)
     write_csv(rows)
-    write_md(rows, [c for c in cands if c.instance not in done], best_known, args.note)
+    write_md(rows, pending(), best_known, args.note)
     print(f"{len(rows)} improvements recorded; {len(failed)} not reproduced")
     return 0
 

@@ -22,6 +22,7 @@ import argparse
 import csv
 import json
 import os
+import statistics
 import sys
 import time
 from collections.abc import Sequence
@@ -81,6 +82,24 @@ def run_task(task: Task, out: Path) -> str:
     )
 
 
+PLAN_TARGET_S = 2.0
+"""Planning CPU per tour for three UAVs with GRASP on the air layer, at most (the issue's)."""
+
+
+def read_row(task: Task, out: Path) -> dict[str, Any]:
+    """The numbers of one finished mission (:func:`planners.read_row`), plus the medians over
+    its tours of the planning step alone and of the in-flight gaze choice (``plan_cpu_s`` is
+    their sum per tour): the gaze runs on board, once per reading of every UAV, so it grows
+    with k while the planning step is the TOP and the coupling."""
+    row = planners.read_row(task, out)
+    log = json.loads((task.folder(out) / "tours.json").read_text())
+    tours = [t["comp_breakdown_s"] for t in log["tours"] if t["kind"] != "idle"]
+    for key, part in (("plan_step_cpu_s", "plan"), ("gaze_cpu_s", "gaze")):
+        values = [float(t.get(part, 0.0)) for t in tours]
+        row[key] = statistics.median(values) if values else None
+    return row
+
+
 def _one_uav(variant: str) -> str:
     """The one-UAV variant of the same planner."""
     return variant[:-1] + "1"
@@ -90,8 +109,8 @@ def table(rows: Sequence[dict], envs: Sequence[str], variants: Sequence[str]) ->
     """One line per world and variant; t_exp^95 also as the ratio to one UAV."""
     lines = [
         "| env | variant | t_exp^80 (min) | t_exp^95 (min) | vs 1 UAV | Exp@30 (%) | N_tours"
-        " | plan CPU / tour (s) | violations | all seeds 95 % |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        " | plan CPU / tour (s) | planning step (s) | gaze (s) | violations | all seeds 95 % |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for env in envs:
         for variant in variants:
@@ -106,6 +125,8 @@ def table(rows: Sequence[dict], envs: Sequence[str], variants: Sequence[str]) ->
                 reproduction.cell([r["exp_at_30_pct"] for r in rs], 1)[0],
                 reproduction.cell([r["n_tours"] for r in rs], 1)[0],
                 reproduction.cell([r["plan_cpu_s"] for r in rs], 3)[0],
+                reproduction.cell([r["plan_step_cpu_s"] for r in rs], 3)[0],
+                reproduction.cell([r["gaze_cpu_s"] for r in rs], 3)[0],
                 f"{sum(r['violations'] for r in rs)} / {sum(r['checks'] for r in rs)}",
                 "yes" if all(r["t_exp95_min"] is not None for r in rs) else "no",
             ]
@@ -129,6 +150,19 @@ def targets(rows: Sequence[dict], envs: Sequence[str]) -> list[str]:
             verdict = "not reached" if ratio is None else ("met" if ratio <= most else "missed")
             shown = "—" if ratio is None else f"{ratio:.2f}"
             out.append(f"- {env}, {k} UAVs: t_exp^95 ratio {shown} (target <= {most}): {verdict}")
+    for env in envs:
+        rs = _sel(rows, env, "k3")
+        if not rs:
+            continue
+        step = reproduction.cell([r["plan_step_cpu_s"] for r in rs])[1]
+        both = reproduction.cell([r["plan_cpu_s"] for r in rs])[1]
+        if step is None or both is None:
+            continue
+        verdict = "met" if step <= PLAN_TARGET_S else "missed"
+        out.append(
+            f"- {env}, 3 UAVs: planning step {step:.2f} s per tour (target <= "
+            f"{PLAN_TARGET_S:g} s): {verdict}; with the three UAVs' gaze {both:.2f} s"
+        )
     return out
 
 
@@ -243,7 +277,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if code:
         return code
     wall, load1, up1 = time.perf_counter() - t0, os.getloadavg(), uptime()
-    rows = [planners.read_row(t, a.out) for t in tasks]
+    rows = [read_row(t, a.out) for t in tasks]
     panels = {e: reproduction.curves(rows, e, variants, 60.0 * a.minutes) for e in envs}
     fig = a.report.with_name(a.report.stem + "-coverage.png")
     write_coverage_figure(panels, fig)
@@ -259,7 +293,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"- uptime after: `{up1}`",
         "",
         "Cells: mean ± sd over seeds (`(k/n)`: only k of n seeds reached the level). Plan CPU:",
-        "median over a mission's tours of the planning step's process CPU time (plus the gaze).",
+        "median over a mission's tours of the planning step's process CPU time plus the gaze;",
+        "planning step and gaze: the medians of each alone. The gaze is the in-flight yaw",
+        "choice, run on board once per reading of every UAV, so it grows with k.",
         "",
         *table(rows, envs, variants),
         "",

@@ -17,7 +17,7 @@ import pytest
 
 from eace_opt.instance import OPInstance
 from eace_opt.io import read_instance
-from eace_opt.io.benchmarks import load_best_known
+from eace_opt.io.benchmarks import load_all_best_known
 from eace_opt.io.solution import route_from_ids
 from eace_opt.validation import validate
 
@@ -125,7 +125,7 @@ def test_committed_route_beats_best_known(bench_root: Path, row: dict[str, str])
     """The route is feasible, scores ``our_objective``, above the folder's best known."""
     instance = read_instance(bench_root / row["instance"])
     assert check_row(instance, row) == []
-    published = load_best_known(bench_root)[row["instance"]]
+    published = load_all_best_known(bench_root)[row["instance"]]
     assert float(row["best_known"]) == published.best_known
     assert (row["best_known_proven"] == "True") == published.proven_optimal
     assert int(row["n_nodes"]) == instance.num_nodes

@@ -101,9 +101,14 @@ def solve_team_op(
     time_limit: float | None,
     seed: int | None,
     options: Mapping[str, Any],
+    rival: bool = True,
 ) -> tuple[tuple[Walk, ...], Result, dict[str, Any]]:
     """The TOP with ``instance.uavs`` vehicles on the one-UAV closure OP ``op`` (a roadmap
-    OP of the UAV layer), its walks (``()`` when the solver gave no routes) and stats."""
+    OP of the UAV layer), its walks (``()`` when the solver gave no routes) and stats.
+
+    A heuristic team solver's answer is compared with :func:`sequential_routes` unless
+    ``rival`` is off (the value coupling's screening of other pairs: the pair it keeps is
+    solved again with the rival, so the guarantee holds for every answer it returns)."""
     top = OPInstance(
         rewards=op.rewards,
         dist=op.dist,
@@ -119,7 +124,7 @@ def solve_team_op(
     share = None if time_limit is None else time_limit / 2
     res = solve_op(top, name, time_limit=share, seed=seed, **team_options(name, share, options))
     one_by_one = None
-    if not available_solvers()[name].exact and not op.is_trivially_infeasible:
+    if rival and not available_solvers()[name].exact and not op.is_trivially_infeasible:
         one_by_one = sequential_routes(top, solver, time_limit=share, seed=seed, options=options)
         if one_by_one.objective > res.objective + 1e-9 or not res.is_feasible:
             res = one_by_one

@@ -190,11 +190,13 @@ class _Scan:
         time_limit: float | None,
         *,
         shared: bool = True,
+        rival: bool = True,
     ) -> tuple[Walk, float]:
         """The walk of ``layer`` ending at ``end`` and its recounted reward (solved once).
 
         ``shared`` builds the OP from the layer's shared closure; otherwise it is built and
-        solved exactly as :func:`solve_utility` does (:func:`solve_layer_op`).
+        solved exactly as :func:`solve_utility` does (:func:`solve_layer_op`). ``rival`` off
+        skips a team's one-UAV-at-a-time rival (:func:`~eace_opt.coupled.team.solve_team_op`).
         """
         key = (layer, end)
         if key in self.walks:
@@ -202,7 +204,7 @@ class _Scan:
         inst = self.instance
         res: Result | None
         if layer == "uav" and inst.is_team:
-            return self._team_walk(end, options, time_limit, shared=shared)
+            return self._team_walk(end, options, time_limit, shared=shared, rival=rival)
         if shared:
             cl = self.closures[layer]
             budget = inst.uav_budget_m if layer == "uav" else inst.ugv_budget_m
@@ -226,7 +228,13 @@ class _Scan:
         return self.walks[key]
 
     def _team_walk(
-        self, end: Hashable, options: Mapping[str, Any], time_limit: float | None, *, shared: bool
+        self,
+        end: Hashable,
+        options: Mapping[str, Any],
+        time_limit: float | None,
+        *,
+        shared: bool,
+        rival: bool = True,
     ) -> tuple[Walk, float]:
         """The air TOP ending at ``end``: its walks are kept in ``team_walks``; the value is
         their concatenation (the union of their nodes) and its reward."""
@@ -236,8 +244,9 @@ class _Scan:
             cl = self.closures["uav"]
             op = cl.op_instance(cl.layer.index[end], inst.uav_budget_m, name=f"{inst.name}-uav")
             walks, res, _ = solve_team_op(
-                inst, op, self.solver, time_limit=time_limit, seed=self.seed, options=options
-            )
+                inst, op, self.solver, time_limit=time_limit, seed=self.seed, options=options,
+                rival=rival,
+            )  # fmt: skip
             if not walks[0]:
                 walks = (self.reach.uav_walk_to(inst, end), *walks[1:])
         else:
@@ -389,7 +398,7 @@ def _screen_one(
     if r_g + pot_g + ub_uav + pot_a <= scan.best[0] + 1e-9:
         scan.uav_pruned += 1
         return
-    scan.walk("uav", air, options, time_limit)
+    scan.walk("uav", air, options, time_limit, rival=False)
     scan.offer(air)
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import csv
 import os
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TypeVar
 
@@ -27,6 +27,7 @@ __all__ = [
     "benchmark_dir",
     "benchmark_set",
     "iter_benchmark_files",
+    "load_all_best_known",
     "load_best_known",
     "load_top_best_known",
     "load_verified_routes",
@@ -191,6 +192,23 @@ def _verified_route(row: dict[str, str]) -> VerifiedRoute:
 def load_best_known(root: Path) -> dict[str, BestKnown]:
     """``best_known.csv`` keyed by ``instance_file`` (path relative to ``root``)."""
     return _keyed_rows(Path(root) / "best_known.csv", _best_known)
+
+
+LARGE_OPLIB = "oplib-large"
+"""The sub-folder of the OP benchmark folder with the OPLib instances above 400 nodes and their
+own ``best_known.csv`` (paths relative to that sub-folder)."""
+
+
+def load_all_best_known(root: Path) -> dict[str, BestKnown]:
+    """``best_known.csv`` of ``root`` and of its ``oplib-large`` sub-folder (when present) in one
+    table keyed by the path relative to ``root``, so every instance of the folder has one key."""
+    out = load_best_known(root)
+    large = Path(root) / LARGE_OPLIB
+    if (large / "best_known.csv").is_file():
+        for key, row in load_best_known(large).items():
+            full = f"{LARGE_OPLIB}/{key}"
+            out[full] = replace(row, instance_file=full)
+    return out
 
 
 def load_verified_routes(root: Path) -> dict[str, VerifiedRoute]:

@@ -108,3 +108,17 @@ def test_benchmark_dir_follows_the_environment(
     assert benchmark_dir() == tmp_path
     monkeypatch.setenv("EACE_BENCHMARKS", str(tmp_path / "absent"))
     assert benchmark_dir() is None
+
+
+def test_the_large_oplib_best_knowns_join_the_folder_table(bench_root: Path) -> None:
+    from eace_opt.io.benchmarks import LARGE_OPLIB, load_all_best_known
+
+    small = load_best_known(bench_root)
+    every = load_all_best_known(bench_root)
+    large = {k: v for k, v in every.items() if k.startswith(f"{LARGE_OPLIB}/")}
+    if not (bench_root / LARGE_OPLIB / "best_known.csv").is_file():
+        pytest.skip("the oplib-large folder is absent")
+    assert len(large) == 123 and set(every) == set(small) | set(large)
+    for key, row in large.items():
+        assert row.instance_file == key and (bench_root / key).is_file(), key
+        assert row.n_nodes > 400

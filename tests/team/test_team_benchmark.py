@@ -17,11 +17,11 @@ def team() -> ModuleType:
     return load_benchmark("team", "team_bench")
 
 
-def _row(variant: str, t95: float | None, seed: int = 0) -> dict[str, object]:
+def _row(variant: str, t95: float | None, seed: int = 0, step: float = 0.15) -> dict[str, object]:
     return {
         "env": "env1", "method": variant, "seed": seed, "t_exp80_min": 5.0,
-        "t_exp95_min": t95, "n_tours": 10, "exp_at_30_pct": 97.0, "plan_cpu_s": 0.2,
-        "violations": 0, "checks": 100,
+        "t_exp95_min": t95, "n_tours": 10, "exp_at_30_pct": 97.0, "plan_cpu_s": step + 0.05,
+        "plan_step_cpu_s": step, "gaze_cpu_s": 0.05, "violations": 0, "checks": 100,
     }  # fmt: skip
 
 
@@ -42,6 +42,9 @@ def test_ratio_and_targets(team: ModuleType) -> None:
     verdicts = team.targets(rows, ["env1"])
     assert any("2 UAVs" in v and "met" in v for v in verdicts)
     assert any("3 UAVs" in v and "missed" in v for v in verdicts)
+    assert any("planning step 0.15 s" in v and "met" in v for v in verdicts)
+    slow = [*rows[:2], _row("k3", 11.0, step=2.5)]
+    assert any("planning step 2.50 s" in v and "missed" in v for v in team.targets(slow, ["env1"]))
 
 
 def test_one_uav_rows_are_compared_with_the_committed_table(team: ModuleType, tmp_path) -> None:
