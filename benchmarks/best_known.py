@@ -264,7 +264,7 @@ def check_recorded(root: Path, rec: RecordedRoute) -> dict[str, Any] | None:
         "instance": cand.instance,
         "set": cand.best.set,
         "n_nodes": cand.best.n_nodes,
-        "budget": f"{cand.best.budget:g}",
+        "budget": f"{cand.best.budget:.15g}",
         "best_known": f"{bk:g}",
         "best_known_proven": cand.best.proven_optimal,
         "our_objective": f"{report.objective:g}",

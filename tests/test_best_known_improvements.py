@@ -208,3 +208,32 @@ def test_committed_row_fails_when_corrupted(bench_root: Path) -> None:
         assert check_row(instance, bad), name
     longer = check_row(instance, _longer(instance, rows[0]))
     assert longer and all("budget" in p for p in longer), longer
+
+
+def test_a_recorded_route_is_kept_only_when_it_holds(tmp_path: Path) -> None:
+    """benchmarks/best_known.py lists a sweep's recorded route only when it validates, scores
+    its recorded objective and beats the best known; corrupted records are refused."""
+    from benchmark_modules import load_benchmark
+
+    from eace_opt.io.benchmarks import BestKnown
+
+    bk_mod = load_benchmark("best_known", "best_known_bench")
+    (tmp_path / "tiny.oplib").write_text(TINY)
+    best = BestKnown("oplib_gen1", "tiny.oplib", 5, 20.0, 11.0, False, "test")
+
+    def record(route: list[int], objective: float) -> object:
+        cand = bk_mod.Candidate("tiny.oplib", best, objective, "grasp", "op_scale.csv", 0,
+                                {"iterations": 7})  # fmt: skip
+        return bk_mod.RecordedRoute(cand, route, 60.0)
+
+    row = bk_mod.check_recorded(tmp_path, record([1, 2, 3, 4, 1], 12.0))
+    assert row is not None and row["our_objective"] == "12" and row["validated"] is True
+    assert row["recorded_in"] == "op_scale.csv" and row["route"] == "1-2-3-4-1"
+    corrupted = {
+        "over the budget": ([1, 2, 3, 5, 4, 1], 112.0),
+        "objective claimed too high": ([1, 2, 3, 4, 1], 13.0),
+        "not above the best known": ([1, 2, 3, 1], 7.0),
+        "unknown node": ([1, 2, 9, 1], 12.0),
+    }
+    for name, (route, objective) in corrupted.items():
+        assert bk_mod.check_recorded(tmp_path, record(route, objective)) is None, name
