@@ -244,6 +244,26 @@ def scale_candidates(best_known: dict[str, BestKnown]) -> list[RecordedRoute]:
     return sorted(best.values(), key=lambda r: (r.cand.best.n_nodes, r.cand.instance))
 
 
+def _row_head(cand: Candidate, objective: float) -> dict[str, Any]:
+    """The CSV columns that name the instance, its best known value, our validated
+    ``objective`` and the run (the budget with every digit: large ones have more than 6)."""
+    bk = cand.best.best_known
+    return {
+        "instance": cand.instance,
+        "set": cand.best.set,
+        "n_nodes": cand.best.n_nodes,
+        "budget": f"{cand.best.budget:.15g}",
+        "best_known": f"{bk:g}",
+        "best_known_proven": cand.best.proven_optimal,
+        "our_objective": f"{objective:g}",
+        "improvement": f"{objective - bk:g}",
+        "improvement_pct": f"{100.0 * (objective - bk) / bk:.2f}",
+        "solver": cand.solver,
+        "seed": "" if cand.seed is None else cand.seed,
+        "options": cand.options_text(),
+    }
+
+
 def check_recorded(root: Path, rec: RecordedRoute) -> dict[str, Any] | None:
     """The CSV row of a recorded route that holds on the instance file and scores its recorded
     objective above the best known; None (with the reason printed) otherwise."""
@@ -261,18 +281,7 @@ def check_recorded(root: Path, rec: RecordedRoute) -> dict[str, Any] | None:
         print(f"  not kept: validated={validated}, objective {report.objective:g} vs {bk:g}")
         return None
     return {
-        "instance": cand.instance,
-        "set": cand.best.set,
-        "n_nodes": cand.best.n_nodes,
-        "budget": f"{cand.best.budget:.15g}",
-        "best_known": f"{bk:g}",
-        "best_known_proven": cand.best.proven_optimal,
-        "our_objective": f"{report.objective:g}",
-        "improvement": f"{report.objective - bk:g}",
-        "improvement_pct": f"{100.0 * (report.objective - bk) / bk:.2f}",
-        "solver": cand.solver,
-        "seed": "" if cand.seed is None else cand.seed,
-        "options": cand.options_text(),
+        **_row_head(cand, report.objective),
         "status": "feasible",
         "bound": "",
         "proven_optimal": False,
@@ -373,18 +382,7 @@ def resolve(root: Path, cand: Candidate, max_time: float) -> dict[str, Any] | No
     proven = status == "optimal" and bound is not None and float(bound) <= report.objective
     ids = data.get("route_ids") or [int(i) + 1 for i in data["route"]]
     return {
-        "instance": cand.instance,
-        "set": cand.best.set,
-        "n_nodes": cand.best.n_nodes,
-        "budget": f"{cand.best.budget:g}",
-        "best_known": f"{bk:g}",
-        "best_known_proven": cand.best.proven_optimal,
-        "our_objective": f"{report.objective:g}",
-        "improvement": f"{report.objective - bk:g}",
-        "improvement_pct": f"{100.0 * (report.objective - bk) / bk:.2f}",
-        "solver": cand.solver,
-        "seed": "" if cand.seed is None else cand.seed,
-        "options": cand.options_text(),
+        **_row_head(cand, report.objective),
         "status": status,
         "bound": "" if bound is None else f"{float(bound):g}",
         "proven_optimal": proven,

@@ -30,7 +30,13 @@ import numpy as np
 
 from eace_opt.solvers.grasp.arrays import EPS, RATIO_EPS, njit, route_length
 from eace_opt.solvers.grasp.construct import _choose
-from eace_opt.solvers.grasp.moves import _move_segment, insert_at, remove_at, worst_ratio
+from eace_opt.solvers.grasp.moves import (
+    _move_segment,
+    insert_at,
+    remove_at,
+    segment_target,
+    worst_ratio,
+)
 
 __all__ = [
     "Granular",
@@ -452,37 +458,39 @@ def _two_opt_at(t, route, m, d, nb, pos, bufs):
         q = pos[c]
         if q < 0:
             continue
-        if t + 1 < q <= m - 2:
-            e = route[q + 1]
-            if d[x, c] + d[y, e] - d[x, y] - d[c, e] < -EPS:
-                _reverse(route, t + 1, q, pos)
-                for v in (x, y, c, e):
-                    touch(bufs, v)
-                return True
-        elif q + 1 < t <= m - 2:
-            f = route[q + 1]
-            if d[c, x] + d[f, y] - d[c, f] - d[x, y] < -EPS:
-                _reverse(route, q + 1, t, pos)
-                for v in (x, y, c, f):
-                    touch(bufs, v)
-                return True
+        # edges (x, y), (c, e) become (x, c), (y, e); or (c, f), (x, y) become (c, x), (f, y)
+        if t + 1 < q <= m - 2 and _try_reverse(
+            route, pos, bufs, d, x, y, c, route[q + 1], t + 1, q
+        ):
+            return True
+        if q + 1 < t <= m - 2 and _try_reverse(
+            route, pos, bufs, d, c, route[q + 1], x, y, q + 1, t
+        ):
+            return True
         # the same new edge (x, c) replacing the edges before x and before c
         if t >= 1:
             w = route[t - 1]
-            if 1 <= q < t - 1:
-                g = route[q - 1]
-                if d[g, w] + d[c, x] - d[g, c] - d[w, x] < -EPS:
-                    _reverse(route, q, t - 1, pos)
-                    for v in (g, c, w, x):
-                        touch(bufs, v)
-                    return True
-            elif t + 1 < q <= m - 1:
-                g = route[q - 1]
-                if d[w, g] + d[x, c] - d[w, x] - d[g, c] < -EPS:
-                    _reverse(route, t, q - 1, pos)
-                    for v in (w, x, g, c):
-                        touch(bufs, v)
-                    return True
+            if 1 <= q < t - 1 and _try_reverse(
+                route, pos, bufs, d, route[q - 1], c, w, x, q, t - 1
+            ):
+                return True
+            if t + 1 < q <= m - 1 and _try_reverse(
+                route, pos, bufs, d, w, x, route[q - 1], c, t, q - 1
+            ):
+                return True
+    return False
+
+
+@njit(cache=True)
+def _try_reverse(route, pos, bufs, d, a, b, c, e, lo, hi):
+    """Replace the edges ``(a, b)`` and ``(c, e)`` by ``(a, c)`` and ``(b, e)`` (reversing
+    ``route[lo:hi + 1]``, from ``b`` to ``c``) when that shortens the route, recording the
+    four ends; True if done."""
+    if d[a, c] + d[b, e] - d[a, b] - d[c, e] < -EPS:
+        _reverse(route, lo, hi, pos)
+        for v in (a, b, c, e):
+            touch(bufs, v)
+        return True
     return False
 
 
@@ -533,20 +541,8 @@ def _or_opt_at(i, seg, route, m, d, sym, nb, pos):
             for j in (pc - 1, pc):
                 if j < 0 or j >= m - 1 or i - 1 <= j <= i + seg - 1:
                     continue
-                x = route[j]
-                y = route[j + 1]
-                dxy = d[x, y]
-                delta = gain - (d[x, s0] + d[s1, y] - dxy)
-                if delta > best:
-                    best = delta
-                    bj = j
-                    brev = False
-                if sym and seg > 1:
-                    delta = gain - (d[x, s1] + d[s0, y] - dxy)
-                    if delta > best:
-                        best = delta
-                        bj = j
-                        brev = True
+                best, bj, brev = segment_target(route, j, s0, s1, gain, d, sym and seg > 1,
+                                                best, bj, brev)  # fmt: skip
     return best, bj, brev
 
 

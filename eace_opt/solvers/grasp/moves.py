@@ -121,6 +121,27 @@ def _move_segment(route, m, i, seg, j, rev, buf):
 
 
 @njit(cache=True)
+def segment_target(route, j, s0, s1, gain, d, both, best, bj, brev):
+    """The better of ``(best, bj, brev)`` and moving the segment ``s0 .. s1`` (whose removal
+    saves ``gain``) onto the edge after position ``j``, reversed too when ``both``."""
+    x = route[j]
+    y = route[j + 1]
+    dxy = d[x, y]
+    delta = gain - (d[x, s0] + d[s1, y] - dxy)
+    if delta > best:
+        best = delta
+        bj = j
+        brev = False
+    if both:
+        delta = gain - (d[x, s1] + d[s0, y] - dxy)
+        if delta > best:
+            best = delta
+            bj = j
+            brev = True
+    return best, bj, brev
+
+
+@njit(cache=True)
 def or_opt(route, m, d, sym, buf):
     """First-improvement or-opt: move 1-3 consecutive nodes (reversed too if symmetric)."""
     improved_any = False
@@ -144,20 +165,8 @@ def or_opt(route, m, d, sym, buf):
                 for j in range(m - 1):
                     if i - 1 <= j <= i + seg - 1:
                         continue
-                    x = route[j]
-                    y = route[j + 1]
-                    dxy = d[x, y]
-                    delta = gain - (d[x, s0] + d[s1, y] - dxy)
-                    if delta > best:
-                        best = delta
-                        bj = j
-                        brev = False
-                    if sym and seg > 1:
-                        delta = gain - (d[x, s1] + d[s0, y] - dxy)
-                        if delta > best:
-                            best = delta
-                            bj = j
-                            brev = True
+                    best, bj, brev = segment_target(route, j, s0, s1, gain, d, sym and seg > 1,
+                                                    best, bj, brev)  # fmt: skip
                 if bj >= 0:
                     _move_segment(route, m, i, seg, bj, brev, buf)
                     improved = True
