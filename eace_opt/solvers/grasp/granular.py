@@ -306,7 +306,7 @@ def _reprice_touched(route, m, g, visited, allowed, pos, bufs):
     involves edges at its neighbours, so re-pricing the touched nodes and the nodes that list
     them (the reverse lists) suffices. Returns the candidate count."""
     d, _, _, _, nb, rev_ptr, rev_idx = g
-    cand, incand, tl, tc, mark = bufs[0], bufs[3], bufs[7], bufs[8], bufs[11]
+    tl, tc, mark = bufs[7], bufs[8], bufs[11]
     k = tc[1]
     for j in range(tc[0]):
         w = tl[j]
@@ -318,9 +318,19 @@ def _reprice_touched(route, m, g, visited, allowed, pos, bufs):
         mark[w] = False
         for r in range(rev_ptr[w], rev_ptr[w + 1]):
             mark[rev_idx[r]] = False
+    return _compact(k, route, m, pos, d, nb, visited, bufs, False)
+
+
+@njit(cache=True)
+def _compact(k, route, m, pos, d, nb, visited, bufs, reprice):
+    """Keep the candidates that are unvisited and have a granular position (re-priced first
+    when ``reprice``: a rescued node's whole-route price is dropped); returns their count."""
+    cand, incand = bufs[0], bufs[3]
     j = 0
     for t in range(k):
         u = cand[t]
+        if reprice:
+            _price(u, route, m, pos, d, nb, bufs)
         if not visited[u] and bufs[2][u] >= 0:
             cand[j] = u
             j += 1
@@ -408,26 +418,9 @@ def fill_g(route, m, length, g, visited, allowed, pos, mode, alpha, rs, bufs, re
                     cand[k] = u
                     incand[u] = True
                     k += 1
-        j = 0
-        for t in range(k):
-            u = cand[t]
-            if bnode[u] >= 0:
-                cand[j] = u
-                j += 1
-            else:
-                incand[u] = False
-        k = j
+        k = _compact(k, route, m, pos, d, nb, visited, bufs, False)
     if rescued:
-        j = 0
-        for t in range(k):
-            u = cand[t]
-            _price(u, route, m, pos, d, nb, bufs)
-            if bnode[u] >= 0:
-                cand[j] = u
-                j += 1
-            else:
-                incand[u] = False
-        k = j
+        k = _compact(k, route, m, pos, d, nb, visited, bufs, True)
     tc[0] = 0
     tc[1] = k
     return m, route_length(route, m, d)
