@@ -167,11 +167,15 @@ def test_air_top_never_beats_the_brute_force_team_optimum(seed: int) -> None:
 
 
 @SETTINGS
-@given(seed=st.integers(0, 60), k=st.integers(2, 3))
-def test_a_team_never_collects_less_in_the_air_than_one_uav(seed: int, k: int) -> None:
+@given(seed=st.integers(0, 60), k=st.integers(2, 3), coupling=st.sampled_from(["utility", "value"]))
+def test_a_team_never_collects_less_in_the_air_than_one_uav(
+    seed: int, k: int, coupling: str
+) -> None:
+    # with "value", the screened pairs skip the one-UAV-at-a-time rival; the kept one has it
     one = _inst(40, seed)
     team = one.replace(uavs=k)
-    r1, rk = solve_coupled(one, seed=0), solve_coupled(team, seed=0)
+    r1 = solve_coupled(one, coupling=coupling, seed=0)
+    rk = solve_coupled(team, coupling=coupling, seed=0)
     assert validate_coupled(team, rk).ok
     if r1.collect == rk.collect and rk.stats.get("grounded", 0) == 0 and not r1.fallback:
         assert rk.uav_reward >= r1.uav_reward - 1e-9
