@@ -160,9 +160,14 @@ def read_rows(path: Path) -> list[dict[str, str]]:
 
 def append_row(path: Path, row: dict[str, Any]) -> None:
     """Append one row, writing the header first when the file is new (and the whole file
-    again, atomically, with the current header when it was written with fewer columns)."""
-    old = read_rows(path)
-    if old and set(old[0]) != set(FIELDS):
+    again, atomically, with the current header when it was written with other columns; only
+    the header line is read otherwise)."""
+    header: list[str] = []
+    if path.is_file():
+        with path.open(newline="") as fh:
+            header = next(csv.reader(fh), [])
+    if header and header != list(FIELDS):
+        old = read_rows(path)
         buf = io.StringIO()
         w = csv.DictWriter(buf, fieldnames=FIELDS)
         w.writeheader()

@@ -37,6 +37,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from eace_opt.atomic import atomic_write_text
+from eace_opt.cli._common import CLIError, parse_assignments
 from eace_opt.instance import OPInstance
 from eace_opt.io import read_instance
 from eace_opt.io.benchmarks import TopBestKnown, load_top_best_known, top_benchmark_dir
@@ -60,29 +61,17 @@ def set_of(instance_file: str) -> str:
 
 def parse_spec(spec: str) -> tuple[str, dict[str, Any]]:
     """A solver label ``name`` or ``name[key=value;...]`` as the registered name and its
-    options (values read as int, float or true/false where they parse as one)."""
+    options (values read as ``eace solve --set`` reads them: JSON literals, else text)."""
     name, _, rest = spec.partition("[")
     options: dict[str, Any] = {}
     if rest:
         if not rest.endswith("]"):
             raise ValueError(f"solver {spec!r}: options go in one pair of brackets")
-        for item in filter(None, rest[:-1].split(";")):
-            key, eq, raw = item.partition("=")
-            if not eq:
-                raise ValueError(f"solver {spec!r}: option {item!r} is not key=value")
-            options[key.strip()] = _value(raw.strip())
-    return name.strip(), options
-
-
-def _value(raw: str) -> Any:
-    if raw.lower() in ("true", "false"):
-        return raw.lower() == "true"
-    for kind in (int, float):
         try:
-            return kind(raw)
-        except ValueError:
-            pass
-    return raw
+            options = parse_assignments(list(filter(None, rest[:-1].split(";"))))
+        except CLIError:
+            raise ValueError(f"solver {spec!r}: options are key=value pairs") from None
+    return name.strip(), options
 
 
 def warm_up(solvers: list[str]) -> None:
