@@ -16,11 +16,17 @@ memory against ``n`` with fitted exponents, and ``<out>.runs.json`` with the com
 ``uptime`` before and after every run. Rows already in the CSV for the same instance and limit
 are skipped (``--fresh`` starts over).
 
+``--bounds-only`` computes the bound alone for every instance with ``n <= --bound-max-n``
+(one fresh process each, wall and process CPU seconds recorded) into ``<out>-bounds.csv``
+and checks it against the GRASP value already in the CSV; the report takes the lowest bound
+of either file, so the proven gap of a GRASP run needs no second GRASP run.
+
 Data: ``$EACE_BENCHMARKS/oplib-large`` or ``../shared/benchmarks/op/oplib-large`` next to the
 repository; without it the script says so and exits without writing anything.
 
 Run: ``.venv/bin/python benchmarks/op_scale.py --limit 60 --workers 2
-[--instances pr1002,rat783] [--bound-limit 120] [--out benchmarks/results/op_scale.md]``.
+[--instances pr1002,rat783] [--bound-limit 120] [--out benchmarks/results/op_scale.md]``;
+``--bounds-only --workers 2 --bound-limit 120`` adds the bounds.
 """
 
 from __future__ import annotations
@@ -37,7 +43,7 @@ import statistics
 import subprocess
 import sys
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
@@ -54,6 +60,11 @@ FIELDS = (
     "valid", "violation", "iterations", "time_to_first_s", "time_to_best_s", "cpu_s", "wall_s",
     "s_per_iteration", "rss_grasp_mb", "bound", "bound_s", "bound_rounds", "bound_priced",
     "rss_mb", "error", "route",
+)  # fmt: skip
+BOUND_FIELDS = (
+    "instance", "set", "n", "bound_limit", "bound", "lp_value", "bound_s", "bound_cpu_s",
+    "bound_rounds", "bound_cuts", "bound_edges", "bound_priced", "grasp_objective", "gap_pct",
+    "rss_mb", "error",
 )  # fmt: skip
 
 
@@ -122,13 +133,34 @@ def child(args: argparse.Namespace) -> None:
     print(json.dumps(out))
 
 
-def run_instance(row: dict[str, str], root: Path, args: argparse.Namespace) -> dict[str, Any]:
-    """Run one instance in a fresh process; returns its CSV row."""
-    cmd = [
-        sys.executable, __file__, "--child", str(root / row["instance_file"]),
-        "--limit", str(args.limit), "--clock", args.clock, "--seed", str(args.seed),
-        "--bound-limit", str(args.bound_limit), "--bound-max-n", str(args.bound_max_n),
-    ]  # fmt: skip
+def bound_child(args: argparse.Namespace) -> None:
+    """Compute the sparse LP bound of one instance in this (fresh) process; one JSON line."""
+    from eace_opt.io.oplib import read_oplib
+    from eace_opt.solvers.sparse_bound import sparse_lp_bound
+
+    out: dict[str, Any] = {}
+    try:
+        inst = read_oplib(Path(args.child))
+        t0, c0 = time.perf_counter(), time.process_time()
+        b = sparse_lp_bound(inst, time_limit=args.bound_limit)
+        out.update(
+            bound=b.bound,
+            lp_value=round(b.lp_value, 4),
+            bound_s=round(time.perf_counter() - t0, 2),
+            bound_cpu_s=round(time.process_time() - c0, 2),
+            bound_rounds=b.rounds,
+            bound_cuts=b.cuts,
+            bound_edges=b.edges,
+            bound_priced=b.priced,
+        )
+    except Exception as exc:  # reported in the row, the sweep goes on
+        out["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
+    out["rss_mb"] = round(_rss_mb(), 1)
+    print(json.dumps(out))
+
+
+def _child_json(cmd: list[str]) -> dict[str, Any]:
+    """Run a child process with one BLAS thread; its last JSON line, or the error."""
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, check=False)
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
@@ -136,6 +168,44 @@ def run_instance(row: dict[str, str], root: Path, args: argparse.Namespace) -> d
     if not lines:
         tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
         data["error"] = f"process exited with {proc.returncode}: {tail}"[:300]
+    return data
+
+
+def run_bound(
+    row: dict[str, str], root: Path, args: argparse.Namespace, grasp: float | None
+) -> dict[str, Any]:
+    """Bound one instance in a fresh process and check it against the recorded GRASP value
+    ``grasp`` (None: no valid GRASP row); returns its bounds-CSV row."""
+    from eace_opt.solvers.sparse_bound import proven_gap
+
+    cmd = [
+        sys.executable, __file__, "--child", str(root / row["instance_file"]), "--bounds-only",
+        "--bound-limit", str(args.bound_limit),
+    ]  # fmt: skip
+    data = _child_json(cmd)
+    if grasp is not None and _num(str(data.get("bound", ""))) is not None:
+        try:
+            data["gap_pct"] = round(proven_gap(grasp, float(data["bound"])), 4)
+        except ValueError as exc:
+            data["error"] = f"ValueError: {exc}"
+        data["grasp_objective"] = grasp
+    base = {
+        "instance": Path(row["instance_file"]).stem,
+        "set": row["set"],
+        "n": int(row["n_nodes"]),
+        "bound_limit": args.bound_limit,
+    }
+    return {k: {**base, **data}.get(k, "") for k in BOUND_FIELDS}
+
+
+def run_instance(row: dict[str, str], root: Path, args: argparse.Namespace) -> dict[str, Any]:
+    """Run one instance in a fresh process; returns its CSV row."""
+    cmd = [
+        sys.executable, __file__, "--child", str(root / row["instance_file"]),
+        "--limit", str(args.limit), "--clock", args.clock, "--seed", str(args.seed),
+        "--bound-limit", str(args.bound_limit), "--bound-max-n", str(args.bound_max_n),
+    ]  # fmt: skip
+    data = _child_json(cmd)
     name = Path(row["instance_file"]).stem
     base = {
         "instance": name,
@@ -158,7 +228,7 @@ def read_rows(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
-def append_row(path: Path, row: dict[str, Any]) -> None:
+def append_row(path: Path, row: dict[str, Any], fields: Sequence[str] = FIELDS) -> None:
     """Append one row, writing the header first when the file is new (and the whole file
     again, atomically, with the current header when it was written with other columns; only
     the header line is read otherwise)."""
@@ -166,16 +236,16 @@ def append_row(path: Path, row: dict[str, Any]) -> None:
     if path.is_file():
         with path.open(newline="") as fh:
             header = next(csv.reader(fh), [])
-    if header and header != list(FIELDS):
+    if header and header != list(fields):
         old = read_rows(path)
         buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=FIELDS)
+        w = csv.DictWriter(buf, fieldnames=fields)
         w.writeheader()
-        w.writerows({k: r.get(k, "") for k in FIELDS} for r in old)
+        w.writerows({k: r.get(k, "") for k in fields} for r in old)
         atomic_write_text(path, buf.getvalue())
     new = not path.is_file()
     with path.open("a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=FIELDS)
+        w = csv.DictWriter(fh, fieldnames=fields)
         if new:
             w.writeheader()
         w.writerow(row)
@@ -251,6 +321,55 @@ def figure(rows: list[dict[str, str]], path: Path) -> tuple[float | None, float 
     return e_it, e_mem
 
 
+def bounds_csv(md_path: Path) -> Path:
+    """The CSV of ``--bounds-only`` runs beside the report ``md_path``."""
+    return md_path.with_name(md_path.stem + "-bounds.csv")
+
+
+def bound_summary(
+    by: dict[str, dict[float, dict[str, str]]],
+    bounds: dict[str, float],
+    bound_time: dict[str, tuple[float | None, float | None]],
+    bound_rows: list[dict[str, str]],
+) -> list[str]:
+    """Lines of the bound section: how many instances up to the largest bounded size carry a
+    proven gap, the median and worst gap of the best GRASP value, and the bound's cost."""
+    if not bounds:
+        return []
+    top = max(int(next(iter(by[k].values()))["n"]) for k in bounds if k in by)
+    within = [k for k, per in by.items() if int(next(iter(per.values()))["n"]) <= top]
+    gaps = []
+    for k in within:
+        objs = [float(r["objective"]) for r in by[k].values() if r["valid"] == "True"]
+        if k in bounds and objs:
+            gaps.append(100 * (bounds[k] - max(objs)) / bounds[k])
+    walls = [w for w, _ in bound_time.values() if w is not None]
+    cpus = [c for _, c in bound_time.values() if c is not None]
+    limits = sorted({r["bound_limit"] for r in bound_rows if r["bound_limit"]})
+    errors = [f"{r['instance']}: {r['error']}" for r in bound_rows if r["error"]]
+    out = [
+        "",
+        "## Proven gaps",
+        "",
+        f"* {len(gaps)} of the {len(within)} instances with n <= {top} carry a proven gap "
+        "(certified sparse LP bound against the best valid GRASP value)",
+    ]
+    if gaps:
+        out.append(
+            f"* gap: median {statistics.median(gaps):.2f} %, mean {statistics.mean(gaps):.2f} %,"
+            f" max {max(gaps):.2f} %"
+        )
+    if walls:
+        cpu_part = f", CPU median {statistics.median(cpus):.1f} s" if cpus else ""
+        lim = f" (limit {', '.join(limits)} s)" if limits else ""
+        out.append(
+            f"* bound time{lim}: wall median {statistics.median(walls):.1f} s, "
+            f"max {max(walls):.1f} s{cpu_part}"
+        )
+    out += [f"* bound error: {e}" for e in errors]
+    return out
+
+
 def report(csv_path: Path, md_path: Path, runs_path: Path) -> None:
     """Rewrite the Markdown report and the figure from the CSV."""
     rows = read_rows(csv_path)
@@ -259,11 +378,19 @@ def report(csv_path: Path, md_path: Path, runs_path: Path) -> None:
     by: dict[str, dict[float, dict[str, str]]] = {}
     for r in rows:
         by.setdefault(r["instance"], {})[float(r["limit"])] = r
+    bound_rows = read_rows(bounds_csv(md_path))
     bounds: dict[str, float] = {}
+    bound_time: dict[str, tuple[float | None, float | None]] = {}
     for r in rows:
         b = _num(r["bound"])
-        if b is not None:
-            bounds[r["instance"]] = min(b, bounds.get(r["instance"], math.inf))
+        if b is not None and b < bounds.get(r["instance"], math.inf):
+            bounds[r["instance"]] = b
+            bound_time[r["instance"]] = (_num(r["bound_s"]), None)
+    for r in bound_rows:
+        b = _num(r["bound"])
+        if b is not None and not r["error"] and b < bounds.get(r["instance"], math.inf):
+            bounds[r["instance"]] = b
+            bound_time[r["instance"]] = (_num(r["bound_s"]), _num(r["bound_cpu_s"]))
     png = md_path.with_suffix(".png")
     e_it, e_mem = figure(rows, png) if rows else (None, None)
     lines = [
@@ -289,8 +416,9 @@ def report(csv_path: Path, md_path: Path, runs_path: Path) -> None:
         ]
     lines += ["", "## By size band", ""]
     head = "| band | limit (s) | instances | valid | >= EA4OP | mean shortfall where below (%) "
-    head += "| with bound | median gap (%) | median time to first (s) | max peak RSS (MiB) |"
-    lines += [head, "|" + "---|" * 10]
+    head += "| with bound | median gap (%) | max gap (%) | median time to first (s) "
+    head += "| max peak RSS (MiB) |"
+    lines += [head, "|" + "---|" * 11]
     for lo, hi in BANDS:
         for lim in limits:
             rs = [v[lim] for v in by.values() if lim in v and lo <= int(v[lim]["n"]) <= hi]
@@ -311,9 +439,11 @@ def report(csv_path: Path, md_path: Path, runs_path: Path) -> None:
                 f"| {lo}-{hi} | {lim:g} | {len(rs)} | {len(ok)} | {ge} | "
                 f"{_fmt(statistics.mean(short) if short else None, 2)} | {len(gaps)} | "
                 f"{_fmt(statistics.median(gaps) if gaps else None, 2)} | "
+                f"{_fmt(max(gaps) if gaps else None, 2)} | "
                 f"{_fmt(statistics.median([t for t in ttf if t is not None]) if ok else None, 2)}"
                 f" | {_fmt(max([m for m in rss if m is not None], default=None), 0)} |"
             )
+    lines += bound_summary(by, bounds, bound_time, bound_rows)
     lines += [
         "",
         "## Cost growth",
@@ -330,8 +460,8 @@ def report(csv_path: Path, md_path: Path, runs_path: Path) -> None:
     cols = "| instance | n | EA4OP | " + " | ".join(
         f"GRASP {lim:g} s | first (s) | iters" for lim in limits
     )
-    cols += " | bound | gap (%) | bound s | peak RSS (MiB) | note |"
-    lines += [cols, "|" + "---|" * (3 + 3 * len(limits) + 5)]
+    cols += " | bound | gap (%) | bound s | bound CPU s | peak RSS (MiB) | note |"
+    lines += [cols, "|" + "---|" * (3 + 3 * len(limits) + 6)]
     for name, per in sorted(
         by.items(), key=lambda kv: (int(next(iter(kv[1].values()))["n"]), kv[0])
     ):
@@ -356,17 +486,72 @@ def report(csv_path: Path, md_path: Path, runs_path: Path) -> None:
                     notes.append(r["violation"])
         b = bounds.get(name)
         gap = 100 * (b - best_obj) / b if b and best_obj is not None else None
-        bs = [_num(r["bound_s"]) for r in per.values()]
+        wall, cpu = bound_time.get(name, (None, None))
         rss = [_num(r["rss_mb"]) for r in per.values()]
         cells += [
             _fmt(b, 0),
             _fmt(gap, 2),
-            _fmt(max([x for x in bs if x is not None], default=None), 1),
+            _fmt(wall, 1),
+            _fmt(cpu, 1),
             _fmt(max([x for x in rss if x is not None], default=None), 0),
             "; ".join(notes),
         ]
         lines.append("| " + " | ".join(str(c) for c in cells) + " |")
     md_path.write_text("\n".join(lines) + "\n")
+
+
+def best_grasp(rows: list[dict[str, str]]) -> dict[str, float]:
+    """The best valid GRASP objective per instance over the CSV rows (every limit)."""
+    best: dict[str, float] = {}
+    for r in rows:
+        if r["valid"] == "True" and _num(r["objective"]) is not None:
+            best[r["instance"]] = max(float(r["objective"]), best.get(r["instance"], -math.inf))
+    return best
+
+
+def run_bounds(rows: list[dict[str, str]], root: Path, args: argparse.Namespace, md: Path) -> int:
+    """The ``--bounds-only`` sweep: bound every instance with ``n <= --bound-max-n`` not yet
+    in the bounds CSV at this limit, smallest first, then rewrite the report."""
+    csv_path, runs_path = md.with_suffix(".csv"), md.with_suffix(".runs.json")
+    out = bounds_csv(md)
+    grasp = best_grasp(read_rows(csv_path))
+    done = {(r["instance"], float(r["bound_limit"])) for r in read_rows(out)}
+    todo = [
+        r for r in rows
+        if int(r["n_nodes"]) <= args.bound_max_n
+        and (Path(r["instance_file"]).stem, args.bound_limit) not in done
+    ]  # fmt: skip
+    todo.sort(key=lambda r: int(r["n_nodes"]))
+    runs = json.loads(runs_path.read_text()) if runs_path.is_file() else []
+    run = {
+        "command": " ".join([".venv/bin/python", "benchmarks/op_scale.py", *args.argv]),
+        "instances": len(todo),
+        "started": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
+        "uptime_before": uptime(),
+    }
+    runs.append(run)
+    atomic_write_text(runs_path, json.dumps(runs, indent=1))
+    print(f"{len(todo)} instances to bound (n <= {args.bound_max_n}, {args.bound_limit:g} s each)")
+    with ThreadPoolExecutor(max_workers=args.workers) as pool:
+        futures = {
+            pool.submit(run_bound, r, root, args, grasp.get(Path(r["instance_file"]).stem)): r
+            for r in todo
+        }
+        for i, fut in enumerate(as_completed(futures), 1):
+            row = fut.result()
+            append_row(out, row, BOUND_FIELDS)
+            print(
+                f"[{i}/{len(todo)}] {row['instance']:>24} n={row['n']:>5} bound={row['bound']} "
+                f"grasp={row['grasp_objective']} gap={row['gap_pct']} % "
+                f"wall={row['bound_s']} s cpu={row['bound_cpu_s']} s {row['error']}",
+                flush=True,
+            )
+    run["finished"] = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
+    run["uptime_after"] = uptime()
+    atomic_write_text(runs_path, json.dumps(runs, indent=1))
+    report(csv_path, md, runs_path)
+    print(f"wrote {md}, {out.name}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -382,10 +567,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=RESULTS / "op_scale.md")
     ap.add_argument("--fresh", action="store_true", help="discard earlier rows of the CSV")
     ap.add_argument("--report-only", action="store_true")
+    ap.add_argument(
+        "--bounds-only", action="store_true",
+        help="compute the bounds alone, against the GRASP values already in the CSV",
+    )  # fmt: skip
     ap.add_argument("--child", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    args.argv = sys.argv[1:] if argv is None else list(argv)
     if args.child:
-        child(args)
+        (bound_child if args.bounds_only else child)(args)
         return 0
     if not 1 <= args.workers <= 2:
         ap.error("--workers must be 1 or 2 (the machine has two cores)")
@@ -409,12 +599,16 @@ def main(argv: list[str] | None = None) -> int:
     rows = [
         r for r in best_known(root) if not wanted or any(w in r["instance_file"] for w in wanted)
     ]
+    if args.bounds_only:
+        if args.bound_limit <= 0:
+            ap.error("--bounds-only needs --bound-limit > 0")
+        return run_bounds(rows, root, args, md)
     done = {(r["instance"], float(r["limit"])) for r in read_rows(csv_path)}
     todo = [r for r in rows if (Path(r["instance_file"]).stem, args.limit) not in done]
     todo.sort(key=lambda r: int(r["n_nodes"]))
     runs = json.loads(runs_path.read_text()) if runs_path.is_file() else []
     run = {
-        "command": " ".join([".venv/bin/python", "benchmarks/op_scale.py", *sys.argv[1:]]),
+        "command": " ".join([".venv/bin/python", "benchmarks/op_scale.py", *args.argv]),
         "instances": len(todo),
         "started": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
         "uptime_before": uptime(),

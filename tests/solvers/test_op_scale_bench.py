@@ -93,3 +93,77 @@ def test_a_csv_without_the_route_column_is_rewritten_with_it_and_keeps_its_rows(
     assert rows[0]["objective"] == "7" and rows[0]["route"] == ""
     assert rows[1]["route"] == "1-5-1"
     assert list(rows[0]) == list(op_scale.FIELDS)
+
+
+def _fake_large(tmp_path: Path) -> Path:
+    """An ``oplib-large`` folder holding one bundled 30-node instance."""
+    import shutil
+
+    root = tmp_path / "op"
+    folder = root / "oplib-large" / "instances" / "gen1"
+    folder.mkdir(parents=True)
+    src = Path(__file__).resolve().parents[2] / "instances" / "op" / "uniform-gen1-n30-tour.oplib"
+    shutil.copy(src, folder / "u30-gen1-50.oplib")
+    (root / "oplib-large" / "best_known.csv").write_text(
+        "set,instance_file,n_nodes,budget,best_known,proven_optimal,source\n"
+        "oplib_gen1,instances/gen1/u30-gen1-50.oplib,30,1,10,false,test\n"
+    )
+    return root
+
+
+def test_bounds_only_bounds_the_recorded_grasp_value_and_reports_the_gap(
+    op_scale: ModuleType, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setenv("EACE_BENCHMARKS", str(_fake_large(tmp_path)))
+    md = tmp_path / "r" / "op_scale.md"
+    md.parent.mkdir()
+    op_scale.append_row(
+        md.with_suffix(".csv"),
+        _row(op_scale, instance="u30-gen1-50", n=30, best_known=10.0, objective=1.0),
+    )
+    assert op_scale.main(["--bounds-only", "--bound-limit", "20", "--out", str(md)]) == 0
+    (row,) = op_scale.read_rows(op_scale.bounds_csv(md))
+    assert row["error"] == ""
+    bound = float(row["bound"])
+    assert bound >= 1.0 and float(row["bound_cpu_s"]) >= 0.0
+    assert float(row["gap_pct"]) == pytest.approx(100 * (bound - 1.0) / bound, abs=1e-3)
+    text = md.read_text()
+    assert "1 of the 1 instances with n <= 30 carry a proven gap" in text
+    assert "--bounds-only" in text
+    # a second call finds the instance done and bounds nothing again
+    assert op_scale.main(["--bounds-only", "--bound-limit", "20", "--out", str(md)]) == 0
+    assert len(op_scale.read_rows(op_scale.bounds_csv(md))) == 1
+
+
+def test_a_recorded_value_above_the_bound_is_an_error_not_a_gap(
+    op_scale: ModuleType, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    root = _fake_large(tmp_path)
+    monkeypatch.setenv("EACE_BENCHMARKS", str(root))
+    row = op_scale.best_known(root / "oplib-large")[0]
+    args = op_scale.main.__globals__["argparse"].Namespace(bound_limit=20.0)
+    out = op_scale.run_bound(row, root / "oplib-large", args, grasp=1e9)
+    assert out["error"].startswith("ValueError: route value")
+    assert out["gap_pct"] == ""
+
+
+def test_the_report_takes_the_lower_bound_of_either_file(
+    op_scale: ModuleType, tmp_path: Path
+) -> None:
+    md = tmp_path / "op_scale.md"
+    op_scale.append_row(
+        md.with_suffix(".csv"),
+        _row(op_scale, instance="a417", n=417, best_known=100.0, objective=90.0, bound=120.0,
+             bound_s=5.0, rss_mb=200, time_to_first_s=0.1),
+    )  # fmt: skip
+    bound_row = dict.fromkeys(op_scale.BOUND_FIELDS, "")
+    bound_row.update(instance="a417", n=417, bound_limit=60.0, bound=100.0, bound_s=60.1,
+                     bound_cpu_s=59.8)  # fmt: skip
+    op_scale.append_row(op_scale.bounds_csv(md), bound_row, op_scale.BOUND_FIELDS)
+    bad = {**bound_row, "bound": 50.0, "error": "ValueError: route value 90 is above the bound"}
+    op_scale.append_row(op_scale.bounds_csv(md), bad, op_scale.BOUND_FIELDS)
+    op_scale.report(md.with_suffix(".csv"), md, md.with_suffix(".runs.json"))
+    text = md.read_text()
+    assert "| 401-1000 | 60 | 1 | 1 | 0 | 10.00 | 1 | 10.00 | 10.00 |" in text
+    assert "| 100 | 10.00 | 60.1 | 59.8 |" in text
+    assert "bound error: a417: ValueError" in text
