@@ -561,6 +561,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu")
     ap.add_argument("--workers", type=int, default=1, help="parallel processes (1 or 2)")
     ap.add_argument("--instances", default="", help="comma-separated name substrings")
+    ap.add_argument("--max-n", type=int, default=0, help="only instances up to this size (0: all)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--bound-limit", type=float, default=120.0, help="seconds per bound, 0: off")
     ap.add_argument("--bound-max-n", type=int, default=2000)
@@ -597,7 +598,10 @@ def main(argv: list[str] | None = None) -> int:
             p.unlink(missing_ok=True)
     wanted = [w.strip() for w in args.instances.split(",") if w.strip()]
     rows = [
-        r for r in best_known(root) if not wanted or any(w in r["instance_file"] for w in wanted)
+        r
+        for r in best_known(root)
+        if (not wanted or any(w in r["instance_file"] for w in wanted))
+        and (args.max_n <= 0 or int(r["n_nodes"]) <= args.max_n)
     ]
     if args.bounds_only:
         if args.bound_limit <= 0:

@@ -71,8 +71,10 @@ Design
   (:func:`granular_perturb`). The first construction is a
   tour of every node with the worst reward / saving dropped to the budget; later iterations
   perturb elite routes (segments of at most 64 nodes) or grow a route from the depot. There
-  is no path relinking on this path (its walk costs ``O(n m)`` per step). The memory GRASP
-  needs beyond the instance is estimated before anything is allocated
+  is no path relinking on this path (its walk costs ``O(n m)`` per step); instead, after
+  ``restart`` (:data:`GRANULAR_RESTART`) iterations without a better route the elite pool is
+  emptied, so the search grows a fresh route in another basin (the best is kept). The
+  memory GRASP needs beyond the instance is estimated before anything is allocated
   (:func:`memory_estimate`; :class:`eace_opt.memory.InsufficientMemoryError` when it does not
   fit), ``time_to_first_s`` in the stats is the time to the first complete solution, and
   every answer passes the validator before it is returned (:func:`checked`).
@@ -129,6 +131,7 @@ __all__ = [
     "DEFAULT_ITERATIONS",
     "DEFAULT_NEIGHBOURS",
     "GRANULAR_MIN_NODES",
+    "GRANULAR_RESTART",
     "MaxIterations",
     "MaxRuntime",
     "MultipleCriteria",
@@ -176,6 +179,8 @@ class _Run:
     iterations: int = 0
     relinks: int = 0
     perturbations: int = 0
+    restarts: int = 0
+    restarted_at: int = 0
     constructions: dict[str, int] = field(default_factory=lambda: dict.fromkeys(CONSTRUCTIONS, 0))
 
     def elapsed(self) -> float:
@@ -211,6 +216,7 @@ class _Run:
             "time_to_first_s": self.time_to_first,
             "relinks": self.relinks,
             "perturbations": self.perturbations,
+            "restarts": self.restarts,
             "constructions": self.constructions,
             "seed": seed,
             "cpu_s": time.process_time() - self.c0,
@@ -310,6 +316,7 @@ def _check_options(
     perturb: float,
     granular: bool | None = None,
     neighbours: int = DEFAULT_NEIGHBOURS,
+    restart: int | None = None,
 ) -> None:
     """Raise :class:`InvalidParameterError` for an option out of range."""
     if granular is not None and not isinstance(granular, bool):
@@ -325,6 +332,10 @@ def _check_options(
         raise InvalidParameterError(f"elite_size must be an integer >= 0, got {elite_size!r}")
     if not (isinstance(perturb, int | float) and 0.0 <= perturb <= 1.0):
         raise InvalidParameterError(f"perturb must be in [0, 1], got {perturb!r}")
+    if restart is not None and (
+        isinstance(restart, bool) or not isinstance(restart, int) or restart < 0
+    ):
+        raise InvalidParameterError(f"restart must be an integer >= 0 or None, got {restart!r}")
 
 
 def solve_grasp(
@@ -342,6 +353,7 @@ def solve_grasp(
     perturb: float = 0.9,
     granular: bool | None = None,
     neighbours: int = DEFAULT_NEIGHBOURS,
+    restart: int | None = None,
 ) -> Result:
     """Solve ``instance`` with GRASP and path relinking.
 
@@ -375,8 +387,13 @@ def solve_grasp(
         exactly the dense kernels.
     neighbours
         Neighbour-list length of the granular kernels.
+    restart
+        Empty the elite pool after this many iterations without a better route (0: never),
+        so the search starts again from a fresh construction in another basin while the best
+        route is kept; ``None``: :data:`GRANULAR_RESTART` on the granular path, 0 on the
+        dense one (whose path relinking diversifies).
     """
-    _check_options(alpha, construction, elite_size, perturb, granular, neighbours)
+    _check_options(alpha, construction, elite_size, perturb, granular, neighbours, restart)
     if instance.is_trivially_infeasible:
         return Result.infeasible(instance, solver="grasp")
     if time_limit is not None and time_limit <= 0:
@@ -406,6 +423,8 @@ def solve_grasp(
     if use_granular:
         perturb = granular_perturb(perturb, instance.num_nodes)
     opts = _Options(alpha, construction, relink, perturb, time_limit)
+    if restart is None:
+        restart = GRANULAR_RESTART if use_granular else 0
     detour = closure_route(instance)
     while run.iterations == 0 or not criteria.should_stop(run.state()):
         for sol in _iteration(run, ws, pool, opts):
@@ -413,6 +432,10 @@ def solve_grasp(
                 pool.add(sol)
                 run.offer(sol)
         run.iterations += 1
+        if restart and run.iterations - max(run.best_iter, run.restarted_at) >= restart:
+            pool.clear()
+            run.restarts += 1
+            run.restarted_at = run.iterations
     route = [int(v) for v in prob.base] if run.best is None else [int(v) for v in run.best.route]
     stats = dict(run.stats(seed), compile_s=compile_s, granular=use_granular)
     if use_granular:
@@ -429,6 +452,11 @@ def solve_grasp(
         stats=stats,
     )
     return checked(instance, result)
+
+
+GRANULAR_RESTART = 2000
+"""Iterations without a better route after which the granular path empties its elite pool
+(the ``restart`` option's default there)."""
 
 
 ONE_LATE_ITERATION_MAX_NODES = 2000
@@ -510,6 +538,7 @@ def check_grasp_options(options: Mapping[str, Any]) -> None:
         options.get("perturb", 0.9),
         options.get("granular"),
         options.get("neighbours", DEFAULT_NEIGHBOURS),
+        options.get("restart"),
     )
 
 
@@ -529,5 +558,6 @@ register(
         "perturb",
         "granular",
         "neighbours",
+        "restart",
     ),
 )(cast(SolverFunction, solve_grasp))

@@ -42,6 +42,10 @@ class ElitePool(Generic[S]):
     def __len__(self) -> int:
         return len(self.members)
 
+    def clear(self) -> None:
+        """Drop every member (a restart: the next solutions fill the pool afresh)."""
+        self.members.clear()
+
     def add(self, sol: S) -> bool:
         """Try to admit ``sol``; True when it entered the pool."""
         if self.size <= 0:

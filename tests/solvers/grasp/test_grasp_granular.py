@@ -462,3 +462,35 @@ def test_granular_constructions_get_rarer_as_n_grows() -> None:
     assert granular_perturb(0.0, 5000) == 0.0
     assert granular_perturb(1.0, 5000) == 1.0
     assert granular_perturb(0.5, 100) == pytest.approx(0.5)
+
+
+def test_restart_empties_the_pool_after_stagnation_and_keeps_the_best() -> None:
+    inst = _random_instance(60, 3)
+    kept = solve_grasp(inst, seed=1, iterations=40, granular=True, restart=0)
+    again = solve_grasp(inst, seed=1, iterations=40, granular=True, restart=3)
+    assert kept.stats["restarts"] == 0
+    assert again.stats["restarts"] > 0
+    assert validate(inst, again).ok
+    # the same seed and restart interval give the same route
+    twice = solve_grasp(inst, seed=1, iterations=40, granular=True, restart=3)
+    assert list(twice.route) == list(again.route)
+    # the first iterations (before any restart) are the same search, so the best never drops
+    # below what those iterations reached
+    early = solve_grasp(inst, seed=1, iterations=4, granular=True, restart=3)
+    assert again.objective >= early.objective
+
+
+def test_restart_defaults_to_the_granular_interval_and_stays_off_on_the_dense_path() -> None:
+    from eace_opt.solvers.grasp import GRANULAR_RESTART
+
+    inst = _random_instance(30, 4)
+    dense = solve_grasp(inst, seed=0, iterations=GRANULAR_RESTART + 100, granular=False)
+    assert dense.stats["restarts"] == 0
+    gran = solve_grasp(inst, seed=0, iterations=GRANULAR_RESTART + 100, granular=True)
+    assert gran.stats["restarts"] >= 1  # 30 nodes stagnate within the interval
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5, True, "3"])
+def test_restart_out_of_range_is_refused(bad: object) -> None:
+    with pytest.raises(InvalidParameterError, match="restart"):
+        solve_grasp(_random_instance(20, 0), iterations=1, restart=bad)  # type: ignore[arg-type]
