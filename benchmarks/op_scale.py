@@ -500,6 +500,30 @@ def report(csv_path: Path, md_path: Path, runs_path: Path) -> None:
     md_path.write_text("\n".join(lines) + "\n")
 
 
+def start_run(
+    runs_path: Path, args: argparse.Namespace, instances: int
+) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Record a run's command, size, start and ``uptime`` in ``runs_path`` (atomically);
+    returns every run and this one, for :func:`finish_run`."""
+    runs = json.loads(runs_path.read_text()) if runs_path.is_file() else []
+    run = {
+        "command": " ".join([".venv/bin/python", "benchmarks/op_scale.py", *args.argv]),
+        "instances": instances,
+        "started": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
+        "uptime_before": uptime(),
+    }
+    runs.append(run)
+    atomic_write_text(runs_path, json.dumps(runs, indent=1))
+    return runs, run
+
+
+def finish_run(runs_path: Path, runs: list[dict[str, Any]], run: dict[str, Any]) -> None:
+    """Add the end time and ``uptime`` to ``run`` and write ``runs_path`` again."""
+    run["finished"] = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
+    run["uptime_after"] = uptime()
+    atomic_write_text(runs_path, json.dumps(runs, indent=1))
+
+
 def best_grasp(rows: list[dict[str, str]]) -> dict[str, float]:
     """The best valid GRASP objective per instance over the CSV rows (every limit)."""
     best: dict[str, float] = {}
@@ -522,15 +546,7 @@ def run_bounds(rows: list[dict[str, str]], root: Path, args: argparse.Namespace,
         and (Path(r["instance_file"]).stem, args.bound_limit) not in done
     ]  # fmt: skip
     todo.sort(key=lambda r: int(r["n_nodes"]))
-    runs = json.loads(runs_path.read_text()) if runs_path.is_file() else []
-    run = {
-        "command": " ".join([".venv/bin/python", "benchmarks/op_scale.py", *args.argv]),
-        "instances": len(todo),
-        "started": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
-        "uptime_before": uptime(),
-    }
-    runs.append(run)
-    atomic_write_text(runs_path, json.dumps(runs, indent=1))
+    runs, run = start_run(runs_path, args, len(todo))
     print(f"{len(todo)} instances to bound (n <= {args.bound_max_n}, {args.bound_limit:g} s each)")
     with ThreadPoolExecutor(max_workers=args.workers) as pool:
         futures = {
@@ -546,9 +562,7 @@ def run_bounds(rows: list[dict[str, str]], root: Path, args: argparse.Namespace,
                 f"wall={row['bound_s']} s cpu={row['bound_cpu_s']} s {row['error']}",
                 flush=True,
             )
-    run["finished"] = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
-    run["uptime_after"] = uptime()
-    atomic_write_text(runs_path, json.dumps(runs, indent=1))
+    finish_run(runs_path, runs, run)
     report(csv_path, md, runs_path)
     print(f"wrote {md}, {out.name}")
     return 0
@@ -610,15 +624,7 @@ def main(argv: list[str] | None = None) -> int:
     done = {(r["instance"], float(r["limit"])) for r in read_rows(csv_path)}
     todo = [r for r in rows if (Path(r["instance_file"]).stem, args.limit) not in done]
     todo.sort(key=lambda r: int(r["n_nodes"]))
-    runs = json.loads(runs_path.read_text()) if runs_path.is_file() else []
-    run = {
-        "command": " ".join([".venv/bin/python", "benchmarks/op_scale.py", *args.argv]),
-        "instances": len(todo),
-        "started": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
-        "uptime_before": uptime(),
-    }
-    runs.append(run)
-    runs_path.write_text(json.dumps(runs, indent=1))
+    runs, run = start_run(runs_path, args, len(todo))
     print(f"{len(todo)} instances to run ({len(rows) - len(todo)} already in {csv_path.name})")
     with ThreadPoolExecutor(max_workers=args.workers) as pool:
         futures = {pool.submit(run_instance, r, root, args): r for r in todo}
@@ -631,9 +637,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{row['error']}",
                 flush=True,
             )
-    run["finished"] = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
-    run["uptime_after"] = uptime()
-    runs_path.write_text(json.dumps(runs, indent=1))
+    finish_run(runs_path, runs, run)
     report(csv_path, md, runs_path)
     print(f"wrote {md}, {csv_path.name}, {md.with_suffix('.png').name}")
     return 0
