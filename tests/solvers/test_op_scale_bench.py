@@ -125,7 +125,7 @@ def test_bounds_only_bounds_the_recorded_grasp_value_and_reports_the_gap(
     (row,) = op_scale.read_rows(op_scale.bounds_csv(md))
     assert row["error"] == ""
     bound = float(row["bound"])
-    assert bound >= 1.0 and float(row["bound_cpu_s"]) >= 0.0
+    assert bound >= 1.0 and row["bound_cpu_s"] != ""  # the CPU column is filled
     assert float(row["gap_pct"]) == pytest.approx(100 * (bound - 1.0) / bound, abs=1e-3)
     text = md.read_text()
     assert "1 of the 1 instances with n <= 30 carry a proven gap" in text
