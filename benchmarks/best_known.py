@@ -18,12 +18,14 @@ recounted objective exceeds the best known go to
 instance; instances already in it are skipped, so an interrupted run resumes) and to the
 table ``best_known_improvements.md``.
 
-Rows of ``op_scale.csv`` (GRASP on the OPLib instances above 400 nodes, whose best known
-values are in ``oplib-large/best_known.csv``) carry the route the run found. Those are not
-re-solved (a replay costs the run's minute again): the recorded route is read back and
-recounted with :func:`~eace_opt.validation.validate`, and kept when it holds and scores the
-recorded objective, above the best known. ``options`` names the replay (the seed and
-``iterations=N``), and ``recorded_in`` is ``op_scale.csv``.
+Rows of ``op_scale.csv`` and ``op_scale-restart.csv`` (GRASP on the OPLib instances above
+400 nodes at 60 s and 600 s, whose best known values are in ``oplib-large/best_known.csv``)
+carry the route the run found. Those are not re-solved (a replay costs the run's minutes
+again): the best recorded route per instance is read back and recounted with
+:func:`~eace_opt.validation.validate`, and kept when it holds and scores the recorded
+objective, above the best known. ``options`` names the replay (the seed and
+``iterations=N``; restarts count iterations, so the replay is exact), and ``recorded_in`` is
+the CSV that recorded it.
 
 ``--attach-proofs`` solves nothing: a row whose route is not proven optimal becomes proven
 when a committed ``milp-gsec``/SCIP run on the same instance closed its gap (status
@@ -66,7 +68,8 @@ RESULTS = ROOT / "benchmarks" / "results"
 CSV_PATH = RESULTS / "best_known_improvements.csv"
 MD_PATH = RESULTS / "best_known_improvements.md"
 SOURCES = ("exact_*.csv", "heuristic_*.csv", "quiet/*.csv", "quiet/*/*.csv")
-SCALE_CSV = RESULTS / "op_scale.csv"
+# the large-instance sweeps whose rows carry their routes (earlier file first: it wins ties)
+SCALE_CSVS = (RESULTS / "op_scale.csv", RESULTS / "op_scale-restart.csv")
 
 
 def _eace() -> list[str]:
@@ -217,30 +220,37 @@ class RecordedRoute:
     cpu_s: float
 
 
+def _scale_rows() -> list[tuple[str, dict[str, str]]]:
+    """The rows of the large-instance sweep CSVs present, each with its file name."""
+    out: list[tuple[str, dict[str, str]]] = []
+    for path in SCALE_CSVS:
+        if path.is_file():
+            with path.open(newline="", encoding="utf-8") as fh:
+                out += [(path.name, row) for row in csv.DictReader(fh)]
+    return out
+
+
 def scale_candidates(best_known: dict[str, BestKnown]) -> list[RecordedRoute]:
-    """The valid ``op_scale.csv`` runs above the best known that recorded a route (best run per
-    instance, the first in the file on ties)."""
-    if not SCALE_CSV.is_file():
-        return []
+    """The valid runs of the large-instance sweeps above the best known that recorded a route
+    (best run per instance over all limits, the first recorded on ties)."""
     by_stem = {Path(k).stem: k for k in best_known if k.startswith(f"{LARGE_OPLIB}/")}
     best: dict[str, RecordedRoute] = {}
-    with SCALE_CSV.open(newline="", encoding="utf-8") as fh:
-        for row in csv.DictReader(fh):
-            key = by_stem.get(row.get("instance", ""))
-            obj = _float(row.get("objective"))
-            if key is None or obj is None or row.get("valid") != "True" or not row.get("route"):
-                continue
-            bk = best_known[key]
-            if obj <= bk.best_known + 1e-9:
-                continue
-            cand = Candidate(
-                key, bk, obj, "grasp", SCALE_CSV.name, int(row["seed"]),
-                {"iterations": int(row["iterations"])},
-            )  # fmt: skip
-            ids = [int(t) for t in row["route"].split("-")]
-            old = best.get(key)
-            if old is None or obj > old.cand.objective:
-                best[key] = RecordedRoute(cand, ids, float(row["cpu_s"]))
+    for source, row in _scale_rows():
+        key = by_stem.get(row.get("instance", ""))
+        obj = _float(row.get("objective"))
+        if key is None or obj is None or row.get("valid") != "True" or not row.get("route"):
+            continue
+        bk = best_known[key]
+        if obj <= bk.best_known + 1e-9:
+            continue
+        cand = Candidate(
+            key, bk, obj, "grasp", source, int(row["seed"]),
+            {"iterations": int(row["iterations"])},
+        )  # fmt: skip
+        ids = [int(t) for t in row["route"].split("-")]
+        old = best.get(key)
+        if old is None or obj > old.cand.objective:
+            best[key] = RecordedRoute(cand, ids, float(row["cpu_s"]))
     return sorted(best.values(), key=lambda r: (r.cand.best.n_nodes, r.cand.instance))
 
 
@@ -420,7 +430,8 @@ def _machine_line(rows: list[dict[str, Any]]) -> str:
         for k in ("load_before", "load_after")
         if r.get(k) not in ("", None)
     ]
-    recorded = sum(r.get("recorded_in") == SCALE_CSV.name for r in rows)
+    sweeps = {p.name for p in SCALE_CSVS}
+    recorded = sum(r.get("recorded_in") in sweeps for r in rows)
     unknown = sum(r.get("load_before") in ("", None) for r in rows) - recorded
     text = (
         f"Machine: {os.cpu_count()} cores, {platform.machine()}, "
@@ -432,8 +443,9 @@ def _machine_line(rows: list[dict[str, Any]]) -> str:
         text += f" {unknown} rows were solved before the script recorded the load."
     if recorded:
         text += (
-            f" {recorded} rows (`recorded_in` = `{SCALE_CSV.name}`) are routes recorded by the "
-            "large-instance sweep, recounted here, not re-solved; their `solve_s` is the "
+            f" {recorded} rows (`recorded_in` = "
+            f"{' or '.join(f'`{name}`' for name in sorted(sweeps))}) are routes recorded by "
+            "the large-instance sweeps, recounted here, not re-solved; their `solve_s` is the "
             "run's CPU time."
         )
     return text

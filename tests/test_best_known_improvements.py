@@ -237,3 +237,43 @@ def test_a_recorded_route_is_kept_only_when_it_holds(tmp_path: Path) -> None:
     }
     for name, (route, objective) in corrupted.items():
         assert bk_mod.check_recorded(tmp_path, record(route, objective)) is None, name
+
+
+def test_recorded_routes_come_from_both_sweeps(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The best valid route above the best known is taken per instance over the 60 s and the
+    600 s sweep files (the earlier file on ties); invalid, routeless or not-better rows never."""
+    from benchmark_modules import load_benchmark
+
+    from eace_opt.io.benchmarks import LARGE_OPLIB, BestKnown
+
+    bk_mod = load_benchmark("best_known", "best_known_bench")
+    head = "instance,objective,valid,route,seed,iterations,cpu_s\n"
+    first, second = tmp_path / "op_scale.csv", tmp_path / "op_scale-restart.csv"
+    first.write_text(
+        head
+        + "a-gen1-50,12,True,1-2-1,0,10,60\n"
+        + "b-gen1-50,15,True,1-3-1,0,11,60\n"
+        + "c-gen1-50,30,False,1-4-1,0,12,60\n"
+    )
+    second.write_text(
+        head
+        + "a-gen1-50,14,True,1-5-1,0,100,600\n"
+        + "b-gen1-50,15,True,1-6-1,0,101,600\n"
+        + "c-gen1-50,9,True,1-7-1,0,102,600\n"
+        + "d-gen1-50,20,True,,0,103,600\n"
+    )
+    monkeypatch.setattr(bk_mod, "SCALE_CSVS", (first, second))
+    best = {
+        f"{LARGE_OPLIB}/instances/gen1/{name}-gen1-50.oplib": BestKnown(
+            "oplib_gen1", f"{name}-gen1-50.oplib", 5, 20.0, 10.0, False, "test"
+        )
+        for name in "abcd"
+    }
+    found = {Path(r.cand.instance).stem: r for r in bk_mod.scale_candidates(best)}
+    assert sorted(found) == ["a-gen1-50", "b-gen1-50"]
+    a, b = found["a-gen1-50"], found["b-gen1-50"]
+    assert (a.cand.objective, a.route, a.cand.source) == (14.0, [1, 5, 1], second.name)
+    assert a.cand.options == {"iterations": 100} and a.cpu_s == 600.0
+    assert (b.route, b.cand.source) == ([1, 3, 1], first.name)
