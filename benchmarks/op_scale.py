@@ -430,7 +430,6 @@ def report(csv_path: Path, md_path: Path, runs_path: Path) -> None:
             ok = [r for r in rs if r["valid"] == "True"]
             obj = [(float(r["objective"]), float(r["best_known"])) for r in ok]
             ge = sum(o >= b for o, b in obj)
-            short = [100 * (b - o) / b for o, b in obj if o < b]
             gaps = [
                 100 * (bounds[r["instance"]] - float(r["objective"])) / bounds[r["instance"]]
                 for r in ok
@@ -440,7 +439,7 @@ def report(csv_path: Path, md_path: Path, runs_path: Path) -> None:
             rss = [_num(r["rss_mb"]) for r in rs]
             lines.append(
                 f"| {lo}-{hi} | {lim:g} | {len(rs)} | {len(ok)} | {ge} | "
-                f"{_fmt(statistics.mean(short) if short else None, 2)} | {len(gaps)} | "
+                f"{_shortfall_cell(obj)} | {len(gaps)} | "
                 f"{_fmt(statistics.median(gaps) if gaps else None, 2)} | "
                 f"{_fmt(max(gaps) if gaps else None, 2)} | "
                 f"{_fmt(statistics.median([t for t in ttf if t is not None]) if ok else None, 2)}"
@@ -504,6 +503,13 @@ def report(csv_path: Path, md_path: Path, runs_path: Path) -> None:
     atomic_write_text(md_path, "\n".join(lines) + "\n")
 
 
+def _shortfall_cell(values: Iterable[tuple[float, float]]) -> str:
+    """The mean shortfall (%) against EA4OP of the ``(value, EA4OP)`` pairs below it, as a
+    table cell (``-`` when none is below)."""
+    short = [100 * (e - v) / e for v, e in values if v < e]
+    return _fmt(statistics.mean(short) if short else None, 2)
+
+
 def _valid_value(row: dict[str, str] | None) -> float | None:
     return float(row["objective"]) if row is not None and row["valid"] == "True" else None
 
@@ -531,13 +537,11 @@ def limit_comparison(by: dict[str, dict[float, dict[str, str]]], limits: list[fl
                 pairs.append((a, b, float(per[lim]["best_known"])))
         if not pairs:
             continue
-        short_a = [100 * (e - a) / e for a, _, e in pairs if a < e]
-        short_b = [100 * (e - b) / e for _, b, e in pairs if b < e]
         lines.append(
             f"| {lim:g} | {len(pairs)} | {sum(a >= e for a, _, e in pairs)} | "
             f"{sum(b >= e for _, b, e in pairs)} | {sum(b > a for a, b, _ in pairs)} | "
-            f"{_fmt(statistics.mean(short_a) if short_a else None, 2)} | "
-            f"{_fmt(statistics.mean(short_b) if short_b else None, 2)} |"
+            f"{_shortfall_cell((a, e) for a, _, e in pairs)} | "
+            f"{_shortfall_cell((b, e) for _, b, e in pairs)} |"
         )
     return lines
 
